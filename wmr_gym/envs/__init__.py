@@ -1,0 +1,5 @@
+"""The environments of the suite."""
+
+from wmr_gym.envs.track import WMRTrackEnv
+
+__all__ = ["WMRTrackEnv"]

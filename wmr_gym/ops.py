@@ -1,0 +1,50 @@
+"""Elementwise operations for code that runs on Python floats (the single env) and on NumPy arrays (the vector
+env and batched controllers) alike.
+
+The single env's step is a few dozen arithmetic operations on two wheels; as NumPy calls on arrays of length 2
+each one costs about half a microsecond, as Python floats a few tens of nanoseconds. Functions written with
+``+ - * /`` and the few operations below run unchanged, with the same IEEE arithmetic, on either.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+
+class ScalarOps:
+    """The operations on Python floats."""
+
+    cos = staticmethod(math.cos)
+    sin = staticmethod(math.sin)
+    exp = staticmethod(math.exp)
+
+    @staticmethod
+    def clip(x: float, low: float, high: float) -> float:
+        return low if x < low else high if x > high else x
+
+    @staticmethod
+    def where(condition: bool, a: Any, b: Any) -> Any:
+        return a if condition else b
+
+    @staticmethod
+    def abs(x: float) -> float:
+        return -x if x < 0.0 else x
+
+    @staticmethod
+    def minimum(a: float, b: float) -> float:
+        return a if a < b else b
+
+
+class ArrayOps:
+    """The same operations on NumPy arrays."""
+
+    cos = staticmethod(np.cos)
+    sin = staticmethod(np.sin)
+    exp = staticmethod(np.exp)
+    clip = staticmethod(np.clip)
+    where = staticmethod(np.where)
+    abs = staticmethod(np.abs)
+    minimum = staticmethod(np.minimum)

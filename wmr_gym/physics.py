@@ -1,0 +1,221 @@
+"""The pymunk world: a rigid chassis on two friction-limited wheels, driven by two DC motors.
+
+The design (docs/model.md, "The wheels"):
+
+* The chassis is one dynamic pymunk body (mass, inertia, centre of mass possibly off the axle). pymunk integrates
+  it; its pose and velocity are never written during a step.
+* **Sideways**, the wheels may not slide: the constraint (5)-(6) is a ``pymunk.GrooveJoint`` between the chassis'
+  axle midpoint and a kinematic "ground" body that is re-placed under the axle, aligned with the heading and at
+  rest, before every substep. With ``max_bias = 0`` it is a pure velocity constraint, and its ``max_force`` is the
+  Coulomb limit ``mu m g``: push harder (a sharp turn at speed, a slippery floor) and the robot skids.
+* **Along** the heading, each wheel's rim speed ``r w_i`` meets the ground speed of its contact point. The
+  traction forces are the impulses that make the two agree at the end of the substep (the same velocity-level
+  contact pymunk uses sideways, solved in closed form because it couples the motors to the body), each clipped to
+  its Coulomb limit ``mu N_i``. A clipped wheel spins or locks against the floor.
+* Each wheel's speed follows the motor model (28) with the traction torque ``r F_i`` as its load, integrated
+  exactly over the substep for the held voltage. Off the ground (``wheels_off_ground=True``, the bench test of
+  the motors) the load is zero and the wheels follow (28) alone.
+
+Wheel quantities are ordered (right, left); the right wheel is at ``y = -R/2`` in the robot's frame.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import pymunk
+
+from wmr_gym.actuators import motor_step_coefficients
+from wmr_gym.ops import ScalarOps
+from wmr_gym.params import RobotParams
+
+GROOVE_HALF_LENGTH_M = 1.0  # the groove only has to contain the axle, which is re-placed on it every substep
+
+
+@dataclass(frozen=True)
+class TractionModel:
+    """Constants of one physics substep, derived from RobotParams (see ``traction_substep``)."""
+
+    dt_s: float
+    decay: float  # exp(-a h)
+    phi_s: float  # (1 - exp(-a h)) / a
+    motor_gain_rad_per_s2_per_v: float  # b of (28), rad/s^2 per V
+    wheel_radius_m: float
+    load_coefficient: float  # phi r / J: wheel speed lost per newton of traction (rad/s per N)
+    arm_right_m: float  # lever arm of a forward force at each contact about the centre of mass
+    arm_left_m: float
+    inverse_mobility: tuple[float, float, float, float]  # (h G + phi r^2 / J I)^-1, row-major, N per m/s
+    force_limit_right_n: float  # mu N_i
+    force_limit_left_n: float
+
+    @classmethod
+    def from_params(cls, params: RobotParams) -> TractionModel:
+        h = params.physics_dt_s
+        decay, phi = motor_step_coefficients(params.motor_pole_per_s, h)
+        com_forward, com_left = params.com_offset_m
+        half_track = params.wheel_separation_m / 2.0
+        arm_right = com_left + half_track
+        arm_left = com_left - half_track
+        m, inertia = params.mass_kg, params.inertia_kgm2
+        wheel_compliance = phi * params.wheel_radius_m**2 / params.wheel_inertia_kgm2
+        # G: velocity change along the heading at contact i per unit impulse at contact j
+        g_rr = 1.0 / m + arm_right * arm_right / inertia
+        g_rl = 1.0 / m + arm_right * arm_left / inertia
+        g_ll = 1.0 / m + arm_left * arm_left / inertia
+        a11, a12, a22 = h * g_rr + wheel_compliance, h * g_rl, h * g_ll + wheel_compliance
+        det = a11 * a22 - a12 * a12
+        # Normal loads: the wheels carry the weight, shared by the lateral position of the centre of mass
+        # (the caster is taken as load-free and frictionless).
+        weight = m * params.gravity_mps2
+        share_right = min(max(0.5 - com_left / params.wheel_separation_m, 0.0), 1.0)
+        return cls(
+            dt_s=h,
+            decay=decay,
+            phi_s=phi,
+            motor_gain_rad_per_s2_per_v=params.motor_gain_rad_per_s2_per_v,
+            wheel_radius_m=params.wheel_radius_m,
+            load_coefficient=phi * params.wheel_radius_m / params.wheel_inertia_kgm2,
+            arm_right_m=arm_right,
+            arm_left_m=arm_left,
+            inverse_mobility=(a22 / det, -a12 / det, -a12 / det, a11 / det),
+            force_limit_right_n=params.friction * weight * share_right,
+            force_limit_left_n=params.friction * weight * (1.0 - share_right),
+        )
+
+
+def traction_substep(
+    model: TractionModel,
+    wheel_speed_right: Any,
+    wheel_speed_left: Any,
+    voltage_right: Any,
+    voltage_left: Any,
+    forward_speed_cm: Any,
+    angular_speed: Any,
+    on_ground: bool = True,
+    ops: Any = ScalarOps,
+) -> tuple[Any, Any, Any, Any]:
+    """Traction forces and wheel speeds over one substep; returns (w_R+, w_L+, F_R, F_L) in rad/s and N.
+
+    ``forward_speed_cm`` is the centre of mass' velocity along the heading (m/s), ``angular_speed`` the
+    chassis' (rad/s). Elementwise: floats with ScalarOps, arrays with ArrayOps.
+    """
+    b = model.motor_gain_rad_per_s2_per_v
+    # (28) without load over the substep
+    free_right = model.decay * wheel_speed_right + model.phi_s * b * voltage_right
+    free_left = model.decay * wheel_speed_left + model.phi_s * b * voltage_left
+    if not on_ground:
+        return free_right, free_left, 0.0 * free_right, 0.0 * free_left
+    r = model.wheel_radius_m
+    slip_right = r * free_right - (forward_speed_cm + angular_speed * model.arm_right_m)
+    slip_left = r * free_left - (forward_speed_cm + angular_speed * model.arm_left_m)
+    m11, m12, m21, m22 = model.inverse_mobility
+    force_right = ops.clip(
+        m11 * slip_right + m12 * slip_left, -model.force_limit_right_n, model.force_limit_right_n
+    )
+    force_left = ops.clip(
+        m21 * slip_right + m22 * slip_left, -model.force_limit_left_n, model.force_limit_left_n
+    )
+    k = model.load_coefficient
+    return free_right - k * force_right, free_left - k * force_left, force_right, force_left
+
+
+class RobotPhysics:
+    """One robot in its own pymunk Space, advanced one control period at a time.
+
+    Attributes after ``reset``/``step``: ``wheel_speeds`` (right, left; rad/s), ``traction_n`` (right, left; N),
+    ``lateral_slip_mps`` (sideways speed of the axle midpoint relative to the wheels' rolling direction at the
+    last substep; m/s).
+    """
+
+    def __init__(self, params: RobotParams, wheels_off_ground: bool = False) -> None:
+        self.params = params
+        self.wheels_off_ground = wheels_off_ground
+        self.model = TractionModel.from_params(params)
+        self._axle_local = (-params.com_offset_m[0], -params.com_offset_m[1])
+        self.space: pymunk.Space | None = None
+
+    def reset(self, pose: tuple[float, float, float], wheel_speeds: tuple[float, float] = (0.0, 0.0)) -> None:
+        """Build a fresh Space (no warm-start impulses carried over) with the robot at rest at ``pose``."""
+        p = self.params
+        space = pymunk.Space()
+        chassis = pymunk.Body(p.mass_kg, p.inertia_kgm2)
+        x, y, theta = (float(c) for c in pose)
+        c, s = math.cos(theta), math.sin(theta)
+        ax, ay = self._axle_local
+        chassis.angle = theta
+        chassis.position = (x - (c * ax - s * ay), y - (s * ax + c * ay))  # origin at the centre of mass
+        ground = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        ground.position, ground.angle = (x, y), theta
+        groove = pymunk.GrooveJoint(
+            ground, chassis, (-GROOVE_HALF_LENGTH_M, 0.0), (GROOVE_HALF_LENGTH_M, 0.0), self._axle_local
+        )
+        groove.max_bias = 0.0  # a velocity constraint: never pulls the robot back onto a line
+        groove.max_force = p.friction * p.mass_kg * p.gravity_mps2  # (5)-(6) up to Coulomb's limit
+        space.add(chassis, ground, groove)
+        self.space, self.chassis, self.ground, self.groove = space, chassis, ground, groove
+        self.wheel_speeds = (float(wheel_speeds[0]), float(wheel_speeds[1]))
+        self.traction_n = (0.0, 0.0)
+        self.lateral_slip_mps = 0.0
+
+    def step(self, voltage_right: float, voltage_left: float) -> None:
+        """Advance one control period with the voltages held (zero-order hold, as a PWM bridge does)."""
+        model = self.model
+        chassis, ground, space = self.chassis, self.ground, self.space
+        ax, ay = self._axle_local
+        h = model.dt_s
+        on_ground = not self.wheels_off_ground
+        speed_right, speed_left = self.wheel_speeds
+        cos, sin = math.cos, math.sin
+        for _ in range(self.params.n_substeps):
+            theta = chassis.angle
+            c, s = cos(theta), sin(theta)
+            vx, vy = chassis.velocity
+            omega = chassis.angular_velocity
+            speed_right, speed_left, force_right, force_left = traction_substep(
+                model, speed_right, speed_left, voltage_right, voltage_left, c * vx + s * vy, omega, on_ground
+            )
+            total = force_right + force_left
+            chassis.force = (total * c, total * s)
+            chassis.torque = model.arm_right_m * force_right + model.arm_left_m * force_left
+            px, py = chassis.position
+            ground.position = (px + c * ax - s * ay, py + s * ax + c * ay)
+            ground.angle = theta
+            space.step(h)
+        # Sideways speed of the axle in the frame the last solve used (before pymunk rotated the body): what
+        # the groove drove to zero unless its friction limit was reached.
+        vx, vy = chassis.velocity
+        omega = chassis.angular_velocity
+        rx, ry = c * ax - s * ay, s * ax + c * ay
+        self.lateral_slip_mps = -s * (vx - omega * ry) + c * (vy + omega * rx)
+        self.wheel_speeds = (speed_right, speed_left)
+        self.traction_n = (force_right, force_left)
+
+    # Read-outs ---------------------------------------------------------------------------------------------
+    def pose(self) -> tuple[float, float, float]:
+        """(x, y, theta) of the axle midpoint, the point whose kinematics is (7)."""
+        theta = self.chassis.angle
+        c, s = math.cos(theta), math.sin(theta)
+        px, py = self.chassis.position
+        ax, ay = self._axle_local
+        return (px + c * ax - s * ay, py + s * ax + c * ay, theta)
+
+    def body_velocity(self) -> tuple[float, float, float]:
+        """(forward, sideways, angular) velocity of the axle midpoint in the robot's current frame (m/s, rad/s)."""
+        theta = self.chassis.angle
+        c, s = math.cos(theta), math.sin(theta)
+        vx, vy = self.chassis.velocity
+        omega = self.chassis.angular_velocity
+        ax, ay = self._axle_local
+        rx, ry = c * ax - s * ay, s * ax + c * ay
+        wx, wy = vx - omega * ry, vy + omega * rx
+        return (c * wx + s * wy, -s * wx + c * wy, omega)
+
+    def apply_impulse(
+        self, impulse_n_s: tuple[float, float], point_offset_m: tuple[float, float] = (0.0, 0.0)
+    ) -> None:
+        """An external push: a world-frame impulse (N s) at a point given in the robot's frame relative to the
+        centre of mass."""
+        point = self.chassis.local_to_world(point_offset_m)
+        self.chassis.apply_impulse_at_world_point(impulse_n_s, point)

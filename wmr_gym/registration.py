@@ -1,0 +1,25 @@
+"""The registered environment ids of the suite."""
+
+from __future__ import annotations
+
+from gymnasium.envs.registration import register, registry
+
+MAX_EPISODE_STEPS = 2000  # 20 s at 100 Hz
+
+# id -> keyword arguments of WMRTrackEnv
+ENV_IDS: dict[str, dict] = {
+    "WMRTrack-v0": {},
+}
+
+
+def register_envs() -> None:
+    """Register every id of ENV_IDS once (importing the package twice is harmless)."""
+    for env_id, kwargs in ENV_IDS.items():
+        if env_id in registry:
+            continue
+        register(
+            id=env_id,
+            entry_point="wmr_gym.envs.track:WMRTrackEnv",
+            max_episode_steps=MAX_EPISODE_STEPS,
+            kwargs=dict(kwargs),
+        )
