@@ -1,0 +1,178 @@
+"""Reproduce Section 5.1 of the paper: the sliding-mode controller on the circle, in WMRTrack-v0 (pymunk robot,
+DC motors under PI at 100 Hz) and on the ideal kinematic model (7) with perfect actuators.
+
+    python baselines/smc.py                       # the paper's scenario, figures and metrics in out/smc/
+    python baselines/smc.py --controller kanayama --seconds 30 --out out/kanayama
+
+Writes trajectory.png (Fig. 5), errors.png (Fig. 6), velocities.png (Fig. 7), wheels.png and metrics.json, and
+prints a metrics table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import wmr_gym  # noqa: F401  (registers the ids)
+from wmr_gym.controllers import CONTROLLERS
+from wmr_gym.envs.track import PAPER_INITIAL_ERROR, STARTS
+from wmr_gym.evaluation import EpisodeRecord, run_episode, simulate_ideal
+from wmr_gym.metrics import tracking_metrics
+from wmr_gym.references import REFERENCES
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--controller", choices=sorted(CONTROLLERS), default="smc")
+    parser.add_argument("--seconds", type=float, default=20.0, help="episode length in s (default 20)")
+    parser.add_argument("--start", choices=STARTS, default="paper", help="initial state (default: the paper's)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the env (used by --start random)")
+    parser.add_argument("--reference", choices=sorted(REFERENCES), default="circle")
+    parser.add_argument("--env-id", default="WMRTrack-v0", help="registered id to run (default WMRTrack-v0)")
+    parser.add_argument("--out", type=Path, default=Path("out/smc"), help="folder for figures and metrics")
+    parser.add_argument("--video", type=Path, default=None, help="also record the run to this .mp4 or .gif")
+    parser.add_argument("--video-every", type=int, default=4, help="keep one frame in this many (default 4)")
+    args = parser.parse_args(argv)
+    if not args.seconds > 0:
+        parser.error(f"--seconds must be > 0, got {args.seconds}")
+    return args
+
+
+def run(args: argparse.Namespace) -> dict:
+    steps = int(round(args.seconds * 100))
+    env_kwargs = {"reference": args.reference, "max_episode_steps": steps}
+    if args.video is not None:
+        env_kwargs["render_mode"] = "rgb_array"
+    env = gym.make(args.env_id, **env_kwargs)
+    controller = CONTROLLERS[args.controller].for_env(env)
+    if args.video is not None:
+        from gymnasium.wrappers import RenderCollection
+
+        env = RenderCollection(env)
+    record = run_episode(env, controller, seed=args.seed, options={"start": args.start})
+    frames = env.render() if args.video is not None else []
+    reference = env.unwrapped.reference
+    initial_error = tuple(record.error[0])
+    ideal = simulate_ideal(CONTROLLERS[args.controller](), reference, initial_error, args.seconds)
+    env.close()
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    metrics = {
+        "scenario": {
+            "env_id": args.env_id,
+            "controller": args.controller,
+            "reference": args.reference,
+            "start": args.start,
+            "seed": args.seed,
+            "seconds": args.seconds,
+            "initial_error": list(initial_error),
+            "paper_initial_error": list(PAPER_INITIAL_ERROR),
+        },
+        "wmrtrack": tracking_metrics(record),
+        "ideal_kinematic": tracking_metrics(ideal),
+    }
+    (args.out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    title = f"{args.controller.upper()} on the {args.reference}, start '{args.start}' ({args.env_id})"
+    plot_all(record, ideal, args.out, title)
+    if args.video is not None:
+        from wmr_gym.render import save_video
+
+        save_video(frames, args.video, fps=env.unwrapped.metadata["render_fps"], every=args.video_every)
+    print_table(metrics)
+    return metrics
+
+
+def plot_all(record: EpisodeRecord, ideal: EpisodeRecord, out: Path, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    # Fig. 5: the x-y plane
+    fig, ax = plt.subplots(figsize=(6, 6))
+    ax.plot(record.reference_pose[:, 0], record.reference_pose[:, 1], "k--", lw=1.5, label="reference")
+    ax.plot(ideal.pose[:, 0], ideal.pose[:, 1], color="tab:orange", lw=1.2, label="ideal kinematic model (7)")
+    ax.plot(record.pose[:, 0], record.pose[:, 1], color="tab:blue", lw=1.5, label="WMRTrack (motors, PI, pymunk)")
+    ax.plot(*record.pose[0, :2], "o", color="tab:blue")
+    ax.plot(*record.reference_pose[0, :2], "ks")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_aspect("equal")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title(f"Motion in the x-y plane (Fig. 5)\n{title}", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out / "trajectory.png", dpi=120)
+    plt.close(fig)
+
+    # Fig. 6: the error states
+    fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
+    for i, (label, unit) in enumerate((("x_e", "m"), ("y_e", "m"), ("theta_e", "rad"))):
+        axes[i].plot(ideal.time, ideal.error[:, i], color="tab:orange", lw=1.2, label="ideal kinematic model")
+        axes[i].plot(record.time, record.error[:, i], color="tab:blue", lw=1.5, label="WMRTrack")
+        axes[i].axhline(0.0, color="k", lw=0.6)
+        axes[i].set_ylabel(f"{label} ({unit})")
+        axes[i].grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    axes[-1].set_xlabel("time (s)")
+    fig.suptitle(f"Error states (Fig. 6)\n{title}", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out / "errors.png", dpi=120)
+    plt.close(fig)
+
+    # Fig. 7: velocities, commanded and measured
+    fig, axes = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
+    for i, (label, unit) in enumerate((("v", "m/s"), ("w", "rad/s"))):
+        axes[i].plot(ideal.time[1:], ideal.command[1:, i], color="tab:orange", lw=1.0, label="ideal model")
+        axes[i].plot(record.time[1:], record.command[1:, i], color="tab:green", lw=1.2, label="commanded (limited)")
+        axes[i].plot(record.time, record.measured_velocity[:, i], color="tab:blue", lw=1.2, label="measured")
+        axes[i].set_ylabel(f"{label} ({unit})")
+        axes[i].grid(alpha=0.3)
+    axes[0].legend(fontsize=8)
+    axes[-1].set_xlabel("time (s)")
+    fig.suptitle(f"Velocities (Fig. 7)\n{title}", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out / "velocities.png", dpi=120)
+    plt.close(fig)
+
+    # The actuator layer
+    fig, axes = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
+    for i, (side, color) in enumerate((("right", "tab:red"), ("left", "tab:purple"))):
+        axes[0].plot(record.time, record.wheel_setpoints[:, i], "--", color=color, lw=1.0, label=f"{side} set-point")
+        axes[0].plot(record.time, record.wheel_speeds[:, i], color=color, lw=1.3, label=f"{side} speed")
+        axes[1].plot(record.time, record.voltages[:, i], color=color, lw=1.2, label=f"{side} voltage")
+    axes[1].axhline(record.supply_voltage_v, color="k", lw=0.6, ls=":")
+    axes[1].axhline(-record.supply_voltage_v, color="k", lw=0.6, ls=":", label="supply")
+    axes[0].set_ylabel("wheel speed (rad/s)")
+    axes[1].set_ylabel("voltage (V)")
+    axes[1].set_xlabel("time (s)")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, ncol=2)
+    fig.suptitle(f"Wheel set-points, speeds and PI voltages\n{title}", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out / "wheels.png", dpi=120)
+    plt.close(fig)
+
+
+def print_table(metrics: dict) -> None:
+    rows = metrics["wmrtrack"].keys()
+    print(f"{'metric':40s} {'WMRTrack':>14s} {'ideal (7)':>14s}")
+    for key in rows:
+        values = [metrics[name][key] for name in ("wmrtrack", "ideal_kinematic")]
+        cells = ["never" if v is None else f"{v:14.5g}" for v in values]
+        print(f"{key:40s} {cells[0]:>14s} {cells[1]:>14s}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    run(parse_args(argv))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,80 @@
+"""What every classical controller of the suite shares: the SB3 policy protocol on the env's observations."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+
+def env_command_limits(env: Any) -> tuple[float, float]:
+    """(max_linear_speed_mps, max_angular_speed_rad_s) of a WMRTrack env, a Gymnasium vector env or an SB3 VecEnv.
+
+    These are the command values that action +-1 maps to.
+    """
+    names = ("max_linear_speed_mps", "max_angular_speed_rad_s")
+    if hasattr(env, "get_attr") and hasattr(env, "num_envs") and not hasattr(env, "unwrapped"):
+        return tuple(float(env.get_attr(name)[0]) for name in names)  # SB3 VecEnv
+    target = env.unwrapped if hasattr(env, "unwrapped") else env
+    if all(hasattr(target, name) for name in names):
+        return tuple(float(getattr(target, name)) for name in names)
+    if hasattr(env, "get_wrapper_attr"):
+        return tuple(float(env.get_wrapper_attr(name)) for name in names)
+    raise ValueError(f"cannot read the command limits {names} from {env!r}; pass them explicitly")
+
+
+class TrackingController(ABC):
+    """A state-feedback law on the error state (10), usable where a trained SB3 agent is.
+
+    ``command(error, v_r, w_r)`` returns the body command (v, w) in m/s and rad/s for one error state (shape (3,))
+    or a batch (shape (N, 3), with v_r and w_r of shape (N,)). ``predict`` follows SB3's policy protocol on the
+    env's observations ``[x_e, y_e, theta_e, v_r, w_r]`` and returns the env's normalised actions, so
+    ``stable_baselines3.common.evaluation.evaluate_policy`` runs it unchanged. The normalisation needs the env's
+    command limits: set them with ``for_env(env)`` or ``with_limits(v_max, w_max)``.
+    """
+
+    max_linear_speed_mps: float | None = None
+    max_angular_speed_rad_s: float | None = None
+
+    @abstractmethod
+    def command(self, error: ArrayLike, v_r: ArrayLike, w_r: ArrayLike) -> NDArray[np.float64]:
+        """Body command(s) (..., 2) = (v, w) for error state(s) (..., 3)."""
+
+    def with_limits(self, max_linear_speed_mps: float, max_angular_speed_rad_s: float):
+        """Set the command values that action +-1 stands for; returns self."""
+        if not (max_linear_speed_mps > 0 and max_angular_speed_rad_s > 0):
+            raise ValueError(
+                "max_linear_speed_mps and max_angular_speed_rad_s must be > 0, got "
+                f"{max_linear_speed_mps!r}, {max_angular_speed_rad_s!r}"
+            )
+        self.max_linear_speed_mps = float(max_linear_speed_mps)
+        self.max_angular_speed_rad_s = float(max_angular_speed_rad_s)
+        return self
+
+    @classmethod
+    def for_env(cls, env: Any, **gains: Any):
+        """A controller with the given gains, normalising its actions for ``env``'s command limits."""
+        return cls(**gains).with_limits(*env_command_limits(env))
+
+    def command_from_observation(self, observation: ArrayLike) -> NDArray[np.float64]:
+        """Body command(s) (..., 2) from env observation(s) (..., 5)."""
+        obs = np.asarray(observation, dtype=np.float64)
+        if obs.shape[-1] != 5:
+            raise ValueError(f"observation must have a last dimension of 5, got shape {obs.shape}")
+        return self.command(obs[..., :3], obs[..., 3], obs[..., 4])
+
+    def predict(
+        self,
+        observation: ArrayLike,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[NDArray[np.float32], Any]:
+        """SB3's protocol: normalised float32 action(s) (..., 2) in [-1, 1] for observation(s) (..., 5)."""
+        if self.max_linear_speed_mps is None or self.max_angular_speed_rad_s is None:
+            raise ValueError("the controller has no command limits; build it with for_env(env) or with_limits()")
+        command = self.command_from_observation(observation)
+        scale = np.array([self.max_linear_speed_mps, self.max_angular_speed_rad_s])
+        return np.clip(command / scale, -1.0, 1.0).astype(np.float32), state

@@ -1,0 +1,31 @@
+"""Kanayama et al. (1990), the classical tracking law in the same error coordinates."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from wmr_gym.controllers.base import TrackingController
+
+
+class KanayamaController(TrackingController):
+    """``v = v_r cos(te) + kx xe``, ``w = w_r + v_r (ky ye + ktheta sin(te))``.
+
+    The default gains (kx = 1 1/s, ky = 16 1/m^2, ktheta = 8 1/m; critically damped, ktheta^2 = 4 ky) suit this
+    robot; the original ones (10, 64, 16) are far too aggressive for its motors (paper-notes). Driving backwards
+    (v_r < 0) the same law holds, since the v_r factor flips the steering terms.
+    """
+
+    def __init__(self, kx: float = 1.0, ky: float = 16.0, ktheta: float = 8.0) -> None:
+        for name, value in (("kx", kx), ("ky", ky), ("ktheta", ktheta)):
+            if not np.isfinite(value) or value <= 0:
+                raise ValueError(f"{name} must be a finite gain > 0, got {value!r}")
+        self.kx, self.ky, self.ktheta = float(kx), float(ky), float(ktheta)
+
+    def command(self, error: ArrayLike, v_r: ArrayLike, w_r: ArrayLike) -> NDArray[np.float64]:
+        e = np.asarray(error, dtype=np.float64)
+        v_r = np.asarray(v_r, dtype=np.float64)
+        xe, ye, te = e[..., 0], e[..., 1], e[..., 2]
+        v = v_r * np.cos(te) + self.kx * xe
+        w = np.asarray(w_r, dtype=np.float64) + v_r * (self.ky * ye + self.ktheta * np.sin(te))
+        return np.stack([v, w], axis=-1)

@@ -1,0 +1,124 @@
+"""Running episodes and recording them: in a WMRTrack env, and on the ideal kinematic model (7)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from wmr_gym.controllers.base import TrackingController
+from wmr_gym.kinematics import error_state, integrate_unicycle, pose_from_error
+from wmr_gym.references import Reference
+
+RECORDED_INFO = ("pose", "reference_pose", "error", "command", "wheel_setpoints", "wheel_speeds", "voltages")
+
+
+@dataclass
+class EpisodeRecord:
+    """Time series of one episode. Sample 0 is the reset state; arrays have N+1 rows for N steps.
+
+    Fields (units): time (s), pose and reference_pose (m, m, rad), error (x_e, y_e, theta_e), position_error (m),
+    command (applied v in m/s, w in rad/s), wheel_setpoints and wheel_speeds (right, left; rad/s), voltages
+    (right, left; V), lateral_slip (m/s), in_domain, reward (NaN at sample 0), measured_velocity (v, w of the
+    chassis, m/s and rad/s), dt (s), supply_voltage_v (V).
+    """
+
+    time: np.ndarray
+    pose: np.ndarray
+    reference_pose: np.ndarray
+    error: np.ndarray
+    position_error: np.ndarray
+    command: np.ndarray
+    wheel_setpoints: np.ndarray
+    wheel_speeds: np.ndarray
+    voltages: np.ndarray
+    lateral_slip: np.ndarray
+    in_domain: np.ndarray
+    reward: np.ndarray
+    measured_velocity: np.ndarray
+    dt: float
+    supply_voltage_v: float
+    terminated: bool = False
+    extra: dict = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return len(self.time)
+
+
+def run_episode(
+    env: Any,
+    policy: Any,
+    seed: int | None = None,
+    options: dict | None = None,
+    max_steps: int | None = None,
+    deterministic: bool = True,
+) -> EpisodeRecord:
+    """Run ``policy`` (anything with SB3's ``predict``) in a WMRTrack env until it ends; record every step."""
+    obs, info = env.reset(seed=seed, options=options)
+    base = env.unwrapped
+    rows = [info]
+    rewards = [np.nan]
+    velocities = [base.physics.body_velocity()]
+    terminated = truncated = False
+    steps = 0
+    while not (terminated or truncated) and (max_steps is None or steps < max_steps):
+        action, _ = policy.predict(obs, deterministic=deterministic)
+        obs, reward, terminated, truncated, info = env.step(action)
+        rows.append(info)
+        rewards.append(reward)
+        velocities.append(base.physics.body_velocity())
+        steps += 1
+    arrays = {key: np.array([row[key] for row in rows]) for key in RECORDED_INFO}
+    vel = np.array(velocities)
+    return EpisodeRecord(
+        time=np.array([row["time"] for row in rows]),
+        position_error=np.array([row["position_error"] for row in rows]),
+        lateral_slip=np.array([row["lateral_slip"] for row in rows]),
+        in_domain=np.array([row["in_domain"] for row in rows]),
+        reward=np.array(rewards),
+        measured_velocity=vel[:, [0, 2]],
+        dt=base.params.control_dt_s,
+        supply_voltage_v=base.params.supply_voltage_v,
+        terminated=bool(terminated),
+        **arrays,
+    )
+
+
+def simulate_ideal(
+    controller: TrackingController,
+    reference: Reference,
+    initial_error: tuple[float, float, float],
+    seconds: float,
+    dt_s: float = 0.01,
+) -> EpisodeRecord:
+    """The paper's simulation without motors: (7) with perfect actuators, the command applied exactly and held
+    over each control period (integrated as an exact arc), no limits."""
+    n = int(round(seconds / dt_s))
+    ref = np.array([reference.sample(k * dt_s) for k in range(n + 1)])
+    poses = np.empty((n + 1, 3))
+    poses[0] = pose_from_error(ref[0, :3], initial_error)
+    commands = np.zeros((n + 1, 2))
+    for k in range(n):
+        e = error_state(poses[k], ref[k, :3])
+        commands[k + 1] = controller.command(e, ref[k, 3], ref[k, 4])
+        poses[k + 1] = integrate_unicycle(poses[k], commands[k + 1], dt_s)
+    errors = error_state(poses, ref[:, :3])
+    in_domain = getattr(controller, "in_domain", None)
+    return EpisodeRecord(
+        time=np.arange(n + 1) * dt_s,
+        pose=poses,
+        reference_pose=ref[:, :3],
+        error=errors,
+        position_error=np.hypot(errors[:, 0], errors[:, 1]),
+        command=commands,
+        wheel_setpoints=np.zeros((n + 1, 2)),
+        wheel_speeds=np.zeros((n + 1, 2)),
+        voltages=np.zeros((n + 1, 2)),
+        lateral_slip=np.zeros(n + 1),
+        in_domain=in_domain(errors, ref[:, 3]) if in_domain else np.ones(n + 1, dtype=bool),
+        reward=np.full(n + 1, np.nan),
+        measured_velocity=commands.copy(),
+        dt=dt_s,
+        supply_voltage_v=np.inf,
+    )
