@@ -16,7 +16,6 @@ import sys
 from pathlib import Path
 
 import gymnasium as gym
-import numpy as np
 
 import wmr_gym  # noqa: F401  (registers the ids)
 from wmr_gym.controllers import CONTROLLERS

@@ -26,9 +26,7 @@ def wrap_angle_scalar(angle: float) -> float:
     return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
-def wheels_to_body(
-    wheel_speeds: ArrayLike, wheel_radius_m: float, wheel_separation_m: float
-) -> FloatArray:
+def wheels_to_body(wheel_speeds: ArrayLike, wheel_radius_m: float, wheel_separation_m: float) -> FloatArray:
     """(8): wheel speeds (..., 2) = (w_R, w_L) in rad/s to body velocities (..., 2) = (v, w) in m/s, rad/s."""
     speeds = np.asarray(wheel_speeds, dtype=np.float64)
     right, left = speeds[..., 0], speeds[..., 1]

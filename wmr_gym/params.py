@@ -48,7 +48,7 @@ class RobotParams:
 
     Timing:
         control_dt_s: period of the control loop, PI loops and the agent's actions (100 Hz).
-        physics_dt_s: pymunk substep. Must divide control_dt_s. The default, 2.5 ms (4 substeps), was chosen by
+        physics_dt_s: pymunk substep. Must divide control_dt_s. The default, 5 ms (2 substeps), was chosen by
             the convergence test in tests/test_physics.py (docs/model.md gives the figures).
     """
 
@@ -67,7 +67,7 @@ class RobotParams:
     pi_ki_v_per_rev: float = 17.94
     setpoint_limit_fraction: float = 0.9
     control_dt_s: float = 0.01
-    physics_dt_s: float = 0.0025
+    physics_dt_s: float = 0.005
 
     def __post_init__(self) -> None:
         positive = (
@@ -93,9 +93,7 @@ class RobotParams:
             if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
                 raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
         if not 0.0 < self.setpoint_limit_fraction <= 1.0:
-            raise ValueError(
-                f"setpoint_limit_fraction must lie in (0, 1], got {self.setpoint_limit_fraction!r}"
-            )
+            raise ValueError(f"setpoint_limit_fraction must lie in (0, 1], got {self.setpoint_limit_fraction!r}")
         offset = self.com_offset_m
         if len(offset) != 2 or not all(isinstance(c, (int, float)) and math.isfinite(c) for c in offset):
             raise ValueError(f"com_offset_m must be two finite numbers (forward, left) in m, got {offset!r}")
@@ -155,6 +153,4 @@ def check_field_names(overrides: dict[str, Any]) -> None:
     """Raise ValueError for names that are not fields of RobotParams."""
     unknown = sorted(set(overrides) - set(PARAM_NAMES))
     if unknown:
-        raise ValueError(
-            f"unknown robot parameter(s) {', '.join(unknown)}; allowed: {', '.join(PARAM_NAMES)}"
-        )
+        raise ValueError(f"unknown robot parameter(s) {', '.join(unknown)}; allowed: {', '.join(PARAM_NAMES)}")

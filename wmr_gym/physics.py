@@ -21,11 +21,13 @@ Wheel quantities are ordered (right, left); the right wheel is at ``y = -R/2`` i
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 from typing import Any
 
 import pymunk
+from pymunk._chipmunk import lib as _lib
 
 from wmr_gym.actuators import motor_step_coefficients
 from wmr_gym.ops import ScalarOps
@@ -36,7 +38,7 @@ GROOVE_HALF_LENGTH_M = 1.0  # the groove only has to contain the axle, which is 
 
 @dataclass(frozen=True)
 class TractionModel:
-    """Constants of one physics substep, derived from RobotParams (see ``traction_substep``)."""
+    """Constants of one physics substep, derived from RobotParams (see ``traction_kernel``)."""
 
     dt_s: float
     decay: float  # exp(-a h)
@@ -85,40 +87,33 @@ class TractionModel:
         )
 
 
-def traction_substep(
-    model: TractionModel,
-    wheel_speed_right: Any,
-    wheel_speed_left: Any,
-    voltage_right: Any,
-    voltage_left: Any,
-    forward_speed_cm: Any,
-    angular_speed: Any,
-    on_ground: bool = True,
-    ops: Any = ScalarOps,
-) -> tuple[Any, Any, Any, Any]:
-    """Traction forces and wheel speeds over one substep; returns (w_R+, w_L+, F_R, F_L) in rad/s and N.
+def traction_kernel(model: TractionModel, ops: Any = ScalarOps):
+    """The substep of the wheels and their traction as a function with the model's constants bound.
 
-    ``forward_speed_cm`` is the centre of mass' velocity along the heading (m/s), ``angular_speed`` the
-    chassis' (rad/s). Elementwise: floats with ScalarOps, arrays with ArrayOps.
+    Returns ``step(w_R, w_L, u_R, u_L, forward_speed_cm, angular_speed) -> (w_R+, w_L+, F_R, F_L)`` in rad/s, V,
+    m/s, rad/s and N: the traction forces that make each rim speed ``r w_i`` equal its contact point's ground
+    speed at the end of the substep (clipped to the Coulomb limits), and the wheel speeds after (28) with that
+    load. ``forward_speed_cm`` is the centre of mass' velocity along the heading. Elementwise: Python floats with
+    ScalarOps (the single env), NumPy arrays with ArrayOps (the vector env); the same arithmetic either way.
     """
     b = model.motor_gain_rad_per_s2_per_v
-    # (28) without load over the substep
-    free_right = model.decay * wheel_speed_right + model.phi_s * b * voltage_right
-    free_left = model.decay * wheel_speed_left + model.phi_s * b * voltage_left
-    if not on_ground:
-        return free_right, free_left, 0.0 * free_right, 0.0 * free_left
-    r = model.wheel_radius_m
-    slip_right = r * free_right - (forward_speed_cm + angular_speed * model.arm_right_m)
-    slip_left = r * free_left - (forward_speed_cm + angular_speed * model.arm_left_m)
+    decay, phi_b = model.decay, model.phi_s * b
+    r, k = model.wheel_radius_m, model.load_coefficient
+    arm_right, arm_left = model.arm_right_m, model.arm_left_m
     m11, m12, m21, m22 = model.inverse_mobility
-    force_right = ops.clip(
-        m11 * slip_right + m12 * slip_left, -model.force_limit_right_n, model.force_limit_right_n
-    )
-    force_left = ops.clip(
-        m21 * slip_right + m22 * slip_left, -model.force_limit_left_n, model.force_limit_left_n
-    )
-    k = model.load_coefficient
-    return free_right - k * force_right, free_left - k * force_left, force_right, force_left
+    limit_right, limit_left = model.force_limit_right_n, model.force_limit_left_n
+    clip = ops.clip
+
+    def step(speed_right, speed_left, voltage_right, voltage_left, forward_speed_cm, angular_speed):
+        free_right = decay * speed_right + phi_b * voltage_right  # (28) without load, exact over the substep
+        free_left = decay * speed_left + phi_b * voltage_left
+        slip_right = r * free_right - (forward_speed_cm + angular_speed * arm_right)
+        slip_left = r * free_left - (forward_speed_cm + angular_speed * arm_left)
+        force_right = clip(m11 * slip_right + m12 * slip_left, -limit_right, limit_right)
+        force_left = clip(m21 * slip_right + m22 * slip_left, -limit_left, limit_left)
+        return free_right - k * force_right, free_left - k * force_left, force_right, force_left
+
+    return step
 
 
 class RobotPhysics:
@@ -135,6 +130,24 @@ class RobotPhysics:
         self.model = TractionModel.from_params(params)
         self._axle_local = (-params.com_offset_m[0], -params.com_offset_m[1])
         self.space: pymunk.Space | None = None
+        self._n_substeps = params.n_substeps
+        self._build_kernels()
+
+    def _build_kernels(self) -> None:
+        self._kernel = traction_kernel(self.model)
+        # On the test bench (wheels off the ground) the traction is zero: no friction to push against.
+        self._kernel_off_ground = traction_kernel(
+            dataclasses.replace(self.model, force_limit_right_n=0.0, force_limit_left_n=0.0)
+        )
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()  # the Space pickles itself (pymunk); the kernels are rebuilt
+        del state["_kernel"], state["_kernel_off_ground"]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._build_kernels()
 
     def reset(self, pose: tuple[float, float, float], wheel_speeds: tuple[float, float] = (0.0, 0.0)) -> None:
         """Build a fresh Space (no warm-start impulses carried over) with the robot at rest at ``pose``."""
@@ -162,42 +175,50 @@ class RobotPhysics:
     def step(self, voltage_right: float, voltage_left: float) -> None:
         """Advance one control period with the voltages held (zero-order hold, as a PWM bridge does)."""
         model = self.model
-        chassis, ground, space = self.chassis, self.ground, self.space
+        # Chipmunk's C functions through pymunk's own cffi binding: the same calls pymunk's Body and Space
+        # properties make, without their Python wrappers (a third of the env's step time otherwise).
+        chassis, ground, space = self.chassis._body, self.ground._body, self.space._space
+        get_angle, get_velocity = _lib.cpBodyGetAngle, _lib.cpBodyGetVelocity
+        get_angular_velocity, get_position = _lib.cpBodyGetAngularVelocity, _lib.cpBodyGetPosition
+        set_force, set_torque = _lib.cpBodySetForce, _lib.cpBodySetTorque
+        set_position, set_angle, space_step = _lib.cpBodySetPosition, _lib.cpBodySetAngle, _lib.cpSpaceStep
         ax, ay = self._axle_local
+        arm_right, arm_left = model.arm_right_m, model.arm_left_m
         h = model.dt_s
-        on_ground = not self.wheels_off_ground
+        kernel = self._kernel_off_ground if self.wheels_off_ground else self._kernel
         speed_right, speed_left = self.wheel_speeds
         cos, sin = math.cos, math.sin
-        for _ in range(self.params.n_substeps):
-            theta = chassis.angle
+        for _ in range(self._n_substeps):
+            theta = get_angle(chassis)
             c, s = cos(theta), sin(theta)
-            vx, vy = chassis.velocity
-            omega = chassis.angular_velocity
-            speed_right, speed_left, force_right, force_left = traction_substep(
-                model, speed_right, speed_left, voltage_right, voltage_left, c * vx + s * vy, omega, on_ground
+            velocity = get_velocity(chassis)
+            omega = get_angular_velocity(chassis)
+            speed_right, speed_left, force_right, force_left = kernel(
+                speed_right, speed_left, voltage_right, voltage_left, c * velocity.x + s * velocity.y, omega
             )
             total = force_right + force_left
-            chassis.force = (total * c, total * s)
-            chassis.torque = model.arm_right_m * force_right + model.arm_left_m * force_left
-            px, py = chassis.position
-            ground.position = (px + c * ax - s * ay, py + s * ax + c * ay)
-            ground.angle = theta
-            space.step(h)
+            set_force(chassis, (total * c, total * s))
+            set_torque(chassis, arm_right * force_right + arm_left * force_left)
+            position = get_position(chassis)
+            set_position(ground, (position.x + c * ax - s * ay, position.y + s * ax + c * ay))
+            set_angle(ground, theta)
+            space_step(space, h)
         # Sideways speed of the axle in the frame the last solve used (before pymunk rotated the body): what
         # the groove drove to zero unless its friction limit was reached.
-        vx, vy = chassis.velocity
-        omega = chassis.angular_velocity
+        velocity = get_velocity(chassis)
+        omega = get_angular_velocity(chassis)
         rx, ry = c * ax - s * ay, s * ax + c * ay
-        self.lateral_slip_mps = -s * (vx - omega * ry) + c * (vy + omega * rx)
+        self.lateral_slip_mps = -s * (velocity.x - omega * ry) + c * (velocity.y + omega * rx)
         self.wheel_speeds = (speed_right, speed_left)
         self.traction_n = (force_right, force_left)
 
     # Read-outs ---------------------------------------------------------------------------------------------
     def pose(self) -> tuple[float, float, float]:
         """(x, y, theta) of the axle midpoint, the point whose kinematics is (7)."""
-        theta = self.chassis.angle
+        theta = _lib.cpBodyGetAngle(self.chassis._body)
         c, s = math.cos(theta), math.sin(theta)
-        px, py = self.chassis.position
+        position = _lib.cpBodyGetPosition(self.chassis._body)
+        px, py = position.x, position.y
         ax, ay = self._axle_local
         return (px + c * ax - s * ay, py + s * ax + c * ay, theta)
 
@@ -212,9 +233,7 @@ class RobotPhysics:
         wx, wy = vx - omega * ry, vy + omega * rx
         return (c * wx + s * wy, -s * wx + c * wy, omega)
 
-    def apply_impulse(
-        self, impulse_n_s: tuple[float, float], point_offset_m: tuple[float, float] = (0.0, 0.0)
-    ) -> None:
+    def apply_impulse(self, impulse_n_s: tuple[float, float], point_offset_m: tuple[float, float] = (0.0, 0.0)) -> None:
         """An external push: a world-frame impulse (N s) at a point given in the robot's frame relative to the
         centre of mass."""
         point = self.chassis.local_to_world(point_offset_m)

@@ -73,18 +73,24 @@ class Renderer:
     def _robot_polygon(self, pose, forward: float, left: float, dx: float = 0.0, dy: float = 0.0):
         x, y, theta = pose
         c, s = math.cos(theta), math.sin(theta)
-        corners = [(dx + forward, dy + left), (dx - forward, dy + left), (dx - forward, dy - left),
-                   (dx + forward, dy - left)]
+        corners = [
+            (dx + forward, dy + left),
+            (dx - forward, dy + left),
+            (dx - forward, dy - left),
+            (dx + forward, dy - left),
+        ]
         return [self.world_to_px(x + c * px - s * py, y + s * px + c * py) for px, py in corners]
 
     def _draw_robot(self, surface, pose, chassis_color, wheel_color) -> None:
         r = self.params.wheel_radius_m
         half_track = self.params.wheel_separation_m / 2.0
-        pygame.draw.polygon(surface, chassis_color,
-                            self._robot_polygon(pose, CHASSIS_LENGTH_M / 2, CHASSIS_WIDTH_M / 2, -0.02, 0.0))
+        pygame.draw.polygon(
+            surface, chassis_color, self._robot_polygon(pose, CHASSIS_LENGTH_M / 2, CHASSIS_WIDTH_M / 2, -0.02, 0.0)
+        )
         for side in (+1.0, -1.0):
-            pygame.draw.polygon(surface, wheel_color,
-                                self._robot_polygon(pose, r, WHEEL_WIDTH_M / 2, 0.0, side * half_track))
+            pygame.draw.polygon(
+                surface, wheel_color, self._robot_polygon(pose, r, WHEEL_WIDTH_M / 2, 0.0, side * half_track)
+            )
         x, y, theta = pose
         tip = (x + 0.07 * math.cos(theta), y + 0.07 * math.sin(theta))
         pygame.draw.line(surface, COLORS["heading"], self.world_to_px(x, y), self.world_to_px(*tip), 3)

@@ -123,13 +123,16 @@ class WMRTrackEnv(gym.Env):
         self.max_linear_speed_mps = p.max_linear_speed_mps
         self.max_angular_speed_rad_s = p.max_angular_speed_rad_s
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        bound = 2.0 * self.lost_distance_m
+        bound = self._position_bound = 2.0 * self.lost_distance_m
         self._obs_high = np.array(
             [bound, bound, math.pi, self.max_linear_speed_mps, self.max_angular_speed_rad_s], dtype=np.float32
         )
         self.observation_space = spaces.Box(-self._obs_high, self._obs_high, dtype=np.float32)
 
         self.physics = RobotPhysics(p)
+        # constants of the step, read once (the dataclass' derived properties are recomputed on every access)
+        self._setpoint_limit = p.wheel_setpoint_limit_rad_s
+        self._pi_constants = (p.pi_kp_v_per_rev_s, p.pi_ki_v_per_rev, p.control_dt_s, p.supply_voltage_v)
         self._renderer = None
         self._steps = 0
         self._pi_integral = (0.0, 0.0)
@@ -144,8 +147,10 @@ class WMRTrackEnv(gym.Env):
     def command_to_action(self, v_mps: Any, w_rad_s: Any) -> np.ndarray:
         """Body command(s) to normalised float32 action(s) (..., 2), clipped to the action space."""
         a = np.stack(
-            [np.asarray(v_mps, dtype=np.float64) / self.max_linear_speed_mps,
-             np.asarray(w_rad_s, dtype=np.float64) / self.max_angular_speed_rad_s],
+            [
+                np.asarray(v_mps, dtype=np.float64) / self.max_linear_speed_mps,
+                np.asarray(w_rad_s, dtype=np.float64) / self.max_angular_speed_rad_s,
+            ],
             axis=-1,
         )
         return np.clip(a, -1.0, 1.0).astype(np.float32)
@@ -157,7 +162,7 @@ class WMRTrackEnv(gym.Env):
         start = options.get("start", self.start)
         if start not in STARTS:
             raise ValueError(f"options['start'] must be one of {STARTS}, got {start!r}")
-        horizon = (self.spec.max_episode_steps if self.spec and self.spec.max_episode_steps else 2000)
+        horizon = self.spec.max_episode_steps if self.spec and self.spec.max_episode_steps else 2000
         self.reference.reset(self.np_random, horizon * self.params.control_dt_s)
         ref = self.reference.sample(0.0)
         error = np.array(PAPER_INITIAL_ERROR)
@@ -182,17 +187,13 @@ class WMRTrackEnv(gym.Env):
         p = self.params
         v_cmd, w_cmd = a0 * self.max_linear_speed_mps, a1 * self.max_angular_speed_rad_s
         sp_right, sp_left = limit_wheel_setpoints(
-            v_cmd, w_cmd, p.wheel_radius_m, p.wheel_separation_m, p.wheel_setpoint_limit_rad_s
+            v_cmd, w_cmd, p.wheel_radius_m, p.wheel_separation_m, self._setpoint_limit
         )
         measured_right, measured_left = self.physics.wheel_speeds
         integral_right, integral_left = self._pi_integral
-        dt = p.control_dt_s
-        u_right, integral_right = pi_step(
-            sp_right, measured_right, integral_right, p.pi_kp_v_per_rev_s, p.pi_ki_v_per_rev, dt, p.supply_voltage_v
-        )
-        u_left, integral_left = pi_step(
-            sp_left, measured_left, integral_left, p.pi_kp_v_per_rev_s, p.pi_ki_v_per_rev, dt, p.supply_voltage_v
-        )
+        kp, ki, dt, supply = self._pi_constants
+        u_right, integral_right = pi_step(sp_right, measured_right, integral_right, kp, ki, dt, supply)  # (29)
+        u_left, integral_left = pi_step(sp_left, measured_left, integral_left, kp, ki, dt, supply)  # (29)
         self._pi_integral = (integral_right, integral_left)
         self.physics.step(u_right, u_left)
         self._steps += 1
@@ -212,6 +213,10 @@ class WMRTrackEnv(gym.Env):
         return obs, reward, terminated, False, info
 
     def _validated_action(self, action: Any) -> tuple[float, float]:
+        if type(action) is np.ndarray and action.shape == (2,) and action.dtype.kind == "f":
+            a0, a1 = action.tolist()  # the common case, without a copy
+            if math.isfinite(a0) and math.isfinite(a1):
+                return min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0)
         try:
             a = np.asarray(action, dtype=np.float64)
         except (TypeError, ValueError) as exc:
@@ -234,9 +239,9 @@ class WMRTrackEnv(gym.Env):
         heading_cost = math.tanh(abs(te) / 0.5)
         wp, wh, wu = self.reward_weights
         reward = 1.0 - (wp * position_cost + wh * heading_cost + wu * rate_cost)
-        obs = np.array([xe, ye, te, v_r, w_r], dtype=np.float32)
-        np.clip(obs, -self._obs_high, self._obs_high, out=obs)
-        bound = self.domain_c1 * (1.0 + ye * ye)
+        bound = self._position_bound
+        obs = np.array([min(max(xe, -bound), bound), min(max(ye, -bound), bound), te, v_r, w_r], dtype=np.float32)
+        domain_bound = self.domain_c1 * (1.0 + ye * ye)
         info = {
             "pose": np.array(pose),
             "reference_pose": np.array(ref[:3]),
@@ -247,7 +252,7 @@ class WMRTrackEnv(gym.Env):
             "wheel_speeds": np.array(self.physics.wheel_speeds),
             "voltages": np.array(self._voltages),
             "lateral_slip": self.physics.lateral_slip_mps,
-            "in_domain": bool(xe > -bound if v_r >= 0.0 else xe < bound),  # (15)
+            "in_domain": bool(xe > -domain_bound if v_r >= 0.0 else xe < domain_bound),  # (15)
             "time": self._steps * self.params.control_dt_s,
             "reward_position": position_cost,
             "reward_heading": heading_cost,

@@ -1,0 +1,223 @@
+import math
+import pickle
+import warnings
+
+import cloudpickle
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+from wmr_gym.kinematics import error_dynamics, error_state, wrap_angle
+
+
+def test_gymnasium_and_sb3_env_checkers_pass_without_warnings():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        gym_check_env(gym.make("WMRTrack-v0").unwrapped)
+        sb3_check_env(gym.make("WMRTrack-v0"), warn=True)
+
+
+def test_spaces():
+    env = gym.make("WMRTrack-v0")
+    assert env.action_space == gym.spaces.Box(-1, 1, (2,), np.float32)
+    assert env.observation_space.dtype == np.float32 and env.observation_space.shape == (5,)
+    assert np.all(np.isfinite(env.observation_space.high))
+    assert env.spec.max_episode_steps == 2000
+
+
+def rollout(env, seed, steps=300, action_seed=0):
+    rng = np.random.default_rng(action_seed)
+    obs, info = env.reset(seed=seed)
+    out = [obs.tobytes(), info["pose"].tobytes()]
+    for _ in range(steps):
+        obs, reward, terminated, truncated, info = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+        out += [obs.tobytes(), info["pose"].tobytes(), info["voltages"].tobytes(), np.float64(reward).tobytes()]
+        if terminated or truncated:
+            obs, info = env.reset()
+    return out
+
+
+def test_same_seed_same_episode_bit_for_bit():
+    a = rollout(gym.make("WMRTrack-v0"), seed=7)
+    b = rollout(gym.make("WMRTrack-v0"), seed=7)
+    assert a == b
+    assert rollout(gym.make("WMRTrack-v0"), seed=8) != a
+    # resetting the same env with the same seed again gives the same episode (fresh Space, no warm start)
+    env = gym.make("WMRTrack-v0")
+    assert rollout(env, seed=7) == rollout(env, seed=7)
+
+
+def test_env_survives_cloudpickle_mid_episode():
+    env = gym.make("WMRTrack-v0")
+    env.reset(seed=3)
+    for _ in range(50):
+        env.step(np.array([0.4, 0.1], np.float32))
+    clone = cloudpickle.loads(cloudpickle.dumps(env))
+    clone_std = pickle.loads(pickle.dumps(env))
+    for _ in range(100):
+        a = env.step(np.array([0.2, -0.3], np.float32))
+        b = clone.step(np.array([0.2, -0.3], np.float32))
+        c = clone_std.step(np.array([0.2, -0.3], np.float32))
+        assert a[0].tobytes() == b[0].tobytes() == c[0].tobytes()
+
+
+def test_paper_start_is_exact_and_random_start_is_drawn_around_it():
+    env = gym.make("WMRTrack-v0")
+    obs, info = env.reset(seed=0, options={"start": "paper"})
+    assert tuple(info["pose"]) == (-0.2, -0.3, 0.0)
+    assert info["reference_pose"] == pytest.approx([0.0, 0.0, math.pi / 4])
+    errors = np.array([env.reset(seed=s)[1]["error"] for s in range(200)])
+    assert np.all(np.abs(errors - [0.2, 0.3, math.pi / 4]) <= [0.1 + 1e-12, 0.1 + 1e-12, math.pi / 8 + 1e-12])
+    assert errors.std(axis=0).min() > 0.02
+    assert gym.make("WMRTrack-v0", start="paper").reset(seed=5)[1]["pose"].tolist() == [-0.2, -0.3, 0.0]
+
+
+def test_observation_is_the_error_state_10_of_the_poses_in_info():
+    env = gym.make("WMRTrack-v0")
+    obs, info = env.reset(seed=1)
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        expected = error_state(info["pose"], info["reference_pose"])
+        assert obs[:3] == pytest.approx(expected.astype(np.float32), abs=1e-6)
+        assert info["error"] == pytest.approx(expected, abs=1e-12)
+        assert obs[3:] == pytest.approx([0.25, 0.5])
+        obs, _, _, _, info = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+        assert -math.pi <= info["error"][2] < math.pi
+
+
+def test_error_evolves_as_14_given_the_measured_body_velocities():
+    """Finite differences over each 10 ms period against (14) at the trapezoidal mean of the chassis' measured
+    velocities. Tolerance: 2 % of the largest rate seen; the residual comes from the velocities varying
+    non-linearly within a period (the wheels respond to each new voltage), about 0.5 % here."""
+    env = gym.make("WMRTrack-v0")
+    _, info = env.reset(seed=2)
+    physics = env.unwrapped.physics
+    dt = env.unwrapped.params.control_dt_s
+    worst, largest = 0.0, 0.0
+    for k in range(400):
+        e0, vel0 = info["error"], physics.body_velocity()
+        action = np.array([0.5 * math.sin(k / 30), 0.4 * math.cos(k / 50)], np.float32)
+        _, _, _, _, info = env.step(action)
+        vel1 = physics.body_velocity()
+        u = [(vel0[0] + vel1[0]) / 2, (vel0[2] + vel1[2]) / 2]
+        change = info["error"] - e0
+        change[2] = wrap_angle(change[2])  # theta_e may cross +-pi
+        predicted = error_dynamics(e0 + change / 2, 0.25, 0.5, u)
+        measured = change / dt
+        if k >= 10:  # the first 0.1 s starts the wheels from rest, far from linear within a period
+            worst = max(worst, float(np.abs(measured - predicted).max()))
+        largest = max(largest, float(np.abs(measured).max()))
+    assert largest > 1.0  # the test drives real transients
+    assert worst < 0.02 * largest
+
+
+def test_info_holds_fresh_objects_with_every_key():
+    env = gym.make("WMRTrack-v0")
+    _, info0 = env.reset(seed=0)
+    _, _, _, _, info1 = env.step(env.action_space.sample())
+    keys = {
+        "pose",
+        "reference_pose",
+        "error",
+        "command",
+        "wheel_setpoints",
+        "wheel_speeds",
+        "voltages",
+        "lateral_slip",
+        "in_domain",
+        "time",
+        "reward_position",
+        "reward_heading",
+        "reward_action_rate",
+    }
+    assert keys <= set(info0) and keys <= set(info1)
+    for key, value in info0.items():
+        if isinstance(value, np.ndarray):
+            assert not np.shares_memory(value, info1[key])
+    assert info1["time"] == pytest.approx(0.01)
+    assert info1["error"].dtype == np.float64
+
+
+def test_reward_is_bounded_and_never_pays_for_speed():
+    env = gym.make("WMRTrack-v0")
+    env.reset(seed=0, options={"start": "paper"})
+    for _ in range(20):
+        _, reward, _, _, info = env.step(np.zeros(2, np.float32))
+        assert 0.0 <= reward <= 1.0
+    env.reset(seed=0, options={"start": "paper"})
+    for _ in range(20):
+        _, fast_reward, _, _, _ = env.step(np.array([1.0, 0.0], np.float32))
+    env.reset(seed=0, options={"start": "paper"})
+    # at the same error, spinning costs (action rate) and never earns
+    terms = env.unwrapped._observe(env.unwrapped.reference.sample(0.0), 0.0, 0.0, 0.0)[2]
+    spin = env.unwrapped._observe(env.unwrapped.reference.sample(0.0), 1.0, 1.0, 1.0)[2]
+    assert spin < terms
+    # on the reference the reward is 1: the best there is
+    env.unwrapped.physics.reset(tuple(env.unwrapped.reference.sample(0.0)[:3]))
+    assert env.unwrapped._observe(env.unwrapped.reference.sample(0.0), 0.0, 0.0, 0.0)[2] == pytest.approx(1.0)
+
+
+def test_episode_ends_when_lost_and_truncates_at_20_s():
+    env = gym.make("WMRTrack-v0")
+    env.reset(seed=0)
+    for _ in range(2000):
+        _, _, terminated, truncated, info = env.step(np.array([-1.0, 0.0], np.float32))
+        if terminated:
+            break
+    assert terminated and not truncated and info["position_error"] > 1.0
+    env = gym.make("WMRTrack-v0", lost_distance_m=100.0)
+    env.reset(seed=0)
+    steps = 0
+    truncated = False
+    while not truncated:
+        _, _, terminated, truncated, info = env.step(np.zeros(2, np.float32))
+        steps += 1
+    assert steps == 2000 and info["time"] == pytest.approx(20.0)
+
+
+def test_bad_actions():
+    env = gym.make("WMRTrack-v0").unwrapped
+    env.reset(seed=0)
+    for bad in ([np.nan, 0.0], [0.0, np.inf], [0.1, 0.2, 0.3], [[0.1, 0.2]], "go", 0.5):
+        with pytest.raises(ValueError, match="action"):
+            env.step(bad)
+    # out-of-range actions are clipped: same episode as with the clipped action
+    a = gym.make("WMRTrack-v0").unwrapped
+    b = gym.make("WMRTrack-v0").unwrapped
+    a.reset(seed=0)
+    b.reset(seed=0)
+    for _ in range(10):
+        oa = a.step(np.array([5.0, -3.0]))[0]
+        ob = b.step(np.array([1.0, -1.0], np.float32))[0]
+        assert oa.tobytes() == ob.tobytes()
+
+
+def test_action_command_conversions_round_trip():
+    env = gym.make("WMRTrack-v0").unwrapped
+    action = np.array([0.25, -0.5], np.float32)
+    v, w = env.action_to_command(action)
+    assert v == pytest.approx(0.25 * env.max_linear_speed_mps)
+    assert env.command_to_action(v, w) == pytest.approx(action)
+    assert env.command_to_action(10.0, -100.0).tolist() == [1.0, -1.0]
+
+
+def test_long_run_of_random_and_extreme_actions_stays_finite_and_in_space():
+    env = gym.make("WMRTrack-v0")
+    space = env.observation_space
+    rng = np.random.default_rng(0)
+    extremes = np.array([[1, 1], [1, -1], [-1, 1], [-1, -1], [1, 0], [0, 1]], np.float32)
+    obs, _ = env.reset(seed=0)
+    episodes = 0
+    for k in range(100_000):
+        if (k // 200) % 2:
+            action = extremes[(k // 7) % len(extremes)] * (1 if (k // 3) % 2 else -1)
+        else:
+            action = rng.uniform(-1, 1, 2).astype(np.float32)
+        obs, reward, terminated, truncated, info = env.step(action)
+        assert space.contains(obs) and math.isfinite(reward)
+        if terminated or truncated:
+            obs, _ = env.reset()
+            episodes += 1
+    assert episodes > 20
