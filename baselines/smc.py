@@ -36,6 +36,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--out", type=Path, default=Path("out/smc"), help="folder for figures and metrics")
     parser.add_argument("--video", type=Path, default=None, help="also record the run to this .mp4 or .gif")
     parser.add_argument("--video-every", type=int, default=4, help="keep one frame in this many (default 4)")
+    parser.add_argument("--video-shrink", type=int, default=1, help="keep one pixel in this many (default 1)")
     args = parser.parse_args(argv)
     if not args.seconds > 0:
         parser.error(f"--seconds must be > 0, got {args.seconds}")
@@ -81,7 +82,7 @@ def run(args: argparse.Namespace) -> dict:
     if args.video is not None:
         from wmr_gym.render import save_video
 
-        save_video(frames, args.video, fps=env.unwrapped.metadata["render_fps"], every=args.video_every)
+        save_video(frames, args.video, fps=env.unwrapped.metadata["render_fps"], every=args.video_every, shrink=args.video_shrink)
     print_table(metrics)
     return metrics
 

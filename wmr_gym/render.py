@@ -25,7 +25,8 @@ COLORS = {
     "grid_fine": (232, 232, 228),
     "grid_metre": (190, 190, 185),
     "reference": (120, 120, 120),
-    "ghost": (150, 150, 150, 110),
+    "ghost": (205, 205, 205),
+    "ghost_wheel": (170, 170, 170),
     "trail": (40, 110, 200),
     "chassis": (40, 110, 200),
     "wheel": (30, 30, 30),
@@ -53,6 +54,15 @@ class Renderer:
         self.clock = None
         self.surface = pygame.Surface((WINDOW_PX, WINDOW_PX))
         self._fit_view(self._path)
+        self._background = None if self.follow else self._draw_background()
+
+    def _draw_background(self):
+        """The grid, scale bar and reference path, drawn once when the view does not move."""
+        background = pygame.Surface((WINDOW_PX, WINDOW_PX))
+        background.fill(COLORS["background"])
+        self._draw_grid(background)
+        pygame.draw.lines(background, COLORS["reference"], False, [self.world_to_px(*p) for p in self._path], 2)
+        return background
 
     def _fit_view(self, path: np.ndarray) -> None:
         low, high = path.min(axis=0), path.max(axis=0)
@@ -118,13 +128,12 @@ class Renderer:
         if self.follow:
             self.center = np.array(pose[:2])
         surface = self.surface
-        surface.fill(COLORS["background"])
-        self._draw_grid(surface)
-        pygame.draw.lines(surface, COLORS["reference"], False, [self.world_to_px(*p) for p in self._path], 2)
+        if self._background is not None:
+            surface.blit(self._background, (0, 0))
+        else:
+            surface.blit(self._draw_background(), (0, 0))
         ref = env.reference.sample(info_time)
-        ghost = pygame.Surface((WINDOW_PX, WINDOW_PX), pygame.SRCALPHA)
-        self._draw_robot(ghost, ref[:3], COLORS["ghost"], COLORS["ghost"])
-        surface.blit(ghost, (0, 0))
+        self._draw_robot(surface, ref[:3], COLORS["ghost"], COLORS["ghost_wheel"])  # the reference robot
         if len(self._trail) > 1:
             pygame.draw.lines(surface, COLORS["trail"], False, [self.world_to_px(*p) for p in self._trail], 2)
         self._draw_robot(surface, pose, COLORS["chassis"], COLORS["wheel"])
@@ -159,13 +168,17 @@ class Renderer:
             self.window = None
 
 
-def save_video(frames: list[np.ndarray], path: Path | str, fps: int, every: int = 1) -> Path:
-    """Write frames to .gif or .mp4 (imageio); ``every`` keeps one frame in that many (fps divided to match)."""
+def save_video(frames: list[np.ndarray], path: Path | str, fps: int, every: int = 1, shrink: int = 1) -> Path:
+    """Write frames to .gif or .mp4 with imageio.
+
+    ``every`` keeps one frame in that many (the frame rate is divided to match, so the video stays real-time);
+    ``shrink`` keeps one pixel in that many along each axis (a smaller file).
+    """
     import imageio.v2 as imageio
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    kept = frames[::every]
+    kept = [frame[::shrink, ::shrink] for frame in frames[::every]]
     if path.suffix.lower() == ".gif":
         imageio.mimsave(path, kept, duration=1000.0 * every / fps, loop=0)
     else:
