@@ -82,7 +82,13 @@ def run(args: argparse.Namespace) -> dict:
     if args.video is not None:
         from wmr_gym.render import save_video
 
-        save_video(frames, args.video, fps=env.unwrapped.metadata["render_fps"], every=args.video_every, shrink=args.video_shrink)
+        save_video(
+            frames,
+            args.video,
+            fps=env.unwrapped.metadata["render_fps"],
+            every=args.video_every,
+            shrink=args.video_shrink,
+        )
     print_table(metrics)
     return metrics
 
