@@ -19,6 +19,7 @@ import gymnasium as gym
 
 import wmr_gym  # noqa: F401  (registers the ids)
 from wmr_gym.controllers import CONTROLLERS
+from wmr_gym.disturbances import PRESETS
 from wmr_gym.envs.track import PAPER_INITIAL_ERROR, STARTS
 from wmr_gym.evaluation import EpisodeRecord, run_episode, simulate_ideal
 from wmr_gym.metrics import tracking_metrics
@@ -31,7 +32,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--seconds", type=float, default=20.0, help="episode length in s (default 20)")
     parser.add_argument("--start", choices=STARTS, default="paper", help="initial state (default: the paper's)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the env (used by --start random)")
-    parser.add_argument("--reference", choices=sorted(REFERENCES), default="circle")
+    parser.add_argument("--reference", choices=sorted(REFERENCES), default=None, help="default: the id's (circle)")
+    parser.add_argument("--disturbance", choices=PRESETS, default=None, help="disturbance preset (default: the id's)")
     parser.add_argument("--env-id", default="WMRTrack-v0", help="registered id to run (default WMRTrack-v0)")
     parser.add_argument("--out", type=Path, default=Path("out/smc"), help="folder for figures and metrics")
     parser.add_argument("--video", type=Path, default=None, help="also record the run to this .mp4 or .gif")
@@ -45,7 +47,11 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 def run(args: argparse.Namespace) -> dict:
     steps = int(round(args.seconds * 100))
-    env_kwargs = {"reference": args.reference, "max_episode_steps": steps}
+    env_kwargs = {"max_episode_steps": steps}
+    if args.reference is not None:
+        env_kwargs["reference"] = args.reference
+    if args.disturbance is not None:
+        env_kwargs["disturbance"] = args.disturbance
     if args.video is not None:
         env_kwargs["render_mode"] = "rgb_array"
     env = gym.make(args.env_id, **env_kwargs)
@@ -66,7 +72,8 @@ def run(args: argparse.Namespace) -> dict:
         "scenario": {
             "env_id": args.env_id,
             "controller": args.controller,
-            "reference": args.reference,
+            "reference": env.unwrapped.reference.name,
+            "disturbance": env.unwrapped.disturbance_model.preset,
             "start": args.start,
             "seed": args.seed,
             "seconds": args.seconds,
@@ -77,7 +84,10 @@ def run(args: argparse.Namespace) -> dict:
         "ideal_kinematic": tracking_metrics(ideal),
     }
     (args.out / "metrics.json").write_text(json.dumps(metrics, indent=2))
-    title = f"{args.controller.upper()} on the {args.reference}, start '{args.start}' ({args.env_id})"
+    title = (
+        f"{args.controller.upper()} on the {env.unwrapped.reference.name}, start '{args.start}', "
+        f"disturbance '{env.unwrapped.disturbance_model.preset}' ({args.env_id})"
+    )
     plot_all(record, ideal, args.out, title)
     if args.video is not None:
         from wmr_gym.render import save_video

@@ -1,7 +1,7 @@
 """Print the README's tables from the files the scripts wrote (so the README quotes what the code produced).
 
-    python scripts/readme_tables.py metrics docs/figures/metrics.json
-    python scripts/readme_tables.py bench benchmarks/results/bench_env.json
+python scripts/readme_tables.py metrics docs/figures/metrics.json
+python scripts/readme_tables.py bench benchmarks/results/bench_env.json
 """
 
 import json

@@ -151,12 +151,12 @@ def test_reward_is_bounded_and_never_pays_for_speed():
         _, fast_reward, _, _, _ = env.step(np.array([1.0, 0.0], np.float32))
     env.reset(seed=0, options={"start": "paper"})
     # at the same error, spinning costs (action rate) and never earns
-    terms = env.unwrapped._observe(env.unwrapped.reference.sample(0.0), 0.0, 0.0, 0.0)[2]
-    spin = env.unwrapped._observe(env.unwrapped.reference.sample(0.0), 1.0, 1.0, 1.0)[2]
+    terms = env.unwrapped._observe(env.unwrapped.reference.sample(0.0), 0.0)[2]
+    spin = env.unwrapped._observe(env.unwrapped.reference.sample(0.0), 1.0)[2]
     assert spin < terms
     # on the reference the reward is 1: the best there is
     env.unwrapped.physics.reset(tuple(env.unwrapped.reference.sample(0.0)[:3]))
-    assert env.unwrapped._observe(env.unwrapped.reference.sample(0.0), 0.0, 0.0, 0.0)[2] == pytest.approx(1.0)
+    assert env.unwrapped._observe(env.unwrapped.reference.sample(0.0), 0.0)[2] == pytest.approx(1.0)
 
 
 def test_episode_ends_when_lost_and_truncates_at_20_s():

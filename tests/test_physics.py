@@ -33,13 +33,13 @@ def test_with_the_sides_swapped_every_controller_fails(monkeypatch):
     """The convention matters: mirror the wheels (right wheel at +R/2) and no controller can track."""
     import wmr_gym.physics as physics
 
-    original = physics.TractionModel.from_params
+    original = physics.TractionModel.from_plant
 
-    def swapped(params):
-        model = original(params)
+    def swapped(plant):
+        model = original(plant)
         return physics.dataclasses.replace(model, arm_right_m=model.arm_left_m, arm_left_m=model.arm_right_m)
 
-    monkeypatch.setattr(physics.TractionModel, "from_params", staticmethod(swapped))
+    monkeypatch.setattr(physics.TractionModel, "from_plant", staticmethod(swapped))
     for controller in (SlidingModeController, KanayamaController):
         record = paper_run(controller)
         assert record.terminated or record.position_error[-500:].min() > 0.05  # never within 5 cm in the last 5 s

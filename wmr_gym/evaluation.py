@@ -12,6 +12,7 @@ from wmr_gym.kinematics import error_state, integrate_unicycle, pose_from_error
 from wmr_gym.references import Reference
 
 RECORDED_INFO = ("pose", "reference_pose", "error", "command", "wheel_setpoints", "wheel_speeds", "voltages")
+OPTIONAL_INFO = ("pose_estimate", "error_estimate")  # with pose_source="odometry"
 
 
 @dataclass
@@ -21,7 +22,8 @@ class EpisodeRecord:
     Fields (units): time (s), pose and reference_pose (m, m, rad), error (x_e, y_e, theta_e), position_error (m),
     command (applied v in m/s, w in rad/s), wheel_setpoints and wheel_speeds (right, left; rad/s), voltages
     (right, left; V), lateral_slip (m/s), in_domain, reward (NaN at sample 0), measured_velocity (v, w of the
-    chassis, m/s and rad/s), dt (s), supply_voltage_v (V).
+    chassis, m/s and rad/s), dt (s), supply_voltage_v (V); ``extra`` holds pose_estimate and error_estimate
+    when the robot navigates by odometry.
     """
 
     time: np.ndarray
@@ -70,6 +72,7 @@ def run_episode(
         velocities.append(base.physics.body_velocity())
         steps += 1
     arrays = {key: np.array([row[key] for row in rows]) for key in RECORDED_INFO}
+    extra = {key: np.array([row[key] for row in rows]) for key in OPTIONAL_INFO if key in rows[0]}
     vel = np.array(velocities)
     return EpisodeRecord(
         time=np.array([row["time"] for row in rows]),
@@ -81,6 +84,7 @@ def run_episode(
         dt=base.params.control_dt_s,
         supply_voltage_v=base.params.supply_voltage_v,
         terminated=bool(terminated),
+        extra=extra,
         **arrays,
     )
 

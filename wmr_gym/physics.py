@@ -30,6 +30,7 @@ import pymunk
 from pymunk._chipmunk import lib as _lib
 
 from wmr_gym.actuators import motor_step_coefficients
+from wmr_gym.disturbances import Disturbances
 from wmr_gym.ops import ScalarOps
 from wmr_gym.params import RobotParams
 
@@ -37,53 +38,108 @@ GROOVE_HALF_LENGTH_M = 1.0  # the groove only has to contain the axle, which is 
 
 
 @dataclass(frozen=True)
+class Plant:
+    """The robot as it physically is: the nominal RobotParams changed by the Disturbances.
+
+    Per-wheel pairs are (right, left). The centre of mass and the inertia combine chassis and payload by the
+    parallel-axis theorem; positions are (forward, left) relative to the axle midpoint.
+    """
+
+    wheel_radius_m: tuple[float, float]
+    wheel_separation_m: float
+    motor_pole_per_s: tuple[float, float]  # a of (28)
+    motor_gain_rad_per_s2_per_v: tuple[float, float]  # b of (28)
+    wheel_inertia_kgm2: float
+    mass_kg: float
+    inertia_kgm2: float
+    com_m: tuple[float, float]
+    friction: float
+    gravity_mps2: float
+    physics_dt_s: float
+    n_substeps: int
+
+    @classmethod
+    def build(cls, params: RobotParams, disturbances: Disturbances | None = None) -> Plant:
+        d = disturbances or Disturbances()
+        poles = tuple(params.motor_pole_per_s / s for s in d.motor_time_constant_scale)
+        static_gain = params.motor_static_gain_rad_per_s_per_v
+        gains = tuple(static_gain * g * a for g, a in zip(d.motor_gain_scale, poles, strict=True))
+        m0, mp = params.mass_kg, d.payload_mass_kg
+        c0, cp = params.com_offset_m, d.payload_offset_m
+        mass = m0 + mp
+        com = ((m0 * c0[0] + mp * cp[0]) / mass, (m0 * c0[1] + mp * cp[1]) / mass)
+        inertia = (
+            params.inertia_kgm2
+            + m0 * ((c0[0] - com[0]) ** 2 + (c0[1] - com[1]) ** 2)
+            + d.payload_inertia_kgm2
+            + mp * ((cp[0] - com[0]) ** 2 + (cp[1] - com[1]) ** 2)
+        )
+        return cls(
+            wheel_radius_m=tuple(params.wheel_radius_m * s for s in d.wheel_radius_scale),
+            wheel_separation_m=params.wheel_separation_m * d.wheel_separation_scale,
+            motor_pole_per_s=poles,
+            motor_gain_rad_per_s2_per_v=gains,
+            wheel_inertia_kgm2=params.wheel_inertia_kgm2,
+            mass_kg=mass,
+            inertia_kgm2=inertia,
+            com_m=com,
+            friction=params.friction * d.friction_scale,
+            gravity_mps2=params.gravity_mps2,
+            physics_dt_s=params.physics_dt_s,
+            n_substeps=params.n_substeps,
+        )
+
+
+@dataclass(frozen=True)
 class TractionModel:
-    """Constants of one physics substep, derived from RobotParams (see ``traction_kernel``)."""
+    """Constants of one physics substep (see ``traction_kernel``); pairs are (right, left)."""
 
     dt_s: float
-    decay: float  # exp(-a h)
-    phi_s: float  # (1 - exp(-a h)) / a
-    motor_gain_rad_per_s2_per_v: float  # b of (28), rad/s^2 per V
-    wheel_radius_m: float
-    load_coefficient: float  # phi r / J: wheel speed lost per newton of traction (rad/s per N)
+    decay: tuple[float, float]  # exp(-a h)
+    phi_gain: tuple[float, float]  # (1 - exp(-a h)) / a * b: wheel speed per volt over a substep
+    wheel_radius_m: tuple[float, float]
+    load_coefficient: tuple[float, float]  # phi r / J: wheel speed lost per newton of traction (rad/s per N)
     arm_right_m: float  # lever arm of a forward force at each contact about the centre of mass
     arm_left_m: float
-    inverse_mobility: tuple[float, float, float, float]  # (h G + phi r^2 / J I)^-1, row-major, N per m/s
+    inverse_mobility: tuple[float, float, float, float]  # (h G + diag(phi r^2 / J))^-1, row-major, N per m/s
     force_limit_right_n: float  # mu N_i
     force_limit_left_n: float
 
     @classmethod
-    def from_params(cls, params: RobotParams) -> TractionModel:
-        h = params.physics_dt_s
-        decay, phi = motor_step_coefficients(params.motor_pole_per_s, h)
-        com_forward, com_left = params.com_offset_m
-        half_track = params.wheel_separation_m / 2.0
+    def from_plant(cls, plant: Plant) -> TractionModel:
+        h = plant.physics_dt_s
+        coefficients = [motor_step_coefficients(a, h) for a in plant.motor_pole_per_s]
+        decay = tuple(c[0] for c in coefficients)
+        phi = tuple(c[1] for c in coefficients)
+        r, inertia_w = plant.wheel_radius_m, plant.wheel_inertia_kgm2
+        com_forward, com_left = plant.com_m
+        half_track = plant.wheel_separation_m / 2.0
+        # right contact at (0, -R/2), left at (0, +R/2) from the axle; arm = -(y of the contact from the CoM)
         arm_right = com_left + half_track
         arm_left = com_left - half_track
-        m, inertia = params.mass_kg, params.inertia_kgm2
-        wheel_compliance = phi * params.wheel_radius_m**2 / params.wheel_inertia_kgm2
+        m, inertia = plant.mass_kg, plant.inertia_kgm2
+        compliance = tuple(phi[i] * r[i] ** 2 / inertia_w for i in range(2))
         # G: velocity change along the heading at contact i per unit impulse at contact j
         g_rr = 1.0 / m + arm_right * arm_right / inertia
         g_rl = 1.0 / m + arm_right * arm_left / inertia
         g_ll = 1.0 / m + arm_left * arm_left / inertia
-        a11, a12, a22 = h * g_rr + wheel_compliance, h * g_rl, h * g_ll + wheel_compliance
+        a11, a12, a22 = h * g_rr + compliance[0], h * g_rl, h * g_ll + compliance[1]
         det = a11 * a22 - a12 * a12
         # Normal loads: the wheels carry the weight, shared by the lateral position of the centre of mass
         # (the caster is taken as load-free and frictionless).
-        weight = m * params.gravity_mps2
-        share_right = min(max(0.5 - com_left / params.wheel_separation_m, 0.0), 1.0)
+        weight = m * plant.gravity_mps2
+        share_right = min(max(0.5 - com_left / plant.wheel_separation_m, 0.0), 1.0)
         return cls(
             dt_s=h,
             decay=decay,
-            phi_s=phi,
-            motor_gain_rad_per_s2_per_v=params.motor_gain_rad_per_s2_per_v,
-            wheel_radius_m=params.wheel_radius_m,
-            load_coefficient=phi * params.wheel_radius_m / params.wheel_inertia_kgm2,
+            phi_gain=tuple(phi[i] * plant.motor_gain_rad_per_s2_per_v[i] for i in range(2)),
+            wheel_radius_m=r,
+            load_coefficient=tuple(phi[i] * r[i] / inertia_w for i in range(2)),
             arm_right_m=arm_right,
             arm_left_m=arm_left,
             inverse_mobility=(a22 / det, -a12 / det, -a12 / det, a11 / det),
-            force_limit_right_n=params.friction * weight * share_right,
-            force_limit_left_n=params.friction * weight * (1.0 - share_right),
+            force_limit_right_n=plant.friction * weight * share_right,
+            force_limit_left_n=plant.friction * weight * (1.0 - share_right),
         )
 
 
@@ -91,27 +147,28 @@ def traction_kernel(model: TractionModel, ops: Any = ScalarOps):
     """The substep of the wheels and their traction as a function with the model's constants bound.
 
     Returns ``step(w_R, w_L, u_R, u_L, forward_speed_cm, angular_speed) -> (w_R+, w_L+, F_R, F_L)`` in rad/s, V,
-    m/s, rad/s and N: the traction forces that make each rim speed ``r w_i`` equal its contact point's ground
+    m/s, rad/s and N: the traction forces that make each rim speed ``r_i w_i`` equal its contact point's ground
     speed at the end of the substep (clipped to the Coulomb limits), and the wheel speeds after (28) with that
     load. ``forward_speed_cm`` is the centre of mass' velocity along the heading. Elementwise: Python floats with
     ScalarOps (the single env), NumPy arrays with ArrayOps (the vector env); the same arithmetic either way.
     """
-    b = model.motor_gain_rad_per_s2_per_v
-    decay, phi_b = model.decay, model.phi_s * b
-    r, k = model.wheel_radius_m, model.load_coefficient
+    decay_right, decay_left = model.decay
+    gain_right, gain_left = model.phi_gain
+    r_right, r_left = model.wheel_radius_m
+    k_right, k_left = model.load_coefficient
     arm_right, arm_left = model.arm_right_m, model.arm_left_m
     m11, m12, m21, m22 = model.inverse_mobility
     limit_right, limit_left = model.force_limit_right_n, model.force_limit_left_n
     clip = ops.clip
 
     def step(speed_right, speed_left, voltage_right, voltage_left, forward_speed_cm, angular_speed):
-        free_right = decay * speed_right + phi_b * voltage_right  # (28) without load, exact over the substep
-        free_left = decay * speed_left + phi_b * voltage_left
-        slip_right = r * free_right - (forward_speed_cm + angular_speed * arm_right)
-        slip_left = r * free_left - (forward_speed_cm + angular_speed * arm_left)
+        free_right = decay_right * speed_right + gain_right * voltage_right  # (28) without load, exact
+        free_left = decay_left * speed_left + gain_left * voltage_left
+        slip_right = r_right * free_right - (forward_speed_cm + angular_speed * arm_right)
+        slip_left = r_left * free_left - (forward_speed_cm + angular_speed * arm_left)
         force_right = clip(m11 * slip_right + m12 * slip_left, -limit_right, limit_right)
         force_left = clip(m21 * slip_right + m22 * slip_left, -limit_left, limit_left)
-        return free_right - k * force_right, free_left - k * force_left, force_right, force_left
+        return free_right - k_right * force_right, free_left - k_left * force_left, force_right, force_left
 
     return step
 
@@ -119,18 +176,27 @@ def traction_kernel(model: TractionModel, ops: Any = ScalarOps):
 class RobotPhysics:
     """One robot in its own pymunk Space, advanced one control period at a time.
 
-    Attributes after ``reset``/``step``: ``wheel_speeds`` (right, left; rad/s), ``traction_n`` (right, left; N),
+    Attributes after ``reset``/``step``: ``wheel_speeds`` (right, left; rad/s), ``wheel_angles`` (right, left;
+    rad since reset, the encoders' shafts), ``traction_n`` (right, left; N),
     ``lateral_slip_mps`` (sideways speed of the axle midpoint relative to the wheels' rolling direction at the
     last substep; m/s).
     """
 
-    def __init__(self, params: RobotParams, wheels_off_ground: bool = False) -> None:
+    def __init__(
+        self, params: RobotParams, disturbances: Disturbances | None = None, wheels_off_ground: bool = False
+    ) -> None:
         self.params = params
         self.wheels_off_ground = wheels_off_ground
-        self.model = TractionModel.from_params(params)
-        self._axle_local = (-params.com_offset_m[0], -params.com_offset_m[1])
         self.space: pymunk.Space | None = None
         self._n_substeps = params.n_substeps
+        self.set_disturbances(disturbances or Disturbances())
+
+    def set_disturbances(self, disturbances: Disturbances) -> None:
+        """Rebuild the plant for new disturbances (takes effect at the next ``reset``)."""
+        self.disturbances = disturbances
+        self.plant = Plant.build(self.params, disturbances)
+        self.model = TractionModel.from_plant(self.plant)
+        self._axle_local = (-self.plant.com_m[0], -self.plant.com_m[1])
         self._build_kernels()
 
     def _build_kernels(self) -> None:
@@ -151,7 +217,7 @@ class RobotPhysics:
 
     def reset(self, pose: tuple[float, float, float], wheel_speeds: tuple[float, float] = (0.0, 0.0)) -> None:
         """Build a fresh Space (no warm-start impulses carried over) with the robot at rest at ``pose``."""
-        p = self.params
+        p = self.plant
         space = pymunk.Space()
         chassis = pymunk.Body(p.mass_kg, p.inertia_kgm2)
         x, y, theta = (float(c) for c in pose)
@@ -169,6 +235,7 @@ class RobotPhysics:
         space.add(chassis, ground, groove)
         self.space, self.chassis, self.ground, self.groove = space, chassis, ground, groove
         self.wheel_speeds = (float(wheel_speeds[0]), float(wheel_speeds[1]))
+        self.wheel_angles = (0.0, 0.0)
         self.traction_n = (0.0, 0.0)
         self.lateral_slip_mps = 0.0
 
@@ -187,6 +254,7 @@ class RobotPhysics:
         h = model.dt_s
         kernel = self._kernel_off_ground if self.wheels_off_ground else self._kernel
         speed_right, speed_left = self.wheel_speeds
+        angle_right, angle_left = self.wheel_angles
         cos, sin = math.cos, math.sin
         for _ in range(self._n_substeps):
             theta = get_angle(chassis)
@@ -196,6 +264,10 @@ class RobotPhysics:
             speed_right, speed_left, force_right, force_left = kernel(
                 speed_right, speed_left, voltage_right, voltage_left, c * velocity.x + s * velocity.y, omega
             )
+            # the encoders' shaft angles, integrated like pymunk integrates the body (semi-implicit Euler: the
+            # new speed over the substep), so that a wheel that does not slip rolls exactly the body's distance
+            angle_right += h * speed_right
+            angle_left += h * speed_left
             total = force_right + force_left
             set_force(chassis, (total * c, total * s))
             set_torque(chassis, arm_right * force_right + arm_left * force_left)
@@ -210,6 +282,7 @@ class RobotPhysics:
         rx, ry = c * ax - s * ay, s * ax + c * ay
         self.lateral_slip_mps = -s * (velocity.x - omega * ry) + c * (velocity.y + omega * rx)
         self.wheel_speeds = (speed_right, speed_left)
+        self.wheel_angles = (angle_right, angle_left)
         self.traction_n = (force_right, force_left)
 
     # Read-outs ---------------------------------------------------------------------------------------------
@@ -221,6 +294,10 @@ class RobotPhysics:
         px, py = position.x, position.y
         ax, ay = self._axle_local
         return (px + c * ax - s * ay, py + s * ax + c * ay, theta)
+
+    def chassis_angle(self) -> float:
+        """The chassis' heading (rad), unwrapped since reset."""
+        return _lib.cpBodyGetAngle(self.chassis._body)
 
     def body_velocity(self) -> tuple[float, float, float]:
         """(forward, sideways, angular) velocity of the axle midpoint in the robot's current frame (m/s, rad/s)."""

@@ -8,7 +8,13 @@ MAX_EPISODE_STEPS = 2000  # 20 s at 100 Hz
 
 # id -> keyword arguments of WMRTrackEnv
 ENV_IDS: dict[str, dict] = {
-    "WMRTrack-v0": {},
+    "WMRTrack-v0": {},  # the paper's circle, nominal robot
+    "WMRTrackLine-v0": {"reference": "line"},
+    "WMRTrackFigure8-v0": {"reference": "figure8"},
+    "WMRTrackSinusoid-v0": {"reference": "sinusoid"},
+    "WMRTrackReverse-v0": {"reference": "circle_reverse"},  # v_r < 0: the surface (27)
+    "WMRTrackHardware-v0": {"disturbance": "hardware"},  # the circle on a robot like the paper's
+    "WMRTrackRandom-v0": {"reference": "random", "disturbance": "randomized"},  # the RL training env
 }
 
 

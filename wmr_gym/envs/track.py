@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import collections
 import math
 from typing import Any
 
@@ -10,10 +11,12 @@ import numpy as np
 from gymnasium import spaces
 
 from wmr_gym.actuators import limit_wheel_setpoints, pi_step
+from wmr_gym.disturbances import DISTURBANCE_NAMES, DisturbanceModel, Disturbances
 from wmr_gym.kinematics import error_state_scalar, pose_from_error
-from wmr_gym.params import PARAM_NAMES, RobotParams, check_field_names
+from wmr_gym.params import PARAM_NAMES, RobotParams
 from wmr_gym.physics import RobotPhysics
 from wmr_gym.references import Reference, make_reference
+from wmr_gym.sensors import Odometry, encoder_angle
 
 PAPER_INITIAL_ERROR = (0.2, 0.3, math.pi / 4.0)  # e(0) of Section 5.1: q_r(0) = (0, 0, pi/4), q(0) = (-0.2, -0.3, 0)
 RANDOM_START_HALF_RANGE = (0.1, 0.1, math.pi / 8.0)  # uniform offsets (m, m, rad) around the paper's e(0)
@@ -94,12 +97,21 @@ class WMRTrackEnv(gym.Env):
         start: str = "random",
         lost_distance_m: float = 1.0,
         reward_weights: tuple[float, float, float] = DEFAULT_REWARD_WEIGHTS,
+        disturbance: str | Disturbances = "none",
         render_mode: str | None = None,
         params: RobotParams | None = None,
-        **param_overrides: Any,
+        **overrides: Any,
     ) -> None:
-        check_field_names(param_overrides)
+        param_overrides = {k: v for k, v in overrides.items() if k in PARAM_NAMES}
+        disturbance_overrides = {k: v for k, v in overrides.items() if k in DISTURBANCE_NAMES}
+        unknown = sorted(set(overrides) - set(param_overrides) - set(disturbance_overrides))
+        if unknown:
+            raise ValueError(
+                f"unknown argument(s) {', '.join(unknown)}; allowed: the env's own, the robot parameters "
+                f"({', '.join(PARAM_NAMES)}) and the disturbances ({', '.join(DISTURBANCE_NAMES)})"
+            )
         self.params = (params or RobotParams()).replace(**param_overrides)
+        self.disturbance_model = DisturbanceModel(disturbance, **disturbance_overrides)
         if start not in STARTS:
             raise ValueError(f"start must be one of {STARTS}, got {start!r}")
         if not (isinstance(lost_distance_m, (int, float)) and math.isfinite(lost_distance_m) and lost_distance_m > 0):
@@ -129,7 +141,9 @@ class WMRTrackEnv(gym.Env):
         )
         self.observation_space = spaces.Box(-self._obs_high, self._obs_high, dtype=np.float32)
 
-        self.physics = RobotPhysics(p)
+        self.disturbances = self.disturbance_model.fixed
+        self.physics = RobotPhysics(p, self.disturbances)
+        self.odometry = Odometry(p.wheel_radius_m)
         # constants of the step, read once (the dataclass' derived properties are recomputed on every access)
         self._setpoint_limit = p.wheel_setpoint_limit_rad_s
         self._pi_constants = (p.pi_kp_v_per_rev_s, p.pi_ki_v_per_rev, p.control_dt_s, p.supply_voltage_v)
@@ -137,6 +151,7 @@ class WMRTrackEnv(gym.Env):
         self._steps = 0
         self._pi_integral = (0.0, 0.0)
         self._last_action = (0.0, 0.0)
+        self._reference_table = np.zeros((0, 5))
 
     # Conversions -------------------------------------------------------------------------------------------
     def action_to_command(self, action: Any) -> np.ndarray:
@@ -162,22 +177,38 @@ class WMRTrackEnv(gym.Env):
         start = options.get("start", self.start)
         if start not in STARTS:
             raise ValueError(f"options['start'] must be one of {STARTS}, got {start!r}")
+        p = self.params
+        self.reference.reset(self.np_random)
         horizon = self.spec.max_episode_steps if self.spec and self.spec.max_episode_steps else 2000
-        self.reference.reset(self.np_random, horizon * self.params.control_dt_s)
-        ref = self.reference.sample(0.0)
+        # the control instants of the episode, tabulated once: a row lookup per step
+        self._reference_table = self.reference.tabulate(np.arange(horizon + 1) * p.control_dt_s)
+        if self.disturbance_model.randomized:
+            self.disturbances = self.disturbance_model.draw(self.np_random)
+            self.physics.set_disturbances(self.disturbances)
+        d = self.disturbances
+        ref = self._reference_table[0].tolist()
         error = np.array(PAPER_INITIAL_ERROR)
         if start == "random":
             half = np.array(RANDOM_START_HALF_RANGE)
             error = error + self.np_random.uniform(-half, half)
-        pose = pose_from_error(ref[:3], error)
-        self.physics.reset(tuple(pose))
+        pose = tuple(float(c) for c in pose_from_error(ref[:3], error))
+        self.physics.reset(pose)
+        self.odometry.reset(pose)
+        self._uses_odometry = d.pose_source == "odometry"
+        self._counts_per_rev = d.encoder_counts_per_rev
+        self._ideal_sensors = not (self._counts_per_rev or self._uses_odometry)
+        self._measured_speeds = (0.0, 0.0)
+        self._encoder_angles = (0.0, 0.0)
+        self._heading = pose[2]
+        self._delay_queue = collections.deque([(0.0, 0.0)] * d.actuation_delay_steps)
+        self._push_probability = -math.expm1(-d.push_rate_per_s * p.control_dt_s)
         self._steps = 0
         self._pi_integral = (0.0, 0.0)
         self._last_action = (0.0, 0.0)
         self._command = (0.0, 0.0)
         self._setpoints = (0.0, 0.0)
         self._voltages = (0.0, 0.0)
-        obs, info, _ = self._observe(ref, 0.0, 0.0, 0.0)
+        obs, info, _ = self._observe(ref, 0.0)
         if self.render_mode == "human":
             self.render()
         return obs, info
@@ -185,32 +216,65 @@ class WMRTrackEnv(gym.Env):
     def step(self, action: Any):
         a0, a1 = self._validated_action(action)
         p = self.params
-        v_cmd, w_cmd = a0 * self.max_linear_speed_mps, a1 * self.max_angular_speed_rad_s
+        d = self.disturbances
+        command = (a0 * self.max_linear_speed_mps, a1 * self.max_angular_speed_rad_s)
+        if d.actuation_delay_steps:
+            self._delay_queue.append(command)
+            command = self._delay_queue.popleft()
         sp_right, sp_left = limit_wheel_setpoints(
-            v_cmd, w_cmd, p.wheel_radius_m, p.wheel_separation_m, self._setpoint_limit
+            command[0], command[1], p.wheel_radius_m, p.wheel_separation_m, self._setpoint_limit
         )
-        measured_right, measured_left = self.physics.wheel_speeds
+        measured_right, measured_left = self._measured_speeds
         integral_right, integral_left = self._pi_integral
         kp, ki, dt, supply = self._pi_constants
         u_right, integral_right = pi_step(sp_right, measured_right, integral_right, kp, ki, dt, supply)  # (29)
         u_left, integral_left = pi_step(sp_left, measured_left, integral_left, kp, ki, dt, supply)  # (29)
         self._pi_integral = (integral_right, integral_left)
-        self.physics.step(u_right, u_left)
+        if self._push_probability and self.np_random.random() < self._push_probability:
+            direction = self.np_random.uniform(-math.pi, math.pi)
+            self.physics.apply_impulse(
+                (d.push_impulse_n_s * math.cos(direction), d.push_impulse_n_s * math.sin(direction))
+            )
+        sag = d.supply_voltage_scale
+        self.physics.step(u_right * sag, u_left * sag)
         self._steps += 1
         self._setpoints = (sp_right, sp_left)
         self._voltages = (u_right, u_left)
         r = p.wheel_radius_m
         self._command = (r * (sp_right + sp_left) / 2.0, r * (sp_right - sp_left) / p.wheel_separation_m)  # (8)
+        if self._ideal_sensors:
+            self._measured_speeds = self.physics.wheel_speeds
+        else:
+            self._read_sensors(dt)
 
         da0, da1 = a0 - self._last_action[0], a1 - self._last_action[1]
         rate_cost = math.sqrt(da0 * da0 + da1 * da1) / (2.0 * math.sqrt(2.0))
         self._last_action = (a0, a1)
-        ref = self.reference.sample(self._steps * dt)
-        obs, info, reward = self._observe(ref, rate_cost, a0, a1)
+        k = self._steps
+        ref = self._reference_table[k].tolist() if k < len(self._reference_table) else self.reference.sample(k * dt)
+        obs, info, reward = self._observe(ref, rate_cost)
         terminated = bool(info["position_error"] > self.lost_distance_m)
         if self.render_mode == "human":
             self.render()
         return obs, reward, terminated, False, info
+
+    def _read_sensors(self, dt: float) -> None:
+        """Encoders (the PI loops' speed measurement), gyro and odometry at the end of a control period."""
+        physics = self.physics
+        counts = self._counts_per_rev
+        angle_right = encoder_angle(physics.wheel_angles[0], counts)
+        angle_left = encoder_angle(physics.wheel_angles[1], counts)
+        d_right, d_left = angle_right - self._encoder_angles[0], angle_left - self._encoder_angles[1]
+        self._encoder_angles = (angle_right, angle_left)
+        self._measured_speeds = (d_right / dt, d_left / dt) if counts else physics.wheel_speeds
+        if self._uses_odometry:
+            d = self.disturbances
+            heading = physics.chassis_angle()
+            gyro = (heading - self._heading) / dt + d.gyro_bias_rad_s
+            if d.gyro_noise_std_rad_s:
+                gyro += d.gyro_noise_std_rad_s * float(self.np_random.standard_normal())
+            self._heading = heading
+            self.odometry.update(d_right, d_left, gyro, dt)
 
     def _validated_action(self, action: Any) -> tuple[float, float]:
         if type(action) is np.ndarray and action.shape == (2,) and action.dtype.kind == "f":
@@ -228,10 +292,14 @@ class WMRTrackEnv(gym.Env):
             raise ValueError(f"action must be finite, got {a0!r}, {a1!r}")
         return min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0)
 
-    def _observe(self, ref, rate_cost: float, a0: float, a1: float):
+    def _observe(self, ref, rate_cost: float):
         pose = self.physics.pose()
         xe, ye, te = error_state_scalar(pose, ref)  # (10)
         distance = math.hypot(xe, ye)
+        if self._uses_odometry:
+            ox, oy, ot = error_state_scalar(self.odometry.pose, ref)  # what the robot believes
+        else:
+            ox, oy, ot = xe, ye, te
         if not (math.isfinite(distance) and math.isfinite(te)):
             raise RuntimeError(f"the simulation produced a non-finite state: pose {pose}, error {(xe, ye, te)}")
         v_r, w_r = ref[3], ref[4]
@@ -240,7 +308,7 @@ class WMRTrackEnv(gym.Env):
         wp, wh, wu = self.reward_weights
         reward = 1.0 - (wp * position_cost + wh * heading_cost + wu * rate_cost)
         bound = self._position_bound
-        obs = np.array([min(max(xe, -bound), bound), min(max(ye, -bound), bound), te, v_r, w_r], dtype=np.float32)
+        obs = np.array([min(max(ox, -bound), bound), min(max(oy, -bound), bound), ot, v_r, w_r], dtype=np.float32)
         domain_bound = self.domain_c1 * (1.0 + ye * ye)
         info = {
             "pose": np.array(pose),
@@ -258,6 +326,9 @@ class WMRTrackEnv(gym.Env):
             "reward_heading": heading_cost,
             "reward_action_rate": rate_cost,
         }
+        if self._uses_odometry:
+            info["pose_estimate"] = np.array(self.odometry.pose)
+            info["error_estimate"] = np.array((ox, oy, ot))
         return obs, info, reward
 
     # Rendering ---------------------------------------------------------------------------------------------

@@ -1,0 +1,76 @@
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from wmr_gym.params import RobotParams
+from wmr_gym.references import REFERENCES, ConstantVelocityReference, PathReference, make_reference, sinusoid_path
+
+
+def wrapped(x):
+    return (x + np.pi) % (2 * np.pi) - np.pi
+
+
+@pytest.mark.parametrize("name", sorted(REFERENCES))
+def test_each_reference_satisfies_9_by_finite_differences(name):
+    reference = make_reference(name)
+    reference.reset(np.random.default_rng(3))
+    t = np.linspace(0.05, 19.9, 80)
+    h = 1e-6
+    a, b = reference.tabulate(t), reference.tabulate(t + h)
+    rates = (b[:, :3] - a[:, :3]) / h
+    rates[:, 2] = wrapped(b[:, 2] - a[:, 2]) / h
+    expected = np.stack([a[:, 3] * np.cos(a[:, 2]), a[:, 3] * np.sin(a[:, 2]), a[:, 4]], axis=-1)  # (9)
+    assert rates == pytest.approx(expected, abs=1e-5)
+    # reverse versions drive backwards, forward ones forwards
+    assert np.all(np.sign(a[:, 3]) == (-1 if name.endswith("_reverse") else 1))
+    # sample and tabulate agree
+    assert reference.sample(3.21) == pytest.approx(tuple(reference.tabulate(np.array([3.21]))[0]))
+    reference.check_feasible(RobotParams())
+
+
+def test_the_paper_circle():
+    ref = make_reference("circle")
+    x, y, theta, v, w = ref.sample(0.0)
+    assert (x, y, theta, v, w) == pytest.approx((0.0, 0.0, math.pi / 4, 0.25, 0.5))
+    # a full lap (4 pi s) returns to the start; the centre is 0.5 m to the left of the start heading
+    assert ref.sample(4 * math.pi)[:2] == pytest.approx((0.0, 0.0), abs=1e-12)
+    centre = np.array([-math.sin(math.pi / 4), math.cos(math.pi / 4)]) * 0.5
+    for t in np.linspace(0, 10, 7):
+        assert np.hypot(*(np.array(ref.sample(t)[:2]) - centre)) == pytest.approx(0.5)
+
+
+def test_random_references_are_reproducible_from_the_seed_and_differ_between_seeds():
+    ref = make_reference("random")
+    t = np.arange(0, 20, 0.01)
+    ref.reset(np.random.default_rng(5))
+    a = ref.tabulate(t)
+    ref.reset(np.random.default_rng(5))
+    b = ref.tabulate(t)
+    ref.reset(np.random.default_rng(6))
+    c = ref.tabulate(t)
+    assert np.array_equal(a, b) and not np.allclose(a, c)
+    assert np.abs(a[:, 3]).min() >= 0.1 - 1e-12  # bounded away from zero
+    # in the env, the reference comes from the env's np_random at reset
+    env = gym.make("WMRTrackRandom-v0")
+    first = env.reset(seed=11)[1]["reference_pose"]
+    assert np.array_equal(env.reset(seed=11)[1]["reference_pose"], first)
+    assert not np.array_equal(env.reset(seed=12)[1]["reference_pose"], first)
+
+
+def test_infeasible_references_are_refused_naming_the_limit():
+    params = RobotParams()
+    with pytest.raises(ValueError, match="max_linear_speed_mps"):
+        ConstantVelocityReference(0.5, 0.0).check_feasible(params)
+    with pytest.raises(ValueError, match="max_angular_speed_rad_s"):
+        ConstantVelocityReference(0.05, 10.0).check_feasible(params)
+    with pytest.raises(ValueError, match="wheel_setpoint_limit_rad_s"):
+        ConstantVelocityReference(0.35, 2.0).check_feasible(params)
+    with pytest.raises(ValueError, match="max_linear_speed_mps"):
+        gym.make("WMRTrack-v0", reference=PathReference(sinusoid_path(speed_mps=0.5)))
+    with pytest.raises(ValueError, match="v_r_mps"):
+        ConstantVelocityReference(0.0, 0.5)
+    # a weaker motor makes the paper's own circle infeasible
+    with pytest.raises(ValueError, match="limit"):
+        gym.make("WMRTrack-v0", supply_voltage_v=4.0)
