@@ -20,6 +20,7 @@ class ScalarOps:
     cos = staticmethod(math.cos)
     sin = staticmethod(math.sin)
     exp = staticmethod(math.exp)
+    tanh = staticmethod(math.tanh)
 
     @staticmethod
     def clip(x: float, low: float, high: float) -> float:
@@ -44,6 +45,7 @@ class ArrayOps:
     cos = staticmethod(np.cos)
     sin = staticmethod(np.sin)
     exp = staticmethod(np.exp)
+    tanh = staticmethod(np.tanh)
     clip = staticmethod(np.clip)
     where = staticmethod(np.where)
     abs = staticmethod(np.abs)

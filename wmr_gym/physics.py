@@ -26,7 +26,9 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 import pymunk
+import pymunk.batch
 from pymunk._chipmunk import lib as _lib
 
 from wmr_gym.actuators import motor_step_coefficients
@@ -173,6 +175,41 @@ def traction_kernel(model: TractionModel, ops: Any = ScalarOps):
     return step
 
 
+def new_space() -> pymunk.Space:
+    """A Space for robots: no gravity (the floor is the plane), one solver iteration.
+
+    Each robot's only constraint is its own groove joint, so one iteration solves it exactly (10 iterations
+    change the paper's trajectory by 1e-14 m).
+    """
+    space = pymunk.Space()
+    space.iterations = 1
+    return space
+
+
+def place_robot(chassis: pymunk.Body, ground: pymunk.Body, pose, axle_local: tuple[float, float]) -> None:
+    """Put a robot at rest with its axle midpoint at ``pose`` (only at reset, never during a step)."""
+    x, y, theta = (float(c) for c in pose)
+    c, s = math.cos(theta), math.sin(theta)
+    ax, ay = axle_local
+    chassis.angle = theta
+    chassis.position = (x - (c * ax - s * ay), y - (s * ax + c * ay))  # the body's origin is its centre of mass
+    chassis.velocity = (0.0, 0.0)
+    chassis.angular_velocity = 0.0
+    chassis.force = (0.0, 0.0)
+    chassis.torque = 0.0
+    ground.position, ground.angle = (x, y), theta
+
+
+def wheel_constraint(
+    ground: pymunk.Body, chassis: pymunk.Body, plant: Plant, axle_local: tuple[float, float]
+) -> pymunk.GrooveJoint:
+    """The constraint (5)-(6): the axle may not move sideways, up to Coulomb's limit."""
+    groove = pymunk.GrooveJoint(ground, chassis, (-GROOVE_HALF_LENGTH_M, 0.0), (GROOVE_HALF_LENGTH_M, 0.0), axle_local)
+    groove.max_bias = 0.0  # a velocity constraint: never pulls the robot back onto a line
+    groove.max_force = plant.friction * plant.mass_kg * plant.gravity_mps2
+    return groove
+
+
 class RobotPhysics:
     """One robot in its own pymunk Space, advanced one control period at a time.
 
@@ -217,21 +254,11 @@ class RobotPhysics:
 
     def reset(self, pose: tuple[float, float, float], wheel_speeds: tuple[float, float] = (0.0, 0.0)) -> None:
         """Build a fresh Space (no warm-start impulses carried over) with the robot at rest at ``pose``."""
-        p = self.plant
-        space = pymunk.Space()
-        chassis = pymunk.Body(p.mass_kg, p.inertia_kgm2)
-        x, y, theta = (float(c) for c in pose)
-        c, s = math.cos(theta), math.sin(theta)
-        ax, ay = self._axle_local
-        chassis.angle = theta
-        chassis.position = (x - (c * ax - s * ay), y - (s * ax + c * ay))  # origin at the centre of mass
+        space = new_space()
+        chassis = pymunk.Body(self.plant.mass_kg, self.plant.inertia_kgm2)
         ground = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
-        ground.position, ground.angle = (x, y), theta
-        groove = pymunk.GrooveJoint(
-            ground, chassis, (-GROOVE_HALF_LENGTH_M, 0.0), (GROOVE_HALF_LENGTH_M, 0.0), self._axle_local
-        )
-        groove.max_bias = 0.0  # a velocity constraint: never pulls the robot back onto a line
-        groove.max_force = p.friction * p.mass_kg * p.gravity_mps2  # (5)-(6) up to Coulomb's limit
+        place_robot(chassis, ground, pose, self._axle_local)
+        groove = wheel_constraint(ground, chassis, self.plant, self._axle_local)
         space.add(chassis, ground, groove)
         self.space, self.chassis, self.ground, self.groove = space, chassis, ground, groove
         self.wheel_speeds = (float(wheel_speeds[0]), float(wheel_speeds[1]))
@@ -315,3 +342,154 @@ class RobotPhysics:
         centre of mass."""
         point = self.chassis.local_to_world(point_offset_m)
         self.chassis.apply_impulse_at_world_point(impulse_n_s, point)
+
+
+_MODEL_FIELDS = (
+    "decay_right", "decay_left", "gain_right", "gain_left", "radius_right", "radius_left", "load_right",
+    "load_left", "arm_right", "arm_left", "m11", "m12", "m21", "m22", "limit_right", "limit_left",
+)  # fmt: skip
+
+
+class BatchRobotPhysics:
+    """N robots in one pymunk Space, read and written with ``pymunk.batch``; the arithmetic in NumPy.
+
+    Each robot is exactly a ``RobotPhysics``: the same bodies and groove joint, the same ``traction_kernel``
+    (on arrays), the same substeps. Robots do not touch each other (no shapes), so the solver treats their
+    constraints independently. ``pymunk.batch.set_space_bodies`` writes the same fields of every body: the
+    chassis' position and angle are written back exactly as read in the same substep (unchanged, bit for bit),
+    along with their forces, while the ground bodies are re-placed under the axles.
+
+    Arrays: ``wheel_speeds`` and ``wheel_angles`` (N, 2), ``lateral_slip_mps`` (N,).
+    """
+
+    _READ = pymunk.batch.BodyFields.ANGLE | pymunk.batch.BodyFields.POSITION | pymunk.batch.BodyFields.VELOCITY | (
+        pymunk.batch.BodyFields.ANGULAR_VELOCITY
+    )
+    _WRITE = pymunk.batch.BodyFields.ANGLE | pymunk.batch.BodyFields.POSITION | pymunk.batch.BodyFields.FORCE | (
+        pymunk.batch.BodyFields.TORQUE
+    )
+
+    def __init__(self, params: RobotParams, num_robots: int) -> None:
+        from wmr_gym.ops import ArrayOps
+
+        n = int(num_robots)
+        self.params, self.n = params, n
+        self._n_substeps = params.n_substeps
+        self._c = {name: np.zeros(n) for name in _MODEL_FIELDS}
+        c = self._c
+        self.model = TractionModel(
+            dt_s=params.physics_dt_s,
+            decay=(c["decay_right"], c["decay_left"]),
+            phi_gain=(c["gain_right"], c["gain_left"]),
+            wheel_radius_m=(c["radius_right"], c["radius_left"]),
+            load_coefficient=(c["load_right"], c["load_left"]),
+            arm_right_m=c["arm_right"],
+            arm_left_m=c["arm_left"],
+            inverse_mobility=(c["m11"], c["m12"], c["m21"], c["m22"]),
+            force_limit_right_n=c["limit_right"],
+            force_limit_left_n=c["limit_left"],
+        )
+        self._kernel = traction_kernel(self.model, ArrayOps)  # binds the arrays: updated in place per robot
+        self.axle_local = np.zeros((n, 2))
+        self.space = new_space()
+        nominal = Plant.build(params)
+        self.chassis, self.ground, self.grooves = [], [], []
+        for _ in range(n):
+            chassis = pymunk.Body(nominal.mass_kg, nominal.inertia_kgm2)
+            ground = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+            groove = wheel_constraint(ground, chassis, nominal, (0.0, 0.0))
+            self.space.add(chassis, ground, groove)
+            self.chassis.append(chassis)
+            self.ground.append(ground)
+            self.grooves.append(groove)
+        # rows of each body in pymunk.batch's native order, found by id rather than assumed
+        ids = pymunk.batch.Buffer()
+        pymunk.batch.get_space_bodies(self.space, pymunk.batch.BodyFields.BODY_ID, ids)
+        row_of = {body_id: row for row, body_id in enumerate(memoryview(ids.int_buf()).cast("P"))}
+        self._chassis_rows = np.array([row_of[b.id] for b in self.chassis])
+        self._ground_rows = np.array([row_of[b.id] for b in self.ground])
+        self._read_buffer = pymunk.batch.Buffer()
+        self._write = np.zeros((2 * n, 6))  # [angle, px, py, fx, fy, torque] per body
+        self._write_buffer = pymunk.batch.Buffer()
+        self._write_buffer.set_float_buf(self._write)
+        self.wheel_speeds = np.zeros((n, 2))
+        self.wheel_angles = np.zeros((n, 2))
+        self.lateral_slip_mps = np.zeros(n)
+        self.plants: list[Plant] = [nominal] * n
+
+    def set_robot(self, index: int, plant: Plant, pose) -> None:
+        """Reset robot ``index`` at rest at ``pose`` with the given plant, as ``RobotPhysics.reset`` does."""
+        model = TractionModel.from_plant(plant)
+        values = (
+            *model.decay, *model.phi_gain, *model.wheel_radius_m, *model.load_coefficient, model.arm_right_m,
+            model.arm_left_m, *model.inverse_mobility, model.force_limit_right_n, model.force_limit_left_n,
+        )  # fmt: skip
+        for name, value in zip(_MODEL_FIELDS, values, strict=True):
+            self._c[name][index] = value
+        axle_local = (-plant.com_m[0], -plant.com_m[1])
+        self.axle_local[index] = axle_local
+        chassis, ground = self.chassis[index], self.ground[index]
+        chassis.mass, chassis.moment = plant.mass_kg, plant.inertia_kgm2
+        place_robot(chassis, ground, pose, axle_local)
+        # a new joint: no warm-start impulse carried over from the last episode
+        self.space.remove(self.grooves[index])
+        self.grooves[index] = wheel_constraint(ground, chassis, plant, axle_local)
+        self.space.add(self.grooves[index])
+        self.wheel_speeds[index] = 0.0
+        self.wheel_angles[index] = 0.0
+        self.lateral_slip_mps[index] = 0.0
+        self.plants[index] = plant
+
+    def _read(self) -> np.ndarray:
+        self._read_buffer.clear()
+        pymunk.batch.get_space_bodies(self.space, self._READ, self._read_buffer)
+        return np.frombuffer(self._read_buffer.float_buf(), dtype=np.float64).reshape(-1, 6)[self._chassis_rows]
+
+    def step(self, voltage_right: np.ndarray, voltage_left: np.ndarray) -> None:
+        """Advance every robot one control period with its voltages held."""
+        h = self.params.physics_dt_s
+        ax, ay = self.axle_local[:, 0], self.axle_local[:, 1]
+        arm_right, arm_left = self._c["arm_right"], self._c["arm_left"]
+        speed_right, speed_left = self.wheel_speeds[:, 0].copy(), self.wheel_speeds[:, 1].copy()
+        angle_right, angle_left = self.wheel_angles[:, 0].copy(), self.wheel_angles[:, 1].copy()
+        write, chassis_rows, ground_rows = self._write, self._chassis_rows, self._ground_rows
+        space_pointer = self.space._space
+        for _ in range(self._n_substeps):
+            state = self._read()  # [angle, px, py, vx, vy, w]
+            theta, px, py = state[:, 0], state[:, 1], state[:, 2]
+            vx, vy, omega = state[:, 3], state[:, 4], state[:, 5]
+            c, s = np.cos(theta), np.sin(theta)
+            speed_right, speed_left, force_right, force_left = self._kernel(
+                speed_right, speed_left, voltage_right, voltage_left, c * vx + s * vy, omega
+            )
+            angle_right += h * speed_right
+            angle_left += h * speed_left
+            total = force_right + force_left
+            write[chassis_rows, 0:3] = state[:, 0:3]  # unchanged, as read
+            write[chassis_rows, 3] = total * c
+            write[chassis_rows, 4] = total * s
+            write[chassis_rows, 5] = arm_right * force_right + arm_left * force_left
+            write[ground_rows, 0] = theta
+            write[ground_rows, 1] = px + c * ax - s * ay
+            write[ground_rows, 2] = py + s * ax + c * ay
+            pymunk.batch.set_space_bodies(self.space, self._WRITE, self._write_buffer)
+            _lib.cpSpaceStep(space_pointer, h)
+        state = self._read()
+        vx, vy, omega = state[:, 3], state[:, 4], state[:, 5]
+        rx, ry = c * ax - s * ay, s * ax + c * ay
+        self.lateral_slip_mps = -s * (vx - omega * ry) + c * (vy + omega * rx)
+        self.wheel_speeds = np.stack([speed_right, speed_left], axis=-1)
+        self.wheel_angles = np.stack([angle_right, angle_left], axis=-1)
+
+    def pose(self) -> np.ndarray:
+        """(N, 3): the axle midpoints' poses."""
+        state = self._read()
+        theta = state[:, 0]
+        c, s = np.cos(theta), np.sin(theta)
+        ax, ay = self.axle_local[:, 0], self.axle_local[:, 1]
+        return np.stack([state[:, 1] + c * ax - s * ay, state[:, 2] + s * ax + c * ay, theta], axis=-1)
+
+    def apply_impulse(self, index: int, impulse_n_s: tuple[float, float]) -> None:
+        """An external push on robot ``index``'s centre of mass (world frame, N s)."""
+        chassis = self.chassis[index]
+        chassis.apply_impulse_at_world_point(impulse_n_s, chassis.local_to_world((0.0, 0.0)))

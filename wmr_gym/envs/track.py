@@ -13,6 +13,7 @@ from gymnasium import spaces
 from wmr_gym.actuators import limit_wheel_setpoints, pi_step
 from wmr_gym.disturbances import DISTURBANCE_NAMES, DisturbanceModel, Disturbances
 from wmr_gym.kinematics import error_state_scalar, pose_from_error
+from wmr_gym.ops import ScalarOps
 from wmr_gym.params import PARAM_NAMES, RobotParams
 from wmr_gym.physics import RobotPhysics
 from wmr_gym.references import Reference, make_reference
@@ -22,6 +23,18 @@ PAPER_INITIAL_ERROR = (0.2, 0.3, math.pi / 4.0)  # e(0) of Section 5.1: q_r(0) =
 RANDOM_START_HALF_RANGE = (0.1, 0.1, math.pi / 8.0)  # uniform offsets (m, m, rad) around the paper's e(0)
 STARTS = ("paper", "random")
 DEFAULT_REWARD_WEIGHTS = (0.7, 0.2, 0.1)  # position, heading, action rate
+
+
+def tracking_reward(distance_m: Any, heading_error_rad: Any, action_rate: Any, weights, ops: Any = ScalarOps):
+    """The reward of the Rewards section and its position and heading costs; elementwise (ScalarOps or ArrayOps).
+
+    ``action_rate`` is |a_t - a_(t-1)| / (2 sqrt 2), in [0, 1].
+    """
+    position_cost = ops.tanh(distance_m / 0.05)
+    heading_cost = ops.tanh(ops.abs(heading_error_rad) / 0.5)
+    w_position, w_heading, w_rate = weights
+    reward = 1.0 - (w_position * position_cost + w_heading * heading_cost + w_rate * action_rate)
+    return reward, position_cost, heading_cost
 
 
 class WMRTrackEnv(gym.Env):
@@ -178,20 +191,10 @@ class WMRTrackEnv(gym.Env):
         if start not in STARTS:
             raise ValueError(f"options['start'] must be one of {STARTS}, got {start!r}")
         p = self.params
-        self.reference.reset(self.np_random)
         horizon = self.spec.max_episode_steps if self.spec and self.spec.max_episode_steps else 2000
-        # the control instants of the episode, tabulated once: a row lookup per step
-        self._reference_table = self.reference.tabulate(np.arange(horizon + 1) * p.control_dt_s)
-        if self.disturbance_model.randomized:
-            self.disturbances = self.disturbance_model.draw(self.np_random)
-            self.physics.set_disturbances(self.disturbances)
+        self._reference_table, pose = self.draw_episode(start, horizon)
         d = self.disturbances
         ref = self._reference_table[0].tolist()
-        error = np.array(PAPER_INITIAL_ERROR)
-        if start == "random":
-            half = np.array(RANDOM_START_HALF_RANGE)
-            error = error + self.np_random.uniform(-half, half)
-        pose = tuple(float(c) for c in pose_from_error(ref[:3], error))
         self.physics.reset(pose)
         self.odometry.reset(pose)
         self._uses_odometry = d.pose_source == "odometry"
@@ -212,6 +215,22 @@ class WMRTrackEnv(gym.Env):
         if self.render_mode == "human":
             self.render()
         return obs, info
+
+    def draw_episode(self, start: str, horizon_steps: int) -> tuple[np.ndarray, tuple[float, float, float]]:
+        """Everything random about a new episode, drawn from ``self.np_random`` in a fixed order: the reference,
+        the robot (under the randomized preset) and the initial error. Returns the reference tabulated at the
+        episode's control instants, (horizon_steps + 1, 5), and the robot's initial pose. Sets
+        ``self.disturbances`` and the physics' plant. The vector env calls this for each of its robots."""
+        self.reference.reset(self.np_random)
+        table = self.reference.tabulate(np.arange(horizon_steps + 1) * self.params.control_dt_s)
+        if self.disturbance_model.randomized:
+            self.disturbances = self.disturbance_model.draw(self.np_random)
+            self.physics.set_disturbances(self.disturbances)
+        error = np.array(PAPER_INITIAL_ERROR)
+        if start == "random":
+            half = np.array(RANDOM_START_HALF_RANGE)
+            error = error + self.np_random.uniform(-half, half)
+        return table, tuple(float(c) for c in pose_from_error(table[0, :3], error))
 
     def step(self, action: Any):
         a0, a1 = self._validated_action(action)
@@ -303,10 +322,7 @@ class WMRTrackEnv(gym.Env):
         if not (math.isfinite(distance) and math.isfinite(te)):
             raise RuntimeError(f"the simulation produced a non-finite state: pose {pose}, error {(xe, ye, te)}")
         v_r, w_r = ref[3], ref[4]
-        position_cost = math.tanh(distance / 0.05)
-        heading_cost = math.tanh(abs(te) / 0.5)
-        wp, wh, wu = self.reward_weights
-        reward = 1.0 - (wp * position_cost + wh * heading_cost + wu * rate_cost)
+        reward, position_cost, heading_cost = tracking_reward(distance, te, rate_cost, self.reward_weights)
         bound = self._position_bound
         obs = np.array([min(max(ox, -bound), bound), min(max(oy, -bound), bound), ot, v_r, w_r], dtype=np.float32)
         domain_bound = self.domain_c1 * (1.0 + ye * ye)
