@@ -26,6 +26,7 @@ def register_envs() -> None:
         register(
             id=env_id,
             entry_point="wmr_gym.envs.track:WMRTrackEnv",
+            vector_entry_point="wmr_gym.envs.vector:WMRTrackVectorEnv",
             max_episode_steps=MAX_EPISODE_STEPS,
             kwargs=dict(kwargs),
         )

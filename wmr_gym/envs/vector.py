@@ -1,0 +1,324 @@
+"""The native vector env: N WMRTrack robots in one pymunk Space, everything else in NumPy."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from wmr_gym.actuators import limit_wheel_setpoints, pi_step
+from wmr_gym.envs.track import STARTS, WMRTrackEnv, tracking_reward
+from wmr_gym.kinematics import error_state, wrap_angle
+from wmr_gym.ops import ArrayOps
+from wmr_gym.params import TWO_PI
+from wmr_gym.physics import BatchRobotPhysics
+
+INFO_KEYS = (
+    "pose", "reference_pose", "error", "position_error", "command", "wheel_setpoints", "wheel_speeds", "voltages",
+    "lateral_slip", "in_domain", "time", "reward_position", "reward_heading", "reward_action_rate",
+)  # fmt: skip
+
+
+class WMRTrackVectorEnv(VectorEnv):
+    """N robots of ``WMRTrackEnv`` stepped together: ``gym.make_vec("WMRTrack-v0", num_envs=N)``.
+
+    Robot i is the single env with seed ``seed + i``: the same reference, robot, start, physics and sensors,
+    with all N chassis in one pymunk Space read and written through ``pymunk.batch``, and the command stage, PI
+    loops, motors, sensors, observation and reward computed on arrays by the same elementwise functions the
+    single env runs on floats. Each robot keeps a ``WMRTrackEnv`` of its own for its configuration, its
+    ``np_random`` and its reference, so that every random draw comes in the single env's order.
+
+    Arguments are those of ``WMRTrackEnv`` (reference, start, disturbance, robot parameters, ...) plus
+    ``num_envs``, ``max_episode_steps`` (the env truncates by itself, 2,000 by default) and ``autoreset_mode``:
+    ``NEXT_STEP`` (the default: the step after an episode ends resets that robot, ignores its action and returns
+    its first observation with reward 0) or ``SAME_STEP`` (the ending step returns the new episode's first
+    observation; the last one is in ``infos["final_obs"]`` and its info in ``infos["final_info"]``).
+    ``reset(options={"reset_mask": mask})`` resets only the robots in the boolean mask.
+
+    ``infos`` hold the single env's keys (see ``INFO_KEYS``), batched along the first axis, each with its
+    ``_key`` mask. Rendering is not supported (render one robot with the single env).
+    """
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        max_episode_steps: int | None = 2000,
+        autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
+        render_mode: str | None = None,
+        **env_kwargs: Any,
+    ) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs must be a whole number >= 1, got {num_envs!r}")
+        max_episode_steps = 2000 if max_episode_steps is None else max_episode_steps
+        if isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, (int, np.integer)) or (
+            max_episode_steps < 1
+        ):
+            raise ValueError(f"max_episode_steps must be a whole number >= 1, got {max_episode_steps!r}")
+        try:
+            mode = AutoresetMode(autoreset_mode)
+        except ValueError as exc:
+            raise ValueError(f"autoreset_mode must be next_step or same_step, got {autoreset_mode!r}") from exc
+        if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
+            raise ValueError(f"autoreset_mode must be NEXT_STEP or SAME_STEP, got {mode}")
+        if render_mode is not None:
+            raise ValueError(f"render_mode must be None for the vector env (render a single env), got {render_mode!r}")
+        n = int(num_envs)
+        self.envs = [WMRTrackEnv(**env_kwargs) for _ in range(n)]
+        base = self.envs[0]
+        self.num_envs = n
+        self.max_episode_steps = int(max_episode_steps)
+        self.autoreset_mode = mode
+        self.metadata = {**self.metadata, "autoreset_mode": mode}
+        self.render_mode = None
+        self.params = base.params
+        self.start = base.start
+        self.lost_distance_m = base.lost_distance_m
+        self.reward_weights = base.reward_weights
+        self.max_linear_speed_mps = base.max_linear_speed_mps
+        self.max_angular_speed_rad_s = base.max_angular_speed_rad_s
+        self.single_action_space = base.action_space
+        self.single_observation_space = base.observation_space
+        self.action_space = batch_space(self.single_action_space, n)
+        self.observation_space = batch_space(self.single_observation_space, n)
+        self._obs_high = base._obs_high.astype(np.float64)
+        self._action_scale = np.array([self.max_linear_speed_mps, self.max_angular_speed_rad_s])
+        self.physics = BatchRobotPhysics(self.params, n)
+
+        horizon = self.max_episode_steps + 1
+        self._tables = np.zeros((n, horizon, 5))
+        self._steps = np.zeros(n, dtype=np.int64)
+        self._pi_integral = np.zeros((n, 2))
+        self._last_action = np.zeros((n, 2))
+        self._command = np.zeros((n, 2))
+        self._setpoints = np.zeros((n, 2))
+        self._voltages = np.zeros((n, 2))
+        self._measured = np.zeros((n, 2))
+        self._encoder_angles = np.zeros((n, 2))
+        self._heading = np.zeros(n)
+        self._odometry = np.zeros((n, 3))
+        self._supply_scale = np.ones(n)
+        self._counts = np.zeros(n)
+        self._gyro_bias = np.zeros(n)
+        self._gyro_noise = np.zeros(n)
+        self._push_probability = np.zeros(n)
+        self._push_impulse = np.zeros(n)
+        self._uses_odometry = np.zeros(n, dtype=bool)
+        self._delay = np.zeros(n, dtype=np.int64)
+        self._history = np.zeros((1, n, 2))  # commands of the last periods, for actuation delays
+        self._autoreset = np.zeros(n, dtype=bool)
+        self._rows = np.arange(n)
+
+    # Per-robot reset ---------------------------------------------------------------------------------------
+    def _reset_robot(self, i: int, seed: int | None, start: str) -> None:
+        env = self.envs[i]
+        super(WMRTrackEnv, env).reset(seed=seed)  # gym.Env.reset: seeds env.np_random as the single env does
+        table, pose = env.draw_episode(start, self.max_episode_steps)
+        self._tables[i] = table
+        self.physics.set_robot(i, env.physics.plant, pose)
+        d = env.disturbances
+        self._steps[i] = 0
+        self._pi_integral[i] = self._last_action[i] = self._command[i] = 0.0
+        self._setpoints[i] = self._voltages[i] = self._measured[i] = self._encoder_angles[i] = 0.0
+        self._heading[i] = pose[2]
+        self._odometry[i] = pose
+        self._supply_scale[i] = d.supply_voltage_scale
+        self._counts[i] = d.encoder_counts_per_rev
+        self._gyro_bias[i] = d.gyro_bias_rad_s
+        self._gyro_noise[i] = d.gyro_noise_std_rad_s
+        self._push_probability[i] = -math.expm1(-d.push_rate_per_s * self.params.control_dt_s)
+        self._push_impulse[i] = d.push_impulse_n_s
+        self._uses_odometry[i] = d.pose_source == "odometry"
+        self._delay[i] = d.actuation_delay_steps
+        if d.actuation_delay_steps >= len(self._history):
+            grown = np.zeros((d.actuation_delay_steps + 1, self.num_envs, 2))
+            grown[: len(self._history)] = self._history
+            self._history = grown
+        self._history[:, i] = 0.0
+        self._autoreset[i] = False
+
+    def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
+        super().reset(seed=seed)
+        n = self.num_envs
+        if seed is None:
+            seeds = [None] * n
+        elif isinstance(seed, (int, np.integer)):
+            seeds = [int(seed) + i for i in range(n)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != n:
+                raise ValueError(f"seed as a list must have num_envs = {n} entries, got {len(seeds)}")
+        options = dict(options or {})
+        start = options.get("start", self.start)
+        if start not in STARTS:
+            raise ValueError(f"options['start'] must be one of {STARTS}, got {start!r}")
+        mask = options.get("reset_mask")
+        if mask is None:
+            mask = np.ones(n, dtype=bool)
+        else:
+            mask = np.asarray(mask)
+            if mask.shape != (n,) or mask.dtype != np.bool_ or not mask.any():
+                raise ValueError(f"options['reset_mask'] must be a boolean array of shape ({n},) with a True entry")
+        for i in np.flatnonzero(mask):
+            self._reset_robot(int(i), seeds[i], start)
+        obs, info, _ = self._observe(np.zeros(n))
+        if not mask.all():
+            info = {key: value for key, value in info.items()}
+            for key in INFO_KEYS:
+                info[f"_{key}"] = mask.copy()
+        return obs, info
+
+    # Step ----------------------------------------------------------------------------------------------
+    def step(self, actions: Any):
+        n = self.num_envs
+        try:
+            a = np.array(actions, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"actions must be a numeric array of shape ({n}, 2), got {actions!r}") from exc
+        if a.shape != (n, 2):
+            raise ValueError(f"actions must have shape ({n}, 2), got shape {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError("actions must be finite")
+        np.clip(a, -1.0, 1.0, out=a)
+        p = self.params
+        restarting = self._autoreset.copy() if self.autoreset_mode == AutoresetMode.NEXT_STEP else np.zeros(n, bool)
+        active = ~restarting
+
+        command = a * self._action_scale
+        if len(self._history) > 1:
+            self._history = np.roll(self._history, 1, axis=0)
+            self._history[0] = command
+            command = self._history[self._delay, self._rows]
+        sp_right, sp_left = limit_wheel_setpoints(
+            command[:, 0], command[:, 1], p.wheel_radius_m, p.wheel_separation_m, p.wheel_setpoint_limit_rad_s, ArrayOps
+        )
+        kp, ki, dt, supply = p.pi_kp_v_per_rev_s, p.pi_ki_v_per_rev, p.control_dt_s, p.supply_voltage_v
+        u_right, int_right = pi_step(sp_right, self._measured[:, 0], self._pi_integral[:, 0], kp, ki, dt, supply, ArrayOps)
+        u_left, int_left = pi_step(sp_left, self._measured[:, 1], self._pi_integral[:, 1], kp, ki, dt, supply, ArrayOps)
+        self._pi_integral = np.stack([int_right, int_left], axis=-1)
+        for i in np.flatnonzero(self._push_probability > 0.0):  # the single env's draws, robot by robot
+            rng = self.envs[i].np_random
+            if active[i] and rng.random() < self._push_probability[i]:
+                direction = rng.uniform(-math.pi, math.pi)
+                magnitude = self._push_impulse[i]
+                self.physics.apply_impulse(int(i), (magnitude * math.cos(direction), magnitude * math.sin(direction)))
+        self.physics.step(u_right * self._supply_scale, u_left * self._supply_scale)
+        self._steps += 1
+        self._setpoints = np.stack([sp_right, sp_left], axis=-1)
+        self._voltages = np.stack([u_right, u_left], axis=-1)
+        r = p.wheel_radius_m
+        self._command = np.stack(
+            [r * (sp_right + sp_left) / 2.0, r * (sp_right - sp_left) / p.wheel_separation_m], axis=-1
+        )  # (8)
+        self._read_sensors(dt, active)
+        change = a - self._last_action
+        rate_cost = np.sqrt(change[:, 0] ** 2 + change[:, 1] ** 2) / (2.0 * math.sqrt(2.0))
+        self._last_action = a
+        obs, info, reward = self._observe(rate_cost)
+        terminated = info["position_error"] > self.lost_distance_m
+        truncated = self._steps >= self.max_episode_steps
+
+        if restarting.any():
+            for i in np.flatnonzero(restarting):
+                self._reset_robot(int(i), None, self.start)
+            fresh_obs, fresh_info, _ = self._observe(np.zeros(n))
+            obs[restarting] = fresh_obs[restarting]
+            for key in INFO_KEYS:
+                info[key][restarting] = fresh_info[key][restarting]
+            reward[restarting] = 0.0
+            terminated[restarting] = truncated[restarting] = False
+        done = terminated | truncated
+        if self.autoreset_mode == AutoresetMode.NEXT_STEP:
+            self._autoreset = done
+        elif done.any():  # SAME_STEP
+            final_obs = np.full(n, None, dtype=object)
+            for i in np.flatnonzero(done):
+                final_obs[i] = obs[i].copy()
+            final_info = {key: info[key].copy() for key in INFO_KEYS}
+            final_info.update({f"_{key}": done.copy() for key in INFO_KEYS})
+            for i in np.flatnonzero(done):
+                self._reset_robot(int(i), None, self.start)
+            fresh_obs, fresh_info, _ = self._observe(np.zeros(n))
+            obs[done] = fresh_obs[done]
+            for key in INFO_KEYS:
+                info[key][done] = fresh_info[key][done]
+            info.update({"final_obs": final_obs, "_final_obs": done.copy(), "final_info": final_info,
+                         "_final_info": done.copy()})  # fmt: skip
+        return obs, reward, terminated, truncated, info
+
+    def _read_sensors(self, dt: float, active: np.ndarray) -> None:
+        """Encoders, gyro and odometry, as ``WMRTrackEnv._read_sensors`` on arrays."""
+        physics = self.physics
+        counts = self._counts
+        if not (counts.any() or self._uses_odometry.any()):
+            self._measured = physics.wheel_speeds
+            return
+        safe = np.where(counts > 0, counts, 1.0)[:, None]
+        quantised = np.floor(physics.wheel_angles * safe / TWO_PI) * (TWO_PI / safe)  # sensors.encoder_angle
+        angles = np.where(counts[:, None] > 0, quantised, physics.wheel_angles)
+        increments = angles - self._encoder_angles
+        self._encoder_angles = angles
+        self._measured = np.where(counts[:, None] > 0, increments / dt, physics.wheel_speeds)
+        if self._uses_odometry.any():
+            heading = physics.pose()[:, 2]
+            gyro = (heading - self._heading) / dt + self._gyro_bias
+            for i in np.flatnonzero(self._uses_odometry & (self._gyro_noise > 0) & active):
+                gyro[i] += self._gyro_noise[i] * float(self.envs[i].np_random.standard_normal())
+            self._heading = heading
+            x, y, theta = self._odometry[:, 0], self._odometry[:, 1], self._odometry[:, 2]
+            distance = self.params.wheel_radius_m * (increments[:, 0] + increments[:, 1]) / 2.0
+            d_theta = gyro * dt
+            mid = theta + d_theta / 2.0
+            updated = np.stack(
+                [x + distance * np.cos(mid), y + distance * np.sin(mid), wrap_angle(theta + d_theta)], axis=-1
+            )  # sensors.Odometry.update
+            self._odometry = np.where(self._uses_odometry[:, None], updated, self._odometry)
+
+    def _observe(self, rate_cost: np.ndarray):
+        n = self.num_envs
+        k = np.minimum(self._steps, self.max_episode_steps)
+        ref = self._tables[self._rows, k]
+        pose = self.physics.pose()
+        error = error_state(pose, ref[:, :3])  # (10)
+        believed = np.where(self._uses_odometry[:, None], error_state(self._odometry, ref[:, :3]), error)
+        distance = np.hypot(error[:, 0], error[:, 1])
+        if not np.all(np.isfinite(distance)):
+            bad = np.flatnonzero(~np.isfinite(distance))
+            raise RuntimeError(f"the simulation produced a non-finite state for robots {bad.tolist()}")
+        reward, position_cost, heading_cost = tracking_reward(
+            distance, error[:, 2], rate_cost, self.reward_weights, ArrayOps
+        )
+        obs = np.concatenate([believed, ref[:, 3:5]], axis=-1)
+        np.clip(obs, -self._obs_high, self._obs_high, out=obs)
+        bound = 0.6 * (1.0 + error[:, 1] ** 2)
+        info = {
+            "pose": pose,
+            "reference_pose": ref[:, :3].copy(),
+            "error": error,
+            "position_error": distance,
+            "command": self._command.copy(),
+            "wheel_setpoints": self._setpoints.copy(),
+            "wheel_speeds": self.physics.wheel_speeds.copy(),
+            "voltages": self._voltages.copy(),
+            "lateral_slip": self.physics.lateral_slip_mps.copy(),
+            "in_domain": np.where(ref[:, 3] >= 0.0, error[:, 0] > -bound, error[:, 0] < bound),  # (15)
+            "time": self._steps * self.params.control_dt_s,
+            "reward_position": position_cost,
+            "reward_heading": heading_cost,
+            "reward_action_rate": np.asarray(rate_cost, dtype=np.float64).copy(),
+        }
+        everyone = np.ones(n, dtype=bool)
+        info.update({f"_{key}": everyone for key in INFO_KEYS})
+        if self._uses_odometry.any():
+            info["pose_estimate"] = self._odometry.copy()
+            info["error_estimate"] = believed
+            info["_pose_estimate"] = info["_error_estimate"] = self._uses_odometry.copy()
+        return obs.astype(np.float32), info, reward
+
+    def close_extras(self, **kwargs: Any) -> None:
+        for env in self.envs:
+            env.close()
