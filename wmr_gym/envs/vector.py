@@ -142,7 +142,7 @@ class WMRTrackVectorEnv(VectorEnv):
         self._autoreset[i] = False
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed)
+        super().reset(seed=int(seed) if isinstance(seed, (int, np.integer)) else None)
         n = self.num_envs
         if seed is None:
             seeds = [None] * n
