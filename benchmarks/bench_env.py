@@ -82,11 +82,12 @@ def ppo_rate(adapter: str, n_envs: int = 16, timesteps: int = 16384) -> float:
 
 
 def peak_memory_kib(n: int) -> int:
+    """Peak resident memory (VmHWM, KiB) of a fresh process that builds and steps a native env of n robots."""
     code = (
-        "import resource, numpy as np, gymnasium as gym, wmr_gym\n"
+        "import numpy as np, gymnasium as gym, wmr_gym\n"
         f"v = gym.make_vec('WMRTrack-v0', num_envs={n}); v.reset(seed=0)\n"
         f"for _ in range(50): v.step(np.zeros(({n}, 2), np.float32))\n"
-        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n"
+        "print([l.split()[1] for l in open('/proc/self/status') if l.startswith('VmHWM')][0])\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     return int(out.stdout.strip())

@@ -71,8 +71,19 @@ def test_no_render_mode_never_imports_pygame():
 def test_baseline_records_a_video(tmp_path):
     gif = tmp_path / "run.gif"
     subprocess.run(
-        [sys.executable, str(ROOT / "baselines" / "smc.py"), "--seconds", "1", "--out", str(tmp_path), "--video", str(gif)],
-        check=True, capture_output=True, timeout=300,
+        [
+            sys.executable,
+            str(ROOT / "baselines" / "smc.py"),
+            "--seconds",
+            "1",
+            "--out",
+            str(tmp_path),
+            "--video",
+            str(gif),
+        ],
+        check=True,
+        capture_output=True,
+        timeout=300,
     )
     import imageio.v2 as imageio
 

@@ -104,9 +104,12 @@ def test_batched_controllers_run_a_whole_vector_env_in_one_call():
 
 
 def test_bad_arguments_raise():
-    for kwargs, name in [({"num_envs": 0}, "num_envs"), ({"num_envs": 2.5}, "num_envs"),
-                         ({"num_envs": 2, "autoreset_mode": "sometimes"}, "autoreset_mode"),
-                         ({"num_envs": 2, "friction": -1.0}, "friction")]:
+    for kwargs, name in [
+        ({"num_envs": 0}, "num_envs"),
+        ({"num_envs": 2.5}, "num_envs"),
+        ({"num_envs": 2, "autoreset_mode": "sometimes"}, "autoreset_mode"),
+        ({"num_envs": 2, "friction": -1.0}, "friction"),
+    ]:
         with pytest.raises(ValueError, match=name):
             gym.make_vec("WMRTrack-v0", **kwargs)
     venv = gym.make_vec("WMRTrack-v0", num_envs=3)
@@ -127,7 +130,8 @@ def test_sb3_adapter_trains_ppo_under_vecmonitor_vecnormalize_and_evalcallback(t
     venv = VecNormalize(VecMonitor(make_sb3_vec_env("WMRTrackRandom-v0", n_envs=4, seed=0, max_episode_steps=100)))
     eval_env = VecNormalize(
         VecMonitor(make_sb3_vec_env("WMRTrack-v0", n_envs=2, seed=1, max_episode_steps=100)),
-        training=False, norm_reward=False,
+        training=False,
+        norm_reward=False,
     )
     callback = EvalCallback(eval_env, eval_freq=64, n_eval_episodes=2, log_path=str(tmp_path), verbose=0)
     model = PPO("MlpPolicy", venv, n_steps=64, batch_size=64, n_epochs=2, seed=0, verbose=0)

@@ -362,11 +362,17 @@ class BatchRobotPhysics:
     Arrays: ``wheel_speeds`` and ``wheel_angles`` (N, 2), ``lateral_slip_mps`` (N,).
     """
 
-    _READ = pymunk.batch.BodyFields.ANGLE | pymunk.batch.BodyFields.POSITION | pymunk.batch.BodyFields.VELOCITY | (
-        pymunk.batch.BodyFields.ANGULAR_VELOCITY
+    _READ = (
+        pymunk.batch.BodyFields.ANGLE
+        | pymunk.batch.BodyFields.POSITION
+        | pymunk.batch.BodyFields.VELOCITY
+        | (pymunk.batch.BodyFields.ANGULAR_VELOCITY)
     )
-    _WRITE = pymunk.batch.BodyFields.ANGLE | pymunk.batch.BodyFields.POSITION | pymunk.batch.BodyFields.FORCE | (
-        pymunk.batch.BodyFields.TORQUE
+    _WRITE = (
+        pymunk.batch.BodyFields.ANGLE
+        | pymunk.batch.BodyFields.POSITION
+        | pymunk.batch.BodyFields.FORCE
+        | (pymunk.batch.BodyFields.TORQUE)
     )
 
     def __init__(self, params: RobotParams, num_robots: int) -> None:
@@ -406,8 +412,15 @@ class BatchRobotPhysics:
         ids = pymunk.batch.Buffer()
         pymunk.batch.get_space_bodies(self.space, pymunk.batch.BodyFields.BODY_ID, ids)
         row_of = {body_id: row for row, body_id in enumerate(memoryview(ids.int_buf()).cast("P"))}
-        self._chassis_rows = np.array([row_of[b.id] for b in self.chassis])
-        self._ground_rows = np.array([row_of[b.id] for b in self.ground])
+        chassis_rows = np.array([row_of[b.id] for b in self.chassis])
+        ground_rows = np.array([row_of[b.id] for b in self.ground])
+        # pymunk lists dynamic and kinematic bodies in insertion order: chassis 0, ground 0, chassis 1, ... Use
+        # strided slices (much faster than index arrays) when that holds, index arrays otherwise.
+        interleaved = np.array_equal(chassis_rows, np.arange(0, 2 * n, 2)) and np.array_equal(
+            ground_rows, np.arange(1, 2 * n, 2)
+        )
+        self._chassis_rows = slice(0, 2 * n, 2) if interleaved else chassis_rows
+        self._ground_rows = slice(1, 2 * n, 2) if interleaved else ground_rows
         self._read_buffer = pymunk.batch.Buffer()
         self._write = np.zeros((2 * n, 6))  # [angle, px, py, fx, fy, torque] per body
         self._write_buffer = pymunk.batch.Buffer()
@@ -416,16 +429,20 @@ class BatchRobotPhysics:
         self.wheel_angles = np.zeros((n, 2))
         self.lateral_slip_mps = np.zeros(n)
         self.plants: list[Plant] = [nominal] * n
+        self._initialised = np.zeros(n, dtype=bool)
+        self._state: np.ndarray | None = None
 
     def set_robot(self, index: int, plant: Plant, pose) -> None:
         """Reset robot ``index`` at rest at ``pose`` with the given plant, as ``RobotPhysics.reset`` does."""
-        model = TractionModel.from_plant(plant)
-        values = (
-            *model.decay, *model.phi_gain, *model.wheel_radius_m, *model.load_coefficient, model.arm_right_m,
-            model.arm_left_m, *model.inverse_mobility, model.force_limit_right_n, model.force_limit_left_n,
-        )  # fmt: skip
-        for name, value in zip(_MODEL_FIELDS, values, strict=True):
-            self._c[name][index] = value
+        if plant != self.plants[index] or not self._initialised[index]:
+            model = TractionModel.from_plant(plant)
+            values = (
+                *model.decay, *model.phi_gain, *model.wheel_radius_m, *model.load_coefficient, model.arm_right_m,
+                model.arm_left_m, *model.inverse_mobility, model.force_limit_right_n, model.force_limit_left_n,
+            )  # fmt: skip
+            for name, value in zip(_MODEL_FIELDS, values, strict=True):
+                self._c[name][index] = value
+            self._initialised[index] = True
         axle_local = (-plant.com_m[0], -plant.com_m[1])
         self.axle_local[index] = axle_local
         chassis, ground = self.chassis[index], self.ground[index]
@@ -439,11 +456,16 @@ class BatchRobotPhysics:
         self.wheel_angles[index] = 0.0
         self.lateral_slip_mps[index] = 0.0
         self.plants[index] = plant
+        self._state = None
 
     def _read(self) -> np.ndarray:
-        self._read_buffer.clear()
-        pymunk.batch.get_space_bodies(self.space, self._READ, self._read_buffer)
-        return np.frombuffer(self._read_buffer.float_buf(), dtype=np.float64).reshape(-1, 6)[self._chassis_rows]
+        """(N, 6) chassis states [angle, px, py, vx, vy, w], read from the Space (cached until it changes)."""
+        if self._state is None:
+            self._read_buffer.clear()
+            pymunk.batch.get_space_bodies(self.space, self._READ, self._read_buffer)
+            rows = np.frombuffer(self._read_buffer.float_buf(), dtype=np.float64).reshape(-1, 6)
+            self._state = rows[self._chassis_rows].copy()  # the buffer is reused by the next read
+        return self._state
 
     def step(self, voltage_right: np.ndarray, voltage_left: np.ndarray) -> None:
         """Advance every robot one control period with its voltages held."""
@@ -474,6 +496,7 @@ class BatchRobotPhysics:
             write[ground_rows, 2] = py + s * ax + c * ay
             pymunk.batch.set_space_bodies(self.space, self._WRITE, self._write_buffer)
             _lib.cpSpaceStep(space_pointer, h)
+            self._state = None
         state = self._read()
         vx, vy, omega = state[:, 3], state[:, 4], state[:, 5]
         rx, ry = c * ax - s * ay, s * ax + c * ay
@@ -493,3 +516,4 @@ class BatchRobotPhysics:
         """An external push on robot ``index``'s centre of mass (world frame, N s)."""
         chassis = self.chassis[index]
         chassis.apply_impulse_at_world_point(impulse_n_s, chassis.local_to_world((0.0, 0.0)))
+        self._state = None

@@ -41,6 +41,7 @@ class Reference(ABC):
 
     name: str = "reference"
     reverse: bool = False
+    deterministic: bool = True  # the same trajectory after every reset (False: drawn anew)
 
     def reset(self, np_random: np.random.Generator) -> None:  # noqa: B027 - an optional hook
         """Draw whatever is random, from the env's ``np_random``. Deterministic references ignore it."""
@@ -215,6 +216,7 @@ class RandomReference(Reference):
 
     GRID_S = 0.002
     COMPONENTS = 4
+    deterministic = False
 
     def __init__(
         self,

@@ -165,6 +165,7 @@ class WMRTrackEnv(gym.Env):
         self._pi_integral = (0.0, 0.0)
         self._last_action = (0.0, 0.0)
         self._reference_table = np.zeros((0, 5))
+        self._deterministic_table: np.ndarray | None = None
 
     # Conversions -------------------------------------------------------------------------------------------
     def action_to_command(self, action: Any) -> np.ndarray:
@@ -222,7 +223,14 @@ class WMRTrackEnv(gym.Env):
         episode's control instants, (horizon_steps + 1, 5), and the robot's initial pose. Sets
         ``self.disturbances`` and the physics' plant. The vector env calls this for each of its robots."""
         self.reference.reset(self.np_random)
-        table = self.reference.tabulate(np.arange(horizon_steps + 1) * self.params.control_dt_s)
+        cached = self._deterministic_table
+        if cached is not None and len(cached) == horizon_steps + 1:
+            table = cached  # read-only: the same trajectory every episode
+        else:
+            table = self.reference.tabulate(np.arange(horizon_steps + 1) * self.params.control_dt_s)
+            if self.reference.deterministic:
+                table.flags.writeable = False
+                self._deterministic_table = table
         if self.disturbance_model.randomized:
             self.disturbances = self.disturbance_model.draw(self.np_random)
             self.physics.set_disturbances(self.disturbances)

@@ -55,8 +55,10 @@ class WMRTrackVectorEnv(VectorEnv):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a whole number >= 1, got {num_envs!r}")
         max_episode_steps = 2000 if max_episode_steps is None else max_episode_steps
-        if isinstance(max_episode_steps, bool) or not isinstance(max_episode_steps, (int, np.integer)) or (
-            max_episode_steps < 1
+        if (
+            isinstance(max_episode_steps, bool)
+            or not isinstance(max_episode_steps, (int, np.integer))
+            or (max_episode_steps < 1)
         ):
             raise ValueError(f"max_episode_steps must be a whole number >= 1, got {max_episode_steps!r}")
         try:
@@ -197,7 +199,9 @@ class WMRTrackVectorEnv(VectorEnv):
             command[:, 0], command[:, 1], p.wheel_radius_m, p.wheel_separation_m, p.wheel_setpoint_limit_rad_s, ArrayOps
         )
         kp, ki, dt, supply = p.pi_kp_v_per_rev_s, p.pi_ki_v_per_rev, p.control_dt_s, p.supply_voltage_v
-        u_right, int_right = pi_step(sp_right, self._measured[:, 0], self._pi_integral[:, 0], kp, ki, dt, supply, ArrayOps)
+        u_right, int_right = pi_step(
+            sp_right, self._measured[:, 0], self._pi_integral[:, 0], kp, ki, dt, supply, ArrayOps
+        )
         u_left, int_left = pi_step(sp_left, self._measured[:, 1], self._pi_integral[:, 1], kp, ki, dt, supply, ArrayOps)
         self._pi_integral = np.stack([int_right, int_left], axis=-1)
         for i in np.flatnonzero(self._push_probability > 0.0):  # the single env's draws, robot by robot
@@ -223,12 +227,14 @@ class WMRTrackVectorEnv(VectorEnv):
         truncated = self._steps >= self.max_episode_steps
 
         if restarting.any():
-            for i in np.flatnonzero(restarting):
+            rows = np.flatnonzero(restarting)
+            for i in rows:
                 self._reset_robot(int(i), None, self.start)
-            fresh_obs, fresh_info, _ = self._observe(np.zeros(n))
-            obs[restarting] = fresh_obs[restarting]
-            for key in INFO_KEYS:
-                info[key][restarting] = fresh_info[key][restarting]
+            fresh_obs, fresh_info, _ = self._observe(np.zeros(len(rows)), rows)
+            obs[rows] = fresh_obs
+            for key in fresh_info:
+                if not key.startswith("_"):
+                    info[key][rows] = fresh_info[key]
             reward[restarting] = 0.0
             terminated[restarting] = truncated[restarting] = False
         done = terminated | truncated
@@ -240,12 +246,14 @@ class WMRTrackVectorEnv(VectorEnv):
                 final_obs[i] = obs[i].copy()
             final_info = {key: info[key].copy() for key in INFO_KEYS}
             final_info.update({f"_{key}": done.copy() for key in INFO_KEYS})
-            for i in np.flatnonzero(done):
+            rows = np.flatnonzero(done)
+            for i in rows:
                 self._reset_robot(int(i), None, self.start)
-            fresh_obs, fresh_info, _ = self._observe(np.zeros(n))
-            obs[done] = fresh_obs[done]
-            for key in INFO_KEYS:
-                info[key][done] = fresh_info[key][done]
+            fresh_obs, fresh_info, _ = self._observe(np.zeros(len(rows)), rows)
+            obs[rows] = fresh_obs
+            for key in fresh_info:
+                if not key.startswith("_"):
+                    info[key][rows] = fresh_info[key]
             info.update({"final_obs": final_obs, "_final_obs": done.copy(), "final_info": final_info,
                          "_final_info": done.copy()})  # fmt: skip
         return obs, reward, terminated, truncated, info
@@ -278,13 +286,19 @@ class WMRTrackVectorEnv(VectorEnv):
             )  # sensors.Odometry.update
             self._odometry = np.where(self._uses_odometry[:, None], updated, self._odometry)
 
-    def _observe(self, rate_cost: np.ndarray):
-        n = self.num_envs
-        k = np.minimum(self._steps, self.max_episode_steps)
-        ref = self._tables[self._rows, k]
-        pose = self.physics.pose()
+    def _observe(self, rate_cost: np.ndarray, rows: np.ndarray | None = None):
+        """Observations, infos and rewards of all robots, or only of ``rows`` (index array)."""
+        rows = self._rows if rows is None else rows
+        n = len(rows)
+        k = np.minimum(self._steps[rows], self.max_episode_steps)
+        ref = self._tables[rows, k]
+        pose = self.physics.pose()[rows]
+        odometry = self._odometry[rows]
+        uses_odometry = self._uses_odometry[rows]
         error = error_state(pose, ref[:, :3])  # (10)
-        believed = np.where(self._uses_odometry[:, None], error_state(self._odometry, ref[:, :3]), error)
+        believed = (
+            np.where(uses_odometry[:, None], error_state(odometry, ref[:, :3]), error) if uses_odometry.any() else error
+        )
         distance = np.hypot(error[:, 0], error[:, 1])
         if not np.all(np.isfinite(distance)):
             bad = np.flatnonzero(~np.isfinite(distance))
@@ -300,13 +314,13 @@ class WMRTrackVectorEnv(VectorEnv):
             "reference_pose": ref[:, :3].copy(),
             "error": error,
             "position_error": distance,
-            "command": self._command.copy(),
-            "wheel_setpoints": self._setpoints.copy(),
-            "wheel_speeds": self.physics.wheel_speeds.copy(),
-            "voltages": self._voltages.copy(),
-            "lateral_slip": self.physics.lateral_slip_mps.copy(),
+            "command": self._command[rows],
+            "wheel_setpoints": self._setpoints[rows],
+            "wheel_speeds": self.physics.wheel_speeds[rows],
+            "voltages": self._voltages[rows],
+            "lateral_slip": self.physics.lateral_slip_mps[rows],
             "in_domain": np.where(ref[:, 3] >= 0.0, error[:, 0] > -bound, error[:, 0] < bound),  # (15)
-            "time": self._steps * self.params.control_dt_s,
+            "time": self._steps[rows] * self.params.control_dt_s,
             "reward_position": position_cost,
             "reward_heading": heading_cost,
             "reward_action_rate": np.asarray(rate_cost, dtype=np.float64).copy(),
@@ -314,9 +328,9 @@ class WMRTrackVectorEnv(VectorEnv):
         everyone = np.ones(n, dtype=bool)
         info.update({f"_{key}": everyone for key in INFO_KEYS})
         if self._uses_odometry.any():
-            info["pose_estimate"] = self._odometry.copy()
+            info["pose_estimate"] = odometry
             info["error_estimate"] = believed
-            info["_pose_estimate"] = info["_error_estimate"] = self._uses_odometry.copy()
+            info["_pose_estimate"] = info["_error_estimate"] = uses_odometry
         return obs.astype(np.float32), info, reward
 
     def close_extras(self, **kwargs: Any) -> None:
