@@ -52,7 +52,7 @@ def test_same_step_autoreset_puts_the_last_observation_in_final_obs():
     single = gym.make("WMRTrack-v0", max_episode_steps=50)
     obs, _ = venv.reset(seed=0)
     single.reset(seed=0)
-    for k in range(50):
+    for _ in range(50):
         action = np.full((2, 2), 0.3, np.float32)
         obs, reward, terminated, truncated, info = venv.step(action)
         last, *_ = single.step(action[0])

@@ -33,12 +33,14 @@ class WMRTrackSB3VecEnv(VecEnv):
     ``max_linear_speed_mps`` or ``action_to_command``); ``set_attr`` sets attributes there too.
     """
 
-    def __init__(self, vector_env: WMRTrackVectorEnv) -> None:
-        if not isinstance(vector_env, WMRTrackVectorEnv):
-            raise ValueError(f"vector_env must be a WMRTrackVectorEnv, got {type(vector_env).__name__}")
-        if vector_env.autoreset_mode != AutoresetMode.SAME_STEP:
+    def __init__(self, vector_env: gym.vector.VectorEnv) -> None:
+        native = vector_env.unwrapped
+        if not isinstance(native, WMRTrackVectorEnv):
+            raise ValueError(f"vector_env must be (a wrapper of) a WMRTrackVectorEnv, got {type(native).__name__}")
+        if native.autoreset_mode != AutoresetMode.SAME_STEP:
             raise ValueError("vector_env must use autoreset_mode=AutoresetMode.SAME_STEP for SB3")
         self.venv = vector_env  # before super().__init__, which reads render_mode through get_attr
+        self.native = native
         super().__init__(vector_env.num_envs, vector_env.single_observation_space, vector_env.single_action_space)
         self._actions: np.ndarray | None = None
 
@@ -74,7 +76,7 @@ class WMRTrackSB3VecEnv(VecEnv):
         self.venv.close()
 
     def _targets(self, indices: VecEnvIndices) -> list[gym.Env]:
-        return [self.venv.envs[i] for i in self._get_indices(indices)]
+        return [self.native.envs[i] for i in self._get_indices(indices)]
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
         return [getattr(env, attr_name) for env in self._targets(indices)]
@@ -93,9 +95,22 @@ class WMRTrackSB3VecEnv(VecEnv):
         return [None for _ in range(self.num_envs)]
 
 
-def make_sb3_vec_env(env_id: str = "WMRTrack-v0", n_envs: int = 1, seed: int | None = None, **env_kwargs: Any):
-    """The native vector env of ``env_id`` with ``n_envs`` robots, as an SB3 VecEnv (seeded if ``seed`` is given)."""
+def make_sb3_vec_env(
+    env_id: str = "WMRTrack-v0",
+    n_envs: int = 1,
+    seed: int | None = None,
+    residual_scale: float | None = None,
+    **env_kwargs: Any,
+):
+    """The native vector env of ``env_id`` with ``n_envs`` robots, as an SB3 VecEnv (seeded if ``seed`` is given).
+
+    ``residual_scale`` wraps it in ``ResidualControlVector`` (the SMC underneath, the agent's action a correction).
+    """
     vector_env = gym.make_vec(env_id, num_envs=n_envs, autoreset_mode=AutoresetMode.SAME_STEP, **env_kwargs)
+    if residual_scale is not None:
+        from wmr_gym.wrappers import ResidualControlVector
+
+        vector_env = ResidualControlVector(vector_env, scale=residual_scale)
     venv = WMRTrackSB3VecEnv(vector_env)
     if seed is not None:
         venv.seed(seed)

@@ -59,10 +59,10 @@ class TrackingController(ABC):
         return cls(**gains).with_limits(*env_command_limits(env))
 
     def command_from_observation(self, observation: ArrayLike) -> NDArray[np.float64]:
-        """Body command(s) (..., 2) from env observation(s) (..., 5)."""
+        """Body command(s) (..., 2) from env observation(s) (..., 5 or more: extra features are ignored)."""
         obs = np.asarray(observation, dtype=np.float64)
-        if obs.shape[-1] != 5:
-            raise ValueError(f"observation must have a last dimension of 5, got shape {obs.shape}")
+        if obs.ndim == 0 or obs.shape[-1] < 5:
+            raise ValueError(f"observation must have a last dimension of at least 5, got shape {obs.shape}")
         return self.command(obs[..., :3], obs[..., 3], obs[..., 4])
 
     def predict(

@@ -23,6 +23,13 @@ PAPER_INITIAL_ERROR = (0.2, 0.3, math.pi / 4.0)  # e(0) of Section 5.1: q_r(0) =
 RANDOM_START_HALF_RANGE = (0.1, 0.1, math.pi / 8.0)  # uniform offsets (m, m, rad) around the paper's e(0)
 STARTS = ("paper", "random")
 DEFAULT_REWARD_WEIGHTS = (0.7, 0.2, 0.1)  # position, heading, action rate
+ERROR_INTEGRAL_LIMIT_M_S = 1.0
+# optional observation features -> their bounds (the observation is clipped to them)
+EXTRA_OBSERVATIONS = {
+    "wheel_speeds": np.array([1.5, 1.5], dtype=np.float32),  # measured (right, left) / no-load top speed
+    "last_action": np.array([1.0, 1.0], dtype=np.float32),  # the previous (clipped) action
+    "error_integral": np.array([ERROR_INTEGRAL_LIMIT_M_S] * 2, dtype=np.float32),  # integral of (x_e, y_e), m s
+}
 
 
 def tracking_reward(distance_m: Any, heading_error_rad: Any, action_rate: Any, weights, ops: Any = ScalarOps):
@@ -95,8 +102,12 @@ class WMRTrackEnv(gym.Env):
     env = gym.make("WMRTrack-v0", start="paper", friction=0.05)   # a slippery floor
     ```
     `reference` (name or `wmr_gym.references.Reference`), `start`, `lost_distance_m`, `reward_weights`,
-    `render_mode`, and any field of `wmr_gym.params.RobotParams` (e.g. `mass_kg`, `friction`, `supply_voltage_v`,
-    `physics_dt_s`). Unknown names and invalid values raise ValueError.
+    `disturbance` (`"none"`, `"hardware"`, `"randomized"`; see `wmr_gym.disturbances`), `extra_observations`
+    (any of `"wheel_speeds"`, `"last_action"`, `"error_integral"`: appended to the observation, in that order of
+    the tuple, for agents that need more than the error state), `render_mode`, any field of
+    `wmr_gym.params.RobotParams` (e.g. `mass_kg`, `friction`, `supply_voltage_v`, `physics_dt_s`) and any field
+    of `wmr_gym.disturbances.Disturbances` (e.g. `motor_gain_scale`, `pose_source`). Unknown names and invalid
+    values raise ValueError.
 
     ## Version History
     * v0: initial release.
@@ -111,6 +122,7 @@ class WMRTrackEnv(gym.Env):
         lost_distance_m: float = 1.0,
         reward_weights: tuple[float, float, float] = DEFAULT_REWARD_WEIGHTS,
         disturbance: str | Disturbances = "none",
+        extra_observations: tuple[str, ...] = (),
         render_mode: str | None = None,
         params: RobotParams | None = None,
         **overrides: Any,
@@ -152,6 +164,14 @@ class WMRTrackEnv(gym.Env):
         self._obs_high = np.array(
             [bound, bound, math.pi, self.max_linear_speed_mps, self.max_angular_speed_rad_s], dtype=np.float32
         )
+        extras = tuple(extra_observations)
+        unknown_extras = sorted(set(extras) - set(EXTRA_OBSERVATIONS))
+        if unknown_extras or len(set(extras)) != len(extras):
+            raise ValueError(
+                f"extra_observations must be distinct names from {sorted(EXTRA_OBSERVATIONS)}, got {extra_observations!r}"
+            )
+        self.extra_observations = extras
+        self._obs_high = np.concatenate([self._obs_high] + [EXTRA_OBSERVATIONS[name] for name in extras])
         self.observation_space = spaces.Box(-self._obs_high, self._obs_high, dtype=np.float32)
 
         self.disturbances = self.disturbance_model.fixed
@@ -212,7 +232,8 @@ class WMRTrackEnv(gym.Env):
         self._command = (0.0, 0.0)
         self._setpoints = (0.0, 0.0)
         self._voltages = (0.0, 0.0)
-        obs, info, _ = self._observe(ref, 0.0)
+        self._error_integral = (0.0, 0.0)
+        obs, info, _ = self._observe(ref, 0.0, integrate=False)
         if self.render_mode == "human":
             self.render()
         return obs, info
@@ -319,7 +340,24 @@ class WMRTrackEnv(gym.Env):
             raise ValueError(f"action must be finite, got {a0!r}, {a1!r}")
         return min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0)
 
-    def _observe(self, ref, rate_cost: float):
+    def _extra_values(self, ox: float, oy: float, integrate: bool) -> list[float]:
+        """The optional observation features, in the order of ``extra_observations``."""
+        if integrate:
+            limit, dt = ERROR_INTEGRAL_LIMIT_M_S, self.params.control_dt_s
+            ix, iy = self._error_integral
+            self._error_integral = (min(max(ix + dt * ox, -limit), limit), min(max(iy + dt * oy, -limit), limit))
+        values: list[float] = []
+        for name in self.extra_observations:
+            if name == "wheel_speeds":
+                scale = self.params.max_wheel_speed_rad_s
+                values += [min(max(w / scale, -1.5), 1.5) for w in self._measured_speeds]
+            elif name == "last_action":
+                values += list(self._last_action)
+            else:  # error_integral
+                values += list(self._error_integral)
+        return values
+
+    def _observe(self, ref, rate_cost: float, integrate: bool = True):
         pose = self.physics.pose()
         xe, ye, te = error_state_scalar(pose, ref)  # (10)
         distance = math.hypot(xe, ye)
@@ -332,7 +370,10 @@ class WMRTrackEnv(gym.Env):
         v_r, w_r = ref[3], ref[4]
         reward, position_cost, heading_cost = tracking_reward(distance, te, rate_cost, self.reward_weights)
         bound = self._position_bound
-        obs = np.array([min(max(ox, -bound), bound), min(max(oy, -bound), bound), ot, v_r, w_r], dtype=np.float32)
+        values = [min(max(ox, -bound), bound), min(max(oy, -bound), bound), ot, v_r, w_r]
+        if self.extra_observations:
+            values += self._extra_values(values[0], values[1], integrate)
+        obs = np.array(values, dtype=np.float32)
         domain_bound = self.domain_c1 * (1.0 + ye * ye)
         info = {
             "pose": np.array(pose),

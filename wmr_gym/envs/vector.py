@@ -10,7 +10,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from wmr_gym.actuators import limit_wheel_setpoints, pi_step
-from wmr_gym.envs.track import STARTS, WMRTrackEnv, tracking_reward
+from wmr_gym.envs.track import ERROR_INTEGRAL_LIMIT_M_S, STARTS, WMRTrackEnv, tracking_reward
 from wmr_gym.kinematics import error_state, wrap_angle
 from wmr_gym.ops import ArrayOps
 from wmr_gym.params import TWO_PI
@@ -114,6 +114,8 @@ class WMRTrackVectorEnv(VectorEnv):
         self._history = np.zeros((1, n, 2))  # commands of the last periods, for actuation delays
         self._autoreset = np.zeros(n, dtype=bool)
         self._rows = np.arange(n)
+        self.extra_observations = base.extra_observations
+        self._error_integral = np.zeros((n, 2))
 
     # Per-robot reset ---------------------------------------------------------------------------------------
     def _reset_robot(self, i: int, seed: int | None, start: str) -> None:
@@ -142,6 +144,7 @@ class WMRTrackVectorEnv(VectorEnv):
             self._history = grown
         self._history[:, i] = 0.0
         self._autoreset[i] = False
+        self._error_integral[i] = 0.0
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=int(seed) if isinstance(seed, (int, np.integer)) else None)
@@ -167,7 +170,7 @@ class WMRTrackVectorEnv(VectorEnv):
                 raise ValueError(f"options['reset_mask'] must be a boolean array of shape ({n},) with a True entry")
         for i in np.flatnonzero(mask):
             self._reset_robot(int(i), seeds[i], start)
-        obs, info, _ = self._observe(np.zeros(n))
+        obs, info, _ = self._observe(np.zeros(n), integrate=False)
         if not mask.all():
             info = {key: value for key, value in info.items()}
             for key in INFO_KEYS:
@@ -230,7 +233,7 @@ class WMRTrackVectorEnv(VectorEnv):
             rows = np.flatnonzero(restarting)
             for i in rows:
                 self._reset_robot(int(i), None, self.start)
-            fresh_obs, fresh_info, _ = self._observe(np.zeros(len(rows)), rows)
+            fresh_obs, fresh_info, _ = self._observe(np.zeros(len(rows)), rows, integrate=False)
             obs[rows] = fresh_obs
             for key in fresh_info:
                 if not key.startswith("_"):
@@ -249,7 +252,7 @@ class WMRTrackVectorEnv(VectorEnv):
             rows = np.flatnonzero(done)
             for i in rows:
                 self._reset_robot(int(i), None, self.start)
-            fresh_obs, fresh_info, _ = self._observe(np.zeros(len(rows)), rows)
+            fresh_obs, fresh_info, _ = self._observe(np.zeros(len(rows)), rows, integrate=False)
             obs[rows] = fresh_obs
             for key in fresh_info:
                 if not key.startswith("_"):
@@ -286,7 +289,7 @@ class WMRTrackVectorEnv(VectorEnv):
             )  # sensors.Odometry.update
             self._odometry = np.where(self._uses_odometry[:, None], updated, self._odometry)
 
-    def _observe(self, rate_cost: np.ndarray, rows: np.ndarray | None = None):
+    def _observe(self, rate_cost: np.ndarray, rows: np.ndarray | None = None, integrate: bool = True):
         """Observations, infos and rewards of all robots, or only of ``rows`` (index array)."""
         rows = self._rows if rows is None else rows
         n = len(rows)
@@ -306,7 +309,20 @@ class WMRTrackVectorEnv(VectorEnv):
         reward, position_cost, heading_cost = tracking_reward(
             distance, error[:, 2], rate_cost, self.reward_weights, ArrayOps
         )
-        obs = np.concatenate([believed, ref[:, 3:5]], axis=-1)
+        columns = [believed, ref[:, 3:5]]
+        if self.extra_observations:
+            if integrate:  # as WMRTrackEnv._extra_values
+                limit = ERROR_INTEGRAL_LIMIT_M_S
+                updated = self._error_integral[rows] + self.params.control_dt_s * np.clip(believed[:, :2], -2.0 * self.lost_distance_m, 2.0 * self.lost_distance_m)
+                self._error_integral[rows] = np.clip(updated, -limit, limit)
+            for name in self.extra_observations:
+                if name == "wheel_speeds":
+                    columns.append(np.clip(self._measured[rows] / self.params.max_wheel_speed_rad_s, -1.5, 1.5))
+                elif name == "last_action":
+                    columns.append(self._last_action[rows])
+                else:
+                    columns.append(self._error_integral[rows])
+        obs = np.concatenate(columns, axis=-1)
         np.clip(obs, -self._obs_high, self._obs_high, out=obs)
         bound = 0.6 * (1.0 + error[:, 1] ** 2)
         info = {

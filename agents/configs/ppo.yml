@@ -1,0 +1,21 @@
+# rl-zoo3 format: python -m rl_zoo3.train --algo ppo --env WMRTrackRandom-v0 --gym-packages wmr_gym --conf-file agents/configs/ppo.yml
+# (agents/train.py reads the same file)
+WMRTrackRandom-v0: &wmrtrack
+  n_envs: 16
+  n_timesteps: !!float 2e6
+  policy: 'MlpPolicy'
+  normalize: true
+  n_steps: 256
+  batch_size: 512
+  gamma: 0.99
+  gae_lambda: 0.95
+  n_epochs: 10
+  ent_coef: 0.0
+  learning_rate: !!float 3e-4
+  clip_range: 0.2
+  max_grad_norm: 0.5
+  policy_kwargs: "dict(log_std_init=-1.0, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+  env_kwargs:
+    extra_observations: ['wheel_speeds', 'last_action', 'error_integral']
+
+WMRTrack-v0: *wmrtrack

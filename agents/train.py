@@ -1,0 +1,211 @@
+"""Train an SB3 agent (PPO or SAC, optionally residual on the SMC) on a WMRTrack env.
+
+    python agents/train.py                                   # PPO on WMRTrackRandom-v0, agents/configs/ppo.yml
+    python agents/train.py --residual                        # residual PPO (configs/residual_ppo.yml)
+    python agents/train.py --algo sac --timesteps 200000
+    python agents/train.py --timesteps 4096 --out /tmp/run   # a tiny run (what the tests do)
+
+Hyperparameters come from a YAML file in rl-zoo3's format (``agents/configs/<algo>.yml``, the env id's section).
+The training env is the native vector env through ``wmr_gym.sb3`` (VecMonitor, then VecNormalize, whose
+statistics are saved); the evaluation env is a fixed held-out set, the paper's circle from random starts, reseeded
+identically before every evaluation. Writes to ``--out`` (default agents/runs/<name>): model.zip,
+vecnormalize.pkl, best/ (the best evaluation), checkpoints/, evaluations.npz, manifest.json (configuration, git
+commit, package versions, seeds, wall time) and TensorBoard logs when tensorboard is installed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.metadata
+import json
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIGS = ROOT / "agents" / "configs"
+EVAL_ENV_ID = "WMRTrack-v0"  # the paper's circle: no random reference of the training set is a circle
+EVAL_SEED = 10_000  # the held-out evaluation set: seeds 10000..10000+n_eval_envs-1
+PACKAGES = ("wmr-gym", "gymnasium", "numpy", "pymunk", "stable-baselines3", "torch", "rl-zoo3")
+
+
+def load_config(path: Path, env_id: str) -> dict[str, Any]:
+    """The env's section of an rl-zoo3 hyperparameter file."""
+    with open(path) as f:
+        configs = yaml.safe_load(f)
+    if env_id not in configs:
+        raise ValueError(f"{path} has no section for {env_id!r}; sections: {sorted(configs)}")
+    return dict(configs[env_id])
+
+
+def split_config(config: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(run settings, algorithm keyword arguments) from an rl-zoo3 section."""
+    run_keys = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "env_wrapper")
+    run = {key: config[key] for key in run_keys if key in config}
+    algo = {key: value for key, value in config.items() if key not in run_keys}
+    if isinstance(algo.get("policy_kwargs"), str):
+        import torch  # noqa: F401  (policy_kwargs strings may name torch.nn activations, as in rl-zoo3)
+
+        algo["policy_kwargs"] = eval(algo["policy_kwargs"], {"dict": dict, "torch": __import__("torch")})  # noqa: S307
+    return run, algo
+
+
+def residual_scale(run: dict[str, Any]) -> float | None:
+    """The residual scale from an rl-zoo3 ``env_wrapper`` entry naming ResidualControl, if any."""
+    for entry in run.get("env_wrapper") or []:
+        if isinstance(entry, dict) and any(name.endswith("ResidualControl") for name in entry):
+            kwargs = next(iter(entry.values())) or {}
+            return float(kwargs.get("scale", 0.3))
+    return None
+
+
+def git_commit() -> str | None:
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=True)
+        dirty = subprocess.run(["git", "status", "--porcelain"], cwd=ROOT, capture_output=True, text=True).stdout
+        return out.stdout.strip() + ("-dirty" if dirty.strip() else "")
+    except (OSError, subprocess.CalledProcessError):
+        return None
+
+
+def package_versions() -> dict[str, str | None]:
+    versions = {}
+    for name in PACKAGES:
+        try:
+            versions[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            versions[name] = None
+    return versions
+
+
+def make_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict, scale: float | None, normalize: Any):
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    from wmr_gym.sb3 import make_sb3_vec_env
+
+    train = VecMonitor(make_sb3_vec_env(env_id, n_envs=n_envs, seed=seed, residual_scale=scale, **env_kwargs))
+    evaluation = VecMonitor(make_sb3_vec_env(EVAL_ENV_ID, n_envs=4, residual_scale=scale, **env_kwargs))
+    if normalize:
+        options = normalize if isinstance(normalize, dict) else {}
+        train = VecNormalize(train, **options)
+        evaluation = VecNormalize(evaluation, training=False, norm_reward=False)
+    return train, evaluation
+
+
+def build_callbacks(evaluation, out: Path, eval_freq: int, n_envs: int):
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+
+    class HeldOutEvalCallback(EvalCallback):
+        """EvalCallback on the same episodes every time: the eval env is reseeded before each evaluation."""
+
+        def _on_step(self) -> bool:
+            if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
+                self.eval_env.seed(EVAL_SEED)
+            return super()._on_step()
+
+    per_env = max(eval_freq // n_envs, 1)  # EvalCallback counts vector steps
+    return CallbackList(
+        [
+            HeldOutEvalCallback(
+                evaluation, n_eval_episodes=4, eval_freq=per_env, best_model_save_path=str(out / "best"),
+                log_path=str(out), deterministic=True, verbose=0,
+            ),
+            CheckpointCallback(
+                save_freq=max(10 * per_env, 1), save_path=str(out / "checkpoints"), save_vecnormalize=True, verbose=0
+            ),
+        ]
+    )
+
+
+def train(args: argparse.Namespace) -> dict[str, Any]:
+    import torch
+    from stable_baselines3 import PPO, SAC
+
+    torch.set_num_threads(args.threads)
+    algo_name = args.algo
+    config_path = args.config or CONFIGS / (f"residual_{algo_name}.yml" if args.residual else f"{algo_name}.yml")
+    run, algo_kwargs = split_config(load_config(config_path, args.env))
+    n_envs = args.n_envs or int(run.get("n_envs", 16))
+    timesteps = int(args.timesteps or run.get("n_timesteps", 1e6))
+    scale = residual_scale(run) if args.residual or residual_scale(run) else None
+    if args.residual and scale is None:
+        scale = 0.3
+    env_kwargs = dict(run.get("env_kwargs") or {})
+    name = args.name or f"{'residual_' if scale else ''}{algo_name}_{args.env}_seed{args.seed}"
+    out = args.out or ROOT / "agents" / "runs" / name
+    out.mkdir(parents=True, exist_ok=True)
+
+    train_env, eval_env = make_envs(args.env, n_envs, args.seed, env_kwargs, scale, run.get("normalize", False))
+    try:
+        import tensorboard  # noqa: F401
+
+        tensorboard_log = str(out / "tensorboard")
+    except ImportError:
+        tensorboard_log = None
+    algo_cls = {"ppo": PPO, "sac": SAC}[algo_name]
+    model = algo_cls(
+        run.get("policy", "MlpPolicy"), train_env, seed=args.seed, verbose=0, device="cpu",
+        tensorboard_log=tensorboard_log, **algo_kwargs,
+    )
+    callbacks = build_callbacks(eval_env, out, args.eval_freq, n_envs)
+    started = time.perf_counter()
+    model.learn(total_timesteps=timesteps, callback=callbacks, progress_bar=args.progress_bar)
+    wall_s = time.perf_counter() - started
+    model.save(out / "model.zip")
+    train_env.save(str(out / "vecnormalize.pkl")) if hasattr(train_env, "save") else None
+
+    manifest = {
+        "name": name,
+        "algo": algo_name,
+        "residual_scale": scale,
+        "env_id": args.env,
+        "env_kwargs": env_kwargs,
+        "observation": ["x_e", "y_e", "theta_e", "v_r", "w_r", *env_kwargs.get("extra_observations", [])],
+        "n_envs": n_envs,
+        "timesteps": int(model.num_timesteps),
+        "wall_time_s": wall_s,
+        "seed": args.seed,
+        "eval": {"env_id": EVAL_ENV_ID, "seeds": [EVAL_SEED + i for i in range(4)], "start": "random"},
+        "config_file": str(Path(config_path).resolve().relative_to(ROOT)) if ROOT in Path(config_path).resolve().parents else str(config_path),
+        "hyperparameters": {**run, **{k: repr(v) if k == "policy_kwargs" else v for k, v in algo_kwargs.items()}},
+        "git_commit": git_commit(),
+        "packages": package_versions(),
+        "python": platform.python_version(),
+        "command": " ".join([Path(sys.executable).name, *sys.argv]),
+        "date": time.strftime("%Y-%m-%d %H:%M:%S"),
+    }
+    evaluations = out / "evaluations.npz"
+    if evaluations.exists():
+        data = np.load(evaluations)
+        manifest["final_eval_mean_reward"] = float(data["results"][-1].mean())
+        manifest["best_eval_mean_reward"] = float(data["results"].mean(axis=1).max())
+    (out / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str))
+    print(f"trained {name}: {model.num_timesteps} steps in {wall_s:.0f} s -> {out}")
+    return manifest
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--algo", choices=("ppo", "sac"), default="ppo")
+    parser.add_argument("--env", default="WMRTrackRandom-v0", help="training env id (default WMRTrackRandom-v0)")
+    parser.add_argument("--residual", action="store_true", help="residual RL on the SMC")
+    parser.add_argument("--config", type=Path, default=None, help="rl-zoo3 YAML (default agents/configs/...)")
+    parser.add_argument("--timesteps", type=int, default=None, help="override n_timesteps")
+    parser.add_argument("--n-envs", type=int, default=None, help="override n_envs")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--eval-freq", type=int, default=50_000, help="timesteps between evaluations")
+    parser.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+    parser.add_argument("--name", default=None)
+    parser.add_argument("--out", type=Path, default=None)
+    parser.add_argument("--no-progress-bar", dest="progress_bar", action="store_false")
+    return parser.parse_args(argv)
+
+
+if __name__ == "__main__":
+    train(parse_args())

@@ -1,0 +1,79 @@
+"""Residual control: the agent's action is a correction added to a classical controller's.
+
+    env = ResidualControl(gym.make("WMRTrackRandom-v0"), scale=0.3)          # the paper's SMC underneath
+    venv = ResidualControlVector(gym.make_vec("WMRTrackRandom-v0", num_envs=16))
+
+The applied (normalised) action is ``clip(base(obs) + scale * a, -1, 1)``, where ``base`` is the controller's
+``predict`` on the env's own observation and ``a`` in [-1, 1]^2 the agent's. With ``a = 0`` the env behaves exactly
+as under the controller, so the agent starts from the paper's law and learns what to change. Observations,
+rewards and episodes are the env's. ``info["base_action"]`` (single env) reports the controller's part.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from wmr_gym.controllers import SlidingModeController, TrackingController
+
+
+def compose(base_action: np.ndarray, residual: np.ndarray, scale: float) -> np.ndarray:
+    """The applied action: the controller's plus the scaled residual, clipped to the action space."""
+    return np.clip(base_action + scale * np.asarray(residual, dtype=np.float32), -1.0, 1.0).astype(np.float32)
+
+
+def _check_scale(scale: float) -> float:
+    if not (np.isfinite(scale) and scale > 0):
+        raise ValueError(f"scale must be a finite number > 0, got {scale!r}")
+    return float(scale)
+
+
+class ResidualControl(gym.Wrapper):
+    """Residual RL on a single WMRTrack env (see the module docstring).
+
+    Args:
+        env: a WMRTrack env.
+        controller: the base controller (a ``TrackingController``); default: the paper's SMC for this env.
+        scale: the largest correction, in normalised action units (0.3: 30 % of the full command range).
+    """
+
+    def __init__(self, env: gym.Env, controller: TrackingController | None = None, scale: float = 0.3) -> None:
+        super().__init__(env)
+        self.controller = controller or SlidingModeController.for_env(env)
+        self.scale = _check_scale(scale)
+        self._obs: np.ndarray | None = None
+
+    def reset(self, **kwargs: Any):
+        obs, info = self.env.reset(**kwargs)
+        self._obs = obs
+        return obs, info
+
+    def step(self, action: Any):
+        base, _ = self.controller.predict(self._obs)
+        obs, reward, terminated, truncated, info = self.env.step(compose(base, action, self.scale))
+        info["base_action"] = base
+        self._obs = obs
+        return obs, reward, terminated, truncated, info
+
+
+class ResidualControlVector(gym.vector.VectorWrapper):
+    """Residual RL on the native vector env: one batched controller call per step."""
+
+    def __init__(self, env: gym.vector.VectorEnv, controller: TrackingController | None = None, scale: float = 0.3):
+        super().__init__(env)
+        self.controller = controller or SlidingModeController.for_env(env.unwrapped)
+        self.scale = _check_scale(scale)
+        self._obs: np.ndarray | None = None
+
+    def reset(self, **kwargs: Any):
+        obs, info = self.env.reset(**kwargs)
+        self._obs = obs
+        return obs, info
+
+    def step(self, actions: Any):
+        base, _ = self.controller.predict(self._obs)
+        obs, reward, terminated, truncated, info = self.env.step(compose(base, actions, self.scale))
+        self._obs = obs
+        return obs, reward, terminated, truncated, info
