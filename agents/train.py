@@ -56,12 +56,13 @@ def split_config(config: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]
     return run, algo
 
 
-def residual_scale(run: dict[str, Any]) -> float | None:
+def residual_scale(run: dict[str, Any]) -> float | tuple[float, float] | None:
     """The residual scale from an rl-zoo3 ``env_wrapper`` entry naming ResidualControl, if any."""
     for entry in run.get("env_wrapper") or []:
         if isinstance(entry, dict) and any(name.endswith("ResidualControl") for name in entry):
             kwargs = next(iter(entry.values())) or {}
-            return float(kwargs.get("scale", 0.3))
+            scale = kwargs.get("scale", 0.3)
+            return tuple(float(x) for x in scale) if isinstance(scale, (list, tuple)) else float(scale)
     return None
 
 
@@ -153,6 +154,9 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         run.get("policy", "MlpPolicy"), train_env, seed=args.seed, verbose=0, device="cpu",
         tensorboard_log=tensorboard_log, **algo_kwargs,
     )
+    from stable_baselines3.common.logger import configure
+
+    model.set_logger(configure(str(out), ["csv"] + (["tensorboard"] if tensorboard_log else [])))  # progress.csv
     callbacks = build_callbacks(eval_env, out, args.eval_freq, n_envs)
     started = time.perf_counter()
     model.learn(total_timesteps=timesteps, callback=callbacks, progress_bar=args.progress_bar)

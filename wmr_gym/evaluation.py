@@ -126,3 +126,67 @@ def simulate_ideal(
         dt=dt_s,
         supply_voltage_v=np.inf,
     )
+
+
+def run_vector_episodes(
+    env_id: str,
+    policy: Any,
+    seed: int,
+    num_episodes: int,
+    start: str = "random",
+    max_steps: int = 2000,
+    **env_kwargs: Any,
+) -> list[EpisodeRecord]:
+    """``num_episodes`` seed-matched episodes at once in the native vector env: robot i has seed ``seed + i``,
+    as ``gym.make(env_id).reset(seed=seed + i)``. Each robot's record stops when its episode ends."""
+    import gymnasium as gym
+
+    venv = gym.make_vec(env_id, num_envs=num_episodes, max_episode_steps=max_steps, **env_kwargs)
+    obs, info = venv.reset(seed=seed, options={"start": start})
+    keys = ("time", "pose", "reference_pose", "error", "position_error", "command", "wheel_setpoints",
+            "wheel_speeds", "voltages", "lateral_slip", "in_domain")  # fmt: skip
+    history = {key: [info[key].copy()] for key in keys}
+    rewards = [np.full(num_episodes, np.nan)]
+    alive = np.ones(num_episodes, dtype=bool)
+    length = np.full(num_episodes, max_steps + 1)
+    terminated_any = np.zeros(num_episodes, dtype=bool)
+    for step in range(max_steps):
+        actions, _ = policy.predict(obs, deterministic=True)
+        obs, reward, terminated, truncated, info = venv.step(actions)
+        for key in keys:
+            history[key].append(info[key].copy())
+        rewards.append(reward.copy())
+        ended = alive & (terminated | truncated)
+        length[ended] = step + 2
+        terminated_any |= alive & terminated
+        alive &= ~ended
+        if not alive.any():
+            break
+    venv.close()
+    stacked = {key: np.stack(values) for key, values in history.items()}
+    reward_array = np.stack(rewards)
+    params = venv.unwrapped.params
+    records = []
+    for i in range(num_episodes):
+        n = min(length[i], len(reward_array))
+        records.append(
+            EpisodeRecord(
+                time=stacked["time"][:n, i],
+                pose=stacked["pose"][:n, i],
+                reference_pose=stacked["reference_pose"][:n, i],
+                error=stacked["error"][:n, i],
+                position_error=stacked["position_error"][:n, i],
+                command=stacked["command"][:n, i],
+                wheel_setpoints=stacked["wheel_setpoints"][:n, i],
+                wheel_speeds=stacked["wheel_speeds"][:n, i],
+                voltages=stacked["voltages"][:n, i],
+                lateral_slip=stacked["lateral_slip"][:n, i],
+                in_domain=stacked["in_domain"][:n, i],
+                reward=reward_array[:n, i],
+                measured_velocity=np.full((n, 2), np.nan),
+                dt=params.control_dt_s,
+                supply_voltage_v=params.supply_voltage_v,
+                terminated=bool(terminated_any[i]),
+            )
+        )
+    return records

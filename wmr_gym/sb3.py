@@ -99,7 +99,7 @@ def make_sb3_vec_env(
     env_id: str = "WMRTrack-v0",
     n_envs: int = 1,
     seed: int | None = None,
-    residual_scale: float | None = None,
+    residual_scale: float | tuple[float, float] | None = None,
     **env_kwargs: Any,
 ):
     """The native vector env of ``env_id`` with ``n_envs`` robots, as an SB3 VecEnv (seeded if ``seed`` is given).

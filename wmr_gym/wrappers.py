@@ -19,61 +19,69 @@ import numpy as np
 from wmr_gym.controllers import SlidingModeController, TrackingController
 
 
-def compose(base_action: np.ndarray, residual: np.ndarray, scale: float) -> np.ndarray:
+def compose(base_action: np.ndarray, residual: np.ndarray, scale: Any) -> np.ndarray:
     """The applied action: the controller's plus the scaled residual, clipped to the action space."""
+    scale = np.asarray(scale, dtype=np.float32)
     return np.clip(base_action + scale * np.asarray(residual, dtype=np.float32), -1.0, 1.0).astype(np.float32)
 
 
-def _check_scale(scale: float) -> float:
-    if not (np.isfinite(scale) and scale > 0):
-        raise ValueError(f"scale must be a finite number > 0, got {scale!r}")
-    return float(scale)
+def _check_scale(scale: Any) -> float | tuple[float, float]:
+    """One scale for both action components, or a (v, w) pair."""
+    values = np.atleast_1d(np.asarray(scale, dtype=np.float64))
+    if values.shape not in ((1,), (2,)) or not np.all(np.isfinite(values)) or np.any(values <= 0):
+        raise ValueError(f"scale must be a number > 0 or a (v, w) pair of them, got {scale!r}")
+    return float(values[0]) if values.shape == (1,) else (float(values[0]), float(values[1]))
 
 
-class ResidualControl(gym.Wrapper):
+class _Residual:
+    """What both wrappers share: remember the last observation, add the controller's action to the agent's."""
+
+    controller: TrackingController
+    scale: float | tuple[float, float]
+    env: Any
+
+    def reset(self, **kwargs: Any):
+        obs, info = self.env.reset(**kwargs)
+        self._obs = obs
+        return obs, info
+
+    def _residual_step(self, action: Any):
+        base, _ = self.controller.predict(self._obs)
+        obs, reward, terminated, truncated, info = self.env.step(compose(base, action, self.scale))
+        self._obs = obs
+        return base, (obs, reward, terminated, truncated, info)
+
+
+class ResidualControl(_Residual, gym.Wrapper):
     """Residual RL on a single WMRTrack env (see the module docstring).
 
     Args:
         env: a WMRTrack env.
         controller: the base controller (a ``TrackingController``); default: the paper's SMC for this env.
-        scale: the largest correction, in normalised action units (0.3: 30 % of the full command range).
+        scale: the largest correction, in normalised action units (0.3: 30 % of the full command range); a (v, w)
+            pair scales the two components separately.
     """
 
-    def __init__(self, env: gym.Env, controller: TrackingController | None = None, scale: float = 0.3) -> None:
-        super().__init__(env)
+    def __init__(self, env: gym.Env, controller: TrackingController | None = None, scale: Any = 0.3) -> None:
+        gym.Wrapper.__init__(self, env)
         self.controller = controller or SlidingModeController.for_env(env)
         self.scale = _check_scale(scale)
         self._obs: np.ndarray | None = None
 
-    def reset(self, **kwargs: Any):
-        obs, info = self.env.reset(**kwargs)
-        self._obs = obs
-        return obs, info
-
     def step(self, action: Any):
-        base, _ = self.controller.predict(self._obs)
-        obs, reward, terminated, truncated, info = self.env.step(compose(base, action, self.scale))
-        info["base_action"] = base
-        self._obs = obs
-        return obs, reward, terminated, truncated, info
+        base, result = self._residual_step(action)
+        result[4]["base_action"] = base
+        return result
 
 
-class ResidualControlVector(gym.vector.VectorWrapper):
+class ResidualControlVector(_Residual, gym.vector.VectorWrapper):
     """Residual RL on the native vector env: one batched controller call per step."""
 
-    def __init__(self, env: gym.vector.VectorEnv, controller: TrackingController | None = None, scale: float = 0.3):
-        super().__init__(env)
+    def __init__(self, env: gym.vector.VectorEnv, controller: TrackingController | None = None, scale: Any = 0.3):
+        gym.vector.VectorWrapper.__init__(self, env)
         self.controller = controller or SlidingModeController.for_env(env.unwrapped)
         self.scale = _check_scale(scale)
         self._obs: np.ndarray | None = None
 
-    def reset(self, **kwargs: Any):
-        obs, info = self.env.reset(**kwargs)
-        self._obs = obs
-        return obs, info
-
     def step(self, actions: Any):
-        base, _ = self.controller.predict(self._obs)
-        obs, reward, terminated, truncated, info = self.env.step(compose(base, actions, self.scale))
-        self._obs = obs
-        return obs, reward, terminated, truncated, info
+        return self._residual_step(actions)[1]

@@ -7,7 +7,7 @@ WMRTrackRandom-v0: &wmrtrack
   normalize: true
   n_steps: 256
   batch_size: 512
-  gamma: 0.99
+  gamma: 0.995
   gae_lambda: 0.95
   n_epochs: 10
   ent_coef: 0.0

@@ -1,23 +1,24 @@
-# Residual PPO: the agent's action is a correction (at most 30 % of the command range) added to the SMC's.
+# Residual PPO: the agent's action is a correction added to the SMC's (at most 50 % of the linear-speed range and
+# 5 % of the turn-rate range: the SMC's weakness is the speed it closes x_e with, eta2 = 0.1 m/s).
 # rl-zoo3 reads env_wrapper; agents/train.py --residual does the same on the native vector env.
 WMRTrackRandom-v0: &wmrtrack
   n_envs: 16
-  n_timesteps: !!float 1e6
+  n_timesteps: !!float 2e6
   policy: 'MlpPolicy'
   normalize: true
   n_steps: 256
   batch_size: 512
-  gamma: 0.99
+  gamma: 0.995
   gae_lambda: 0.95
   n_epochs: 10
   ent_coef: 0.0
   learning_rate: !!float 3e-4
   clip_range: 0.2
   max_grad_norm: 0.5
-  policy_kwargs: "dict(log_std_init=-1.5, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
+  policy_kwargs: "dict(log_std_init=-1.0, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
   env_wrapper:
     - wmr_gym.wrappers.ResidualControl:
-        scale: 0.3
+        scale: [0.5, 0.05]
   env_kwargs:
     extra_observations: ['wheel_speeds', 'last_action', 'error_integral']
 

@@ -6,7 +6,7 @@ WMRTrackRandom-v0: &wmrtrack
   learning_rate: !!float 3e-4
   buffer_size: 300000
   batch_size: 256
-  gamma: 0.99
+  gamma: 0.995
   tau: 0.01
   train_freq: 4
   gradient_steps: 4

@@ -22,7 +22,8 @@ from wmr_gym.sensors import Odometry, encoder_angle
 PAPER_INITIAL_ERROR = (0.2, 0.3, math.pi / 4.0)  # e(0) of Section 5.1: q_r(0) = (0, 0, pi/4), q(0) = (-0.2, -0.3, 0)
 RANDOM_START_HALF_RANGE = (0.1, 0.1, math.pi / 8.0)  # uniform offsets (m, m, rad) around the paper's e(0)
 STARTS = ("paper", "random")
-DEFAULT_REWARD_WEIGHTS = (0.7, 0.2, 0.1)  # position, heading, action rate
+DEFAULT_REWARD_WEIGHTS = (0.8, 0.1, 0.1)  # position, heading, action rate
+POSITION_SCALES_M = (0.02, 0.5)  # the position cost's fine and coarse scales
 ERROR_INTEGRAL_LIMIT_M_S = 1.0
 # optional observation features -> their bounds (the observation is clipped to them)
 EXTRA_OBSERVATIONS = {
@@ -35,9 +36,13 @@ EXTRA_OBSERVATIONS = {
 def tracking_reward(distance_m: Any, heading_error_rad: Any, action_rate: Any, weights, ops: Any = ScalarOps):
     """The reward of the Rewards section and its position and heading costs; elementwise (ScalarOps or ArrayOps).
 
-    ``action_rate`` is |a_t - a_(t-1)| / (2 sqrt 2), in [0, 1].
+    ``action_rate`` is |a_t - a_(t-1)| / (2 sqrt 2), in [0, 1]. The position cost has two scales: a fine one
+    (2 cm), steep where the last centimetres are won, and a coarse one (0.5 m) that still slopes when the robot is
+    far off. With the fine one alone the cost saturates beyond 10 cm, and an agent far from the reference learns
+    to reduce the heading error it can still change (drive parallel to the reference) instead of closing the gap.
     """
-    position_cost = ops.tanh(distance_m / 0.05)
+    fine, coarse = POSITION_SCALES_M
+    position_cost = 0.5 * ops.tanh(distance_m / fine) + 0.5 * ops.tanh(distance_m / coarse)
     heading_cost = ops.tanh(ops.abs(heading_error_rad) / 0.5)
     w_position, w_heading, w_rate = weights
     reward = 1.0 - (w_position * position_cost + w_heading * heading_cost + w_rate * action_rate)
@@ -79,9 +84,9 @@ class WMRTrackEnv(gym.Env):
     | 4   | w_r         | rad/s | +-max_angular_speed_rad_s |
 
     ## Rewards
-    `reward = 1 - (w_p tanh(d / 0.05 m) + w_h tanh(|theta_e| / 0.5 rad) + w_u |a_t - a_(t-1)| / (2 sqrt 2))`,
-    with d the position error and weights `reward_weights` = (0.7, 0.2, 0.1). It lies in [0, 1], is highest on the
-    reference, and pays nothing for speed or turning. Each term is in `info` (`reward_position`,
+    `reward = 1 - (w_p c_p + w_h tanh(|theta_e| / 0.5 rad) + w_u |a_t - a_(t-1)| / (2 sqrt 2))` with the position
+    cost `c_p = (tanh(d / 0.02 m) + tanh(d / 0.5 m)) / 2`, d the position error, and weights `reward_weights` =
+    (0.8, 0.1, 0.1). It lies in [0, 1], is highest on the reference, and pays nothing for speed or turning. Each term is in `info` (`reward_position`,
     `reward_heading`, `reward_action_rate`, as costs in [0, 1]).
 
     ## Starting State

@@ -230,14 +230,7 @@ class WMRTrackVectorEnv(VectorEnv):
         truncated = self._steps >= self.max_episode_steps
 
         if restarting.any():
-            rows = np.flatnonzero(restarting)
-            for i in rows:
-                self._reset_robot(int(i), None, self.start)
-            fresh_obs, fresh_info, _ = self._observe(np.zeros(len(rows)), rows, integrate=False)
-            obs[rows] = fresh_obs
-            for key in fresh_info:
-                if not key.startswith("_"):
-                    info[key][rows] = fresh_info[key]
+            self._restart(np.flatnonzero(restarting), obs, info)
             reward[restarting] = 0.0
             terminated[restarting] = truncated[restarting] = False
         done = terminated | truncated
@@ -249,17 +242,21 @@ class WMRTrackVectorEnv(VectorEnv):
                 final_obs[i] = obs[i].copy()
             final_info = {key: info[key].copy() for key in INFO_KEYS}
             final_info.update({f"_{key}": done.copy() for key in INFO_KEYS})
-            rows = np.flatnonzero(done)
-            for i in rows:
-                self._reset_robot(int(i), None, self.start)
-            fresh_obs, fresh_info, _ = self._observe(np.zeros(len(rows)), rows, integrate=False)
-            obs[rows] = fresh_obs
-            for key in fresh_info:
-                if not key.startswith("_"):
-                    info[key][rows] = fresh_info[key]
+            self._restart(np.flatnonzero(done), obs, info)
             info.update({"final_obs": final_obs, "_final_obs": done.copy(), "final_info": final_info,
                          "_final_info": done.copy()})  # fmt: skip
         return obs, reward, terminated, truncated, info
+
+    def _restart(self, rows: np.ndarray, obs: np.ndarray, info: dict[str, Any]) -> None:
+        """Autoreset the robots in ``rows`` (unseeded, like a single env's reset()) and write their first
+        observations and infos into ``obs`` and ``info`` in place."""
+        for i in rows:
+            self._reset_robot(int(i), None, self.start)
+        fresh_obs, fresh_info, _ = self._observe(np.zeros(len(rows)), rows, integrate=False)
+        obs[rows] = fresh_obs
+        for key, value in fresh_info.items():
+            if not key.startswith("_"):
+                info[key][rows] = value
 
     def _read_sensors(self, dt: float, active: np.ndarray) -> None:
         """Encoders, gyro and odometry, as ``WMRTrackEnv._read_sensors`` on arrays."""

@@ -1,0 +1,265 @@
+"""Compare controllers and trained agents on one seed-matched scenario set.
+
+    python benchmarks/compare.py                                        # SMC, Kanayama and the shipped agents
+    python benchmarks/compare.py --policies smc agents/runs/ppo --seeds 10 --out out/compare
+
+Every policy runs the same episodes: references (circle, line, figure-eight, sinusoid: none of them in the
+random training set; and random references like the training set's) x disturbance presets (none, hardware,
+randomized) x starts (the paper's, random) x seeds. Episode k of a cell has env seed ``base + k`` for every
+policy, so the same robot, reference and start are met by each. Writes, under ``--out``:
+  episodes.csv   one row per episode with the metrics of wmr_gym.metrics
+  summary.csv    per policy and scenario group: mean and 95 % bootstrap interval of each headline metric
+  table.md       the markdown table of the README
+  trajectories.png, errors.png, boxplots.png, controls.png
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+import wmr_gym  # noqa: F401
+from wmr_gym.evaluation import run_vector_episodes
+from wmr_gym.metrics import tracking_metrics
+from wmr_gym.policies import load_policy
+
+ROOT = Path(__file__).resolve().parents[1]
+PRETRAINED = ROOT / "agents" / "pretrained"
+REFERENCE_IDS = {
+    "circle": "WMRTrack-v0",
+    "line": "WMRTrackLine-v0",
+    "figure8": "WMRTrackFigure8-v0",
+    "sinusoid": "WMRTrackSinusoid-v0",
+    "random": "WMRTrackRandom-v0",
+}
+HELD_OUT = ("circle", "line", "figure8", "sinusoid")
+PRESETS = ("none", "hardware", "randomized")
+STARTS = ("paper", "random")
+HEADLINE = (
+    "rms_position_error_m",
+    "mean_position_error_last_5s_m",
+    "final_position_error_m",
+    "settling_time_2cm_s",
+    "chattering_voltage_v",
+    "control_effort_right_v2s",
+)
+BASE_SEED = 1000
+
+
+def default_policies() -> list[str]:
+    shipped = [str(PRETRAINED / name) for name in ("ppo", "residual_ppo") if (PRETRAINED / name / "model.zip").exists()]
+    return ["smc", "kanayama", *shipped]
+
+
+def bootstrap_interval(values: np.ndarray, confidence: float = 0.95, resamples: int = 2000) -> tuple[float, float]:
+    """Percentile bootstrap interval of the mean (scipy.stats.bootstrap); a point when the values are all equal."""
+    from scipy.stats import bootstrap
+
+    values = np.asarray(values, dtype=np.float64)
+    values = values[np.isfinite(values)]
+    if len(values) == 0:
+        return (float("nan"), float("nan"))
+    if np.all(values == values[0]) or len(values) < 2:
+        return (float(values[0]), float(values[0]))
+    result = bootstrap((values,), np.mean, confidence_level=confidence, n_resamples=resamples, method="percentile",
+                       random_state=np.random.default_rng(0))  # fmt: skip
+    return (float(result.confidence_interval.low), float(result.confidence_interval.high))
+
+
+def run(policies: list[str], seeds: int, out: Path, seconds: float) -> list[dict]:
+    rows, examples = [], {}
+    steps = int(round(seconds * 100))
+    for spec in policies:
+        policy = load_policy(spec)
+        started = time.perf_counter()
+        for reference, env_id in REFERENCE_IDS.items():
+            for preset in PRESETS:
+                for start in STARTS:
+                    records = run_vector_episodes(
+                        env_id, policy, BASE_SEED, seeds, start=start, max_steps=steps, disturbance=preset,
+                        **policy.env_kwargs,
+                    )
+                    for k, record in enumerate(records):
+                        metrics = tracking_metrics(record)
+                        rows.append({
+                            "policy": policy.name, "reference": reference, "held_out": reference in HELD_OUT,
+                            "disturbance": preset, "start": start, "seed": BASE_SEED + k,
+                            "terminated": record.terminated, **metrics,
+                        })  # fmt: skip
+                    if (reference, preset, start) in (("circle", "none", "paper"), ("circle", "hardware", "paper")):
+                        examples[(policy.name, preset)] = records[0]
+        print(f"{policy.name}: {time.perf_counter() - started:.0f} s ({policy.observed})")
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / "episodes.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    summary = summarise(rows)
+    with open(out / "summary.csv", "w", newline="") as f:
+        writer = csv.DictWriter(f, fieldnames=list(summary[0]))
+        writer.writeheader()
+        writer.writerows(summary)
+    observed = {load_policy(spec).name: load_policy(spec).observed for spec in policies}
+    (out / "table.md").write_text(markdown_table(summary, observed))
+    (out / "policies.json").write_text(json.dumps(observed, indent=2))
+    plot_all(rows, examples, out)
+    return rows
+
+
+def groups(rows: list[dict]):
+    """Scenario groups of the table: the paper's scenario, then each preset on held-out and training references."""
+    yield "paper scenario (circle, paper start, nominal)", lambda r: (
+        r["reference"] == "circle" and r["start"] == "paper" and r["disturbance"] == "none"
+    )
+    for preset in PRESETS:
+        yield f"held-out references, {preset}", lambda r, p=preset: r["held_out"] and r["disturbance"] == p
+        yield f"random references, {preset}", lambda r, p=preset: (not r["held_out"]) and r["disturbance"] == p
+
+
+def summarise(rows: list[dict]) -> list[dict]:
+    summary = []
+    for policy in dict.fromkeys(r["policy"] for r in rows):
+        for label, select in groups(rows):
+            chosen = [r for r in rows if r["policy"] == policy and select(r)]
+            entry = {"policy": policy, "scenario": label, "episodes": len(chosen),
+                     "lost": sum(r["terminated"] for r in chosen)}  # fmt: skip
+            for key in HEADLINE:
+                values = np.array([np.nan if r[key] is None else r[key] for r in chosen], dtype=np.float64)
+                low, high = bootstrap_interval(values)
+                entry[key] = float(np.nanmean(values)) if np.isfinite(values).any() else float("nan")
+                entry[f"{key}_ci_low"], entry[f"{key}_ci_high"] = low, high
+                entry[f"{key}_missing"] = int(np.sum(~np.isfinite(values)))
+            summary.append(entry)
+    return summary
+
+
+def _cell(entry: dict, key: str, scale: float, digits: int) -> str:
+    mean, low, high = entry[key], entry[f"{key}_ci_low"], entry[f"{key}_ci_high"]
+    if not np.isfinite(mean):
+        return "never"
+    text = f"{mean * scale:.{digits}f} [{low * scale:.{digits}f}, {high * scale:.{digits}f}]"
+    missing = entry.get(f"{key}_missing", 0)
+    return text + (f" ({missing} never)" if missing else "")
+
+
+def markdown_table(summary: list[dict], observed: dict[str, str]) -> str:
+    lines = [
+        "| scenario | policy | RMS error (mm) | mean error, last 5 s (mm) | settling to 2 cm (s) | voltage TV (V) | lost |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for label in dict.fromkeys(e["scenario"] for e in summary):
+        for entry in (e for e in summary if e["scenario"] == label):
+            lines.append(
+                f"| {label} | {entry['policy']} | {_cell(entry, 'rms_position_error_m', 1000, 1)} | "
+                f"{_cell(entry, 'mean_position_error_last_5s_m', 1000, 2)} | "
+                f"{_cell(entry, 'settling_time_2cm_s', 1, 2)} | {_cell(entry, 'chattering_voltage_v', 1, 0)} | "
+                f"{entry['lost']}/{entry['episodes']} |"
+            )
+    lines += ["", "Mean over the episodes of each group, [95 % bootstrap interval of the mean]. What each policy observed:", ""]
+    lines += [f"- **{name}**: {inputs}" for name, inputs in observed.items()]
+    return "\n".join(lines) + "\n"
+
+
+def plot_all(rows: list[dict], examples: dict, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    policies = list(dict.fromkeys(r["policy"] for r in rows))
+    colors = dict(zip(policies, plt.rcParams["axes.prop_cycle"].by_key()["color"], strict=False))
+
+    fig, axes = plt.subplots(1, 2, figsize=(12, 6))
+    for ax, preset in zip(axes, ("none", "hardware"), strict=True):
+        first = next(r for (p, d), r in examples.items() if d == preset)
+        ax.plot(first.reference_pose[:, 0], first.reference_pose[:, 1], "k--", lw=1.5, label="reference")
+        for (policy, d), record in examples.items():
+            if d == preset:
+                ax.plot(record.pose[:, 0], record.pose[:, 1], color=colors[policy], lw=1.3, label=policy)
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (m)")
+        ax.set_ylabel("y (m)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+        ax.set_title(f"Paper's circle and start, disturbance '{preset}'")
+    fig.tight_layout()
+    fig.savefig(out / "trajectories.png", dpi=110)
+    plt.close(fig)
+
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for (policy, d), record in examples.items():
+        if d == "none":
+            ax.semilogy(record.time, np.maximum(record.position_error, 1e-5), color=colors[policy], label=policy)
+    ax.axhline(0.02, color="k", lw=0.6, ls=":")
+    ax.axhline(0.01, color="k", lw=0.6, ls="--")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("position error (m)")
+    ax.set_title("Position error on the paper's scenario (nominal robot)")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "errors.png", dpi=110)
+    plt.close(fig)
+
+    labels = [label for label, _ in groups(rows)][1:]
+    selectors = [select for _, select in groups(rows)][1:]
+    fig, ax = plt.subplots(figsize=(13, 5))
+    width = 0.8 / len(policies)
+    for j, policy in enumerate(policies):
+        data = [[1000 * r["rms_position_error_m"] for r in rows if r["policy"] == policy and s(r)] for s in selectors]
+        positions = np.arange(len(labels)) + (j - (len(policies) - 1) / 2) * width
+        parts = ax.boxplot(data, positions=positions, widths=width * 0.9, patch_artist=True, showfliers=False)
+        for box in parts["boxes"]:
+            box.set_facecolor(colors[policy])
+            box.set_alpha(0.6)
+        ax.plot([], [], color=colors[policy], lw=6, alpha=0.6, label=policy)
+    ax.set_xticks(np.arange(len(labels)))
+    ax.set_xticklabels([label.replace(", ", "\n") for label in labels], fontsize=8)
+    ax.set_ylabel("RMS position error (mm)")
+    ax.set_yscale("log")
+    ax.set_title("RMS position error per scenario group (each box: episodes of all references, starts and seeds)")
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out / "boxplots.png", dpi=110)
+    plt.close(fig)
+
+    fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
+    for (policy, d), record in examples.items():
+        if d == "none":
+            axes[0].plot(record.time[1:], record.voltages[1:, 0], color=colors[policy], lw=1.0, label=policy)
+            axes[1].plot(record.time[1:], record.command[1:, 0], color=colors[policy], lw=1.0)
+            axes[2].plot(record.time[1:], record.command[1:, 1], color=colors[policy], lw=1.0)
+    axes[0].set_ylabel("right voltage (V)")
+    axes[1].set_ylabel("commanded v (m/s)")
+    axes[2].set_ylabel("commanded w (rad/s)")
+    axes[2].set_xlabel("time (s)")
+    axes[0].legend(fontsize=8, ncol=len(policies))
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.suptitle("Control signals on the paper's scenario: chattering shows here")
+    fig.tight_layout()
+    fig.savefig(out / "controls.png", dpi=110)
+    plt.close(fig)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--policies", nargs="+", default=None, help="smc, kanayama or run folders")
+    parser.add_argument("--seeds", type=int, default=10, help="episodes per scenario cell (default 10)")
+    parser.add_argument("--seconds", type=float, default=20.0)
+    parser.add_argument("--out", type=Path, default=ROOT / "docs" / "comparison")
+    args = parser.parse_args()
+    if args.seeds < 1:
+        parser.error("--seeds must be >= 1")
+    run(args.policies or default_policies(), args.seeds, args.out, args.seconds)
+    print((args.out / "table.md").read_text())
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,69 @@
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wmr_gym.evaluation import run_vector_episodes
+from wmr_gym.policies import load_policy
+
+ROOT = Path(__file__).resolve().parents[1]
+PRETRAINED = ROOT / "agents" / "pretrained"
+
+
+def test_tiny_pipeline_trains_and_evaluates(tmp_path):
+    """Train a few thousand steps (plain and residual), then evaluate both with the comparison harness."""
+    for extra in ([], ["--residual"]):
+        name = "residual" if extra else "plain"
+        subprocess.run(
+            [sys.executable, str(ROOT / "agents" / "train.py"), "--timesteps", "2048", "--n-envs", "4",
+             "--eval-freq", "1024", "--no-progress-bar", "--out", str(tmp_path / name), *extra],
+            check=True, capture_output=True, timeout=600,
+        )  # fmt: skip
+        manifest = json.loads((tmp_path / name / "manifest.json").read_text())
+        assert manifest["timesteps"] >= 2048 and manifest["seed"] == 0
+        assert manifest["packages"]["stable-baselines3"] and "git_commit" in manifest
+        assert (tmp_path / name / "vecnormalize.pkl").exists() and (tmp_path / name / "progress.csv").exists()
+        assert (manifest["residual_scale"] is not None) == bool(extra)
+    out = tmp_path / "compare"
+    subprocess.run(
+        [sys.executable, str(ROOT / "benchmarks" / "compare.py"), "--policies", "smc", str(tmp_path / "plain"),
+         str(tmp_path / "residual"), "--seeds", "2", "--seconds", "1", "--out", str(out)],
+        check=True, capture_output=True, timeout=600,
+    )  # fmt: skip
+    for name in ("episodes.csv", "summary.csv", "table.md", "trajectories.png", "errors.png", "boxplots.png",
+                 "controls.png"):  # fmt: skip
+        assert (out / name).stat().st_size > 100
+    rows = (out / "episodes.csv").read_text().splitlines()
+    assert len(rows) == 1 + 3 * 5 * 3 * 2 * 2  # policies x references x presets x starts x seeds
+
+
+def test_residual_with_zero_correction_is_the_smc():
+    import gymnasium as gym
+
+    from wmr_gym.controllers import SlidingModeController
+    from wmr_gym.wrappers import ResidualControl
+
+    env = ResidualControl(gym.make("WMRTrack-v0"), scale=0.3)
+    plain = gym.make("WMRTrack-v0")
+    smc = SlidingModeController.for_env(plain)
+    obs, _ = env.reset(seed=0)
+    plain_obs, _ = plain.reset(seed=0)
+    for _ in range(300):
+        obs, *_ = env.step(np.zeros(2, np.float32))
+        plain_obs, *_ = plain.step(smc.predict(plain_obs)[0])
+    assert np.array_equal(obs, plain_obs)
+
+
+@pytest.mark.parametrize("name", ["ppo", "residual_ppo"])
+def test_shipped_agent_tracks_the_paper_circle(name):
+    path = PRETRAINED / name
+    if not (path / "model.zip").exists():
+        pytest.fail(f"{path} has no model.zip: the shipped agent is missing")
+    policy = load_policy(path)
+    (record,) = run_vector_episodes("WMRTrack-v0", policy, 0, 1, start="paper", **policy.env_kwargs)
+    assert not record.terminated and record.time[-1] == pytest.approx(20.0)
+    assert record.position_error[record.time > 15.0].mean() < 0.02
+    assert (path / "COMMAND").read_text().strip().startswith("python agents/train.py")
