@@ -85,15 +85,17 @@ def package_versions() -> dict[str, str | None]:
     return versions
 
 
-def make_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict, scale: float | None, normalize: Any):
+def make_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict, scale: Any, normalize: Any, gamma: float = 0.99):
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     from wmr_gym.sb3 import make_sb3_vec_env
 
     train = VecMonitor(make_sb3_vec_env(env_id, n_envs=n_envs, seed=seed, residual_scale=scale, **env_kwargs))
     evaluation = VecMonitor(make_sb3_vec_env(EVAL_ENV_ID, n_envs=4, residual_scale=scale, **env_kwargs))
+    if isinstance(normalize, str):  # rl-zoo3 writes options as a string, "{'norm_obs': True, ...}"
+        normalize = eval(normalize, {})  # noqa: S307
     if normalize:
-        options = normalize if isinstance(normalize, dict) else {}
+        options = {"gamma": gamma, **(normalize if isinstance(normalize, dict) else {})}  # as rl-zoo3 does
         train = VecNormalize(train, **options)
         evaluation = VecNormalize(evaluation, training=False, norm_reward=False)
     return train, evaluation
@@ -114,8 +116,13 @@ def build_callbacks(evaluation, out: Path, eval_freq: int, n_envs: int):
     return CallbackList(
         [
             HeldOutEvalCallback(
-                evaluation, n_eval_episodes=4, eval_freq=per_env, best_model_save_path=str(out / "best"),
-                log_path=str(out), deterministic=True, verbose=0,
+                evaluation,
+                n_eval_episodes=4,
+                eval_freq=per_env,
+                best_model_save_path=str(out / "best"),
+                log_path=str(out),
+                deterministic=True,
+                verbose=0,
             ),
             CheckpointCallback(
                 save_freq=max(10 * per_env, 1), save_path=str(out / "checkpoints"), save_vecnormalize=True, verbose=0
@@ -142,7 +149,9 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     out = args.out or ROOT / "agents" / "runs" / name
     out.mkdir(parents=True, exist_ok=True)
 
-    train_env, eval_env = make_envs(args.env, n_envs, args.seed, env_kwargs, scale, run.get("normalize", False))
+    train_env, eval_env = make_envs(
+        args.env, n_envs, args.seed, env_kwargs, scale, run.get("normalize", False), algo_kwargs.get("gamma", 0.99)
+    )
     try:
         import tensorboard  # noqa: F401
 
@@ -151,8 +160,13 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         tensorboard_log = None
     algo_cls = {"ppo": PPO, "sac": SAC}[algo_name]
     model = algo_cls(
-        run.get("policy", "MlpPolicy"), train_env, seed=args.seed, verbose=0, device="cpu",
-        tensorboard_log=tensorboard_log, **algo_kwargs,
+        run.get("policy", "MlpPolicy"),
+        train_env,
+        seed=args.seed,
+        verbose=0,
+        device="cpu",
+        tensorboard_log=tensorboard_log,
+        **algo_kwargs,
     )
     from stable_baselines3.common.logger import configure
 
@@ -176,7 +190,9 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         "wall_time_s": wall_s,
         "seed": args.seed,
         "eval": {"env_id": EVAL_ENV_ID, "seeds": [EVAL_SEED + i for i in range(4)], "start": "random"},
-        "config_file": str(Path(config_path).resolve().relative_to(ROOT)) if ROOT in Path(config_path).resolve().parents else str(config_path),
+        "config_file": str(Path(config_path).resolve().relative_to(ROOT))
+        if ROOT in Path(config_path).resolve().parents
+        else str(config_path),
         "hyperparameters": {**run, **{k: repr(v) if k == "policy_kwargs" else v for k, v in algo_kwargs.items()}},
         "git_commit": git_commit(),
         "packages": package_versions(),

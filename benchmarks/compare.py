@@ -81,7 +81,13 @@ def run(policies: list[str], seeds: int, out: Path, seconds: float) -> list[dict
             for preset in PRESETS:
                 for start in STARTS:
                     records = run_vector_episodes(
-                        env_id, policy, BASE_SEED, seeds, start=start, max_steps=steps, disturbance=preset,
+                        env_id,
+                        policy,
+                        BASE_SEED,
+                        seeds,
+                        start=start,
+                        max_steps=steps,
+                        disturbance=preset,
                         **policy.env_kwargs,
                     )
                     for k, record in enumerate(records):
@@ -113,8 +119,9 @@ def run(policies: list[str], seeds: int, out: Path, seconds: float) -> list[dict
 
 def groups(rows: list[dict]):
     """Scenario groups of the table: the paper's scenario, then each preset on held-out and training references."""
-    yield "paper scenario (circle, paper start, nominal)", lambda r: (
-        r["reference"] == "circle" and r["start"] == "paper" and r["disturbance"] == "none"
+    yield (
+        "paper scenario (circle, paper start, nominal)",
+        lambda r: r["reference"] == "circle" and r["start"] == "paper" and r["disturbance"] == "none",
     )
     for preset in PRESETS:
         yield f"held-out references, {preset}", lambda r, p=preset: r["held_out"] and r["disturbance"] == p
@@ -160,7 +167,11 @@ def markdown_table(summary: list[dict], observed: dict[str, str]) -> str:
                 f"{_cell(entry, 'settling_time_2cm_s', 1, 2)} | {_cell(entry, 'chattering_voltage_v', 1, 0)} | "
                 f"{entry['lost']}/{entry['episodes']} |"
             )
-    lines += ["", "Mean over the episodes of each group, [95 % bootstrap interval of the mean]. What each policy observed:", ""]
+    lines += [
+        "",
+        "Mean over the episodes of each group, [95 % bootstrap interval of the mean]. What each policy observed:",
+        "",
+    ]
     lines += [f"- **{name}**: {inputs}" for name, inputs in observed.items()]
     return "\n".join(lines) + "\n"
 

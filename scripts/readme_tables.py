@@ -20,15 +20,35 @@ def metrics_table(path: str) -> str:
 
 def bench_table(path: str) -> str:
     data = json.loads(open(path).read())
-    return "\n".join(
-        [
-            "| env | steps/s |",
-            "|---|---|",
-            f"| WMRTrack-v0 (2 substeps of 5 ms) | {data['wmrtrack_v0_steps_per_s']:.0f} |",
-            f"| Pendulum-v1 | {data['pendulum_v1_steps_per_s']:.0f} |",
-            f"| ratio | {data['ratio']:.2f} |",
+    lines = [
+        "| single env (gym.make, random actions) | steps/s |",
+        "|---|---|",
+        f"| WMRTrack-v0 (2 substeps of 5 ms) | {data['wmrtrack_v0_steps_per_s']:.0f} |",
+        f"| Pendulum-v1 | {data['pendulum_v1_steps_per_s']:.0f} |",
+        f"| ratio (median of the rounds' ratios) | {data['ratio']:.2f} |",
+    ]
+    if "vector_robot_steps_per_s" in data:
+        rates = data["vector_robot_steps_per_s"]
+        sizes = list(rates["native"])
+        lines += ["", "| robot-steps/s | " + " | ".join(f"N = {n}" for n in sizes) + " |",
+                  "|---|" + "---|" * len(sizes)]  # fmt: skip
+        for mode, label in (
+            ("native", "native WMRTrackVectorEnv"),
+            ("sync", "SyncVectorEnv"),
+            ("async", "AsyncVectorEnv"),
+        ):
+            cells = [f"{rates[mode][n]:.0f}" if n in rates[mode] else "-" for n in sizes]
+            lines.append(f"| {label} | " + " | ".join(cells) + " |")
+        ppo = data["ppo_timesteps_per_s"]
+        lines += [
+            "",
+            f"- native N = 256: {data['native_256_over_pendulum']:.1f} x Pendulum-v1's single env (target 15), "
+            f"{data['native_256_over_sync_256']:.1f} x SyncVectorEnv at N = 256 (target 5);",
+            f"- PPO training, 16 robots: {ppo['dummy_vec_env_16']:.0f} timesteps/s with DummyVecEnv, "
+            f"{ppo['native_adapter_16']:.0f} with the native adapter ({ppo['speed_up']:.2f} x);",
+            f"- peak memory: {data['memory']['per_robot_kib']:.0f} KiB per robot (VmHWM, N = 1024 against N = 1).",
         ]
-    )
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

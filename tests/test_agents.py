@@ -15,8 +15,7 @@ PRETRAINED = ROOT / "agents" / "pretrained"
 
 def test_tiny_pipeline_trains_and_evaluates(tmp_path):
     """Train a few thousand steps (plain and residual), then evaluate both with the comparison harness."""
-    for extra in ([], ["--residual"]):
-        name = "residual" if extra else "plain"
+    for name, extra in (("plain", []), ("residual", ["--residual"]), ("sac", ["--algo", "sac"])):
         subprocess.run(
             [sys.executable, str(ROOT / "agents" / "train.py"), "--timesteps", "2048", "--n-envs", "4",
              "--eval-freq", "1024", "--no-progress-bar", "--out", str(tmp_path / name), *extra],
@@ -26,7 +25,8 @@ def test_tiny_pipeline_trains_and_evaluates(tmp_path):
         assert manifest["timesteps"] >= 2048 and manifest["seed"] == 0
         assert manifest["packages"]["stable-baselines3"] and "git_commit" in manifest
         assert (tmp_path / name / "vecnormalize.pkl").exists() and (tmp_path / name / "progress.csv").exists()
-        assert (manifest["residual_scale"] is not None) == bool(extra)
+        assert (manifest["residual_scale"] is not None) == (name == "residual")
+        assert manifest["algo"] == ("sac" if name == "sac" else "ppo")
     out = tmp_path / "compare"
     subprocess.run(
         [sys.executable, str(ROOT / "benchmarks" / "compare.py"), "--policies", "smc", str(tmp_path / "plain"),

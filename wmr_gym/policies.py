@@ -79,4 +79,6 @@ def load_policy(spec: str | Path) -> ClassicalPolicy | SB3Policy:
     path = Path(spec)
     if (path / "manifest.json").exists() and (path / "model.zip").exists():
         return SB3Policy(path)
-    raise ValueError(f"policy must be one of {sorted(CONTROLLERS)} or a run folder with model.zip and manifest.json, got {spec!r}")
+    raise ValueError(
+        f"policy must be one of {sorted(CONTROLLERS)} or a run folder with model.zip and manifest.json, got {spec!r}"
+    )

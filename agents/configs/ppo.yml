@@ -2,9 +2,9 @@
 # (agents/train.py reads the same file)
 WMRTrackRandom-v0: &wmrtrack
   n_envs: 16
-  n_timesteps: !!float 2e6
+  n_timesteps: !!float 5e6
   policy: 'MlpPolicy'
-  normalize: true
+  normalize: "{'norm_obs': True, 'norm_reward': False}"
   n_steps: 256
   batch_size: 512
   gamma: 0.995

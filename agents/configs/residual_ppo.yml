@@ -3,9 +3,9 @@
 # rl-zoo3 reads env_wrapper; agents/train.py --residual does the same on the native vector env.
 WMRTrackRandom-v0: &wmrtrack
   n_envs: 16
-  n_timesteps: !!float 2e6
+  n_timesteps: !!float 3e6
   policy: 'MlpPolicy'
-  normalize: true
+  normalize: "{'norm_obs': True, 'norm_reward': False}"
   n_steps: 256
   batch_size: 512
   gamma: 0.995

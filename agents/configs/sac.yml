@@ -2,7 +2,7 @@ WMRTrackRandom-v0: &wmrtrack
   n_envs: 4
   n_timesteps: !!float 3e5
   policy: 'MlpPolicy'
-  normalize: true
+  normalize: "{'norm_obs': True, 'norm_reward': False}"
   learning_rate: !!float 3e-4
   buffer_size: 300000
   batch_size: 256

@@ -92,6 +92,11 @@ class WMRTrackVectorEnv(VectorEnv):
         self.physics = BatchRobotPhysics(self.params, n)
 
         horizon = self.max_episode_steps + 1
+        if base.reference.deterministic:  # one read-only table for every robot's env, not one each
+            shared = base.reference.tabulate(np.arange(horizon) * self.params.control_dt_s)
+            shared.flags.writeable = False
+            for env in self.envs:
+                env._deterministic_table = shared
         self._tables = np.zeros((n, horizon, 5))
         self._steps = np.zeros(n, dtype=np.int64)
         self._pi_integral = np.zeros((n, 2))
@@ -310,7 +315,9 @@ class WMRTrackVectorEnv(VectorEnv):
         if self.extra_observations:
             if integrate:  # as WMRTrackEnv._extra_values
                 limit = ERROR_INTEGRAL_LIMIT_M_S
-                updated = self._error_integral[rows] + self.params.control_dt_s * np.clip(believed[:, :2], -2.0 * self.lost_distance_m, 2.0 * self.lost_distance_m)
+                updated = self._error_integral[rows] + self.params.control_dt_s * np.clip(
+                    believed[:, :2], -2.0 * self.lost_distance_m, 2.0 * self.lost_distance_m
+                )
                 self._error_integral[rows] = np.clip(updated, -limit, limit)
             for name in self.extra_observations:
                 if name == "wheel_speeds":
