@@ -156,7 +156,8 @@ def _cell(entry: dict, key: str, scale: float, digits: int) -> str:
 
 def markdown_table(summary: list[dict], observed: dict[str, str]) -> str:
     lines = [
-        "| scenario | policy | RMS error (mm) | mean error, last 5 s (mm) | settling to 2 cm (s) | voltage TV (V) | lost |",
+        "| scenario | policy | RMS error (mm) | mean error, last 5 s (mm) | settling to 2 cm (s) | voltage TV (V) "
+        "| lost |",
         "|---|---|---|---|---|---|---|",
     ]
     for label in dict.fromkeys(e["scenario"] for e in summary):

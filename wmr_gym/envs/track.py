@@ -86,7 +86,8 @@ class WMRTrackEnv(gym.Env):
     ## Rewards
     `reward = 1 - (w_p c_p + w_h tanh(|theta_e| / 0.5 rad) + w_u |a_t - a_(t-1)| / (2 sqrt 2))` with the position
     cost `c_p = (tanh(d / 0.02 m) + tanh(d / 0.5 m)) / 2`, d the position error, and weights `reward_weights` =
-    (0.8, 0.1, 0.1). It lies in [0, 1], is highest on the reference, and pays nothing for speed or turning. Each term is in `info` (`reward_position`,
+    (0.8, 0.1, 0.1). It lies in [0, 1], is highest on the reference, and pays nothing for speed or turning.
+    Each term is in `info` (`reward_position`,
     `reward_heading`, `reward_action_rate`, as costs in [0, 1]).
 
     ## Starting State
@@ -173,7 +174,8 @@ class WMRTrackEnv(gym.Env):
         unknown_extras = sorted(set(extras) - set(EXTRA_OBSERVATIONS))
         if unknown_extras or len(set(extras)) != len(extras):
             raise ValueError(
-                f"extra_observations must be distinct names from {sorted(EXTRA_OBSERVATIONS)}, got {extra_observations!r}"
+                f"extra_observations must be distinct names from {sorted(EXTRA_OBSERVATIONS)}, "
+                f"got {extra_observations!r}"
             )
         self.extra_observations = extras
         self._obs_high = np.concatenate([self._obs_high] + [EXTRA_OBSERVATIONS[name] for name in extras])
