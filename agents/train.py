@@ -56,13 +56,14 @@ def split_config(config: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]
     return run, algo
 
 
-def residual_scale(run: dict[str, Any]) -> float | tuple[float, float] | None:
-    """The residual scale from an rl-zoo3 ``env_wrapper`` entry naming ResidualControl, if any."""
+def residual_options(run: dict[str, Any]) -> dict[str, Any] | None:
+    """The ResidualControl arguments (scale, fade_m) of an rl-zoo3 ``env_wrapper`` entry, if there is one."""
     for entry in run.get("env_wrapper") or []:
         if isinstance(entry, dict) and any(name.endswith("ResidualControl") for name in entry):
-            kwargs = next(iter(entry.values())) or {}
+            kwargs = dict(next(iter(entry.values())) or {})
             scale = kwargs.get("scale", 0.3)
-            return tuple(float(x) for x in scale) if isinstance(scale, (list, tuple)) else float(scale)
+            kwargs["scale"] = tuple(float(x) for x in scale) if isinstance(scale, (list, tuple)) else float(scale)
+            return kwargs
     return None
 
 
@@ -85,13 +86,15 @@ def package_versions() -> dict[str, str | None]:
     return versions
 
 
-def make_envs(env_id: str, n_envs: int, seed: int, env_kwargs: dict, scale: Any, normalize: Any, gamma: float = 0.99):
+def make_envs(
+    env_id: str, n_envs: int, seed: int, env_kwargs: dict, residual: Any, normalize: Any, gamma: float = 0.99
+):
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
     from wmr_gym.sb3 import make_sb3_vec_env
 
-    train = VecMonitor(make_sb3_vec_env(env_id, n_envs=n_envs, seed=seed, residual_scale=scale, **env_kwargs))
-    evaluation = VecMonitor(make_sb3_vec_env(EVAL_ENV_ID, n_envs=4, residual_scale=scale, **env_kwargs))
+    train = VecMonitor(make_sb3_vec_env(env_id, n_envs=n_envs, seed=seed, residual=residual, **env_kwargs))
+    evaluation = VecMonitor(make_sb3_vec_env(EVAL_ENV_ID, n_envs=4, residual=residual, **env_kwargs))
     if isinstance(normalize, str):  # rl-zoo3 writes options as a string, "{'norm_obs': True, ...}"
         normalize = eval(normalize, {})  # noqa: S307
     if normalize:
@@ -141,16 +144,18 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     run, algo_kwargs = split_config(load_config(config_path, args.env))
     n_envs = args.n_envs or int(run.get("n_envs", 16))
     timesteps = int(args.timesteps or run.get("n_timesteps", 1e6))
-    scale = residual_scale(run) if args.residual or residual_scale(run) else None
-    if args.residual and scale is None:
-        scale = 0.3
+    residual = residual_options(run)
+    if args.residual and residual is None:
+        residual = {"scale": 0.3}
+    if not args.residual and residual is not None:
+        raise ValueError(f"{config_path} configures a residual agent: pass --residual")
     env_kwargs = dict(run.get("env_kwargs") or {})
-    name = args.name or f"{'residual_' if scale else ''}{algo_name}_{args.env}_seed{args.seed}"
+    name = args.name or f"{'residual_' if residual else ''}{algo_name}_{args.env}_seed{args.seed}"
     out = args.out or ROOT / "agents" / "runs" / name
     out.mkdir(parents=True, exist_ok=True)
 
     train_env, eval_env = make_envs(
-        args.env, n_envs, args.seed, env_kwargs, scale, run.get("normalize", False), algo_kwargs.get("gamma", 0.99)
+        args.env, n_envs, args.seed, env_kwargs, residual, run.get("normalize", False), algo_kwargs.get("gamma", 0.99)
     )
     try:
         import tensorboard  # noqa: F401
@@ -181,7 +186,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     manifest = {
         "name": name,
         "algo": algo_name,
-        "residual_scale": scale,
+        "residual": residual,
         "env_id": args.env,
         "env_kwargs": env_kwargs,
         "observation": ["x_e", "y_e", "theta_e", "v_r", "w_r", *env_kwargs.get("extra_observations", [])],

@@ -25,7 +25,7 @@ def test_tiny_pipeline_trains_and_evaluates(tmp_path):
         assert manifest["timesteps"] >= 2048 and manifest["seed"] == 0
         assert manifest["packages"]["stable-baselines3"] and "git_commit" in manifest
         assert (tmp_path / name / "vecnormalize.pkl").exists() and (tmp_path / name / "progress.csv").exists()
-        assert (manifest["residual_scale"] is not None) == (name == "residual")
+        assert (manifest["residual"] is not None) == (name == "residual")
         assert manifest["algo"] == ("sac" if name == "sac" else "ppo")
     out = tmp_path / "compare"
     subprocess.run(

@@ -53,9 +53,9 @@ class SB3Policy:
         self.name = manifest.get("name", run_dir.name)
         self.manifest = manifest
         self.env_kwargs = dict(manifest.get("env_kwargs") or {})
-        self.residual_scale = manifest.get("residual_scale")
+        self.residual = manifest.get("residual")
         self.base = None
-        if self.residual_scale:
+        if self.residual:
             params = RobotParams()
             self.base = SlidingModeController().with_limits(params.max_linear_speed_mps, params.max_angular_speed_rad_s)
         inputs = ", ".join(manifest.get("observation", []))
@@ -68,7 +68,8 @@ class SB3Policy:
         if self.base is not None:
             from wmr_gym.wrappers import compose
 
-            action = compose(self.base.predict(obs)[0], action, self.residual_scale)
+            fade_m = self.residual.get("fade_m")
+            action = compose(self.base.predict(obs)[0], action, self.residual["scale"], obs, fade_m)
         return np.asarray(action, dtype=np.float32), state
 
 

@@ -99,18 +99,18 @@ def make_sb3_vec_env(
     env_id: str = "WMRTrack-v0",
     n_envs: int = 1,
     seed: int | None = None,
-    residual_scale: float | tuple[float, float] | None = None,
+    residual: dict[str, Any] | None = None,
     **env_kwargs: Any,
 ):
     """The native vector env of ``env_id`` with ``n_envs`` robots, as an SB3 VecEnv (seeded if ``seed`` is given).
 
-    ``residual_scale`` wraps it in ``ResidualControlVector`` (the SMC underneath, the agent's action a correction).
+    ``residual`` (keyword arguments of ``ResidualControlVector``: scale, fade_m) wraps it for residual RL on the SMC.
     """
     vector_env = gym.make_vec(env_id, num_envs=n_envs, autoreset_mode=AutoresetMode.SAME_STEP, **env_kwargs)
-    if residual_scale is not None:
+    if residual is not None:
         from wmr_gym.wrappers import ResidualControlVector
 
-        vector_env = ResidualControlVector(vector_env, scale=residual_scale)
+        vector_env = ResidualControlVector(vector_env, **residual)
     venv = WMRTrackSB3VecEnv(vector_env)
     if seed is not None:
         venv.seed(seed)

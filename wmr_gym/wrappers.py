@@ -3,7 +3,8 @@
     env = ResidualControl(gym.make("WMRTrackRandom-v0"), scale=0.3)          # the paper's SMC underneath
     venv = ResidualControlVector(gym.make_vec("WMRTrackRandom-v0", num_envs=16))
 
-The applied (normalised) action is ``clip(base(obs) + scale * a, -1, 1)``, where ``base`` is the controller's
+The applied (normalised) action is ``clip(base(obs) + scale * a, -1, 1)`` (optionally faded near the
+reference, ``fade_m``), where ``base`` is the controller's
 ``predict`` on the env's own observation and ``a`` in [-1, 1]^2 the agent's. With ``a = 0`` the env behaves exactly
 as under the controller, so the agent starts from the paper's law and learns what to change. Observations,
 rewards and episodes are the env's. ``info["base_action"]`` (single env) reports the controller's part.
@@ -19,10 +20,21 @@ import numpy as np
 from wmr_gym.controllers import SlidingModeController, TrackingController
 
 
-def compose(base_action: np.ndarray, residual: np.ndarray, scale: Any) -> np.ndarray:
-    """The applied action: the controller's plus the scaled residual, clipped to the action space."""
-    scale = np.asarray(scale, dtype=np.float32)
-    return np.clip(base_action + scale * np.asarray(residual, dtype=np.float32), -1.0, 1.0).astype(np.float32)
+def compose(
+    base_action: np.ndarray, residual: np.ndarray, scale: Any, observation: Any = None, fade_m: float | None = None
+) -> np.ndarray:
+    """The applied action: the controller's plus the scaled residual, clipped to the action space.
+
+    With ``fade_m``, the residual is further multiplied by ``min(1, d / fade_m)``, d the position error of the
+    observation (single or batched): near the reference the correction fades out and the controller's own
+    steady state is kept.
+    """
+    residual = np.asarray(residual, dtype=np.float32) * np.asarray(scale, dtype=np.float32)
+    if fade_m is not None:
+        obs = np.asarray(observation, dtype=np.float32)
+        gain = np.minimum(np.hypot(obs[..., 0], obs[..., 1]) / fade_m, 1.0)
+        residual = residual * gain[..., None]
+    return np.clip(base_action + residual, -1.0, 1.0).astype(np.float32)
 
 
 def _check_scale(scale: Any) -> float | tuple[float, float]:
@@ -33,11 +45,18 @@ def _check_scale(scale: Any) -> float | tuple[float, float]:
     return float(values[0]) if values.shape == (1,) else (float(values[0]), float(values[1]))
 
 
+def _check_fade(fade_m: float | None) -> float | None:
+    if fade_m is not None and not (np.isfinite(fade_m) and fade_m > 0):
+        raise ValueError(f"fade_m must be None or a finite distance > 0 in m, got {fade_m!r}")
+    return None if fade_m is None else float(fade_m)
+
+
 class _Residual:
     """What both wrappers share: remember the last observation, add the controller's action to the agent's."""
 
     controller: TrackingController
     scale: float | tuple[float, float]
+    fade_m: float | None
     env: Any
 
     def reset(self, **kwargs: Any):
@@ -47,7 +66,8 @@ class _Residual:
 
     def _residual_step(self, action: Any):
         base, _ = self.controller.predict(self._obs)
-        obs, reward, terminated, truncated, info = self.env.step(compose(base, action, self.scale))
+        applied = compose(base, action, self.scale, self._obs, self.fade_m)
+        obs, reward, terminated, truncated, info = self.env.step(applied)
         self._obs = obs
         return base, (obs, reward, terminated, truncated, info)
 
@@ -60,12 +80,21 @@ class ResidualControl(_Residual, gym.Wrapper):
         controller: the base controller (a ``TrackingController``); default: the paper's SMC for this env.
         scale: the largest correction, in normalised action units (0.3: 30 % of the full command range); a (v, w)
             pair scales the two components separately.
+        fade_m: if given, the correction fades linearly to zero as the position error falls below this distance (m),
+            so that near the reference the controller's own steady state is kept.
     """
 
-    def __init__(self, env: gym.Env, controller: TrackingController | None = None, scale: Any = 0.3) -> None:
+    def __init__(
+        self,
+        env: gym.Env,
+        controller: TrackingController | None = None,
+        scale: Any = 0.3,
+        fade_m: float | None = None,
+    ) -> None:
         gym.Wrapper.__init__(self, env)
         self.controller = controller or SlidingModeController.for_env(env)
         self.scale = _check_scale(scale)
+        self.fade_m = _check_fade(fade_m)
         self._obs: np.ndarray | None = None
 
     def step(self, action: Any):
@@ -77,10 +106,17 @@ class ResidualControl(_Residual, gym.Wrapper):
 class ResidualControlVector(_Residual, gym.vector.VectorWrapper):
     """Residual RL on the native vector env: one batched controller call per step."""
 
-    def __init__(self, env: gym.vector.VectorEnv, controller: TrackingController | None = None, scale: Any = 0.3):
+    def __init__(
+        self,
+        env: gym.vector.VectorEnv,
+        controller: TrackingController | None = None,
+        scale: Any = 0.3,
+        fade_m: float | None = None,
+    ) -> None:
         gym.vector.VectorWrapper.__init__(self, env)
         self.controller = controller or SlidingModeController.for_env(env.unwrapped)
         self.scale = _check_scale(scale)
+        self.fade_m = _check_fade(fade_m)
         self._obs: np.ndarray | None = None
 
     def step(self, actions: Any):

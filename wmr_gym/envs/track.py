@@ -83,12 +83,15 @@ class WMRTrackEnv(gym.Env):
     | 3   | v_r         | m/s   | +-max_linear_speed_mps  |
     | 4   | w_r         | rad/s | +-max_angular_speed_rad_s |
 
+    `extra_observations` appends, in the order given: `"wheel_speeds"` (measured right, left over the no-load top
+    speed, +-1.5), `"last_action"` (+-1), `"error_integral"` (integrals of x_e and y_e, m s, +-1). With
+    `pose_source="odometry"` the error is the one the robot believes (its odometry's); `info` keeps the truth.
+
     ## Rewards
     `reward = 1 - (w_p c_p + w_h tanh(|theta_e| / 0.5 rad) + w_u |a_t - a_(t-1)| / (2 sqrt 2))` with the position
     cost `c_p = (tanh(d / 0.02 m) + tanh(d / 0.5 m)) / 2`, d the position error, and weights `reward_weights` =
     (0.8, 0.1, 0.1). It lies in [0, 1], is highest on the reference, and pays nothing for speed or turning.
-    Each term is in `info` (`reward_position`,
-    `reward_heading`, `reward_action_rate`, as costs in [0, 1]).
+    Each term is in `info` (`reward_position`, `reward_heading`, `reward_action_rate`, as costs in [0, 1]).
 
     ## Starting State
     The reference starts at its q_r(0) ((0, 0, pi/4) for the circle). With `start="paper"` the robot starts at the
