@@ -177,6 +177,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
 
     model.set_logger(configure(str(out), ["csv"] + (["tensorboard"] if tensorboard_log else [])))  # progress.csv
     callbacks = build_callbacks(eval_env, out, args.eval_freq, n_envs)
+    commit = git_commit()  # the code the run starts from
     started = time.perf_counter()
     model.learn(total_timesteps=timesteps, callback=callbacks, progress_bar=args.progress_bar)
     wall_s = time.perf_counter() - started
@@ -199,7 +200,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         if ROOT in Path(config_path).resolve().parents
         else str(config_path),
         "hyperparameters": {**run, **{k: repr(v) if k == "policy_kwargs" else v for k, v in algo_kwargs.items()}},
-        "git_commit": git_commit(),
+        "git_commit": commit,
         "packages": package_versions(),
         "python": platform.python_version(),
         "command": " ".join([Path(sys.executable).name, *sys.argv]),
