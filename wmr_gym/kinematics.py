@@ -74,7 +74,11 @@ def error_state(pose: ArrayLike, reference_pose: ArrayLike) -> FloatArray:
     qr = np.asarray(reference_pose, dtype=np.float64)
     dx, dy = qr[..., 0] - q[..., 0], qr[..., 1] - q[..., 1]
     c, s = np.cos(q[..., 2]), np.sin(q[..., 2])
-    return np.stack([c * dx + s * dy, -s * dx + c * dy, wrap_angle(qr[..., 2] - q[..., 2])], axis=-1)
+    out = np.empty(np.broadcast_shapes(q.shape, qr.shape))
+    out[..., 0] = c * dx + s * dy
+    out[..., 1] = -s * dx + c * dy
+    out[..., 2] = (qr[..., 2] - q[..., 2] + np.pi) % (2.0 * np.pi) - np.pi  # wrap_angle
+    return out
 
 
 def error_state_scalar(pose: tuple[float, float, float], reference_pose: tuple[float, float, float]):

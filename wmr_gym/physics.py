@@ -456,7 +456,9 @@ class BatchRobotPhysics:
         self.wheel_angles[index] = 0.0
         self.lateral_slip_mps[index] = 0.0
         self.plants[index] = plant
-        self._state = None
+        if self._state is not None:  # keep the cached read valid: this robot now stands still at its new pose
+            position = _lib.cpBodyGetPosition(chassis._body)
+            self._state[index] = (_lib.cpBodyGetAngle(chassis._body), position.x, position.y, 0.0, 0.0, 0.0)
 
     def _read(self) -> np.ndarray:
         """(N, 6) chassis states [angle, px, py, vx, vy, w], read from the Space (cached until it changes)."""
@@ -505,7 +507,7 @@ class BatchRobotPhysics:
         self.wheel_angles = np.stack([angle_right, angle_left], axis=-1)
 
     def pose(self) -> np.ndarray:
-        """(N, 3): the axle midpoints' poses."""
+        """(N, 3): the axle midpoints' poses (a fresh array)."""
         state = self._read()
         theta = state[:, 0]
         c, s = np.cos(theta), np.sin(theta)

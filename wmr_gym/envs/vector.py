@@ -22,6 +22,9 @@ INFO_KEYS = (
 )  # fmt: skip
 
 
+MASK_KEYS = tuple(f"_{key}" for key in INFO_KEYS)
+
+
 class WMRTrackVectorEnv(VectorEnv):
     """N robots of ``WMRTrackEnv`` stepped together: ``gym.make_vec("WMRTrack-v0", num_envs=N)``.
 
@@ -311,13 +314,12 @@ class WMRTrackVectorEnv(VectorEnv):
         reward, position_cost, heading_cost = tracking_reward(
             distance, error[:, 2], rate_cost, self.reward_weights, ArrayOps
         )
-        columns = [believed, ref[:, 3:5]]
+        bound = 2.0 * self.lost_distance_m  # the observation's bound on x_e and y_e; the rest lies inside its bounds
+        columns = [np.minimum(np.maximum(believed[:, :2], -bound), bound), believed[:, 2:3], ref[:, 3:5]]
         if self.extra_observations:
             if integrate:  # as WMRTrackEnv._extra_values
                 limit = ERROR_INTEGRAL_LIMIT_M_S
-                updated = self._error_integral[rows] + self.params.control_dt_s * np.clip(
-                    believed[:, :2], -2.0 * self.lost_distance_m, 2.0 * self.lost_distance_m
-                )
+                updated = self._error_integral[rows] + self.params.control_dt_s * columns[0]
                 self._error_integral[rows] = np.clip(updated, -limit, limit)
             for name in self.extra_observations:
                 if name == "wheel_speeds":
@@ -326,8 +328,7 @@ class WMRTrackVectorEnv(VectorEnv):
                     columns.append(self._last_action[rows])
                 else:
                     columns.append(self._error_integral[rows])
-        obs = np.concatenate(columns, axis=-1)
-        np.clip(obs, -self._obs_high, self._obs_high, out=obs)
+        obs = np.concatenate(columns, axis=-1, dtype=np.float32)
         bound = 0.6 * (1.0 + error[:, 1] ** 2)
         info = {
             "pose": pose,
@@ -346,12 +347,12 @@ class WMRTrackVectorEnv(VectorEnv):
             "reward_action_rate": np.asarray(rate_cost, dtype=np.float64).copy(),
         }
         everyone = np.ones(n, dtype=bool)
-        info.update({f"_{key}": everyone for key in INFO_KEYS})
+        info.update(dict.fromkeys(MASK_KEYS, everyone))
         if self._uses_odometry.any():
             info["pose_estimate"] = odometry
             info["error_estimate"] = believed
             info["_pose_estimate"] = info["_error_estimate"] = uses_odometry
-        return obs.astype(np.float32), info, reward
+        return obs, info, reward
 
     def close_extras(self, **kwargs: Any) -> None:
         for env in self.envs:
