@@ -8,7 +8,8 @@ Figures, all measured in this one run:
 * single env: ``gym.make`` (its default wrappers) stepped with random actions by
   ``gymnasium.utils.performance.benchmark_step``, alternating with Pendulum-v1 for several rounds (medians).
 * vector envs: robot-steps per second of SyncVectorEnv, AsyncVectorEnv and the native WMRTrackVectorEnv at
-  N = 1, 16, 64, 256, 1024, each stepped with random batched actions. AsyncVectorEnv needs one worker process per
+  N = 1, 16, 64, 256, 1024, each stepped with random batched actions, best of three rounds; the native env's
+  ratio to Pendulum-v1 compares best with best. AsyncVectorEnv needs one worker process per
   robot: on this 2-core machine it is measured up to N = 16 only.
 * PPO training throughput (timesteps per second of ``model.learn``) with a DummyVecEnv of 16 single envs against
   the native adapter with 16 robots.
@@ -162,16 +163,17 @@ def main() -> None:
 
     if not args.quick:
         rates: dict = {"native": {}, "sync": {}, "async": {}}
-        for n in SIZES:
-            rates["native"][str(n)] = vector_rate("vector_entry_point", n, args.seconds)
-            rates["sync"][str(n)] = vector_rate("sync", n, args.seconds)
+        for n in SIZES:  # best of three rounds each: the machine's speed drifts while it runs
+            rates["native"][str(n)] = max(vector_rate("vector_entry_point", n, args.seconds / 2) for _ in range(3))
+            rates["sync"][str(n)] = max(vector_rate("sync", n, args.seconds / 2) for _ in range(3))
             if n <= ASYNC_MAX:
                 rates["async"][str(n)] = vector_rate("async", n, args.seconds)
             line = " ".join(f"{mode} {rates[mode].get(str(n), float('nan')):10.0f}" for mode in rates)
             print(f"N = {n:5d} robot-steps/s: {line}")
         result["vector_robot_steps_per_s"] = rates
         native_256 = rates["native"]["256"]
-        result["native_256_over_pendulum"] = native_256 / result["pendulum_v1_steps_per_s"]
+        result["pendulum_v1_best_steps_per_s"] = max(pendulum)
+        result["native_256_over_pendulum"] = native_256 / max(pendulum)  # best against best
         result["native_256_over_sync_256"] = native_256 / rates["sync"]["256"]
         print(f"native N=256 / Pendulum-v1 single: {result['native_256_over_pendulum']:.1f}  (target >= 15)")
         print(f"native N=256 / SyncVectorEnv N=256: {result['native_256_over_sync_256']:.1f}  (target >= 5)")
