@@ -122,9 +122,7 @@ def plot_all(record: EpisodeRecord, ideal: EpisodeRecord, out: Path, title: str)
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)
     ax.set_title(f"Motion in the x-y plane (Fig. 5)\n{title}", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(out / "trajectory.png", dpi=120)
-    plt.close(fig)
+    save_figure(fig, out / "trajectory.png")
 
     # Fig. 6: the error states
     fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
@@ -137,9 +135,7 @@ def plot_all(record: EpisodeRecord, ideal: EpisodeRecord, out: Path, title: str)
     axes[0].legend(fontsize=8)
     axes[-1].set_xlabel("time (s)")
     fig.suptitle(f"Error states (Fig. 6)\n{title}", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(out / "errors.png", dpi=120)
-    plt.close(fig)
+    save_figure(fig, out / "errors.png")
 
     # Fig. 7: velocities, commanded and measured
     fig, axes = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
@@ -152,9 +148,7 @@ def plot_all(record: EpisodeRecord, ideal: EpisodeRecord, out: Path, title: str)
     axes[0].legend(fontsize=8)
     axes[-1].set_xlabel("time (s)")
     fig.suptitle(f"Velocities (Fig. 7)\n{title}", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(out / "velocities.png", dpi=120)
-    plt.close(fig)
+    save_figure(fig, out / "velocities.png")
 
     # The actuator layer
     fig, axes = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
@@ -171,9 +165,7 @@ def plot_all(record: EpisodeRecord, ideal: EpisodeRecord, out: Path, title: str)
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, ncol=2)
     fig.suptitle(f"Wheel set-points, speeds and PI voltages\n{title}", fontsize=10)
-    fig.tight_layout()
-    fig.savefig(out / "wheels.png", dpi=120)
-    plt.close(fig)
+    save_figure(fig, out / "wheels.png")
 
 
 def print_table(metrics: dict) -> None:
@@ -183,6 +175,15 @@ def print_table(metrics: dict) -> None:
         values = [metrics[name][key] for name in ("wmrtrack", "ideal_kinematic")]
         cells = ["never" if v is None else f"{v:14.5g}" for v in values]
         print(f"{key:40s} {cells[0]:>14s} {cells[1]:>14s}")
+
+
+def save_figure(fig, path: Path, dpi: int = 120) -> None:
+    """Lay out, write and close a matplotlib figure."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
 
 
 def main(argv: list[str] | None = None) -> int:

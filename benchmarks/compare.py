@@ -199,9 +199,7 @@ def plot_all(rows: list[dict], examples: dict, out: Path) -> None:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
         ax.set_title(f"Paper's circle and start, disturbance '{preset}'")
-    fig.tight_layout()
-    fig.savefig(out / "trajectories.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, out / "trajectories.png")
 
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for (policy, d), record in examples.items():
@@ -214,9 +212,7 @@ def plot_all(rows: list[dict], examples: dict, out: Path) -> None:
     ax.set_title("Position error on the paper's scenario (nominal robot)")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "errors.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, out / "errors.png")
 
     labels = [label for label, _ in groups(rows)][1:]
     selectors = [select for _, select in groups(rows)][1:]
@@ -237,9 +233,7 @@ def plot_all(rows: list[dict], examples: dict, out: Path) -> None:
     ax.set_title("RMS position error per scenario group (each box: episodes of all references, starts and seeds)")
     ax.grid(alpha=0.3, axis="y")
     ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(out / "boxplots.png", dpi=110)
-    plt.close(fig)
+    save_figure(fig, out / "boxplots.png")
 
     fig, axes = plt.subplots(3, 1, figsize=(9, 8), sharex=True)
     for (policy, d), record in examples.items():
@@ -255,8 +249,15 @@ def plot_all(rows: list[dict], examples: dict, out: Path) -> None:
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.suptitle("Control signals on the paper's scenario: chattering shows here")
+    save_figure(fig, out / "controls.png")
+
+
+def save_figure(fig, path: Path, dpi: int = 110) -> None:
+    """Lay out, write and close a matplotlib figure."""
+    import matplotlib.pyplot as plt
+
     fig.tight_layout()
-    fig.savefig(out / "controls.png", dpi=110)
+    fig.savefig(path, dpi=dpi)
     plt.close(fig)
 
 
