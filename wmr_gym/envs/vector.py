@@ -233,12 +233,16 @@ class WMRTrackVectorEnv(VectorEnv):
         change = a - self._last_action
         rate_cost = np.sqrt(change[:, 0] ** 2 + change[:, 1] ** 2) / (2.0 * math.sqrt(2.0))
         self._last_action = a
-        obs, info, reward = self._observe(rate_cost)
+        if restarting.any():
+            # NEXT_STEP: these robots start their new episode now (their action is ignored); reset them before the
+            # observation so that one pass observes everyone: no integral, no action rate for the fresh ones
+            for i in np.flatnonzero(restarting):
+                self._reset_robot(int(i), None, self.start)
+            rate_cost[restarting] = 0.0
+        obs, info, reward = self._observe(rate_cost, integrate=active)
         terminated = info["position_error"] > self.lost_distance_m
         truncated = self._steps >= self.max_episode_steps
-
         if restarting.any():
-            self._restart(np.flatnonzero(restarting), obs, info)
             reward[restarting] = 0.0
             terminated[restarting] = truncated[restarting] = False
         done = terminated | truncated
@@ -294,8 +298,11 @@ class WMRTrackVectorEnv(VectorEnv):
             )  # sensors.Odometry.update
             self._odometry = np.where(self._uses_odometry[:, None], updated, self._odometry)
 
-    def _observe(self, rate_cost: np.ndarray, rows: np.ndarray | None = None, integrate: bool = True):
-        """Observations, infos and rewards of all robots, or only of ``rows`` (index array)."""
+    def _observe(self, rate_cost: np.ndarray, rows: np.ndarray | None = None, integrate: Any = True):
+        """Observations, infos and rewards of all robots, or only of ``rows`` (index array).
+
+        ``integrate``: advance the error integrals (of the robots where it is True, if an array over ``rows``).
+        """
         rows = self._rows if rows is None else rows
         n = len(rows)
         k = np.minimum(self._steps[rows], self.max_episode_steps)
@@ -317,10 +324,11 @@ class WMRTrackVectorEnv(VectorEnv):
         bound = 2.0 * self.lost_distance_m  # the observation's bound on x_e and y_e; the rest lies inside its bounds
         columns = [np.minimum(np.maximum(believed[:, :2], -bound), bound), believed[:, 2:3], ref[:, 3:5]]
         if self.extra_observations:
-            if integrate:  # as WMRTrackEnv._extra_values
+            if np.any(integrate):  # as WMRTrackEnv._extra_values
                 limit = ERROR_INTEGRAL_LIMIT_M_S
-                updated = self._error_integral[rows] + self.params.control_dt_s * columns[0]
-                self._error_integral[rows] = np.clip(updated, -limit, limit)
+                updated = np.clip(self._error_integral[rows] + self.params.control_dt_s * columns[0], -limit, limit)
+                keep = np.asarray(integrate, dtype=bool)
+                self._error_integral[rows] = np.where(keep[..., None], updated, self._error_integral[rows])
             for name in self.extra_observations:
                 if name == "wheel_speeds":
                     columns.append(np.clip(self._measured[rows] / self.params.max_wheel_speed_rad_s, -1.5, 1.5))
