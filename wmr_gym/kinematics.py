@@ -115,6 +115,17 @@ def pose_from_error(reference_pose: ArrayLike, error: ArrayLike) -> FloatArray:
     )
 
 
+def pose_from_error_scalar(reference_pose, error) -> tuple[float, float, float]:
+    """pose_from_error for one pose as Python floats (resets of the vector env's robots); same arithmetic."""
+    theta = reference_pose[2] - error[2]
+    c, s = math.cos(theta), math.sin(theta)
+    return (
+        reference_pose[0] - (c * error[0] - s * error[1]),
+        reference_pose[1] - (s * error[0] + c * error[1]),
+        theta,
+    )
+
+
 def error_dynamics(error: ArrayLike, v_r: ArrayLike, w_r: ArrayLike, body_velocity: ArrayLike) -> FloatArray:
     """(14): e' = [v_r cos(te) - v + ye w, v_r sin(te) - xe w, w_r - w]."""
     e = np.asarray(error, dtype=np.float64)

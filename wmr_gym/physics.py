@@ -191,13 +191,15 @@ def place_robot(chassis: pymunk.Body, ground: pymunk.Body, pose, axle_local: tup
     x, y, theta = (float(c) for c in pose)
     c, s = math.cos(theta), math.sin(theta)
     ax, ay = axle_local
-    chassis.angle = theta
-    chassis.position = (x - (c * ax - s * ay), y - (s * ax + c * ay))  # the body's origin is its centre of mass
-    chassis.velocity = (0.0, 0.0)
-    chassis.angular_velocity = 0.0
-    chassis.force = (0.0, 0.0)
-    chassis.torque = 0.0
-    ground.position, ground.angle = (x, y), theta
+    body, anchor = chassis._body, ground._body  # pymunk's own C calls, as its property setters make them
+    _lib.cpBodySetAngle(body, theta)
+    _lib.cpBodySetPosition(body, (x - (c * ax - s * ay), y - (s * ax + c * ay)))  # origin = centre of mass
+    _lib.cpBodySetVelocity(body, (0.0, 0.0))
+    _lib.cpBodySetAngularVelocity(body, 0.0)
+    _lib.cpBodySetForce(body, (0.0, 0.0))
+    _lib.cpBodySetTorque(body, 0.0)
+    _lib.cpBodySetPosition(anchor, (x, y))
+    _lib.cpBodySetAngle(anchor, theta)
 
 
 def wheel_constraint(
@@ -446,7 +448,8 @@ class BatchRobotPhysics:
         axle_local = (-plant.com_m[0], -plant.com_m[1])
         self.axle_local[index] = axle_local
         chassis, ground = self.chassis[index], self.ground[index]
-        chassis.mass, chassis.moment = plant.mass_kg, plant.inertia_kgm2
+        _lib.cpBodySetMass(chassis._body, plant.mass_kg)  # what Body.mass / Body.moment set (both > 0: Plant)
+        _lib.cpBodySetMoment(chassis._body, plant.inertia_kgm2)
         place_robot(chassis, ground, pose, axle_local)
         # a new joint: no warm-start impulse carried over from the last episode
         self.space.remove(self.grooves[index])

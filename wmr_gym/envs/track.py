@@ -12,7 +12,7 @@ from gymnasium import spaces
 
 from wmr_gym.actuators import limit_wheel_setpoints, pi_step
 from wmr_gym.disturbances import DISTURBANCE_NAMES, DisturbanceModel, Disturbances
-from wmr_gym.kinematics import error_state_scalar, pose_from_error
+from wmr_gym.kinematics import error_state_scalar, pose_from_error_scalar
 from wmr_gym.ops import ScalarOps
 from wmr_gym.params import PARAM_NAMES, RobotParams
 from wmr_gym.physics import RobotPhysics
@@ -265,11 +265,14 @@ class WMRTrackEnv(gym.Env):
         if self.disturbance_model.randomized:
             self.disturbances = self.disturbance_model.draw(self.np_random)
             self.physics.set_disturbances(self.disturbances)
-        error = np.array(PAPER_INITIAL_ERROR)
+        error = PAPER_INITIAL_ERROR
         if start == "random":
-            half = np.array(RANDOM_START_HALF_RANGE)
-            error = error + self.np_random.uniform(-half, half)
-        return table, tuple(float(c) for c in pose_from_error(table[0, :3], error))
+            # uniform(-half, half), written out: the same draws as Generator.uniform, without its array machinery
+            draws = self.np_random.random(3).tolist()
+            error = tuple(
+                e + (-h + (h - -h) * u) for e, h, u in zip(error, RANDOM_START_HALF_RANGE, draws, strict=True)
+            )
+        return table, pose_from_error_scalar(table[0, :3].tolist(), error)
 
     def step(self, action: Any):
         a0, a1 = self._validated_action(action)
