@@ -42,7 +42,8 @@ def bench_table(path: str) -> str:
         ppo = data["ppo_timesteps_per_s"]
         lines += [
             "",
-            f"- native N = 256: {data['native_256_over_pendulum']:.1f} x Pendulum-v1's best single-env round (target 15), "
+            f"- native N = 256: {data['native_256_over_pendulum']:.1f} x Pendulum-v1's best single-env round "
+            "(target 15), "
             f"{data['native_256_over_sync_256']:.1f} x SyncVectorEnv at N = 256 (target 5);",
             f"- PPO training, 16 robots: {ppo['dummy_vec_env_16']:.0f} timesteps/s with DummyVecEnv, "
             f"{ppo['native_adapter_16']:.0f} with the native adapter ({ppo['speed_up']:.2f} x);",
