@@ -426,4 +426,4 @@ class WMRTrackEnv(gym.Env):
             self._renderer = None
 
 
-__all__ = ["WMRTrackEnv", "PARAM_NAMES", "PAPER_INITIAL_ERROR"]
+__all__ = ["PAPER_INITIAL_ERROR", "WMRTrackEnv", "tracking_reward"]
