@@ -209,22 +209,23 @@ class WMRTrackVectorEnv(VectorEnv):
         sp_right, sp_left = limit_wheel_setpoints(
             command[:, 0], command[:, 1], p.wheel_radius_m, p.wheel_separation_m, p.wheel_setpoint_limit_rad_s, ArrayOps
         )
+        setpoints = np.stack([sp_right, sp_left], axis=-1)
         kp, ki, dt, supply = p.pi_kp_v_per_rev_s, p.pi_ki_v_per_rev, p.control_dt_s, p.supply_voltage_v
-        u_right, int_right = pi_step(
-            sp_right, self._measured[:, 0], self._pi_integral[:, 0], kp, ki, dt, supply, ArrayOps
+        # (29) on both wheels of every robot in one call: the loops are elementwise
+        voltages, self._pi_integral = pi_step(
+            setpoints, self._measured, self._pi_integral, kp, ki, dt, supply, ArrayOps
         )
-        u_left, int_left = pi_step(sp_left, self._measured[:, 1], self._pi_integral[:, 1], kp, ki, dt, supply, ArrayOps)
-        self._pi_integral = np.stack([int_right, int_left], axis=-1)
         for i in np.flatnonzero(self._push_probability > 0.0):  # the single env's draws, robot by robot
             rng = self.envs[i].np_random
             if active[i] and rng.random() < self._push_probability[i]:
                 direction = rng.uniform(-math.pi, math.pi)
                 magnitude = self._push_impulse[i]
                 self.physics.apply_impulse(int(i), (magnitude * math.cos(direction), magnitude * math.sin(direction)))
-        self.physics.step(u_right * self._supply_scale, u_left * self._supply_scale)
+        applied = voltages * self._supply_scale[:, None]
+        self.physics.step(applied[:, 0], applied[:, 1])
         self._steps += 1
-        self._setpoints = np.stack([sp_right, sp_left], axis=-1)
-        self._voltages = np.stack([u_right, u_left], axis=-1)
+        self._setpoints = setpoints
+        self._voltages = voltages
         r = p.wheel_radius_m
         self._command = np.stack(
             [r * (sp_right + sp_left) / 2.0, r * (sp_right - sp_left) / p.wheel_separation_m], axis=-1
