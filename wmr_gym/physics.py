@@ -480,6 +480,7 @@ class BatchRobotPhysics:
         speed_right, speed_left = self.wheel_speeds[:, 0].copy(), self.wheel_speeds[:, 1].copy()
         angle_right, angle_left = self.wheel_angles[:, 0].copy(), self.wheel_angles[:, 1].copy()
         write, chassis_rows, ground_rows = self._write, self._chassis_rows, self._ground_rows
+        centred = not self.axle_local.any()
         space_pointer = self.space._space
         for _ in range(self._n_substeps):
             state = self._read()  # [angle, px, py, vx, vy, w]
@@ -496,9 +497,12 @@ class BatchRobotPhysics:
             write[chassis_rows, 3] = total * c
             write[chassis_rows, 4] = total * s
             write[chassis_rows, 5] = arm_right * force_right + arm_left * force_left
-            write[ground_rows, 0] = theta
-            write[ground_rows, 1] = px + c * ax - s * ay
-            write[ground_rows, 2] = py + s * ax + c * ay
+            if centred:  # every axle at its centre of mass: px + c 0 - s 0 is px, bit for bit
+                write[ground_rows, 0:3] = state[:, 0:3]
+            else:
+                write[ground_rows, 0] = theta
+                write[ground_rows, 1] = px + c * ax - s * ay
+                write[ground_rows, 2] = py + s * ax + c * ay
             pymunk.batch.set_space_bodies(self.space, self._WRITE, self._write_buffer)
             _lib.cpSpaceStep(space_pointer, h)
             self._state = None
