@@ -124,6 +124,7 @@ class WMRTrackVectorEnv(VectorEnv):
         self._rows = np.arange(n)
         self.extra_observations = base.extra_observations
         self._error_integral = np.zeros((n, 2))
+        self._any_pushes = self._any_sensors = False  # whether any robot has pushes, encoders or odometry
 
     # Per-robot reset ---------------------------------------------------------------------------------------
     def _reset_robot(self, i: int, seed: int | None, start: str) -> None:
@@ -153,6 +154,8 @@ class WMRTrackVectorEnv(VectorEnv):
         self._history[:, i] = 0.0
         self._autoreset[i] = False
         self._error_integral[i] = 0.0
+        self._any_pushes = bool(self._push_probability.any())
+        self._any_sensors = bool(self._counts.any() or self._uses_odometry.any())
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=int(seed) if isinstance(seed, (int, np.integer)) else None)
@@ -215,7 +218,8 @@ class WMRTrackVectorEnv(VectorEnv):
         voltages, self._pi_integral = pi_step(
             setpoints, self._measured, self._pi_integral, kp, ki, dt, supply, ArrayOps
         )
-        for i in np.flatnonzero(self._push_probability > 0.0):  # the single env's draws, robot by robot
+        pushed = np.flatnonzero(self._push_probability > 0.0) if self._any_pushes else ()
+        for i in pushed:  # the single env's draws, robot by robot
             rng = self.envs[i].np_random
             if active[i] and rng.random() < self._push_probability[i]:
                 direction = rng.uniform(-math.pi, math.pi)
@@ -275,7 +279,7 @@ class WMRTrackVectorEnv(VectorEnv):
         """Encoders, gyro and odometry, as ``WMRTrackEnv._read_sensors`` on arrays."""
         physics = self.physics
         counts = self._counts
-        if not (counts.any() or self._uses_odometry.any()):
+        if not self._any_sensors:
             self._measured = physics.wheel_speeds
             return
         safe = np.where(counts > 0, counts, 1.0)[:, None]
