@@ -12,6 +12,7 @@ from wmr_gym.kinematics import (
     integrate_unicycle,
     pose_from_error,
     reference_pose_from_error,
+    unicycle_rates,
     wheels_to_body,
     wrap_angle,
 )
@@ -57,6 +58,12 @@ def test_error_dynamics_14_match_finite_differences_of_the_exact_motion():
         e0 = error_state(q, qr)
         e1 = error_state(integrate_unicycle(q, u, dt), integrate_unicycle(qr, ur, dt))
         assert (e1 - e0) / dt == pytest.approx(error_dynamics(e0, ur[0], ur[1], u), abs=1e-5)
+
+
+def test_unicycle_rates_7_are_the_derivative_of_the_exact_arc():
+    q, u = np.array([0.3, -0.1, 2.0]), np.array([0.25, 0.5])
+    h = 1e-7
+    assert (integrate_unicycle(q, u, h) - q) / h == pytest.approx(unicycle_rates(q, u), abs=1e-6)
 
 
 def test_exact_arc_integration_of_7():

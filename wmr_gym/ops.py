@@ -17,9 +17,6 @@ import numpy as np
 class ScalarOps:
     """The operations on Python floats."""
 
-    cos = staticmethod(math.cos)
-    sin = staticmethod(math.sin)
-    exp = staticmethod(math.exp)
     tanh = staticmethod(math.tanh)
 
     @staticmethod
@@ -34,19 +31,11 @@ class ScalarOps:
     def abs(x: float) -> float:
         return -x if x < 0.0 else x
 
-    @staticmethod
-    def minimum(a: float, b: float) -> float:
-        return a if a < b else b
-
 
 class ArrayOps:
     """The same operations on NumPy arrays."""
 
-    cos = staticmethod(np.cos)
-    sin = staticmethod(np.sin)
-    exp = staticmethod(np.exp)
     tanh = staticmethod(np.tanh)
     clip = staticmethod(np.clip)
     where = staticmethod(np.where)
     abs = staticmethod(np.abs)
-    minimum = staticmethod(np.minimum)
