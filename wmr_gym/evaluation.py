@@ -99,7 +99,7 @@ def simulate_ideal(
     """The paper's simulation without motors: (7) with perfect actuators, the command applied exactly and held
     over each control period (integrated as an exact arc), no limits."""
     n = int(round(seconds / dt_s))
-    ref = np.array([reference.sample(k * dt_s) for k in range(n + 1)])
+    ref = reference.tabulate(np.arange(n + 1) * dt_s)
     poses = np.empty((n + 1, 3))
     poses[0] = pose_from_error(ref[0, :3], initial_error)
     commands = np.zeros((n + 1, 2))

@@ -107,21 +107,6 @@ class ConstantVelocityReference(Reference):
         self.name = name
         self.reverse = self.v_r < 0
 
-    def sample(self, t_s: float) -> tuple[float, float, float, float, float]:
-        x0, y0, th0 = self.start_pose
-        v, w = self.v_r, self.w_r
-        theta = th0 + w * t_s
-        if w == 0.0:
-            return (x0 + v * t_s * math.cos(th0), y0 + v * t_s * math.sin(th0), theta, v, w)
-        radius = v / w
-        return (
-            x0 + radius * (math.sin(theta) - math.sin(th0)),
-            y0 - radius * (math.cos(theta) - math.cos(th0)),
-            theta,
-            v,
-            w,
-        )
-
     def tabulate(self, times_s: np.ndarray) -> np.ndarray:
         t = np.asarray(times_s, dtype=np.float64)
         x0, y0, th0 = self.start_pose

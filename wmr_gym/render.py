@@ -45,7 +45,7 @@ class Renderer:
         times = np.arange(0.0, horizon_s + 1e-9, 0.02)
         self._reference = reference
         self._horizon_s = horizon_s
-        self._path = np.array([reference.sample(t)[:2] for t in times])
+        self._path = reference.tabulate(times)[:, :2]
         self._trail: list[tuple[float, float]] = []
         self._last_time = -1.0
         pygame.font.init()
