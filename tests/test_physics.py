@@ -2,6 +2,7 @@ import math
 
 import gymnasium as gym
 import numpy as np
+import pytest
 
 from wmr_gym.controllers import KanayamaController, SlidingModeController
 from wmr_gym.kinematics import integrate_unicycle, wheels_to_body
@@ -107,11 +108,36 @@ def test_dead_reckoning_drift_under_hard_acceleration_is_bounded():
     assert gap < 0.02
 
 
-def test_default_physics_rate_is_within_5_mm_of_2_khz():
-    default = paper_run()
+def max_gap(record, reference) -> float:
+    return float(np.hypot(*(record.pose[:, :2] - reference.pose[:, :2]).T).max())
+
+
+def test_default_physics_rate_is_within_5_mm_of_2_khz(monkeypatch):
+    import wmr_gym.physics as physics
+
     fine = paper_run(physics_dt_s=0.0005)
-    gap = np.hypot(*(default.pose[:, :2] - fine.pose[:, :2]).T).max()
+    gap = max_gap(paper_run(), fine)
     assert gap < 5e-3
-    # and one substep per control period would not be: the test can fail
-    coarse = paper_run(physics_dt_s=0.01)
-    assert np.hypot(*(coarse.pose[:, :2] - fine.pose[:, :2]).T).max() > gap
+    # first order in the substep: half the substep, about half the gap
+    assert 0.35 * gap < max_gap(paper_run(physics_dt_s=0.005), fine) < 0.65 * gap
+    # the groove along the chord of the next move, not the tangent at the start, is what buys the margin
+    monkeypatch.setattr(physics, "GROOVE_LEAD", 0.0)
+    assert max_gap(paper_run(), fine) > 2.0 * gap
+
+
+def test_traction_moves_the_robot_in_the_same_substep():
+    """Chipmunk moves bodies before it integrates forces; the traction is an impulse so that it does not lag.
+    From rest, one substep under voltage moves the robot by h times its new velocity (semi-implicit Euler)."""
+    from wmr_gym.params import RobotParams
+    from wmr_gym.physics import RobotPhysics
+
+    physics = RobotPhysics(RobotParams())
+    physics.reset((0.0, 0.0, 0.0))
+    physics.step(4.0, 4.0)
+    forward, sideways, _ = physics.body_velocity()
+    x, y, theta = physics.pose()
+    assert forward > 0.01
+    assert x == pytest.approx(0.01 * forward, rel=1e-9)
+    assert (y, theta, sideways) == (0.0, 0.0, 0.0)
+    # and the wheel rolled exactly that far: rim travel r * angle = distance
+    assert physics.wheel_angles[0] * 0.0315 == pytest.approx(x, rel=1e-9)

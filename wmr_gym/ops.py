@@ -18,6 +18,8 @@ class ScalarOps:
     """The operations on Python floats."""
 
     tanh = staticmethod(math.tanh)
+    cos = staticmethod(math.cos)
+    sin = staticmethod(math.sin)
 
     @staticmethod
     def clip(x: float, low: float, high: float) -> float:
@@ -36,6 +38,8 @@ class ArrayOps:
     """The same operations on NumPy arrays."""
 
     tanh = staticmethod(np.tanh)
+    cos = staticmethod(np.cos)
+    sin = staticmethod(np.sin)
     clip = staticmethod(np.clip)
     where = staticmethod(np.where)
     abs = staticmethod(np.abs)

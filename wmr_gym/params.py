@@ -48,8 +48,9 @@ class RobotParams:
 
     Timing:
         control_dt_s: period of the control loop, PI loops and the agent's actions (100 Hz).
-        physics_dt_s: pymunk substep. Must divide control_dt_s. The default, 5 ms (2 substeps), was chosen by
-            the convergence test in tests/test_physics.py (docs/model.md gives the figures).
+        physics_dt_s: pymunk substep. Must divide control_dt_s. The default, 10 ms (one substep per control
+            period), was chosen by the convergence study (``scripts/physics_convergence.py``, docs/model.md): it
+            stays within 5 mm of a 2 kHz run on every reference, and tests/test_physics.py checks it.
     """
 
     wheel_radius_m: float = 0.0315
@@ -67,7 +68,7 @@ class RobotParams:
     pi_ki_v_per_rev: float = 17.94
     setpoint_limit_fraction: float = 0.9
     control_dt_s: float = 0.01
-    physics_dt_s: float = 0.005
+    physics_dt_s: float = 0.01
 
     def __post_init__(self) -> None:
         positive = (

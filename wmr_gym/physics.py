@@ -33,10 +33,16 @@ from pymunk._chipmunk import lib as _lib
 
 from wmr_gym.actuators import motor_step_coefficients
 from wmr_gym.disturbances import Disturbances
-from wmr_gym.ops import ScalarOps
+from wmr_gym.ops import ArrayOps, ScalarOps
 from wmr_gym.params import RobotParams
 
 GROOVE_HALF_LENGTH_M = 1.0  # the groove only has to contain the axle, which is re-placed on it every substep
+# The groove is aligned with theta + GROOVE_LEAD h w, where the chord of the body's next move points. Chipmunk's
+# step moves the bodies first (turning the chassis by h w) and solves the constraints after; the velocity the
+# groove leaves moves the body in the following substep, while it turns from theta + h w to theta + 2 h w. The
+# chord of that arc points along theta + 1.5 h w. Aligned with theta instead (the tangent at the start), every
+# substep would leave a sideways error of order h^2 w v, first order over a run (docs/model.md).
+GROOVE_LEAD = 1.5
 
 
 @dataclass(frozen=True)
@@ -106,6 +112,8 @@ class TractionModel:
     inverse_mobility: tuple[float, float, float, float]  # (h G + diag(phi r^2 / J))^-1, row-major, N per m/s
     force_limit_right_n: float  # mu N_i
     force_limit_left_n: float
+    inverse_mass_per_kg: float
+    inverse_inertia_per_kgm2: float
 
     @classmethod
     def from_plant(cls, plant: Plant) -> TractionModel:
@@ -142,6 +150,8 @@ class TractionModel:
             inverse_mobility=(a22 / det, -a12 / det, -a12 / det, a11 / det),
             force_limit_right_n=plant.friction * weight * share_right,
             force_limit_left_n=plant.friction * weight * (1.0 - share_right),
+            inverse_mass_per_kg=1.0 / m,
+            inverse_inertia_per_kgm2=1.0 / inertia,
         )
 
 
@@ -173,6 +183,33 @@ def traction_kernel(model: TractionModel, ops: Any = ScalarOps):
         return free_right - k_right * force_right, free_left - k_left * force_left, force_right, force_left
 
     return step
+
+
+def traction_impulse(
+    vx, vy, omega, c, s, force_right, force_left, h, arm_right, arm_left, inverse_mass, inverse_inertia
+):
+    """The chassis' velocity (vx, vy, w) after the substep's traction impulses: the forces F_R, F_L (N) along the
+    heading (c, s) = (cos theta, sin theta) for h seconds, at the contacts' lever arms (m). Elementwise.
+
+    Applied as an impulse before pymunk's step, not as a force: Chipmunk moves the bodies before it integrates
+    forces, so a force would move the robot one substep late, a lag that is first order in h. The arithmetic is
+    the one ``cpBodyApplyImpulseAtWorldPoint`` does (v += j / m, w += (r x j) / I).
+    """
+    impulse = h * (force_right + force_left)
+    return (
+        vx + impulse * c * inverse_mass,
+        vy + impulse * s * inverse_mass,
+        omega + h * (arm_right * force_right + arm_left * force_left) * inverse_inertia,
+    )
+
+
+def lateral_slip(theta, groove_heading, vx, vy, omega, axle_x, axle_y, ops: Any = ScalarOps):
+    """Sideways speed (m/s) of the axle midpoint across the groove, whose direction is ``groove_heading``: what the
+    groove drove to zero unless its friction limit was reached. (vx, vy) and ``omega`` are the chassis' velocity
+    (centre of mass), ``theta`` its angle, (axle_x, axle_y) the axle in its frame. Elementwise."""
+    c, s = ops.cos(theta), ops.sin(theta)
+    rx, ry = c * axle_x - s * axle_y, s * axle_x + c * axle_y
+    return -ops.sin(groove_heading) * (vx - omega * ry) + ops.cos(groove_heading) * (vy + omega * rx)
 
 
 def new_space() -> pymunk.Space:
@@ -276,11 +313,12 @@ class RobotPhysics:
         chassis, ground, space = self.chassis._body, self.ground._body, self.space._space
         get_angle, get_velocity = _lib.cpBodyGetAngle, _lib.cpBodyGetVelocity
         get_angular_velocity, get_position = _lib.cpBodyGetAngularVelocity, _lib.cpBodyGetPosition
-        set_force, set_torque = _lib.cpBodySetForce, _lib.cpBodySetTorque
+        set_velocity, set_angular_velocity = _lib.cpBodySetVelocity, _lib.cpBodySetAngularVelocity
         set_position, set_angle, space_step = _lib.cpBodySetPosition, _lib.cpBodySetAngle, _lib.cpSpaceStep
         ax, ay = self._axle_local
         arm_right, arm_left = model.arm_right_m, model.arm_left_m
-        h = model.dt_s
+        h, inverse_mass, inverse_inertia = model.dt_s, model.inverse_mass_per_kg, model.inverse_inertia_per_kgm2
+        groove_lead = GROOVE_LEAD * h
         kernel = self._kernel_off_ground if self.wheels_off_ground else self._kernel
         speed_right, speed_left = self.wheel_speeds
         angle_right, angle_left = self.wheel_angles
@@ -289,27 +327,29 @@ class RobotPhysics:
             theta = get_angle(chassis)
             c, s = cos(theta), sin(theta)
             velocity = get_velocity(chassis)
+            vx, vy = velocity.x, velocity.y
             omega = get_angular_velocity(chassis)
             speed_right, speed_left, force_right, force_left = kernel(
-                speed_right, speed_left, voltage_right, voltage_left, c * velocity.x + s * velocity.y, omega
+                speed_right, speed_left, voltage_right, voltage_left, c * vx + s * vy, omega
             )
-            # the encoders' shaft angles, integrated like pymunk integrates the body (semi-implicit Euler: the
-            # new speed over the substep), so that a wheel that does not slip rolls exactly the body's distance
+            # the encoders' shaft angles advance with the new speeds, as the body does with its new velocity: a
+            # wheel that does not slip rolls exactly the distance its contact point travels
             angle_right += h * speed_right
             angle_left += h * speed_left
-            total = force_right + force_left
-            set_force(chassis, (total * c, total * s))
-            set_torque(chassis, arm_right * force_right + arm_left * force_left)
+            vx, vy, omega = traction_impulse(
+                vx, vy, omega, c, s, force_right, force_left, h, arm_right, arm_left, inverse_mass, inverse_inertia
+            )
+            set_velocity(chassis, (vx, vy))
+            set_angular_velocity(chassis, omega)
             position = get_position(chassis)
             set_position(ground, (position.x + c * ax - s * ay, position.y + s * ax + c * ay))
-            set_angle(ground, theta)
+            groove_heading = theta + groove_lead * omega
+            set_angle(ground, groove_heading)
             space_step(space, h)
-        # Sideways speed of the axle in the frame the last solve used (before pymunk rotated the body): what
-        # the groove drove to zero unless its friction limit was reached.
         velocity = get_velocity(chassis)
-        omega = get_angular_velocity(chassis)
-        rx, ry = c * ax - s * ay, s * ax + c * ay
-        self.lateral_slip_mps = -s * (velocity.x - omega * ry) + c * (velocity.y + omega * rx)
+        self.lateral_slip_mps = lateral_slip(
+            get_angle(chassis), groove_heading, velocity.x, velocity.y, get_angular_velocity(chassis), ax, ay
+        )
         self.wheel_speeds = (speed_right, speed_left)
         self.wheel_angles = (angle_right, angle_left)
         self.traction_n = (force_right, force_left)
@@ -348,7 +388,8 @@ class RobotPhysics:
 
 _MODEL_FIELDS = (
     "decay_right", "decay_left", "gain_right", "gain_left", "radius_right", "radius_left", "load_right",
-    "load_left", "arm_right", "arm_left", "m11", "m12", "m21", "m22", "limit_right", "limit_left",
+    "load_left", "arm_right", "arm_left", "m11", "m12", "m21", "m22", "limit_right", "limit_left", "inverse_mass",
+    "inverse_inertia",
 )  # fmt: skip
 
 
@@ -370,16 +411,9 @@ class BatchRobotPhysics:
         | pymunk.batch.BodyFields.VELOCITY
         | (pymunk.batch.BodyFields.ANGULAR_VELOCITY)
     )
-    _WRITE = (
-        pymunk.batch.BodyFields.ANGLE
-        | pymunk.batch.BodyFields.POSITION
-        | pymunk.batch.BodyFields.FORCE
-        | (pymunk.batch.BodyFields.TORQUE)
-    )
+    _WRITE = _READ  # the chassis' new velocities; everything else as read (the ground re-placed, at rest)
 
     def __init__(self, params: RobotParams, num_robots: int) -> None:
-        from wmr_gym.ops import ArrayOps
-
         n = int(num_robots)
         self.params, self.n = params, n
         self._n_substeps = params.n_substeps
@@ -396,6 +430,8 @@ class BatchRobotPhysics:
             inverse_mobility=(c["m11"], c["m12"], c["m21"], c["m22"]),
             force_limit_right_n=c["limit_right"],
             force_limit_left_n=c["limit_left"],
+            inverse_mass_per_kg=c["inverse_mass"],
+            inverse_inertia_per_kgm2=c["inverse_inertia"],
         )
         self._kernel = traction_kernel(self.model, ArrayOps)  # binds the arrays: updated in place per robot
         self.axle_local = np.zeros((n, 2))
@@ -424,7 +460,7 @@ class BatchRobotPhysics:
         self._chassis_rows = slice(0, 2 * n, 2) if interleaved else chassis_rows
         self._ground_rows = slice(1, 2 * n, 2) if interleaved else ground_rows
         self._read_buffer = pymunk.batch.Buffer()
-        self._write = np.zeros((2 * n, 6))  # [angle, px, py, fx, fy, torque] per body
+        self._write = np.zeros((2 * n, 6))  # [angle, px, py, vx, vy, w] per body (the ground bodies stay at rest)
         self._write_buffer = pymunk.batch.Buffer()
         self._write_buffer.set_float_buf(self._write)
         self.wheel_speeds = np.zeros((n, 2))
@@ -441,6 +477,7 @@ class BatchRobotPhysics:
             values = (
                 *model.decay, *model.phi_gain, *model.wheel_radius_m, *model.load_coefficient, model.arm_right_m,
                 model.arm_left_m, *model.inverse_mobility, model.force_limit_right_n, model.force_limit_left_n,
+                model.inverse_mass_per_kg, model.inverse_inertia_per_kgm2,
             )  # fmt: skip
             for name, value in zip(_MODEL_FIELDS, values, strict=True):
                 self._c[name][index] = value
@@ -475,8 +512,11 @@ class BatchRobotPhysics:
     def step(self, voltage_right: np.ndarray, voltage_left: np.ndarray) -> None:
         """Advance every robot one control period with its voltages held."""
         h = self.params.physics_dt_s
+        groove_lead = GROOVE_LEAD * h
         ax, ay = self.axle_local[:, 0], self.axle_local[:, 1]
-        arm_right, arm_left = self._c["arm_right"], self._c["arm_left"]
+        c_ = self._c
+        arm_right, arm_left = c_["arm_right"], c_["arm_left"]
+        inverse_mass, inverse_inertia = c_["inverse_mass"], c_["inverse_inertia"]
         speed_right, speed_left = self.wheel_speeds[:, 0].copy(), self.wheel_speeds[:, 1].copy()
         angle_right, angle_left = self.wheel_angles[:, 0].copy(), self.wheel_angles[:, 1].copy()
         write, chassis_rows, ground_rows = self._write, self._chassis_rows, self._ground_rows
@@ -492,24 +532,27 @@ class BatchRobotPhysics:
             )
             angle_right += h * speed_right
             angle_left += h * speed_left
-            total = force_right + force_left
+            vx, vy, omega = traction_impulse(
+                vx, vy, omega, c, s, force_right, force_left, h, arm_right, arm_left, inverse_mass, inverse_inertia
+            )
             write[chassis_rows, 0:3] = state[:, 0:3]  # unchanged, as read
-            write[chassis_rows, 3] = total * c
-            write[chassis_rows, 4] = total * s
-            write[chassis_rows, 5] = arm_right * force_right + arm_left * force_left
+            write[chassis_rows, 3] = vx
+            write[chassis_rows, 4] = vy
+            write[chassis_rows, 5] = omega
+            groove_heading = theta + groove_lead * omega
+            write[ground_rows, 0] = groove_heading
             if centred:  # every axle at its centre of mass: px + c 0 - s 0 is px, bit for bit
-                write[ground_rows, 0:3] = state[:, 0:3]
+                write[ground_rows, 1:3] = state[:, 1:3]
             else:
-                write[ground_rows, 0] = theta
                 write[ground_rows, 1] = px + c * ax - s * ay
                 write[ground_rows, 2] = py + s * ax + c * ay
             pymunk.batch.set_space_bodies(self.space, self._WRITE, self._write_buffer)
             _lib.cpSpaceStep(space_pointer, h)
             self._state = None
         state = self._read()
-        vx, vy, omega = state[:, 3], state[:, 4], state[:, 5]
-        rx, ry = c * ax - s * ay, s * ax + c * ay
-        self.lateral_slip_mps = -s * (vx - omega * ry) + c * (vy + omega * rx)
+        self.lateral_slip_mps = lateral_slip(
+            state[:, 0], groove_heading, state[:, 3], state[:, 4], state[:, 5], ax, ay, ArrayOps
+        )
         self.wheel_speeds = np.stack([speed_right, speed_left], axis=-1)
         self.wheel_angles = np.stack([angle_right, angle_left], axis=-1)
 
