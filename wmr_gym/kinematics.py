@@ -72,20 +72,25 @@ def error_state(pose: ArrayLike, reference_pose: ArrayLike) -> FloatArray:
     """(10)-(11): q_e = T(q) (q_r - q), in the robot's frame, with theta_e wrapped to [-pi, pi)."""
     q = np.asarray(pose, dtype=np.float64)
     qr = np.asarray(reference_pose, dtype=np.float64)
-    dx, dy = qr[..., 0] - q[..., 0], qr[..., 1] - q[..., 1]
-    c, s = np.cos(q[..., 2]), np.sin(q[..., 2])
-    out = np.empty(np.broadcast_shapes(q.shape, qr.shape))
-    out[..., 0] = c * dx + s * dy
-    out[..., 1] = -s * dx + c * dy
-    out[..., 2] = (qr[..., 2] - q[..., 2] + np.pi) % (2.0 * np.pi) - np.pi  # wrap_angle
-    return out
+    q, qr = np.broadcast_arrays(q, qr)
+    theta = q[..., 2]
+    error = error_in_robot_frame(q[..., 0], q[..., 1], theta, np.cos(theta), np.sin(theta), *np.moveaxis(qr, -1, 0))
+    return np.stack(error, axis=-1)
 
 
-def error_state_scalar(pose: tuple[float, float, float], reference_pose: tuple[float, float, float]):
+def error_in_robot_frame(x, y, theta, cos_theta, sin_theta, x_r, y_r, theta_r):
+    """(10) elementwise, on Python floats or arrays alike: (x_e, y_e, theta_e) of the pose (x, y, theta), whose
+    cosine and sine the caller has, against the reference pose (x_r, y_r, theta_r)."""
+    dx, dy = x_r - x, y_r - y
+    wrapped = (theta_r - theta + math.pi) % (2.0 * math.pi) - math.pi  # wrap_angle
+    return cos_theta * dx + sin_theta * dy, -sin_theta * dx + cos_theta * dy, wrapped
+
+
+def error_state_scalar(pose: tuple[float, float, float], reference_pose) -> tuple[float, float, float]:
     """error_state for one pose as Python floats (the single env's hot path); same arithmetic."""
-    dx, dy = reference_pose[0] - pose[0], reference_pose[1] - pose[1]
-    c, s = math.cos(pose[2]), math.sin(pose[2])
-    return (c * dx + s * dy, -s * dx + c * dy, wrap_angle_scalar(reference_pose[2] - pose[2]))
+    theta = pose[2]
+    x_r, y_r, theta_r = reference_pose[0], reference_pose[1], reference_pose[2]
+    return error_in_robot_frame(pose[0], pose[1], theta, math.cos(theta), math.sin(theta), x_r, y_r, theta_r)
 
 
 def reference_pose_from_error(pose: ArrayLike, error: ArrayLike) -> FloatArray:

@@ -36,6 +36,12 @@ from wmr_gym.disturbances import Disturbances
 from wmr_gym.ops import ArrayOps, ScalarOps
 from wmr_gym.params import RobotParams
 
+_cos, _sin = math.cos, math.sin
+_get_angle, _get_position, _get_velocity = _lib.cpBodyGetAngle, _lib.cpBodyGetPosition, _lib.cpBodyGetVelocity
+_get_angular_velocity, _set_angular_velocity = _lib.cpBodyGetAngularVelocity, _lib.cpBodySetAngularVelocity
+_set_angle, _set_position, _set_velocity = _lib.cpBodySetAngle, _lib.cpBodySetPosition, _lib.cpBodySetVelocity
+_space_step = _lib.cpSpaceStep
+
 GROOVE_HALF_LENGTH_M = 1.0  # the groove only has to contain the axle, which is re-placed on it every substep
 # The groove is aligned with theta + GROOVE_LEAD h w, where the chord of the body's next move points. Chipmunk's
 # step moves the bodies first (turning the chassis by h w) and solves the constraints after; the velocity the
@@ -203,11 +209,11 @@ def traction_impulse(
     )
 
 
-def lateral_slip(theta, groove_heading, vx, vy, omega, axle_x, axle_y, ops: Any = ScalarOps):
+def lateral_slip(c, s, groove_heading, vx, vy, omega, axle_x, axle_y, ops: Any = ScalarOps):
     """Sideways speed (m/s) of the axle midpoint across the groove, whose direction is ``groove_heading``: what the
-    groove drove to zero unless its friction limit was reached. (vx, vy) and ``omega`` are the chassis' velocity
-    (centre of mass), ``theta`` its angle, (axle_x, axle_y) the axle in its frame. Elementwise."""
-    c, s = ops.cos(theta), ops.sin(theta)
+    groove drove to zero unless its friction limit was reached. (c, s) are the cosine and sine of the chassis'
+    angle, (vx, vy) and ``omega`` its velocity (centre of mass), (axle_x, axle_y) the axle in its frame.
+    Elementwise."""
     rx, ry = c * axle_x - s * axle_y, s * axle_x + c * axle_y
     return -ops.sin(groove_heading) * (vx - omega * ry) + ops.cos(groove_heading) * (vy + omega * rx)
 
@@ -283,13 +289,16 @@ class RobotPhysics:
         )
 
     def __getstate__(self) -> dict:
-        state = self.__dict__.copy()  # the Space pickles itself (pymunk); the kernels are rebuilt
-        del state["_kernel"], state["_kernel_off_ground"]
+        state = self.__dict__.copy()  # the Space pickles itself (pymunk); the kernels and C pointers are rebuilt
+        for name in ("_kernel", "_kernel_off_ground", "_bound"):
+            state.pop(name, None)
         return state
 
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
         self._build_kernels()
+        if self.space is not None:
+            self._bind()
 
     def reset(self, pose: tuple[float, float, float], wheel_speeds: tuple[float, float] = (0.0, 0.0)) -> None:
         """Build a fresh Space (no warm-start impulses carried over) with the robot at rest at ``pose``."""
@@ -304,31 +313,31 @@ class RobotPhysics:
         self.wheel_angles = (0.0, 0.0)
         self.traction_n = (0.0, 0.0)
         self.lateral_slip_mps = 0.0
+        self._bind()
+        self._pose = self._read_pose()
+
+    def _bind(self) -> None:
+        """What every step needs, looked up once per episode: Chipmunk's pointers and the model's constants."""
+        m = self.model
+        self._bound = (
+            self.chassis._body, self.ground._body, self.space._space, *self._axle_local, m.arm_right_m,
+            m.arm_left_m, m.dt_s, m.inverse_mass_per_kg, m.inverse_inertia_per_kgm2, GROOVE_LEAD * m.dt_s,
+        )  # fmt: skip
 
     def step(self, voltage_right: float, voltage_left: float) -> None:
         """Advance one control period with the voltages held (zero-order hold, as a PWM bridge does)."""
-        model = self.model
-        # Chipmunk's C functions through pymunk's own cffi binding: the same calls pymunk's Body and Space
-        # properties make, without their Python wrappers (a third of the env's step time otherwise).
-        chassis, ground, space = self.chassis._body, self.ground._body, self.space._space
-        get_angle, get_velocity = _lib.cpBodyGetAngle, _lib.cpBodyGetVelocity
-        get_angular_velocity, get_position = _lib.cpBodyGetAngularVelocity, _lib.cpBodyGetPosition
-        set_velocity, set_angular_velocity = _lib.cpBodySetVelocity, _lib.cpBodySetAngularVelocity
-        set_position, set_angle, space_step = _lib.cpBodySetPosition, _lib.cpBodySetAngle, _lib.cpSpaceStep
-        ax, ay = self._axle_local
-        arm_right, arm_left = model.arm_right_m, model.arm_left_m
-        h, inverse_mass, inverse_inertia = model.dt_s, model.inverse_mass_per_kg, model.inverse_inertia_per_kgm2
-        groove_lead = GROOVE_LEAD * h
+        # Chipmunk's C functions through pymunk's own cffi binding (_get_angle is cpBodyGetAngle, ...): the same
+        # calls pymunk's Body and Space properties make, without their Python wrappers.
+        chassis, ground, space, ax, ay, arm_right, arm_left, h, inverse_mass, inverse_inertia, groove_lead = self._bound
         kernel = self._kernel_off_ground if self.wheels_off_ground else self._kernel
         speed_right, speed_left = self.wheel_speeds
         angle_right, angle_left = self.wheel_angles
-        cos, sin = math.cos, math.sin
         for _ in range(self._n_substeps):
-            theta = get_angle(chassis)
-            c, s = cos(theta), sin(theta)
-            velocity = get_velocity(chassis)
+            theta = _get_angle(chassis)
+            c, s = _cos(theta), _sin(theta)
+            velocity = _get_velocity(chassis)
             vx, vy = velocity.x, velocity.y
-            omega = get_angular_velocity(chassis)
+            omega = _get_angular_velocity(chassis)
             speed_right, speed_left, force_right, force_left = kernel(
                 speed_right, speed_left, voltage_right, voltage_left, c * vx + s * vy, omega
             )
@@ -339,16 +348,19 @@ class RobotPhysics:
             vx, vy, omega = traction_impulse(
                 vx, vy, omega, c, s, force_right, force_left, h, arm_right, arm_left, inverse_mass, inverse_inertia
             )
-            set_velocity(chassis, (vx, vy))
-            set_angular_velocity(chassis, omega)
-            position = get_position(chassis)
-            set_position(ground, (position.x + c * ax - s * ay, position.y + s * ax + c * ay))
+            _set_velocity(chassis, (vx, vy))
+            _set_angular_velocity(chassis, omega)
+            position = _get_position(chassis)
+            _set_position(ground, (position.x + c * ax - s * ay, position.y + s * ax + c * ay))
             groove_heading = theta + groove_lead * omega
-            set_angle(ground, groove_heading)
-            space_step(space, h)
-        velocity = get_velocity(chassis)
+            _set_angle(ground, groove_heading)
+            _space_step(space, h)
+        theta = _get_angle(chassis)
+        c, s = _cos(theta), _sin(theta)
+        position, velocity = _get_position(chassis), _get_velocity(chassis)
+        self._pose = (position.x + c * ax - s * ay, position.y + s * ax + c * ay, theta)
         self.lateral_slip_mps = lateral_slip(
-            get_angle(chassis), groove_heading, velocity.x, velocity.y, get_angular_velocity(chassis), ax, ay
+            c, s, groove_heading, velocity.x, velocity.y, _get_angular_velocity(chassis), ax, ay
         )
         self.wheel_speeds = (speed_right, speed_left)
         self.wheel_angles = (angle_right, angle_left)
@@ -357,6 +369,9 @@ class RobotPhysics:
     # Read-outs ---------------------------------------------------------------------------------------------
     def pose(self) -> tuple[float, float, float]:
         """(x, y, theta) of the axle midpoint, the point whose kinematics is (7)."""
+        return self._pose
+
+    def _read_pose(self) -> tuple[float, float, float]:
         theta = _lib.cpBodyGetAngle(self.chassis._body)
         c, s = math.cos(theta), math.sin(theta)
         position = _lib.cpBodyGetPosition(self.chassis._body)
@@ -469,6 +484,7 @@ class BatchRobotPhysics:
         self.plants: list[Plant] = [nominal] * n
         self._initialised = np.zeros(n, dtype=bool)
         self._state: np.ndarray | None = None
+        self._pose: np.ndarray | None = None
 
     def set_robot(self, index: int, plant: Plant, pose) -> None:
         """Reset robot ``index`` at rest at ``pose`` with the given plant, as ``RobotPhysics.reset`` does."""
@@ -499,6 +515,14 @@ class BatchRobotPhysics:
         if self._state is not None:  # keep the cached read valid: this robot now stands still at its new pose
             position = _lib.cpBodyGetPosition(chassis._body)
             self._state[index] = (_lib.cpBodyGetAngle(chassis._body), position.x, position.y, 0.0, 0.0, 0.0)
+        if self._pose is not None:  # copy on write: arrays handed out earlier never change
+            self._pose, self.pose_cos, self.pose_sin = self._pose.copy(), self.pose_cos.copy(), self.pose_sin.copy()
+            theta = _lib.cpBodyGetAngle(chassis._body)
+            c, s = math.cos(theta), math.sin(theta)
+            position = _lib.cpBodyGetPosition(chassis._body)
+            ax, ay = axle_local
+            self._pose[index] = (position.x + c * ax - s * ay, position.y + s * ax + c * ay, theta)
+            self.pose_cos[index], self.pose_sin[index] = c, s
 
     def _read(self) -> np.ndarray:
         """(N, 6) chassis states [angle, px, py, vx, vy, w], read from the Space (cached until it changes)."""
@@ -550,19 +574,28 @@ class BatchRobotPhysics:
             _lib.cpSpaceStep(space_pointer, h)
             self._state = None
         state = self._read()
+        self._set_pose(state)
+        c, s = self.pose_cos, self.pose_sin
         self.lateral_slip_mps = lateral_slip(
-            state[:, 0], groove_heading, state[:, 3], state[:, 4], state[:, 5], ax, ay, ArrayOps
+            c, s, groove_heading, state[:, 3], state[:, 4], state[:, 5], ax, ay, ArrayOps
         )
         self.wheel_speeds = np.stack([speed_right, speed_left], axis=-1)
         self.wheel_angles = np.stack([angle_right, angle_left], axis=-1)
 
-    def pose(self) -> np.ndarray:
-        """(N, 3): the axle midpoints' poses (a fresh array)."""
-        state = self._read()
+    def _set_pose(self, state: np.ndarray) -> None:
+        """The axle midpoints' poses from chassis states (N, 6), with the cosine and sine of their headings."""
         theta = state[:, 0]
         c, s = np.cos(theta), np.sin(theta)
         ax, ay = self.axle_local[:, 0], self.axle_local[:, 1]
-        return np.stack([state[:, 1] + c * ax - s * ay, state[:, 2] + s * ax + c * ay, theta], axis=-1)
+        self._pose = np.stack([state[:, 1] + c * ax - s * ay, state[:, 2] + s * ax + c * ay, theta], axis=-1)
+        self.pose_cos, self.pose_sin = c, s
+
+    def pose(self) -> np.ndarray:
+        """(N, 3): the axle midpoints' poses (a fresh array). ``pose_cos`` and ``pose_sin`` (N,) hold the cosine
+        and sine of their headings."""
+        if self._pose is None:
+            self._set_pose(self._read())
+        return self._pose.copy()
 
     def apply_impulse(self, index: int, impulse_n_s: tuple[float, float]) -> None:
         """An external push on robot ``index``'s centre of mass (world frame, N s)."""

@@ -11,7 +11,7 @@ from gymnasium.vector.utils import batch_space
 
 from wmr_gym.actuators import limit_wheel_setpoints, pi_step
 from wmr_gym.envs.track import ERROR_INTEGRAL_LIMIT_M_S, STARTS, WMRTrackEnv, tracking_reward
-from wmr_gym.kinematics import error_state, wrap_angle
+from wmr_gym.kinematics import error_in_robot_frame, error_state, wrap_angle
 from wmr_gym.ops import ArrayOps
 from wmr_gym.params import TWO_PI
 from wmr_gym.physics import BatchRobotPhysics
@@ -95,12 +95,15 @@ class WMRTrackVectorEnv(VectorEnv):
         self.physics = BatchRobotPhysics(self.params, n)
 
         horizon = self.max_episode_steps + 1
-        if base.reference.deterministic:  # one read-only table for every robot's env, not one each
-            shared = base.reference.tabulate(np.arange(horizon) * self.params.control_dt_s)
-            shared.flags.writeable = False
+        # the reference tabulated at the control instants: one read-only table for every robot when it is
+        # deterministic (the circle, ...), one per robot and episode otherwise
+        self._shared_table: np.ndarray | None = None
+        if base.reference.deterministic:
+            self._shared_table = base.reference.tabulate(np.arange(horizon) * self.params.control_dt_s)
+            self._shared_table.flags.writeable = False
             for env in self.envs:
-                env._deterministic_table = shared
-        self._tables = np.zeros((n, horizon, 5))
+                env._deterministic_table = self._shared_table
+        self._tables = np.zeros((0 if self._shared_table is not None else n, horizon, 5))
         self._steps = np.zeros(n, dtype=np.int64)
         self._pi_integral = np.zeros((n, 2))
         self._last_action = np.zeros((n, 2))
@@ -131,7 +134,8 @@ class WMRTrackVectorEnv(VectorEnv):
         env = self.envs[i]
         super(WMRTrackEnv, env).reset(seed=seed)  # gym.Env.reset: seeds env.np_random as the single env does
         table, pose = env.draw_episode(start, self.max_episode_steps)
-        self._tables[i] = table
+        if self._shared_table is None:
+            self._tables[i] = table
         self.physics.set_robot(i, env.physics.plant, pose)
         d = env.disturbances
         self._steps[i] = 0
@@ -154,6 +158,11 @@ class WMRTrackVectorEnv(VectorEnv):
         self._history[:, i] = 0.0
         self._autoreset[i] = False
         self._error_integral[i] = 0.0
+
+    def _reset_robots(self, rows, seeds, start: str) -> None:
+        """``_reset_robot`` for each of ``rows`` (seeds indexed by robot, or None), then the fleet-wide flags."""
+        for i in rows:
+            self._reset_robot(int(i), None if seeds is None else seeds[i], start)
         self._any_pushes = bool(self._push_probability.any())
         self._any_sensors = bool(self._counts.any() or self._uses_odometry.any())
 
@@ -179,8 +188,7 @@ class WMRTrackVectorEnv(VectorEnv):
             mask = np.asarray(mask)
             if mask.shape != (n,) or mask.dtype != np.bool_ or not mask.any():
                 raise ValueError(f"options['reset_mask'] must be a boolean array of shape ({n},) with a True entry")
-        for i in np.flatnonzero(mask):
-            self._reset_robot(int(i), seeds[i], start)
+        self._reset_robots(np.flatnonzero(mask), seeds, start)
         obs, info, _ = self._observe(np.zeros(n), integrate=False)
         if not mask.all():
             info = {key: value for key, value in info.items()}
@@ -241,8 +249,7 @@ class WMRTrackVectorEnv(VectorEnv):
         if restarting.any():
             # NEXT_STEP: these robots start their new episode now (their action is ignored); reset them before the
             # observation so that one pass observes everyone: no integral, no action rate for the fresh ones
-            for i in np.flatnonzero(restarting):
-                self._reset_robot(int(i), None, self.start)
+            self._reset_robots(np.flatnonzero(restarting), None, self.start)
             rate_cost[restarting] = 0.0
         obs, info, reward = self._observe(rate_cost, integrate=active)
         terminated = info["position_error"] > self.lost_distance_m
@@ -267,8 +274,7 @@ class WMRTrackVectorEnv(VectorEnv):
     def _restart(self, rows: np.ndarray, obs: np.ndarray, info: dict[str, Any]) -> None:
         """Autoreset the robots in ``rows`` (unseeded, like a single env's reset()) and write their first
         observations and infos into ``obs`` and ``info`` in place."""
-        for i in rows:
-            self._reset_robot(int(i), None, self.start)
+        self._reset_robots(rows, None, self.start)
         fresh_obs, fresh_info, _ = self._observe(np.zeros(len(rows)), rows, integrate=False)
         obs[rows] = fresh_obs
         for key, value in fresh_info.items():
@@ -308,14 +314,25 @@ class WMRTrackVectorEnv(VectorEnv):
 
         ``integrate``: advance the error integrals (of the robots where it is True, if an array over ``rows``).
         """
-        rows = self._rows if rows is None else rows
+        physics = self.physics
+        pose, cos_theta, sin_theta = physics.pose(), physics.pose_cos, physics.pose_sin
+        if rows is None:
+            rows = self._rows
+            fresh = np.copy  # the whole arrays, copied: the info's arrays are never written later
+        else:
+            pose, cos_theta, sin_theta = pose[rows], cos_theta[rows], sin_theta[rows]
+
+            def fresh(array: np.ndarray) -> np.ndarray:
+                return array[rows]
+
         n = len(rows)
         k = np.minimum(self._steps[rows], self.max_episode_steps)
-        ref = self._tables[rows, k]
-        pose = self.physics.pose()[rows]
+        ref = self._shared_table[k] if self._shared_table is not None else self._tables[rows, k]
         odometry = self._odometry[rows]
         uses_odometry = self._uses_odometry[rows]
-        error = error_state(pose, ref[:, :3])  # (10)
+        error = np.stack(
+            error_in_robot_frame(pose[:, 0], pose[:, 1], pose[:, 2], cos_theta, sin_theta, *ref[:, :3].T), axis=-1
+        )  # (10)
         believed = (
             np.where(uses_odometry[:, None], error_state(odometry, ref[:, :3]), error) if uses_odometry.any() else error
         )
@@ -348,11 +365,11 @@ class WMRTrackVectorEnv(VectorEnv):
             "reference_pose": ref[:, :3].copy(),
             "error": error,
             "position_error": distance,
-            "command": self._command[rows],
-            "wheel_setpoints": self._setpoints[rows],
-            "wheel_speeds": self.physics.wheel_speeds[rows],
-            "voltages": self._voltages[rows],
-            "lateral_slip": self.physics.lateral_slip_mps[rows],
+            "command": fresh(self._command),
+            "wheel_setpoints": fresh(self._setpoints),
+            "wheel_speeds": fresh(physics.wheel_speeds),
+            "voltages": fresh(self._voltages),
+            "lateral_slip": fresh(physics.lateral_slip_mps),
             "in_domain": np.where(ref[:, 3] >= 0.0, error[:, 0] > -bound, error[:, 0] < bound),  # (15)
             "time": self._steps[rows] * self.params.control_dt_s,
             "reward_position": position_cost,
