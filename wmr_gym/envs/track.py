@@ -23,6 +23,7 @@ PAPER_INITIAL_ERROR = (0.2, 0.3, math.pi / 4.0)  # e(0) of Section 5.1: q_r(0) =
 RANDOM_START_HALF_RANGE = (0.1, 0.1, math.pi / 8.0)  # uniform offsets (m, m, rad) around the paper's e(0)
 STARTS = ("paper", "random")
 DEFAULT_REWARD_WEIGHTS = (0.8, 0.1, 0.1)  # position, heading, action rate
+MAX_ACTION_CHANGE = 2.0 * math.sqrt(2.0)  # |a_t - a_(t-1)| between opposite corners of the action box
 POSITION_SCALES_M = (0.02, 0.5)  # the position cost's fine and coarse scales
 ERROR_INTEGRAL_LIMIT_M_S = 1.0
 # optional observation features -> their bounds (the observation is clipped to them)
@@ -308,8 +309,9 @@ class WMRTrackEnv(gym.Env):
         else:
             self._read_sensors(dt)
 
-        da0, da1 = a0 - self._last_action[0], a1 - self._last_action[1]
-        rate_cost = math.sqrt(da0 * da0 + da1 * da1) / (2.0 * math.sqrt(2.0))
+        last0, last1 = self._last_action
+        da0, da1 = a0 - last0, a1 - last1
+        rate_cost = math.sqrt(da0 * da0 + da1 * da1) / MAX_ACTION_CHANGE
         self._last_action = (a0, a1)
         k = self._steps
         ref = self._reference_table[k].tolist() if k < len(self._reference_table) else self.reference.sample(k * dt)

@@ -10,7 +10,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from wmr_gym.actuators import limit_wheel_setpoints, pi_step
-from wmr_gym.envs.track import ERROR_INTEGRAL_LIMIT_M_S, STARTS, WMRTrackEnv, tracking_reward
+from wmr_gym.envs.track import ERROR_INTEGRAL_LIMIT_M_S, MAX_ACTION_CHANGE, STARTS, WMRTrackEnv, tracking_reward
 from wmr_gym.kinematics import error_in_robot_frame, error_state, wrap_angle
 from wmr_gym.ops import ArrayOps
 from wmr_gym.params import TWO_PI
@@ -244,7 +244,7 @@ class WMRTrackVectorEnv(VectorEnv):
         )  # (8)
         self._read_sensors(dt, active)
         change = a - self._last_action
-        rate_cost = np.sqrt(change[:, 0] ** 2 + change[:, 1] ** 2) / (2.0 * math.sqrt(2.0))
+        rate_cost = np.sqrt(change[:, 0] ** 2 + change[:, 1] ** 2) / MAX_ACTION_CHANGE
         self._last_action = a
         if restarting.any():
             # NEXT_STEP: these robots start their new episode now (their action is ignored); reset them before the
