@@ -23,7 +23,7 @@ def bench_table(path: str) -> str:
     lines = [
         "| single env (gym.make, random actions) | steps/s |",
         "|---|---|",
-        f"| WMRTrack-v0 (2 substeps of 5 ms) | {data['wmrtrack_v0_steps_per_s']:.0f} |",
+        f"| WMRTrack-v0 (physics substep {1000 * data['physics_dt_s']:g} ms) | {data['wmrtrack_v0_steps_per_s']:.0f} |",
         f"| Pendulum-v1 | {data['pendulum_v1_steps_per_s']:.0f} |",
         f"| ratio (median of the rounds' ratios) | {data['ratio']:.2f} |",
     ]

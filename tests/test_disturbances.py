@@ -111,11 +111,11 @@ def test_odometry_matches_the_truth_without_noise_and_drifts_with_it():
         assert obs[:3] == pytest.approx(info["error_estimate"].astype(np.float32), abs=1e-6)
         return gap
 
-    # Without sensor errors the only gap is pymunk's first-order integration within a period (the body moves
-    # along the heading at the start of each substep; odometry uses the mid-period heading): 2.8 mm over the
-    # 20 s at 5 ms substeps, ten times less at 0.5 ms.
-    assert odometry_gap() < 5e-3
-    assert odometry_gap(physics_dt_s=0.0005) < 5e-4
+    # Without sensor errors odometry (encoder distance along the mid-period heading) follows the truth closely:
+    # the groove moves the body along the chord of each substep's arc, which is where that heading points
+    # (0.02 mm over the 20 s at the default 10 ms; 2.8 mm at 5 ms with the earlier force traction and tangent groove).
+    assert odometry_gap() < 1e-3
+    assert odometry_gap(physics_dt_s=0.0005) < 1e-3
     drift = odometry_gap(encoder_counts_per_rev=3200, gyro_noise_std_rad_s=0.01, gyro_bias_rad_s=0.005)
     assert drift > 0.01
     assert odometry_gap(wheel_radius_scale=(1.0, 0.97)) > 0.01  # odometry uses the nominal radius
