@@ -290,7 +290,7 @@ class RobotPhysics:
 
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()  # the Space pickles itself (pymunk); the kernels and C pointers are rebuilt
-        for name in ("_kernel", "_kernel_off_ground", "_bound"):
+        for name in ("_kernel", "_kernel_off_ground", "_bound"):  # (_state: Python floats, kept)
             state.pop(name, None)
         return state
 
@@ -314,7 +314,7 @@ class RobotPhysics:
         self.traction_n = (0.0, 0.0)
         self.lateral_slip_mps = 0.0
         self._bind()
-        self._pose = self._read_pose()
+        self._read_state()
 
     def _bind(self) -> None:
         """What every step needs, looked up once per episode: Chipmunk's pointers and the model's constants."""
@@ -328,16 +328,14 @@ class RobotPhysics:
         """Advance one control period with the voltages held (zero-order hold, as a PWM bridge does)."""
         # Chipmunk's C functions through pymunk's own cffi binding (_get_angle is cpBodyGetAngle, ...): the same
         # calls pymunk's Body and Space properties make, without their Python wrappers.
-        chassis, ground, space, ax, ay, arm_right, arm_left, h, inverse_mass, inverse_inertia, groove_lead = self._bound
+        chassis, ground, space, ax, ay, arm_right, arm_left, h, inverse_mass, inverse_inertia, groove_lead = (
+            self._bound
+        )
         kernel = self._kernel_off_ground if self.wheels_off_ground else self._kernel
         speed_right, speed_left = self.wheel_speeds
         angle_right, angle_left = self.wheel_angles
+        theta, c, s, px, py, vx, vy, omega = self._state  # as pymunk left the chassis
         for _ in range(self._n_substeps):
-            theta = _get_angle(chassis)
-            c, s = _cos(theta), _sin(theta)
-            velocity = _get_velocity(chassis)
-            vx, vy = velocity.x, velocity.y
-            omega = _get_angular_velocity(chassis)
             speed_right, speed_left, force_right, force_left = kernel(
                 speed_right, speed_left, voltage_right, voltage_left, c * vx + s * vy, omega
             )
@@ -350,34 +348,33 @@ class RobotPhysics:
             )
             _set_velocity(chassis, (vx, vy))
             _set_angular_velocity(chassis, omega)
-            position = _get_position(chassis)
-            _set_position(ground, (position.x + c * ax - s * ay, position.y + s * ax + c * ay))
+            _set_position(ground, (px + c * ax - s * ay, py + s * ax + c * ay))
             groove_heading = theta + groove_lead * omega
             _set_angle(ground, groove_heading)
             _space_step(space, h)
-        theta = _get_angle(chassis)
-        c, s = _cos(theta), _sin(theta)
-        position, velocity = _get_position(chassis), _get_velocity(chassis)
-        self._pose = (position.x + c * ax - s * ay, position.y + s * ax + c * ay, theta)
-        self.lateral_slip_mps = lateral_slip(
-            c, s, groove_heading, velocity.x, velocity.y, _get_angular_velocity(chassis), ax, ay
-        )
+            theta, c, s, px, py, vx, vy, omega = self._read_state()
+        self.lateral_slip_mps = lateral_slip(c, s, groove_heading, vx, vy, omega, ax, ay)
         self.wheel_speeds = (speed_right, speed_left)
         self.wheel_angles = (angle_right, angle_left)
         self.traction_n = (force_right, force_left)
+
+    def _read_state(self) -> tuple[float, ...]:
+        """Read the chassis from pymunk: (theta, cos theta, sin theta, x, y, vx, vy, w) of its centre of mass; kept
+        for the next substep (nothing else moves the chassis between two) and for ``pose``."""
+        chassis = self._bound[0]
+        theta = _get_angle(chassis)
+        c, s = _cos(theta), _sin(theta)
+        position, velocity = _get_position(chassis), _get_velocity(chassis)
+        px, py = position.x, position.y
+        self._state = state = (theta, c, s, px, py, velocity.x, velocity.y, _get_angular_velocity(chassis))
+        ax, ay = self._axle_local
+        self._pose = (px + c * ax - s * ay, py + s * ax + c * ay, theta)
+        return state
 
     # Read-outs ---------------------------------------------------------------------------------------------
     def pose(self) -> tuple[float, float, float]:
         """(x, y, theta) of the axle midpoint, the point whose kinematics is (7)."""
         return self._pose
-
-    def _read_pose(self) -> tuple[float, float, float]:
-        theta = _lib.cpBodyGetAngle(self.chassis._body)
-        c, s = math.cos(theta), math.sin(theta)
-        position = _lib.cpBodyGetPosition(self.chassis._body)
-        px, py = position.x, position.y
-        ax, ay = self._axle_local
-        return (px + c * ax - s * ay, py + s * ax + c * ay, theta)
 
     def chassis_angle(self) -> float:
         """The chassis' heading (rad), unwrapped since reset."""
@@ -399,6 +396,7 @@ class RobotPhysics:
         centre of mass."""
         point = self.chassis.local_to_world(point_offset_m)
         self.chassis.apply_impulse_at_world_point(impulse_n_s, point)
+        self._read_state()
 
 
 _MODEL_FIELDS = (
