@@ -25,16 +25,14 @@ def compose(
 ) -> np.ndarray:
     """The applied action: the controller's plus the scaled residual, clipped to the action space.
 
-    With ``fade_m``, the residual is further multiplied by ``min(1, (d / fade_m)^2)``, d the position error of the
+    With ``fade_m``, the residual is further multiplied by ``min(1, d / fade_m)``, d the position error of the
     observation (single or batched): near the reference the correction fades out and the controller's own
-    steady state is kept. Quadratic, not linear: a linear fade leaves a correction proportional to d, which changes
-    the controller's own gain near the reference (and measurably slowed the SMC's final approach); a quadratic one
-    is of second order there and leaves the controller's local behaviour alone.
+    steady state is kept.
     """
     residual = np.asarray(residual, dtype=np.float32) * np.asarray(scale, dtype=np.float32)
     if fade_m is not None:
         obs = np.asarray(observation, dtype=np.float32)
-        gain = np.minimum(np.square(np.hypot(obs[..., 0], obs[..., 1]) / fade_m), 1.0)
+        gain = np.minimum(np.hypot(obs[..., 0], obs[..., 1]) / fade_m, 1.0)
         residual = residual * gain[..., None]
     return np.clip(base_action + residual, -1.0, 1.0).astype(np.float32)
 
@@ -82,8 +80,8 @@ class ResidualControl(_Residual, gym.Wrapper):
         controller: the base controller (a ``TrackingController``); default: the paper's SMC for this env.
         scale: the largest correction, in normalised action units (0.3: 30 % of the full command range); a (v, w)
             pair scales the two components separately.
-        fade_m: if given, the correction fades to zero, as the square of the position error, below this distance (m),
-            so that near the reference the controller's own steady state is kept (see ``compose``).
+        fade_m: if given, the correction fades linearly to zero as the position error falls below this distance (m),
+            so that near the reference the controller's own steady state is kept.
     """
 
     def __init__(
