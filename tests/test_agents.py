@@ -57,6 +57,21 @@ def test_residual_with_zero_correction_is_the_smc():
     assert np.array_equal(obs, plain_obs)
 
 
+def test_residual_fade_is_linear_in_the_position_error():
+    from wmr_gym.wrappers import compose
+
+    base = np.array([[0.1, -0.2]] * 4, dtype=np.float32)
+    residual = np.ones((4, 2), dtype=np.float32)
+    # x_e, y_e of the observations: d = 0, 2.5 cm, 5 cm, 10 cm against a 5 cm fade
+    obs = np.array([[0.0, 0.0], [0.015, 0.02], [0.03, 0.04], [0.1, 0.0]], dtype=np.float32)
+    applied = compose(base, residual, (0.5, 0.05), obs, fade_m=0.05)
+    gains = np.array([0.0, 0.5, 1.0, 1.0])
+    expected = base + gains[:, None] * np.array([0.5, 0.05])
+    assert applied == pytest.approx(expected, abs=1e-6)
+    assert compose(base[0], residual[0], 0.5, obs[1], fade_m=None) == pytest.approx([0.6, 0.3])
+    assert compose(base[0], 10 * residual[0], 0.5, obs[1], fade_m=None) == pytest.approx([1.0, 1.0])  # clipped
+
+
 @pytest.mark.parametrize("name", ["ppo", "residual_ppo"])
 def test_shipped_agent_tracks_the_paper_circle(name):
     path = PRETRAINED / name
