@@ -3,15 +3,18 @@
 The design (docs/model.md, "The wheels"):
 
 * The chassis is one dynamic pymunk body (mass, inertia, centre of mass possibly off the axle). pymunk integrates
-  it; its pose and velocity are never written during a step.
+  it: its pose is never written during a step, and its velocity changes only by the traction impulses and the
+  solver.
 * **Sideways**, the wheels may not slide: the constraint (5)-(6) is a ``pymunk.GrooveJoint`` between the chassis'
-  axle midpoint and a kinematic "ground" body that is re-placed under the axle, aligned with the heading and at
-  rest, before every substep. With ``max_bias = 0`` it is a pure velocity constraint, and its ``max_force`` is the
-  Coulomb limit ``mu m g``: push harder (a sharp turn at speed, a slippery floor) and the robot skids.
+  axle midpoint and a kinematic "ground" body that is re-placed under the axle, at rest and aligned with the chord
+  of the arc the axle travels next (``GROOVE_LEAD``), before every substep. With ``max_bias = 0`` it is a pure
+  velocity constraint, and its ``max_force`` is the Coulomb limit ``mu m g``: push harder (a sharp turn at speed,
+  a slippery floor) and the robot skids.
 * **Along** the heading, each wheel's rim speed ``r w_i`` meets the ground speed of its contact point. The
   traction forces are the impulses that make the two agree at the end of the substep (the same velocity-level
   contact pymunk uses sideways, solved in closed form because it couples the motors to the body), each clipped to
-  its Coulomb limit ``mu N_i``. A clipped wheel spins or locks against the floor.
+  its Coulomb limit ``mu N_i``, and applied to the chassis as impulses before pymunk's step
+  (``traction_impulse``). A clipped wheel spins or locks against the floor.
 * Each wheel's speed follows the motor model (28) with the traction torque ``r F_i`` as its load, integrated
   exactly over the substep for the held voltage. Off the ground (``wheels_off_ground=True``, the bench test of
   the motors) the load is zero and the wheels follow (28) alone.
