@@ -52,7 +52,11 @@ BASE_SEED = 1000
 
 
 def default_policies() -> list[str]:
-    shipped = [str(PRETRAINED / name) for name in ("ppo", "residual_ppo") if (PRETRAINED / name / "model.zip").exists()]
+    shipped = [
+        str(PRETRAINED / name)
+        for name in ("ppo", "residual_ppo", "residual_ppo_nofade")
+        if (PRETRAINED / name / "model.zip").exists()
+    ]
     return ["smc", "kanayama", *shipped]
 
 
