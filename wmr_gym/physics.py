@@ -372,11 +372,13 @@ class RobotPhysics:
         self._state = state = (theta, c, s, px, py, velocity.x, velocity.y, _get_angular_velocity(chassis))
         ax, ay = self._axle_local
         self._pose = (px + c * ax - s * ay, py + s * ax + c * ay, theta)
+        self.pose_cos, self.pose_sin = c, s
         return state
 
     # Read-outs ---------------------------------------------------------------------------------------------
     def pose(self) -> tuple[float, float, float]:
-        """(x, y, theta) of the axle midpoint, the point whose kinematics is (7)."""
+        """(x, y, theta) of the axle midpoint, the point whose kinematics is (7). ``pose_cos`` and ``pose_sin`` hold
+        the cosine and sine of theta."""
         return self._pose
 
     def chassis_angle(self) -> float:

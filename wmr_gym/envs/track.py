@@ -12,7 +12,7 @@ from gymnasium import spaces
 
 from wmr_gym.actuators import limit_wheel_setpoints, pi_step
 from wmr_gym.disturbances import DISTURBANCE_NAMES, DisturbanceModel, Disturbances
-from wmr_gym.kinematics import error_state_scalar, pose_from_error_scalar
+from wmr_gym.kinematics import error_in_robot_frame, error_state_scalar, pose_from_error_scalar
 from wmr_gym.ops import ScalarOps
 from wmr_gym.params import PARAM_NAMES, RobotParams
 from wmr_gym.physics import RobotPhysics
@@ -373,8 +373,9 @@ class WMRTrackEnv(gym.Env):
         return values
 
     def _observe(self, ref, rate_cost: float, integrate: bool = True):
-        pose = self.physics.pose()
-        xe, ye, te = error_state_scalar(pose, ref)  # (10)
+        physics = self.physics
+        pose = physics.pose()
+        xe, ye, te = error_in_robot_frame(*pose, physics.pose_cos, physics.pose_sin, ref[0], ref[1], ref[2])  # (10)
         distance = math.hypot(xe, ye)
         if self._uses_odometry:
             ox, oy, ot = error_state_scalar(self.odometry.pose, ref)  # what the robot believes
@@ -397,9 +398,9 @@ class WMRTrackEnv(gym.Env):
             "position_error": distance,
             "command": np.array(self._command),
             "wheel_setpoints": np.array(self._setpoints),
-            "wheel_speeds": np.array(self.physics.wheel_speeds),
+            "wheel_speeds": np.array(physics.wheel_speeds),
             "voltages": np.array(self._voltages),
-            "lateral_slip": self.physics.lateral_slip_mps,
+            "lateral_slip": physics.lateral_slip_mps,
             "in_domain": bool(xe > -domain_bound if v_r >= 0.0 else xe < domain_bound),  # (15)
             "time": self._steps * self.params.control_dt_s,
             "reward_position": position_cost,
