@@ -70,6 +70,21 @@ def test_residual_fade_is_linear_in_the_position_error():
     assert applied == pytest.approx(expected, abs=1e-6)
     assert compose(base[0], residual[0], 0.5, obs[1], fade_m=None) == pytest.approx([0.6, 0.3])
     assert compose(base[0], 10 * residual[0], 0.5, obs[1], fade_m=None) == pytest.approx([1.0, 1.0])  # clipped
+    # with the fade reaching zero at 1 cm: nothing below it, (d - 1 cm) / 4 cm above
+    started = compose(base, residual, (0.5, 0.05), obs, fade_m=0.05, fade_start_m=0.01)
+    gains = np.array([0.0, 0.375, 1.0, 1.0])
+    assert started == pytest.approx(base + gains[:, None] * np.array([0.5, 0.05]), abs=1e-6)
+
+
+def test_residual_fade_arguments_are_checked():
+    import gymnasium as gym
+
+    from wmr_gym.wrappers import ResidualControl
+
+    for kwargs, name in (({"fade_m": -1.0}, "fade_m"), ({"fade_m": 0.05, "fade_start_m": 0.05}, "fade_start_m"),
+                         ({"fade_start_m": 0.01}, "fade_start_m"), ({"scale": 0.0}, "scale")):  # fmt: skip
+        with pytest.raises(ValueError, match=name):
+            ResidualControl(gym.make("WMRTrack-v0"), **kwargs)
 
 
 @pytest.mark.parametrize("name", ["ppo", "residual_ppo"])

@@ -68,8 +68,8 @@ class SB3Policy:
         if self.base is not None:
             from wmr_gym.wrappers import compose
 
-            fade_m = self.residual.get("fade_m")
-            action = compose(self.base.predict(obs)[0], action, self.residual["scale"], obs, fade_m)
+            fade_m, fade_start_m = self.residual.get("fade_m"), self.residual.get("fade_start_m", 0.0)
+            action = compose(self.base.predict(obs)[0], action, self.residual["scale"], obs, fade_m, fade_start_m)
         return np.asarray(action, dtype=np.float32), state
 
 

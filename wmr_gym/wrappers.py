@@ -4,7 +4,7 @@
     venv = ResidualControlVector(gym.make_vec("WMRTrackRandom-v0", num_envs=16))
 
 The applied (normalised) action is ``clip(base(obs) + scale * a, -1, 1)`` (optionally faded near the
-reference, ``fade_m``), where ``base`` is the controller's
+reference, ``fade_m`` and ``fade_start_m``), where ``base`` is the controller's
 ``predict`` on the env's own observation and ``a`` in [-1, 1]^2 the agent's. With ``a = 0`` the env behaves exactly
 as under the controller, so the agent starts from the paper's law and learns what to change. Observations,
 rewards and episodes are the env's. ``info["base_action"]`` (single env) reports the controller's part.
@@ -21,18 +21,25 @@ from wmr_gym.controllers import SlidingModeController, TrackingController
 
 
 def compose(
-    base_action: np.ndarray, residual: np.ndarray, scale: Any, observation: Any = None, fade_m: float | None = None
+    base_action: np.ndarray,
+    residual: np.ndarray,
+    scale: Any,
+    observation: Any = None,
+    fade_m: float | None = None,
+    fade_start_m: float = 0.0,
 ) -> np.ndarray:
     """The applied action: the controller's plus the scaled residual, clipped to the action space.
 
-    With ``fade_m``, the residual is further multiplied by ``min(1, d / fade_m)``, d the position error of the
-    observation (single or batched): near the reference the correction fades out and the controller's own
-    steady state is kept.
+    With ``fade_m``, the residual is further multiplied by ``clip((d - fade_start_m) / (fade_m - fade_start_m), 0, 1)``,
+    d the position error of the observation (single or batched): near the reference the correction fades out
+    (linearly from fade_m down to fade_start_m, and is zero below that) and the controller's own steady state is
+    kept.
     """
     residual = np.asarray(residual, dtype=np.float32) * np.asarray(scale, dtype=np.float32)
     if fade_m is not None:
         obs = np.asarray(observation, dtype=np.float32)
-        gain = np.minimum(np.hypot(obs[..., 0], obs[..., 1]) / fade_m, 1.0)
+        distance = np.hypot(obs[..., 0], obs[..., 1])
+        gain = np.clip((distance - fade_start_m) / (fade_m - fade_start_m), 0.0, 1.0)
         residual = residual * gain[..., None]
     return np.clip(base_action + residual, -1.0, 1.0).astype(np.float32)
 
@@ -45,10 +52,14 @@ def _check_scale(scale: Any) -> float | tuple[float, float]:
     return float(values[0]) if values.shape == (1,) else (float(values[0]), float(values[1]))
 
 
-def _check_fade(fade_m: float | None) -> float | None:
+def _check_fade(fade_m: float | None, fade_start_m: float) -> tuple[float | None, float]:
     if fade_m is not None and not (np.isfinite(fade_m) and fade_m > 0):
         raise ValueError(f"fade_m must be None or a finite distance > 0 in m, got {fade_m!r}")
-    return None if fade_m is None else float(fade_m)
+    if not (np.isfinite(fade_start_m) and 0.0 <= fade_start_m < (fade_m if fade_m is not None else np.inf)):
+        raise ValueError(f"fade_start_m must be a distance in [0, fade_m) in m, got {fade_start_m!r}")
+    if fade_start_m and fade_m is None:
+        raise ValueError("fade_start_m needs fade_m")
+    return (None if fade_m is None else float(fade_m)), float(fade_start_m)
 
 
 class _Residual:
@@ -57,6 +68,7 @@ class _Residual:
     controller: TrackingController
     scale: float | tuple[float, float]
     fade_m: float | None
+    fade_start_m: float
     env: Any
 
     def reset(self, **kwargs: Any):
@@ -66,7 +78,7 @@ class _Residual:
 
     def _residual_step(self, action: Any):
         base, _ = self.controller.predict(self._obs)
-        applied = compose(base, action, self.scale, self._obs, self.fade_m)
+        applied = compose(base, action, self.scale, self._obs, self.fade_m, self.fade_start_m)
         obs, reward, terminated, truncated, info = self.env.step(applied)
         self._obs = obs
         return base, (obs, reward, terminated, truncated, info)
@@ -82,6 +94,8 @@ class ResidualControl(_Residual, gym.Wrapper):
             pair scales the two components separately.
         fade_m: if given, the correction fades linearly to zero as the position error falls below this distance (m),
             so that near the reference the controller's own steady state is kept.
+        fade_start_m: where the fade reaches zero (m, below ``fade_m``; 0 by default): below it the controller acts
+            alone.
     """
 
     def __init__(
@@ -90,11 +104,12 @@ class ResidualControl(_Residual, gym.Wrapper):
         controller: TrackingController | None = None,
         scale: Any = 0.3,
         fade_m: float | None = None,
+        fade_start_m: float = 0.0,
     ) -> None:
         gym.Wrapper.__init__(self, env)
         self.controller = controller or SlidingModeController.for_env(env)
         self.scale = _check_scale(scale)
-        self.fade_m = _check_fade(fade_m)
+        self.fade_m, self.fade_start_m = _check_fade(fade_m, fade_start_m)
         self._obs: np.ndarray | None = None
 
     def step(self, action: Any):
@@ -112,11 +127,12 @@ class ResidualControlVector(_Residual, gym.vector.VectorWrapper):
         controller: TrackingController | None = None,
         scale: Any = 0.3,
         fade_m: float | None = None,
+        fade_start_m: float = 0.0,
     ) -> None:
         gym.vector.VectorWrapper.__init__(self, env)
         self.controller = controller or SlidingModeController.for_env(env.unwrapped)
         self.scale = _check_scale(scale)
-        self.fade_m = _check_fade(fade_m)
+        self.fade_m, self.fade_start_m = _check_fade(fade_m, fade_start_m)
         self._obs: np.ndarray | None = None
 
     def step(self, actions: Any):
