@@ -1,6 +1,6 @@
 # Residual PPO: the agent's action is a correction added to the SMC's (at most 50 % of the linear-speed range and
 # 5 % of the turn-rate range: the SMC's weakness is the speed it closes x_e with, eta2 = 0.1 m/s), fading out
-# linearly from 5 cm to 1 cm of position error, and off below 1 cm, so that the SMC's own steady state is kept.
+# below 5 cm of position error so that the SMC's own steady state is kept.
 # rl-zoo3 reads env_wrapper; agents/train.py --residual does the same on the native vector env.
 WMRTrackRandom-v0: &wmrtrack
   n_envs: 16
@@ -21,7 +21,6 @@ WMRTrackRandom-v0: &wmrtrack
     - wmr_gym.wrappers.ResidualControl:
         scale: [0.5, 0.05]
         fade_m: 0.05
-        fade_start_m: 0.01
   env_kwargs:
     extra_observations: ['wheel_speeds', 'last_action', 'error_integral']
 
