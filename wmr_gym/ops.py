@@ -40,6 +40,19 @@ class ArrayOps:
     tanh = staticmethod(np.tanh)
     cos = staticmethod(np.cos)
     sin = staticmethod(np.sin)
-    clip = staticmethod(np.clip)
     where = staticmethod(np.where)
     abs = staticmethod(np.abs)
+
+    @staticmethod
+    def clip(x: np.ndarray, low: Any, high: Any) -> np.ndarray:
+        # np.clip's values, without its argument handling (twice as fast on the vector env's arrays)
+        return np.minimum(np.maximum(x, low), high)
+
+
+def stack_columns(*columns: np.ndarray) -> np.ndarray:
+    """``np.stack(columns, axis=-1)`` for 1-d arrays of one length, without its generality (a quarter of its time
+    on the vector env's arrays)."""
+    out = np.empty((len(columns[0]), len(columns)))
+    for j, column in enumerate(columns):
+        out[:, j] = column
+    return out

@@ -36,7 +36,7 @@ from pymunk._chipmunk import lib as _lib
 
 from wmr_gym.actuators import motor_step_coefficients
 from wmr_gym.disturbances import Disturbances
-from wmr_gym.ops import ArrayOps, ScalarOps
+from wmr_gym.ops import ArrayOps, ScalarOps, stack_columns
 from wmr_gym.params import RobotParams
 
 _cos, _sin = math.cos, math.sin
@@ -331,9 +331,7 @@ class RobotPhysics:
         """Advance one control period with the voltages held (zero-order hold, as a PWM bridge does)."""
         # Chipmunk's C functions through pymunk's own cffi binding (_get_angle is cpBodyGetAngle, ...): the same
         # calls pymunk's Body and Space properties make, without their Python wrappers.
-        chassis, ground, space, ax, ay, arm_right, arm_left, h, inverse_mass, inverse_inertia, groove_lead = (
-            self._bound
-        )
+        chassis, ground, space, ax, ay, arm_right, arm_left, h, inverse_mass, inverse_inertia, groove_lead = self._bound
         kernel = self._kernel_off_ground if self.wheels_off_ground else self._kernel
         speed_right, speed_left = self.wheel_speeds
         angle_right, angle_left = self.wheel_angles
@@ -582,15 +580,15 @@ class BatchRobotPhysics:
         self.lateral_slip_mps = lateral_slip(
             c, s, groove_heading, state[:, 3], state[:, 4], state[:, 5], ax, ay, ArrayOps
         )
-        self.wheel_speeds = np.stack([speed_right, speed_left], axis=-1)
-        self.wheel_angles = np.stack([angle_right, angle_left], axis=-1)
+        self.wheel_speeds = stack_columns(speed_right, speed_left)
+        self.wheel_angles = stack_columns(angle_right, angle_left)
 
     def _set_pose(self, state: np.ndarray) -> None:
         """The axle midpoints' poses from chassis states (N, 6), with the cosine and sine of their headings."""
         theta = state[:, 0]
         c, s = np.cos(theta), np.sin(theta)
         ax, ay = self.axle_local[:, 0], self.axle_local[:, 1]
-        self._pose = np.stack([state[:, 1] + c * ax - s * ay, state[:, 2] + s * ax + c * ay, theta], axis=-1)
+        self._pose = stack_columns(state[:, 1] + c * ax - s * ay, state[:, 2] + s * ax + c * ay, theta)
         self.pose_cos, self.pose_sin = c, s
 
     def pose(self) -> np.ndarray:

@@ -12,7 +12,7 @@ from gymnasium.vector.utils import batch_space
 from wmr_gym.actuators import limit_wheel_setpoints, pi_step
 from wmr_gym.envs.track import ERROR_INTEGRAL_LIMIT_M_S, MAX_ACTION_CHANGE, STARTS, WMRTrackEnv, tracking_reward
 from wmr_gym.kinematics import error_in_robot_frame, error_state, wrap_angle
-from wmr_gym.ops import ArrayOps
+from wmr_gym.ops import ArrayOps, stack_columns
 from wmr_gym.params import TWO_PI
 from wmr_gym.physics import BatchRobotPhysics
 
@@ -220,7 +220,7 @@ class WMRTrackVectorEnv(VectorEnv):
         sp_right, sp_left = limit_wheel_setpoints(
             command[:, 0], command[:, 1], p.wheel_radius_m, p.wheel_separation_m, p.wheel_setpoint_limit_rad_s, ArrayOps
         )
-        setpoints = np.stack([sp_right, sp_left], axis=-1)
+        setpoints = stack_columns(sp_right, sp_left)
         kp, ki, dt, supply = p.pi_kp_v_per_rev_s, p.pi_ki_v_per_rev, p.control_dt_s, p.supply_voltage_v
         # (29) on both wheels of every robot in one call: the loops are elementwise
         voltages, self._pi_integral = pi_step(
@@ -239,8 +239,8 @@ class WMRTrackVectorEnv(VectorEnv):
         self._setpoints = setpoints
         self._voltages = voltages
         r = p.wheel_radius_m
-        self._command = np.stack(
-            [r * (sp_right + sp_left) / 2.0, r * (sp_right - sp_left) / p.wheel_separation_m], axis=-1
+        self._command = stack_columns(
+            r * (sp_right + sp_left) / 2.0, r * (sp_right - sp_left) / p.wheel_separation_m
         )  # (8)
         self._read_sensors(dt, active)
         change = a - self._last_action
@@ -330,8 +330,8 @@ class WMRTrackVectorEnv(VectorEnv):
         ref = self._shared_table[k] if self._shared_table is not None else self._tables[rows, k]
         odometry = self._odometry[rows]
         uses_odometry = self._uses_odometry[rows]
-        error = np.stack(
-            error_in_robot_frame(pose[:, 0], pose[:, 1], pose[:, 2], cos_theta, sin_theta, *ref[:, :3].T), axis=-1
+        error = stack_columns(
+            *error_in_robot_frame(pose[:, 0], pose[:, 1], pose[:, 2], cos_theta, sin_theta, *ref[:, :3].T)
         )  # (10)
         believed = (
             np.where(uses_odometry[:, None], error_state(odometry, ref[:, :3]), error) if uses_odometry.any() else error
