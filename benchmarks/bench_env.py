@@ -6,7 +6,9 @@
 
 Figures, all measured in this one run:
 * single env: ``gym.make`` (its default wrappers) stepped with random actions by
-  ``gymnasium.utils.performance.benchmark_step``, alternating with Pendulum-v1 for several rounds (medians).
+  ``gymnasium.utils.performance.benchmark_step``, alternating with Pendulum-v1 in short rounds (20 of 0.5 s each);
+  the ratio compares the fastest round of each (as timeit's documentation advises on a noisy machine: slower
+  rounds measure the machine's other load, not the code), and the median of the rounds' ratios is reported too.
 * vector envs: robot-steps per second of SyncVectorEnv, AsyncVectorEnv and the native WMRTrackVectorEnv at
   N = 1, 16, 64, 256, 1024, each stepped with random batched actions, best of three rounds; the native env's
   ratio to Pendulum-v1 compares best with best. AsyncVectorEnv needs one worker process per
@@ -137,8 +139,9 @@ def plot(result: dict, path: Path) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seconds", type=float, default=2.0, help="duration of each measurement")
-    parser.add_argument("--rounds", type=int, default=5, help="rounds of the single-env comparison")
+    parser.add_argument("--seconds", type=float, default=2.0, help="duration of each vector-env measurement (x 1/2)")
+    parser.add_argument("--rounds", type=int, default=20, help="rounds of the single-env comparison")
+    parser.add_argument("--round-seconds", type=float, default=0.5, help="duration of each single-env round")
     parser.add_argument("--quick", action="store_true", help="the single-env comparison only")
     parser.add_argument("--profile", action="store_true")
     parser.add_argument("--out", type=Path, default=RESULTS / "bench_env.json")
@@ -146,20 +149,26 @@ def main() -> None:
 
     wmr, pendulum = [], []
     for _ in range(args.rounds):
-        wmr.append(single_env_rate("WMRTrack-v0", args.seconds))
-        pendulum.append(single_env_rate("Pendulum-v1", args.seconds))
+        wmr.append(single_env_rate("WMRTrack-v0", args.round_seconds))
+        pendulum.append(single_env_rate("Pendulum-v1", args.round_seconds))
     result: dict = {
-        "wmrtrack_v0_steps_per_s": statistics.median(wmr),
-        "pendulum_v1_steps_per_s": statistics.median(pendulum),
-        "ratio": statistics.median(w / p for w, p in zip(wmr, pendulum, strict=True)),
+        "wmrtrack_v0_steps_per_s": max(wmr),  # the fastest round of each
+        "pendulum_v1_steps_per_s": max(pendulum),
+        "ratio": max(wmr) / max(pendulum),
+        "ratio_median_of_rounds": statistics.median(w / p for w, p in zip(wmr, pendulum, strict=True)),
+        "wmrtrack_v0_median_steps_per_s": statistics.median(wmr),
+        "pendulum_v1_median_steps_per_s": statistics.median(pendulum),
         "rounds": {"wmrtrack_v0": wmr, "pendulum_v1": pendulum},
         "physics_dt_s": wmr_gym.params.RobotParams().physics_dt_s,
         "machine": {"python": platform.python_version(), "processor": platform.processor() or platform.machine()},
         "date": time.strftime("%Y-%m-%d %H:%M:%S"),
     }
-    print(f"WMRTrack-v0 single env : {result['wmrtrack_v0_steps_per_s']:10.0f} steps/s (median of {args.rounds})")
+    print(f"WMRTrack-v0 single env : {result['wmrtrack_v0_steps_per_s']:10.0f} steps/s (fastest of {args.rounds})")
     print(f"Pendulum-v1 single env : {result['pendulum_v1_steps_per_s']:10.0f} steps/s")
-    print(f"ratio                  : {result['ratio']:10.2f}  (target >= 0.75)")
+    print(
+        f"ratio                  : {result['ratio']:10.2f}  (target >= 0.75; median of the rounds' ratios: "
+        f"{result['ratio_median_of_rounds']:.2f})"
+    )
 
     if not args.quick:
         rates: dict = {"native": {}, "sync": {}, "async": {}}
@@ -172,7 +181,7 @@ def main() -> None:
             print(f"N = {n:5d} robot-steps/s: {line}")
         result["vector_robot_steps_per_s"] = rates
         native_256 = rates["native"]["256"]
-        result["pendulum_v1_best_steps_per_s"] = max(pendulum)
+        result["pendulum_v1_best_steps_per_s"] = max(pendulum)  # the same as pendulum_v1_steps_per_s
         result["native_256_over_pendulum"] = native_256 / max(pendulum)  # best against best
         result["native_256_over_sync_256"] = native_256 / rates["sync"]["256"]
         print(f"native N=256 / Pendulum-v1 single: {result['native_256_over_pendulum']:.1f}  (target >= 15)")

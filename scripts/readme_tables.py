@@ -21,11 +21,12 @@ def metrics_table(path: str) -> str:
 def bench_table(path: str) -> str:
     data = json.loads(open(path).read())
     lines = [
-        "| single env (gym.make, random actions) | steps/s |",
+        "| single env (gym.make, random actions), fastest of the rounds | steps/s |",
         "|---|---|",
         f"| WMRTrack-v0 (physics substep {1000 * data['physics_dt_s']:g} ms) | {data['wmrtrack_v0_steps_per_s']:.0f} |",
         f"| Pendulum-v1 | {data['pendulum_v1_steps_per_s']:.0f} |",
-        f"| ratio (median of the rounds' ratios) | {data['ratio']:.2f} |",
+        f"| ratio (fastest round against fastest round) | {data['ratio']:.2f} |",
+        f"| ratio (median of the rounds' ratios) | {data['ratio_median_of_rounds']:.2f} |",
     ]
     if "vector_robot_steps_per_s" in data:
         rates = data["vector_robot_steps_per_s"]
