@@ -293,7 +293,7 @@ class RobotPhysics:
 
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()  # the Space pickles itself (pymunk); the kernels and C pointers are rebuilt
-        for name in ("_kernel", "_kernel_off_ground", "_bound"):  # (_state: Python floats, kept)
+        for name in ("_kernel", "_kernel_off_ground", "_bound"):
             state.pop(name, None)
         return state
 
@@ -381,7 +381,7 @@ class RobotPhysics:
 
     def chassis_angle(self) -> float:
         """The chassis' heading (rad), unwrapped since reset."""
-        return _lib.cpBodyGetAngle(self.chassis._body)
+        return self._state[0]
 
     def body_velocity(self) -> tuple[float, float, float]:
         """(forward, sideways, angular) velocity of the axle midpoint in the robot's current frame (m/s, rad/s)."""
@@ -526,12 +526,14 @@ class BatchRobotPhysics:
             self.pose_cos[index], self.pose_sin[index] = c, s
 
     def _read(self) -> np.ndarray:
-        """(N, 6) chassis states [angle, px, py, vx, vy, w], read from the Space (cached until it changes)."""
+        """(N, 6) chassis states [angle, px, py, vx, vy, w], read from the Space (cached until it changes), and
+        with them the poses and their headings' cosine and sine."""
         if self._state is None:
             self._read_buffer.clear()
             pymunk.batch.get_space_bodies(self.space, self._READ, self._read_buffer)
             rows = np.frombuffer(self._read_buffer.float_buf(), dtype=np.float64).reshape(-1, 6)
             self._state = rows[self._chassis_rows].copy()  # the buffer is reused by the next read
+            self._set_pose(self._state)
         return self._state
 
     def step(self, voltage_right: np.ndarray, voltage_left: np.ndarray) -> None:
@@ -551,7 +553,7 @@ class BatchRobotPhysics:
             state = self._read()  # [angle, px, py, vx, vy, w]
             theta, px, py = state[:, 0], state[:, 1], state[:, 2]
             vx, vy, omega = state[:, 3], state[:, 4], state[:, 5]
-            c, s = np.cos(theta), np.sin(theta)
+            c, s = self.pose_cos, self.pose_sin
             speed_right, speed_left, force_right, force_left = self._kernel(
                 speed_right, speed_left, voltage_right, voltage_left, c * vx + s * vy, omega
             )
@@ -575,7 +577,6 @@ class BatchRobotPhysics:
             _lib.cpSpaceStep(space_pointer, h)
             self._state = None
         state = self._read()
-        self._set_pose(state)
         c, s = self.pose_cos, self.pose_sin
         self.lateral_slip_mps = lateral_slip(
             c, s, groove_heading, state[:, 3], state[:, 4], state[:, 5], ax, ay, ArrayOps
@@ -594,8 +595,7 @@ class BatchRobotPhysics:
     def pose(self) -> np.ndarray:
         """(N, 3): the axle midpoints' poses (a fresh array). ``pose_cos`` and ``pose_sin`` (N,) hold the cosine
         and sine of their headings."""
-        if self._pose is None:
-            self._set_pose(self._read())
+        self._read()
         return self._pose.copy()
 
     def apply_impulse(self, index: int, impulse_n_s: tuple[float, float]) -> None:
