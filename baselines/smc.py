@@ -3,9 +3,11 @@ DC motors under PI at 100 Hz) and on the ideal kinematic model (7) with perfect 
 
     python baselines/smc.py                       # the paper's scenario, figures and metrics in out/smc/
     python baselines/smc.py --controller kanayama --seconds 30 --out out/kanayama
+    python baselines/smc.py --controller mpc --out out/mpc     # nonlinear MPC (needs the mpc extra: CasADi)
 
 Writes trajectory.png (Fig. 5), errors.png (Fig. 6), velocities.png (Fig. 7), wheels.png and metrics.json, and
-prints a metrics table.
+prints a metrics table. The ideal-model run (perfect actuators) is made for the laws on the error state (smc,
+kanayama); the MPC plans on the previewed reference and runs in the env only.
 """
 
 from __future__ import annotations
@@ -16,9 +18,10 @@ import sys
 from pathlib import Path
 
 import gymnasium as gym
+import numpy as np
 
 import wmr_gym  # noqa: F401  (registers the ids)
-from wmr_gym.controllers import CONTROLLERS
+from wmr_gym.controllers import CONTROLLERS, PLANNERS
 from wmr_gym.disturbances import PRESETS
 from wmr_gym.envs.track import PAPER_INITIAL_ERROR, STARTS
 from wmr_gym.evaluation import EpisodeRecord, run_episode, simulate_ideal
@@ -28,7 +31,7 @@ from wmr_gym.references import REFERENCES
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--controller", choices=sorted(CONTROLLERS), default="smc")
+    parser.add_argument("--controller", choices=sorted({**CONTROLLERS, **PLANNERS}), default="smc")
     parser.add_argument("--seconds", type=float, default=20.0, help="episode length in s (default 20)")
     parser.add_argument("--start", choices=STARTS, default="paper", help="initial state (default: the paper's)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the env (used by --start random)")
@@ -55,7 +58,7 @@ def run(args: argparse.Namespace) -> dict:
     if args.video is not None:
         env_kwargs["render_mode"] = "rgb_array"
     env = gym.make(args.env_id, **env_kwargs)
-    controller = CONTROLLERS[args.controller].for_env(env)
+    controller = {**CONTROLLERS, **PLANNERS}[args.controller].for_env(env)
     if args.video is not None:
         from gymnasium.wrappers import RenderCollection
 
@@ -64,7 +67,9 @@ def run(args: argparse.Namespace) -> dict:
     frames = env.render() if args.video is not None else []
     reference = env.unwrapped.reference
     initial_error = tuple(record.error[0])
-    ideal = simulate_ideal(CONTROLLERS[args.controller](), reference, initial_error, args.seconds)
+    ideal = None
+    if args.controller in CONTROLLERS:
+        ideal = simulate_ideal(CONTROLLERS[args.controller](), reference, initial_error, args.seconds)
     env.close()
 
     args.out.mkdir(parents=True, exist_ok=True)
@@ -81,8 +86,16 @@ def run(args: argparse.Namespace) -> dict:
             "paper_initial_error": list(PAPER_INITIAL_ERROR),
         },
         "wmrtrack": tracking_metrics(record),
-        "ideal_kinematic": tracking_metrics(ideal),
+        "ideal_kinematic": None if ideal is None else tracking_metrics(ideal),
     }
+    if hasattr(controller, "stats"):  # the MPC's solver: solves, fallbacks, solve time
+        times = controller.stats["solve_times_s"]
+        metrics["solver"] = {
+            "solves": controller.stats["solves"],
+            "fallbacks": controller.stats["fallbacks"],
+            "median_solve_ms": 1e3 * float(np.median(times)),
+            "p99_solve_ms": 1e3 * float(np.percentile(times, 99)),
+        }
     (args.out / "metrics.json").write_text(json.dumps(metrics, indent=2))
     title = (
         f"{args.controller.upper()} on the {env.unwrapped.reference.name}, start '{args.start}', "
@@ -100,10 +113,13 @@ def run(args: argparse.Namespace) -> dict:
             shrink=args.video_shrink,
         )
     print_table(metrics)
+    if "solver" in metrics:
+        print("solver: " + ", ".join(f"{key} {value:.4g}" for key, value in metrics["solver"].items()))
+    print(f"wrote {args.out}/metrics.json and the figures there")
     return metrics
 
 
-def plot_all(record: EpisodeRecord, ideal: EpisodeRecord, out: Path, title: str) -> None:
+def plot_all(record: EpisodeRecord, ideal: EpisodeRecord | None, out: Path, title: str) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -112,7 +128,8 @@ def plot_all(record: EpisodeRecord, ideal: EpisodeRecord, out: Path, title: str)
     # Fig. 5: the x-y plane
     fig, ax = plt.subplots(figsize=(6, 6))
     ax.plot(record.reference_pose[:, 0], record.reference_pose[:, 1], "k--", lw=1.5, label="reference")
-    ax.plot(ideal.pose[:, 0], ideal.pose[:, 1], color="tab:orange", lw=1.2, label="ideal kinematic model (7)")
+    if ideal is not None:
+        ax.plot(ideal.pose[:, 0], ideal.pose[:, 1], color="tab:orange", lw=1.2, label="ideal kinematic model (7)")
     ax.plot(record.pose[:, 0], record.pose[:, 1], color="tab:blue", lw=1.5, label="WMRTrack (motors, PI, pymunk)")
     ax.plot(*record.pose[0, :2], "o", color="tab:blue")
     ax.plot(*record.reference_pose[0, :2], "ks")
@@ -127,7 +144,8 @@ def plot_all(record: EpisodeRecord, ideal: EpisodeRecord, out: Path, title: str)
     # Fig. 6: the error states
     fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
     for i, (label, unit) in enumerate((("x_e", "m"), ("y_e", "m"), ("theta_e", "rad"))):
-        axes[i].plot(ideal.time, ideal.error[:, i], color="tab:orange", lw=1.2, label="ideal kinematic model")
+        if ideal is not None:
+            axes[i].plot(ideal.time, ideal.error[:, i], color="tab:orange", lw=1.2, label="ideal kinematic model")
         axes[i].plot(record.time, record.error[:, i], color="tab:blue", lw=1.5, label="WMRTrack")
         axes[i].axhline(0.0, color="k", lw=0.6)
         axes[i].set_ylabel(f"{label} ({unit})")
@@ -140,7 +158,8 @@ def plot_all(record: EpisodeRecord, ideal: EpisodeRecord, out: Path, title: str)
     # Fig. 7: velocities, commanded and measured
     fig, axes = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
     for i, (label, unit) in enumerate((("v", "m/s"), ("w", "rad/s"))):
-        axes[i].plot(ideal.time[1:], ideal.command[1:, i], color="tab:orange", lw=1.0, label="ideal model")
+        if ideal is not None:
+            axes[i].plot(ideal.time[1:], ideal.command[1:, i], color="tab:orange", lw=1.0, label="ideal model")
         axes[i].plot(record.time[1:], record.command[1:, i], color="tab:green", lw=1.2, label="commanded (limited)")
         axes[i].plot(record.time, record.measured_velocity[:, i], color="tab:blue", lw=1.2, label="measured")
         axes[i].set_ylabel(f"{label} ({unit})")
@@ -170,10 +189,12 @@ def plot_all(record: EpisodeRecord, ideal: EpisodeRecord, out: Path, title: str)
 
 def print_table(metrics: dict) -> None:
     rows = metrics["wmrtrack"].keys()
+    ideal = metrics["ideal_kinematic"] or {}
     print(f"{'metric':40s} {'WMRTrack':>14s} {'ideal (7)':>14s}")
     for key in rows:
-        values = [metrics[name][key] for name in ("wmrtrack", "ideal_kinematic")]
+        values = [metrics["wmrtrack"][key], ideal.get(key)]
         cells = ["never" if v is None else f"{v:14.5g}" for v in values]
+        cells[1] = cells[1] if ideal else "-"
         print(f"{key:40s} {cells[0]:>14s} {cells[1]:>14s}")
 
 

@@ -56,7 +56,11 @@ def run_episode(
     max_steps: int | None = None,
     deterministic: bool = True,
 ) -> EpisodeRecord:
-    """Run ``policy`` (anything with SB3's ``predict``) in a WMRTrack env until it ends; record every step."""
+    """Run ``policy`` (anything with SB3's ``predict``) in a WMRTrack env until it ends; record every step.
+
+    A policy with ``bind(env)`` (those of ``wmr_gym.policies``) is bound to ``env`` first."""
+    if hasattr(policy, "bind"):
+        policy.bind(env)
     obs, info = env.reset(seed=seed, options=options)
     base = env.unwrapped
     rows = [info]
@@ -142,6 +146,8 @@ def run_vector_episodes(
     import gymnasium as gym
 
     venv = gym.make_vec(env_id, num_envs=num_episodes, max_episode_steps=max_steps, **env_kwargs)
+    if hasattr(policy, "bind"):
+        policy.bind(venv)
     obs, info = venv.reset(seed=seed, options={"start": start})
     keys = ("time", "pose", "reference_pose", "error", "position_error", "command", "wheel_setpoints",
             "wheel_speeds", "voltages", "lateral_slip", "in_domain")  # fmt: skip

@@ -2,13 +2,18 @@
 
 from wmr_gym.controllers.base import TrackingController, env_command_limits
 from wmr_gym.controllers.kanayama import KanayamaController
+from wmr_gym.controllers.mpc import MPCController, MPCWeights
 from wmr_gym.controllers.smc import SlidingModeController, saturation
 
-CONTROLLERS = {"smc": SlidingModeController, "kanayama": KanayamaController}
+CONTROLLERS = {"smc": SlidingModeController, "kanayama": KanayamaController}  # laws on the error state alone
+PLANNERS = {"mpc": MPCController}  # controllers that also read the env's reference preview (CasADi: the mpc extra)
 
 __all__ = [
     "CONTROLLERS",
     "KanayamaController",
+    "MPCController",
+    "MPCWeights",
+    "PLANNERS",
     "SlidingModeController",
     "TrackingController",
     "env_command_limits",

@@ -50,6 +50,24 @@ def tracking_reward(distance_m: Any, heading_error_rad: Any, action_rate: Any, w
     return reward, position_cost, heading_cost
 
 
+def preview_rows(
+    table: np.ndarray, reference: Reference, step: int, num_samples: int, stride: int, control_dt_s: float
+) -> np.ndarray:
+    """Rows of ``table`` (the reference at the control instants) at step, step + stride, ...; instants past its
+    end are tabulated from ``reference``. Shared by the single and the vector env's ``reference_preview``."""
+    for name, value, low in (("num_samples", num_samples, 1), ("stride", stride, 1)):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
+            raise ValueError(f"{name} must be a whole number >= {low}, got {value!r}")
+    index = int(step) + int(stride) * np.arange(int(num_samples))
+    inside = index < len(table)
+    if inside.all():
+        return table[index].copy()
+    rows = np.empty((len(index), 5))
+    rows[inside] = table[index[inside]]
+    rows[~inside] = reference.tabulate(index[~inside] * control_dt_s)
+    return rows
+
+
 class WMRTrackEnv(gym.Env):
     """
     ## Description
@@ -412,6 +430,23 @@ class WMRTrackEnv(gym.Env):
             info["error_estimate"] = np.array((ox, oy, ot))
         return obs, info, reward
 
+    # Reference preview -------------------------------------------------------------------------------------
+    @property
+    def elapsed_steps(self) -> int:
+        """Control periods since the last reset (0 right after it)."""
+        return self._steps
+
+    def reference_preview(self, num_samples: int, stride: int = 1) -> np.ndarray:
+        """The reference ahead of the robot, for controllers that plan (``wmr_gym.controllers.MPCController``).
+
+        Rows (x_r, y_r, theta_r, v_r, w_r) in m, rad, m/s and rad/s at the control instants k, k + stride, ...,
+        k + (num_samples - 1) stride, where k = ``elapsed_steps``: shape (num_samples, 5). Row 0 is the sample the
+        current observation was computed against. Instants past the tabulated episode are sampled from the
+        reference itself, so the preview never runs out. The heading is the reference's own (it may jump by 2 pi).
+        """
+        return preview_rows(self._reference_table, self.reference, self._steps, num_samples, stride,
+                            self.params.control_dt_s)  # fmt: skip
+
     # Rendering ---------------------------------------------------------------------------------------------
     def render(self):
         if self.render_mode is None:
@@ -429,4 +464,4 @@ class WMRTrackEnv(gym.Env):
             self._renderer = None
 
 
-__all__ = ["PAPER_INITIAL_ERROR", "WMRTrackEnv", "tracking_reward"]
+__all__ = ["PAPER_INITIAL_ERROR", "WMRTrackEnv", "preview_rows", "tracking_reward"]

@@ -10,7 +10,14 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from wmr_gym.actuators import limit_wheel_setpoints, pi_step
-from wmr_gym.envs.track import ERROR_INTEGRAL_LIMIT_M_S, MAX_ACTION_CHANGE, STARTS, WMRTrackEnv, tracking_reward
+from wmr_gym.envs.track import (
+    ERROR_INTEGRAL_LIMIT_M_S,
+    MAX_ACTION_CHANGE,
+    STARTS,
+    WMRTrackEnv,
+    preview_rows,
+    tracking_reward,
+)
 from wmr_gym.kinematics import error_in_robot_frame, error_state, wrap_angle
 from wmr_gym.ops import ArrayOps, stack_columns
 from wmr_gym.params import TWO_PI
@@ -383,6 +390,21 @@ class WMRTrackVectorEnv(VectorEnv):
             info["error_estimate"] = believed
             info["_pose_estimate"] = info["_error_estimate"] = uses_odometry
         return obs, info, reward
+
+    # Reference preview -------------------------------------------------------------------------------------
+    @property
+    def elapsed_steps(self) -> np.ndarray:
+        """Control periods since each robot's last reset, shape (num_envs,)."""
+        return self._steps.copy()
+
+    def reference_preview(self, num_samples: int, stride: int = 1) -> np.ndarray:
+        """``WMRTrackEnv.reference_preview`` of every robot: shape (num_envs, num_samples, 5)."""
+        dt = self.params.control_dt_s
+        return np.stack([
+            preview_rows(self._shared_table if self._shared_table is not None else self._tables[i],
+                         self.envs[i].reference, int(self._steps[i]), num_samples, stride, dt)
+            for i in range(self.num_envs)
+        ])  # fmt: skip
 
     def close_extras(self, **kwargs: Any) -> None:
         for env in self.envs:
