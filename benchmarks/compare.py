@@ -1,12 +1,15 @@
 """Compare controllers and trained agents on one seed-matched scenario set.
 
-    python benchmarks/compare.py                                        # SMC, Kanayama and the shipped agents
-    python benchmarks/compare.py --policies smc agents/runs/ppo --seeds 10 --out out/compare
+    python benchmarks/compare.py                                   # SMC, Kanayama, MPC and the shipped agents
+    python benchmarks/compare.py --policies smc mpc agents/runs/ppo --seeds 10 --out out/compare
+    python benchmarks/compare.py --docs                            # regenerate docs/comparison/ (the README's)
 
 Every policy runs the same episodes: references (circle, line, figure-eight, sinusoid: none of them in the
 random training set; and random references like the training set's) x disturbance presets (none, hardware,
 randomized) x starts (the paper's, random) x seeds. Episode k of a cell has env seed ``base + k`` for every
-policy, so the same robot, reference and start are met by each. Writes, under ``--out``:
+policy, so the same robot, reference and start are met by each. The MPC alone sees the reference ahead (its 2 s
+horizon); the others see the current sample only. ``--workers K`` runs the scenario cells in K processes, with
+results identical to the serial run. Writes, under ``--out`` (default out/comparison):
   episodes.csv   one row per episode with the metrics of wmr_gym.metrics
   summary.csv    per policy and scenario group: mean and 95 % bootstrap interval of each headline metric
   table.md       the markdown table of the README
@@ -17,8 +20,10 @@ from __future__ import annotations
 
 import argparse
 import csv
+import functools
 import json
 import time
+from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -57,7 +62,7 @@ def default_policies() -> list[str]:
         for name in ("ppo", "residual_ppo", "residual_ppo_nofade")
         if (PRETRAINED / name / "model.zip").exists()
     ]
-    return ["smc", "kanayama", *shipped]
+    return ["smc", "kanayama", "mpc", *shipped]
 
 
 def bootstrap_interval(values: np.ndarray, confidence: float = 0.95, resamples: int = 2000) -> tuple[float, float]:
@@ -75,35 +80,50 @@ def bootstrap_interval(values: np.ndarray, confidence: float = 0.95, resamples: 
     return (float(result.confidence_interval.low), float(result.confidence_interval.high))
 
 
-def run(policies: list[str], seeds: int, out: Path, seconds: float) -> list[dict]:
+@functools.cache
+def _policy(spec: str):
+    return load_policy(spec)
+
+
+def run_cell(spec: str, reference: str, preset: str, start: str, seeds: int, steps: int):
+    """The episodes of one scenario cell for one policy: (metric rows, the first episode's record)."""
+    policy = _policy(spec)
+    records = run_vector_episodes(
+        REFERENCE_IDS[reference], policy, BASE_SEED, seeds, start=start, max_steps=steps, disturbance=preset,
+        **policy.env_kwargs,
+    )  # fmt: skip
+    fallbacks = getattr(getattr(policy, "controller", None), "episode_fallbacks", None) or [0] * len(records)
+    rows = [
+        {"policy": policy.name, "reference": reference, "held_out": reference in HELD_OUT, "disturbance": preset,
+         "start": start, "seed": BASE_SEED + k, "terminated": record.terminated, "solver_fallbacks": fallbacks[k],
+         **tracking_metrics(record)}
+        for k, record in enumerate(records)
+    ]  # fmt: skip
+    return rows, records[0]
+
+
+def run(policies: list[str], seeds: int, out: Path, seconds: float, workers: int = 1) -> list[dict]:
     rows, examples = [], {}
     steps = int(round(seconds * 100))
-    for spec in policies:
-        policy = load_policy(spec)
-        started = time.perf_counter()
-        for reference, env_id in REFERENCE_IDS.items():
-            for preset in PRESETS:
-                for start in STARTS:
-                    records = run_vector_episodes(
-                        env_id,
-                        policy,
-                        BASE_SEED,
-                        seeds,
-                        start=start,
-                        max_steps=steps,
-                        disturbance=preset,
-                        **policy.env_kwargs,
-                    )
-                    for k, record in enumerate(records):
-                        metrics = tracking_metrics(record)
-                        rows.append({
-                            "policy": policy.name, "reference": reference, "held_out": reference in HELD_OUT,
-                            "disturbance": preset, "start": start, "seed": BASE_SEED + k,
-                            "terminated": record.terminated, **metrics,
-                        })  # fmt: skip
-                    if (reference, preset, start) in (("circle", "none", "paper"), ("circle", "hardware", "paper")):
-                        examples[(policy.name, preset)] = records[0]
-        print(f"{policy.name}: {time.perf_counter() - started:.0f} s ({policy.observed})")
+    cells = [(r, p, s) for r in REFERENCE_IDS for p in PRESETS for s in STARTS]
+    pool = ProcessPoolExecutor(workers) if workers > 1 else None
+    try:
+        for spec in policies:
+            name = _policy(spec).name
+            started = time.perf_counter()
+            tasks = [(spec, *cell, seeds, steps) for cell in cells]
+            results = pool.map(run_cell, *zip(*tasks, strict=True)) if pool else (run_cell(*t) for t in tasks)
+            for done, (cell, (cell_rows, example)) in enumerate(zip(cells, results, strict=True), 1):
+                reference, preset, start = cell
+                rows += cell_rows
+                if (reference, start) == ("circle", "paper") and preset in ("none", "hardware"):
+                    examples[(name, preset)] = example
+                if done % 6 == 0 or done == len(cells):
+                    print(f"  {name}: {done}/{len(cells)} cells, {time.perf_counter() - started:.0f} s", flush=True)
+            print(f"{name}: {time.perf_counter() - started:.0f} s ({_policy(spec).observed})", flush=True)
+    finally:
+        if pool:
+            pool.shutdown()
     out.mkdir(parents=True, exist_ok=True)
     with open(out / "episodes.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0]))
@@ -114,10 +134,11 @@ def run(policies: list[str], seeds: int, out: Path, seconds: float) -> list[dict
         writer = csv.DictWriter(f, fieldnames=list(summary[0]))
         writer.writeheader()
         writer.writerows(summary)
-    observed = {load_policy(spec).name: load_policy(spec).observed for spec in policies}
+    observed = {_policy(spec).name: _policy(spec).observed for spec in policies}
     (out / "table.md").write_text(markdown_table(summary, observed))
     (out / "policies.json").write_text(json.dumps(observed, indent=2))
     plot_all(rows, examples, out)
+    print(f"wrote episodes.csv, summary.csv, table.md, policies.json and the figures to {out}/")
     return rows
 
 
@@ -137,8 +158,11 @@ def summarise(rows: list[dict]) -> list[dict]:
     for policy in dict.fromkeys(r["policy"] for r in rows):
         for label, select in groups(rows):
             chosen = [r for r in rows if r["policy"] == policy and select(r)]
+            if len({tuple(r[key] for key in HEADLINE) for r in chosen}) == 1:
+                chosen = chosen[:1]  # a deterministic scenario: one episode, however many seeds ran it
             entry = {"policy": policy, "scenario": label, "episodes": len(chosen),
-                     "lost": sum(r["terminated"] for r in chosen)}  # fmt: skip
+                     "lost": sum(r["terminated"] for r in chosen),
+                     "solver_fallbacks": sum(r.get("solver_fallbacks", 0) for r in chosen)}  # fmt: skip
             for key in HEADLINE:
                 values = np.array([np.nan if r[key] is None else r[key] for r in chosen], dtype=np.float64)
                 low, high = bootstrap_interval(values)
@@ -153,6 +177,8 @@ def _cell(entry: dict, key: str, scale: float, digits: int) -> str:
     mean, low, high = entry[key], entry[f"{key}_ci_low"], entry[f"{key}_ci_high"]
     if not np.isfinite(mean):
         return "never"
+    if entry["episodes"] == 1:
+        return f"{mean * scale:.{digits}f}"
     text = f"{mean * scale:.{digits}f} [{low * scale:.{digits}f}, {high * scale:.{digits}f}]"
     missing = entry.get(f"{key}_missing", 0)
     return text + (f" ({missing} never)" if missing else "")
@@ -174,10 +200,16 @@ def markdown_table(summary: list[dict], observed: dict[str, str]) -> str:
             )
     lines += [
         "",
-        "Mean over the episodes of each group, [95 % bootstrap interval of the mean]. What each policy observed:",
+        "Mean over the episodes of each group, [95 % bootstrap interval of the mean]; the paper's scenario is "
+        "deterministic, so it is one episode. What each policy observed:",
         "",
     ]
     lines += [f"- **{name}**: {inputs}" for name, inputs in observed.items()]
+    fallbacks = {e["policy"]: 0 for e in summary if "mpc" in e["policy"]}
+    for entry in summary:
+        if entry["policy"] in fallbacks and not entry["scenario"].startswith("paper"):
+            fallbacks[entry["policy"]] += entry["solver_fallbacks"]
+    lines += [f"\nSolver fallbacks of **{name}** over all episodes: {count}." for name, count in fallbacks.items()]
     return "\n".join(lines) + "\n"
 
 
@@ -208,12 +240,12 @@ def plot_all(rows: list[dict], examples: dict, out: Path) -> None:
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for (policy, d), record in examples.items():
         if d == "none":
-            ax.semilogy(record.time, np.maximum(record.position_error, 1e-5), color=colors[policy], label=policy)
+            ax.semilogy(record.time, np.maximum(record.position_error, 1e-9), color=colors[policy], label=policy)
     ax.axhline(0.02, color="k", lw=0.6, ls=":")
     ax.axhline(0.01, color="k", lw=0.6, ls="--")
     ax.set_xlabel("time (s)")
     ax.set_ylabel("position error (m)")
-    ax.set_title("Position error on the paper's scenario (nominal robot)")
+    ax.set_title("Position error on the paper's scenario (nominal robot; errors below 1 nm drawn at 1 nm)")
     ax.grid(alpha=0.3, which="both")
     ax.legend(fontsize=8)
     save_figure(fig, out / "errors.png")
@@ -243,9 +275,10 @@ def plot_all(rows: list[dict], examples: dict, out: Path) -> None:
     for (policy, d), record in examples.items():
         if d == "none":
             axes[0].plot(record.time[1:], record.voltages[1:, 0], color=colors[policy], lw=1.0, label=policy)
+            axes[0].plot(record.time[1:], record.voltages[1:, 1], color=colors[policy], lw=0.8, ls="--")
             axes[1].plot(record.time[1:], record.command[1:, 0], color=colors[policy], lw=1.0)
             axes[2].plot(record.time[1:], record.command[1:, 1], color=colors[policy], lw=1.0)
-    axes[0].set_ylabel("right voltage (V)")
+    axes[0].set_ylabel("voltage (V)\nright solid, left dashed")
     axes[1].set_ylabel("commanded v (m/s)")
     axes[2].set_ylabel("commanded w (rad/s)")
     axes[2].set_xlabel("time (s)")
@@ -267,14 +300,20 @@ def save_figure(fig, path: Path, dpi: int = 110) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--policies", nargs="+", default=None, help="smc, kanayama or run folders")
+    parser.add_argument("--policies", nargs="+", default=None, help="smc, kanayama, mpc or run folders")
     parser.add_argument("--seeds", type=int, default=10, help="episodes per scenario cell (default 10)")
     parser.add_argument("--seconds", type=float, default=20.0)
-    parser.add_argument("--out", type=Path, default=ROOT / "docs" / "comparison")
+    parser.add_argument("--out", type=Path, default=Path("out/comparison"), help="folder (default out/comparison)")
+    parser.add_argument("--docs", action="store_true", help="write to docs/comparison/, the README's tables")
+    parser.add_argument("--workers", type=int, default=1, help="processes for the scenario cells (default 1)")
     args = parser.parse_args()
     if args.seeds < 1:
         parser.error("--seeds must be >= 1")
-    run(args.policies or default_policies(), args.seeds, args.out, args.seconds)
+    if args.workers < 1:
+        parser.error("--workers must be >= 1")
+    if args.docs:
+        args.out = ROOT / "docs" / "comparison"
+    run(args.policies or default_policies(), args.seeds, args.out, args.seconds, args.workers)
     print((args.out / "table.md").read_text())
 
 
