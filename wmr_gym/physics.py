@@ -27,23 +27,26 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple, Union
 
 import numpy as np
 import pymunk
 import pymunk.batch
-from pymunk._chipmunk import lib as _lib
 
+from wmr_gym import chipmunk
 from wmr_gym.actuators import motor_step_coefficients
 from wmr_gym.disturbances import Disturbances
 from wmr_gym.ops import ArrayOps, ScalarOps, stack_columns
 from wmr_gym.params import RobotParams
 
 _cos, _sin = math.cos, math.sin
-_get_angle, _get_position, _get_velocity = _lib.cpBodyGetAngle, _lib.cpBodyGetPosition, _lib.cpBodyGetVelocity
-_get_angular_velocity, _set_angular_velocity = _lib.cpBodyGetAngularVelocity, _lib.cpBodySetAngularVelocity
-_set_angle, _set_position, _set_velocity = _lib.cpBodySetAngle, _lib.cpBodySetPosition, _lib.cpBodySetVelocity
-_space_step = _lib.cpSpaceStep
+_get_angle, _get_position, _get_velocity = chipmunk.body_angle, chipmunk.body_position, chipmunk.body_velocity
+_get_angular_velocity, _set_angular_velocity = chipmunk.body_angular_velocity, chipmunk.set_body_angular_velocity
+_set_angle, _set_position = chipmunk.set_body_angle, chipmunk.set_body_position
+_set_velocity = chipmunk.set_body_velocity
+_space_step = chipmunk.space_step
+
+Float = Union[float, np.ndarray]  # noqa: UP007 - one robot's value, or an (N,) array of a batch's
 
 GROOVE_HALF_LENGTH_M = 1.0  # the groove only has to contain the axle, which is re-placed on it every substep
 # The groove is aligned with theta + GROOVE_LEAD h w, where the chord of the body's next move points. Chipmunk's
@@ -109,27 +112,38 @@ class Plant:
 
 @dataclass(frozen=True)
 class TractionModel:
-    """Constants of one physics substep (see ``traction_kernel``); pairs are (right, left)."""
+    """Constants of one physics substep (see ``traction_kernel``), each named per wheel.
+
+    For one robot every field is a float; ``BatchRobotPhysics`` holds one whose per-robot fields are (N,) arrays
+    (``TractionModel.zeros``), filled robot by robot with ``write_row``.
+    """
 
     dt_s: float
-    decay: tuple[float, float]  # exp(-a h)
-    phi_gain: tuple[float, float]  # (1 - exp(-a h)) / a * b: wheel speed per volt over a substep
-    wheel_radius_m: tuple[float, float]
-    load_coefficient: tuple[float, float]  # phi r / J: wheel speed lost per newton of traction (rad/s per N)
-    arm_right_m: float  # lever arm of a forward force at each contact about the centre of mass
-    arm_left_m: float
-    inverse_mobility: tuple[float, float, float, float]  # (h G + diag(phi r^2 / J))^-1, row-major, N per m/s
-    force_limit_right_n: float  # mu N_i
-    force_limit_left_n: float
-    inverse_mass_per_kg: float
-    inverse_inertia_per_kgm2: float
+    decay_right: Float  # exp(-a h)
+    decay_left: Float
+    gain_right: Float  # (1 - exp(-a h)) / a * b: wheel speed per volt over a substep
+    gain_left: Float
+    radius_right_m: Float
+    radius_left_m: Float
+    load_right: Float  # phi r / J: wheel speed lost per newton of traction (rad/s per N)
+    load_left: Float
+    arm_right_m: Float  # lever arm of a forward force at each contact about the centre of mass
+    arm_left_m: Float
+    mobility_inverse_rr: Float  # (h G + diag(phi r^2 / J))^-1, N per m/s
+    mobility_inverse_rl: Float
+    mobility_inverse_lr: Float
+    mobility_inverse_ll: Float
+    force_limit_right_n: Float  # mu N_i
+    force_limit_left_n: Float
+    inverse_mass_per_kg: Float
+    inverse_inertia_per_kgm2: Float
 
     @classmethod
     def from_plant(cls, plant: Plant) -> TractionModel:
         h = plant.physics_dt_s
-        coefficients = [motor_step_coefficients(a, h) for a in plant.motor_pole_per_s]
-        decay = tuple(c[0] for c in coefficients)
-        phi = tuple(c[1] for c in coefficients)
+        decay_right, phi_right = motor_step_coefficients(plant.motor_pole_per_s[0], h)
+        decay_left, phi_left = motor_step_coefficients(plant.motor_pole_per_s[1], h)
+        phi = (phi_right, phi_left)
         r, inertia_w = plant.wheel_radius_m, plant.wheel_inertia_kgm2
         com_forward, com_left = plant.com_m
         half_track = plant.wheel_separation_m / 2.0
@@ -148,20 +162,41 @@ class TractionModel:
         # (the caster is taken as load-free and frictionless).
         weight = m * plant.gravity_mps2
         share_right = min(max(0.5 - com_left / plant.wheel_separation_m, 0.0), 1.0)
+        gain = plant.motor_gain_rad_per_s2_per_v
         return cls(
             dt_s=h,
-            decay=decay,
-            phi_gain=tuple(phi[i] * plant.motor_gain_rad_per_s2_per_v[i] for i in range(2)),
-            wheel_radius_m=r,
-            load_coefficient=tuple(phi[i] * r[i] / inertia_w for i in range(2)),
+            decay_right=decay_right,
+            decay_left=decay_left,
+            gain_right=phi[0] * gain[0],
+            gain_left=phi[1] * gain[1],
+            radius_right_m=r[0],
+            radius_left_m=r[1],
+            load_right=phi[0] * r[0] / inertia_w,
+            load_left=phi[1] * r[1] / inertia_w,
             arm_right_m=arm_right,
             arm_left_m=arm_left,
-            inverse_mobility=(a22 / det, -a12 / det, -a12 / det, a11 / det),
+            mobility_inverse_rr=a22 / det,
+            mobility_inverse_rl=-a12 / det,
+            mobility_inverse_lr=-a12 / det,
+            mobility_inverse_ll=a11 / det,
             force_limit_right_n=plant.friction * weight * share_right,
             force_limit_left_n=plant.friction * weight * (1.0 - share_right),
             inverse_mass_per_kg=1.0 / m,
             inverse_inertia_per_kgm2=1.0 / inertia,
         )
+
+    @classmethod
+    def zeros(cls, dt_s: float, num_robots: int) -> TractionModel:
+        """A batch's model: every per-robot field an (N,) array of zeros, to fill with ``write_row``."""
+        return cls(dt_s, **{f.name: np.zeros(num_robots) for f in dataclasses.fields(cls) if f.name != "dt_s"})
+
+    def write_row(self, index: int, model: TractionModel) -> None:
+        """Set robot ``index`` of this batch model to the one-robot ``model``, field by field (by name)."""
+        if model.dt_s != self.dt_s:
+            raise ValueError(f"the robot's substep {model.dt_s} s differs from the batch's {self.dt_s} s")
+        for f in dataclasses.fields(self):
+            if f.name != "dt_s":
+                getattr(self, f.name)[index] = getattr(model, f.name)
 
 
 def traction_kernel(model: TractionModel, ops: Any = ScalarOps):
@@ -173,12 +208,13 @@ def traction_kernel(model: TractionModel, ops: Any = ScalarOps):
     load. ``forward_speed_cm`` is the centre of mass' velocity along the heading. Elementwise: Python floats with
     ScalarOps (the single env), NumPy arrays with ArrayOps (the vector env); the same arithmetic either way.
     """
-    decay_right, decay_left = model.decay
-    gain_right, gain_left = model.phi_gain
-    r_right, r_left = model.wheel_radius_m
-    k_right, k_left = model.load_coefficient
+    decay_right, decay_left = model.decay_right, model.decay_left
+    gain_right, gain_left = model.gain_right, model.gain_left
+    r_right, r_left = model.radius_right_m, model.radius_left_m
+    k_right, k_left = model.load_right, model.load_left
     arm_right, arm_left = model.arm_right_m, model.arm_left_m
-    m11, m12, m21, m22 = model.inverse_mobility
+    m11, m12 = model.mobility_inverse_rr, model.mobility_inverse_rl
+    m21, m22 = model.mobility_inverse_lr, model.mobility_inverse_ll
     limit_right, limit_left = model.force_limit_right_n, model.force_limit_left_n
     clip = ops.clip
 
@@ -237,15 +273,53 @@ def place_robot(chassis: pymunk.Body, ground: pymunk.Body, pose, axle_local: tup
     x, y, theta = (float(c) for c in pose)
     c, s = math.cos(theta), math.sin(theta)
     ax, ay = axle_local
-    body, anchor = chassis._body, ground._body  # pymunk's own C calls, as its property setters make them
-    _lib.cpBodySetAngle(body, theta)
-    _lib.cpBodySetPosition(body, (x - (c * ax - s * ay), y - (s * ax + c * ay)))  # origin = centre of mass
-    _lib.cpBodySetVelocity(body, (0.0, 0.0))
-    _lib.cpBodySetAngularVelocity(body, 0.0)
-    _lib.cpBodySetForce(body, (0.0, 0.0))
-    _lib.cpBodySetTorque(body, 0.0)
-    _lib.cpBodySetPosition(anchor, (x, y))
-    _lib.cpBodySetAngle(anchor, theta)
+    # origin = centre of mass
+    chipmunk.place_at_rest(chipmunk.body_pointer(chassis), theta, (x - (c * ax - s * ay), y - (s * ax + c * ay)))
+    anchor = chipmunk.body_pointer(ground)
+    chipmunk.set_body_position(anchor, (x, y))
+    chipmunk.set_body_angle(anchor, theta)
+
+
+def substep_motion(
+    kernel, speed_right, speed_left, voltage_right, voltage_left, theta, c, s, vx, vy, omega, constants
+):
+    """The arithmetic of one physics substep, for one robot (floats) or a batch (arrays) alike.
+
+    From the chassis as pymunk left it (heading theta with its cosine and sine, velocity of the centre of mass)
+    and the wheels: the wheels and their traction (``traction_kernel``), the chassis' velocity after the traction
+    impulses, and the heading of the groove for pymunk's next step. Returns (speed_right, speed_left, force_right,
+    force_left, vx, vy, omega, groove_heading).
+    """
+    speed_right, speed_left, force_right, force_left = kernel(
+        speed_right, speed_left, voltage_right, voltage_left, c * vx + s * vy, omega
+    )
+    vx, vy, omega = traction_impulse(
+        vx, vy, omega, c, s, force_right, force_left, constants.dt_s, constants.arm_right_m, constants.arm_left_m,
+        constants.inverse_mass_per_kg, constants.inverse_inertia_per_kgm2,
+    )  # fmt: skip
+    return speed_right, speed_left, force_right, force_left, vx, vy, omega, theta + constants.groove_lead_rad_s * omega
+
+
+def axle_position(px, py, c, s, axle_x, axle_y):
+    """World position of the axle midpoint from the centre of mass (px, py), the heading's cosine and sine and the
+    axle's offset in the robot's frame. Elementwise."""
+    return px + c * axle_x - s * axle_y, py + s * axle_x + c * axle_y
+
+
+class SubstepConstants(NamedTuple):
+    """What ``substep_motion`` needs besides the state: floats for one robot, (N,) arrays for a batch."""
+
+    dt_s: float
+    arm_right_m: Float
+    arm_left_m: Float
+    inverse_mass_per_kg: Float
+    inverse_inertia_per_kgm2: Float
+    groove_lead_rad_s: float  # GROOVE_LEAD h: the groove's heading leads the chassis' by this times w
+
+    @classmethod
+    def of(cls, model: TractionModel) -> SubstepConstants:
+        return cls(model.dt_s, model.arm_right_m, model.arm_left_m, model.inverse_mass_per_kg,
+                   model.inverse_inertia_per_kgm2, GROOVE_LEAD * model.dt_s)  # fmt: skip
 
 
 def wheel_constraint(
@@ -293,7 +367,7 @@ class RobotPhysics:
 
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()  # the Space pickles itself (pymunk); the kernels and C pointers are rebuilt
-        for name in ("_kernel", "_kernel_off_ground", "_bound"):
+        for name in ("_kernel", "_kernel_off_ground", "_chassis_pointer", "_ground_pointer", "_space_pointer"):
             state.pop(name, None)
         return state
 
@@ -320,37 +394,33 @@ class RobotPhysics:
         self._read_state()
 
     def _bind(self) -> None:
-        """What every step needs, looked up once per episode: Chipmunk's pointers and the model's constants."""
-        m = self.model
-        self._bound = (
-            self.chassis._body, self.ground._body, self.space._space, *self._axle_local, m.arm_right_m,
-            m.arm_left_m, m.dt_s, m.inverse_mass_per_kg, m.inverse_inertia_per_kgm2, GROOVE_LEAD * m.dt_s,
-        )  # fmt: skip
+        """What every step needs, looked up once per episode: Chipmunk's pointers and the substep's constants."""
+        self._chassis_pointer = chipmunk.body_pointer(self.chassis)
+        self._ground_pointer = chipmunk.body_pointer(self.ground)
+        self._space_pointer = chipmunk.space_pointer(self.space)
+        self._constants = SubstepConstants.of(self.model)
 
     def step(self, voltage_right: float, voltage_left: float) -> None:
         """Advance one control period with the voltages held (zero-order hold, as a PWM bridge does)."""
-        # Chipmunk's C functions through pymunk's own cffi binding (_get_angle is cpBodyGetAngle, ...): the same
-        # calls pymunk's Body and Space properties make, without their Python wrappers.
-        chassis, ground, space, ax, ay, arm_right, arm_left, h, inverse_mass, inverse_inertia, groove_lead = self._bound
+        chassis, ground, space = self._chassis_pointer, self._ground_pointer, self._space_pointer
+        constants = self._constants
+        h = constants.dt_s
+        ax, ay = self._axle_local
         kernel = self._kernel_off_ground if self.wheels_off_ground else self._kernel
         speed_right, speed_left = self.wheel_speeds
         angle_right, angle_left = self.wheel_angles
         theta, c, s, px, py, vx, vy, omega = self._state  # as pymunk left the chassis
         for _ in range(self._n_substeps):
-            speed_right, speed_left, force_right, force_left = kernel(
-                speed_right, speed_left, voltage_right, voltage_left, c * vx + s * vy, omega
+            speed_right, speed_left, force_right, force_left, vx, vy, omega, groove_heading = substep_motion(
+                kernel, speed_right, speed_left, voltage_right, voltage_left, theta, c, s, vx, vy, omega, constants
             )
             # the encoders' shaft angles advance with the new speeds, as the body does with its new velocity: a
             # wheel that does not slip rolls exactly the distance its contact point travels
             angle_right += h * speed_right
             angle_left += h * speed_left
-            vx, vy, omega = traction_impulse(
-                vx, vy, omega, c, s, force_right, force_left, h, arm_right, arm_left, inverse_mass, inverse_inertia
-            )
             _set_velocity(chassis, (vx, vy))
             _set_angular_velocity(chassis, omega)
-            _set_position(ground, (px + c * ax - s * ay, py + s * ax + c * ay))
-            groove_heading = theta + groove_lead * omega
+            _set_position(ground, axle_position(px, py, c, s, ax, ay))
             _set_angle(ground, groove_heading)
             _space_step(space, h)
             theta, c, s, px, py, vx, vy, omega = self._read_state()
@@ -362,14 +432,13 @@ class RobotPhysics:
     def _read_state(self) -> tuple[float, ...]:
         """Read the chassis from pymunk: (theta, cos theta, sin theta, x, y, vx, vy, w) of its centre of mass; kept
         for the next substep (nothing else moves the chassis between two) and for ``pose``."""
-        chassis = self._bound[0]
+        chassis = self._chassis_pointer
         theta = _get_angle(chassis)
         c, s = _cos(theta), _sin(theta)
         position, velocity = _get_position(chassis), _get_velocity(chassis)
         px, py = position.x, position.y
         self._state = state = (theta, c, s, px, py, velocity.x, velocity.y, _get_angular_velocity(chassis))
-        ax, ay = self._axle_local
-        self._pose = (px + c * ax - s * ay, py + s * ax + c * ay, theta)
+        self._pose = (*axle_position(px, py, c, s, *self._axle_local), theta)
         self.pose_cos, self.pose_sin = c, s
         return state
 
@@ -402,13 +471,6 @@ class RobotPhysics:
         self._read_state()
 
 
-_MODEL_FIELDS = (
-    "decay_right", "decay_left", "gain_right", "gain_left", "radius_right", "radius_left", "load_right",
-    "load_left", "arm_right", "arm_left", "m11", "m12", "m21", "m22", "limit_right", "limit_left", "inverse_mass",
-    "inverse_inertia",
-)  # fmt: skip
-
-
 class BatchRobotPhysics:
     """N robots in one pymunk Space, read and written with ``pymunk.batch``; the arithmetic in NumPy.
 
@@ -433,23 +495,9 @@ class BatchRobotPhysics:
         n = int(num_robots)
         self.params, self.n = params, n
         self._n_substeps = params.n_substeps
-        self._c = {name: np.zeros(n) for name in _MODEL_FIELDS}
-        c = self._c
-        self.model = TractionModel(
-            dt_s=params.physics_dt_s,
-            decay=(c["decay_right"], c["decay_left"]),
-            phi_gain=(c["gain_right"], c["gain_left"]),
-            wheel_radius_m=(c["radius_right"], c["radius_left"]),
-            load_coefficient=(c["load_right"], c["load_left"]),
-            arm_right_m=c["arm_right"],
-            arm_left_m=c["arm_left"],
-            inverse_mobility=(c["m11"], c["m12"], c["m21"], c["m22"]),
-            force_limit_right_n=c["limit_right"],
-            force_limit_left_n=c["limit_left"],
-            inverse_mass_per_kg=c["inverse_mass"],
-            inverse_inertia_per_kgm2=c["inverse_inertia"],
-        )
+        self.model = TractionModel.zeros(params.physics_dt_s, n)  # (N,) arrays, one row per robot
         self._kernel = traction_kernel(self.model, ArrayOps)  # binds the arrays: updated in place per robot
+        self._constants = SubstepConstants.of(self.model)
         self.axle_local = np.zeros((n, 2))
         self.space = new_space()
         nominal = Plant.build(params)
@@ -490,20 +538,14 @@ class BatchRobotPhysics:
     def set_robot(self, index: int, plant: Plant, pose) -> None:
         """Reset robot ``index`` at rest at ``pose`` with the given plant, as ``RobotPhysics.reset`` does."""
         if plant != self.plants[index] or not self._initialised[index]:
-            model = TractionModel.from_plant(plant)
-            values = (
-                *model.decay, *model.phi_gain, *model.wheel_radius_m, *model.load_coefficient, model.arm_right_m,
-                model.arm_left_m, *model.inverse_mobility, model.force_limit_right_n, model.force_limit_left_n,
-                model.inverse_mass_per_kg, model.inverse_inertia_per_kgm2,
-            )  # fmt: skip
-            for name, value in zip(_MODEL_FIELDS, values, strict=True):
-                self._c[name][index] = value
+            self.model.write_row(index, TractionModel.from_plant(plant))
             self._initialised[index] = True
         axle_local = (-plant.com_m[0], -plant.com_m[1])
         self.axle_local[index] = axle_local
         chassis, ground = self.chassis[index], self.ground[index]
-        _lib.cpBodySetMass(chassis._body, plant.mass_kg)  # what Body.mass / Body.moment set (both > 0: Plant)
-        _lib.cpBodySetMoment(chassis._body, plant.inertia_kgm2)
+        pointer = chipmunk.body_pointer(chassis)
+        chipmunk.set_body_mass(pointer, plant.mass_kg)  # what Body.mass / Body.moment set (both > 0: Plant)
+        chipmunk.set_body_moment(pointer, plant.inertia_kgm2)
         place_robot(chassis, ground, pose, axle_local)
         # a new joint: no warm-start impulse carried over from the last episode
         self.space.remove(self.grooves[index])
@@ -513,16 +555,13 @@ class BatchRobotPhysics:
         self.wheel_angles[index] = 0.0
         self.lateral_slip_mps[index] = 0.0
         self.plants[index] = plant
+        theta, position = chipmunk.body_angle(pointer), chipmunk.body_position(pointer)
         if self._state is not None:  # keep the cached read valid: this robot now stands still at its new pose
-            position = _lib.cpBodyGetPosition(chassis._body)
-            self._state[index] = (_lib.cpBodyGetAngle(chassis._body), position.x, position.y, 0.0, 0.0, 0.0)
+            self._state[index] = (theta, position.x, position.y, 0.0, 0.0, 0.0)
         if self._pose is not None:  # copy on write: arrays handed out earlier never change
             self._pose, self.pose_cos, self.pose_sin = self._pose.copy(), self.pose_cos.copy(), self.pose_sin.copy()
-            theta = _lib.cpBodyGetAngle(chassis._body)
             c, s = math.cos(theta), math.sin(theta)
-            position = _lib.cpBodyGetPosition(chassis._body)
-            ax, ay = axle_local
-            self._pose[index] = (position.x + c * ax - s * ay, position.y + s * ax + c * ay, theta)
+            self._pose[index] = (*axle_position(position.x, position.y, c, s, *axle_local), theta)
             self.pose_cos[index], self.pose_sin[index] = c, s
 
     def _read(self) -> np.ndarray:
@@ -538,43 +577,35 @@ class BatchRobotPhysics:
 
     def step(self, voltage_right: np.ndarray, voltage_left: np.ndarray) -> None:
         """Advance every robot one control period with its voltages held."""
-        h = self.params.physics_dt_s
-        groove_lead = GROOVE_LEAD * h
+        constants = self._constants
+        h = constants.dt_s
         ax, ay = self.axle_local[:, 0], self.axle_local[:, 1]
-        c_ = self._c
-        arm_right, arm_left = c_["arm_right"], c_["arm_left"]
-        inverse_mass, inverse_inertia = c_["inverse_mass"], c_["inverse_inertia"]
         speed_right, speed_left = self.wheel_speeds[:, 0].copy(), self.wheel_speeds[:, 1].copy()
         angle_right, angle_left = self.wheel_angles[:, 0].copy(), self.wheel_angles[:, 1].copy()
         write, chassis_rows, ground_rows = self._write, self._chassis_rows, self._ground_rows
         centred = not self.axle_local.any()
-        space_pointer = self.space._space
+        space = chipmunk.space_pointer(self.space)
         for _ in range(self._n_substeps):
             state = self._read()  # [angle, px, py, vx, vy, w]
             theta, px, py = state[:, 0], state[:, 1], state[:, 2]
-            vx, vy, omega = state[:, 3], state[:, 4], state[:, 5]
             c, s = self.pose_cos, self.pose_sin
-            speed_right, speed_left, force_right, force_left = self._kernel(
-                speed_right, speed_left, voltage_right, voltage_left, c * vx + s * vy, omega
-            )
+            speed_right, speed_left, force_right, force_left, vx, vy, omega, groove_heading = substep_motion(
+                self._kernel, speed_right, speed_left, voltage_right, voltage_left, theta, c, s, state[:, 3],
+                state[:, 4], state[:, 5], constants,
+            )  # fmt: skip
             angle_right += h * speed_right
             angle_left += h * speed_left
-            vx, vy, omega = traction_impulse(
-                vx, vy, omega, c, s, force_right, force_left, h, arm_right, arm_left, inverse_mass, inverse_inertia
-            )
             write[chassis_rows, 0:3] = state[:, 0:3]  # unchanged, as read
             write[chassis_rows, 3] = vx
             write[chassis_rows, 4] = vy
             write[chassis_rows, 5] = omega
-            groove_heading = theta + groove_lead * omega
             write[ground_rows, 0] = groove_heading
             if centred:  # every axle at its centre of mass: px + c 0 - s 0 is px, bit for bit
                 write[ground_rows, 1:3] = state[:, 1:3]
             else:
-                write[ground_rows, 1] = px + c * ax - s * ay
-                write[ground_rows, 2] = py + s * ax + c * ay
+                write[ground_rows, 1], write[ground_rows, 2] = axle_position(px, py, c, s, ax, ay)
             pymunk.batch.set_space_bodies(self.space, self._WRITE, self._write_buffer)
-            _lib.cpSpaceStep(space_pointer, h)
+            _space_step(space, h)
             self._state = None
         state = self._read()
         c, s = self.pose_cos, self.pose_sin
@@ -588,8 +619,7 @@ class BatchRobotPhysics:
         """The axle midpoints' poses from chassis states (N, 6), with the cosine and sine of their headings."""
         theta = state[:, 0]
         c, s = np.cos(theta), np.sin(theta)
-        ax, ay = self.axle_local[:, 0], self.axle_local[:, 1]
-        self._pose = stack_columns(state[:, 1] + c * ax - s * ay, state[:, 2] + s * ax + c * ay, theta)
+        self._pose = stack_columns(*axle_position(state[:, 1], state[:, 2], c, s, *self.axle_local.T), theta)
         self.pose_cos, self.pose_sin = c, s
 
     def pose(self) -> np.ndarray:
