@@ -20,6 +20,8 @@ class ScalarOps:
     tanh = staticmethod(math.tanh)
     cos = staticmethod(math.cos)
     sin = staticmethod(math.sin)
+    sqrt = staticmethod(math.sqrt)
+    floor = staticmethod(math.floor)
 
     @staticmethod
     def clip(x: float, low: float, high: float) -> float:
@@ -40,6 +42,8 @@ class ArrayOps:
     tanh = staticmethod(np.tanh)
     cos = staticmethod(np.cos)
     sin = staticmethod(np.sin)
+    sqrt = staticmethod(np.sqrt)
+    floor = staticmethod(np.floor)
     where = staticmethod(np.where)
     abs = staticmethod(np.abs)
 

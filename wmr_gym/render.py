@@ -36,24 +36,28 @@ COLORS = {
 
 
 class Renderer:
-    """Draws frames of one env; ``draw(env)`` returns an (H, W, 3) uint8 array or shows the window."""
+    """Draws frames of one env; ``draw(...)`` returns an (H, W, 3) uint8 array or shows the window.
 
-    def __init__(self, render_mode: str, fps: int, reference: Any, params: Any, horizon_s: float = 20.0) -> None:
+    The env hands it each frame's state (``draw``'s arguments) and keeps the trail itself, recorded at every step
+    while a render mode is set, so a frame drawn now and then still shows the whole path since reset.
+    """
+
+    def __init__(self, render_mode: str, fps: int, params: Any) -> None:
         self.render_mode = render_mode
         self.fps = fps
         self.params = params
-        times = np.arange(0.0, horizon_s + 1e-9, 0.02)
-        self._reference = reference
-        self._horizon_s = horizon_s
-        self._path = reference.tabulate(times)[:, :2]
-        self._trail: list[tuple[float, float]] = []
-        self._last_time = -1.0
+        self._path: np.ndarray | None = None
         pygame.font.init()
         self.font = pygame.font.SysFont("dejavusansmono,monospace", 14)
         self.window = None
         self.clock = None
         self.surface = pygame.Surface((WINDOW_PX, WINDOW_PX))
-        self._fit_view(self._path)
+        self._background = None
+
+    def _set_path(self, path: np.ndarray) -> None:
+        """A new episode's reference path (its (x, y) rows): fit the view to it and redraw the background."""
+        self._path = path
+        self._fit_view(path)
         self._background = None if self.follow else self._draw_background()
 
     def _draw_background(self):
@@ -118,13 +122,11 @@ class Renderer:
         pygame.draw.line(surface, COLORS["text"], (x0, y0), (x0 + int(0.1 * self.ppm), y0), 3)
         surface.blit(self.font.render("10 cm", True, COLORS["text"]), (x0, y0 - 18))
 
-    def draw(self, env: Any):
-        info_time = env._steps * env.params.control_dt_s
-        pose = env.physics.pose()
-        if info_time <= self._last_time or info_time == 0.0:
-            self._trail.clear()
-        self._last_time = info_time
-        self._trail.append(pose[:2])
+    def draw(self, time_s: float, pose, reference_pose, voltages, trail, path: np.ndarray):
+        """One frame: the robot at ``pose`` and its reference at ``reference_pose`` (m, m, rad), the trail (list of
+        (x, y) since reset), the episode's reference path ((M, 2) rows) and the voltages (right, left; V)."""
+        if self._path is None or path is not self._path:
+            self._set_path(path)
         if self.follow:
             self.center = np.array(pose[:2])
         surface = self.surface
@@ -132,16 +134,16 @@ class Renderer:
             surface.blit(self._background, (0, 0))
         else:
             surface.blit(self._draw_background(), (0, 0))
-        ref = env.reference.sample(info_time)
+        ref = reference_pose
         self._draw_robot(surface, ref[:3], COLORS["ghost"], COLORS["ghost_wheel"])  # the reference robot
-        if len(self._trail) > 1:
-            pygame.draw.lines(surface, COLORS["trail"], False, [self.world_to_px(*p) for p in self._trail], 2)
+        if len(trail) > 1:
+            pygame.draw.lines(surface, COLORS["trail"], False, [self.world_to_px(*p) for p in trail], 2)
         self._draw_robot(surface, pose, COLORS["chassis"], COLORS["wheel"])
         dx, dy = ref[0] - pose[0], ref[1] - pose[1]
         heading_error = math.degrees((ref[2] - pose[2] + math.pi) % (2 * math.pi) - math.pi)
-        u_right, u_left = env._voltages
+        u_right, u_left = voltages
         lines = [
-            f"t = {info_time:5.2f} s",
+            f"t = {time_s:5.2f} s",
             f"position error = {1000 * math.hypot(dx, dy):7.1f} mm",
             f"heading error  = {heading_error:7.2f} deg",
             f"voltage R/L = {u_right:+5.2f} / {u_left:+5.2f} V",

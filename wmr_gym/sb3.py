@@ -29,8 +29,10 @@ PER_ROBOT_INFO = ("position_error", "time", "reward_position", "reward_heading",
 class WMRTrackSB3VecEnv(VecEnv):
     """SB3 ``VecEnv`` over a ``WMRTrackVectorEnv`` in SAME_STEP autoreset mode.
 
-    ``get_attr`` and ``env_method`` reach each robot's ``WMRTrackEnv`` (its configuration and helpers, such as
-    ``max_linear_speed_mps`` or ``action_to_command``); ``set_attr`` sets attributes there too.
+    The robots share one configuration, so ``get_attr`` reads the vector env's attribute (through its wrappers,
+    such as ``max_linear_speed_mps`` or ``params``) once for each robot asked for, and ``env_method`` calls the
+    vector env's method once and returns its result for each robot asked for. ``set_attr`` sets an attribute of
+    the vector env, for every robot at once.
     """
 
     def __init__(self, vector_env: gym.vector.VectorEnv) -> None:
@@ -75,18 +77,26 @@ class WMRTrackSB3VecEnv(VecEnv):
     def close(self) -> None:
         self.venv.close()
 
-    def _targets(self, indices: VecEnvIndices) -> list[gym.Env]:
-        return [self.native.envs[i] for i in self._get_indices(indices)]
+    def _attribute(self, name: str) -> Any:
+        for env in (self.venv, self.native):
+            try:
+                return getattr(env, name)
+            except AttributeError:
+                continue
+        raise AttributeError(f"the vector env has no attribute {name!r}")
 
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        return [getattr(env, attr_name) for env in self._targets(indices)]
+        value = self._attribute(attr_name)
+        return [value for _ in self._get_indices(indices)]
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        for env in self._targets(indices):
-            setattr(env, attr_name, value)
+        if sorted(self._get_indices(indices)) != list(range(self.num_envs)):
+            raise ValueError(f"set_attr({attr_name!r}) sets the shared configuration: indices must be all robots")
+        setattr(self.native, attr_name, value)
 
     def env_method(self, method_name: str, *method_args, indices: VecEnvIndices = None, **method_kwargs) -> list[Any]:
-        return [getattr(env, method_name)(*method_args, **method_kwargs) for env in self._targets(indices)]
+        result = self._attribute(method_name)(*method_args, **method_kwargs)
+        return [result for _ in self._get_indices(indices)]
 
     def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
         return [False for _ in self._get_indices(indices)]  # the robots are bare WMRTrackEnv instances

@@ -11,43 +11,27 @@ import numpy as np
 from gymnasium import spaces
 
 from wmr_gym.actuators import limit_wheel_setpoints, pi_step
-from wmr_gym.disturbances import DISTURBANCE_NAMES, DisturbanceModel, Disturbances
-from wmr_gym.kinematics import error_in_robot_frame, error_state_scalar, pose_from_error_scalar
-from wmr_gym.ops import ScalarOps
-from wmr_gym.params import PARAM_NAMES, RobotParams
+from wmr_gym.disturbances import Disturbances
+from wmr_gym.envs.config import TrackConfig
+from wmr_gym.episode import PAPER_INITIAL_ERROR, STARTS, EpisodeSource, check_start
+from wmr_gym.kinematics import error_in_robot_frame, error_state_scalar
+from wmr_gym.observation import (
+    DEFAULT_REWARD_WEIGHTS,
+    EXTRA_OBSERVATIONS,
+    POSITION_BOUND_LOST_DISTANCES,
+    action_rate,
+    extra_feature_values,
+    in_domain,
+    integrate_error,
+    tracking_reward,
+)
+from wmr_gym.params import RobotParams
 from wmr_gym.physics import RobotPhysics
-from wmr_gym.references import Reference, make_reference
-from wmr_gym.sensors import Odometry, encoder_angle
+from wmr_gym.references import Reference
+from wmr_gym.registration import MAX_EPISODE_STEPS
+from wmr_gym.sensors import Odometry, encoder_angle, gyro_rate
 
-PAPER_INITIAL_ERROR = (0.2, 0.3, math.pi / 4.0)  # e(0) of Section 5.1: q_r(0) = (0, 0, pi/4), q(0) = (-0.2, -0.3, 0)
-RANDOM_START_HALF_RANGE = (0.1, 0.1, math.pi / 8.0)  # uniform offsets (m, m, rad) around the paper's e(0)
-STARTS = ("paper", "random")
-DEFAULT_REWARD_WEIGHTS = (0.8, 0.1, 0.1)  # position, heading, action rate
-MAX_ACTION_CHANGE = 2.0 * math.sqrt(2.0)  # |a_t - a_(t-1)| between opposite corners of the action box
-POSITION_SCALES_M = (0.02, 0.5)  # the position cost's fine and coarse scales
-ERROR_INTEGRAL_LIMIT_M_S = 1.0
-# optional observation features -> their bounds (the observation is clipped to them)
-EXTRA_OBSERVATIONS = {
-    "wheel_speeds": np.array([1.5, 1.5], dtype=np.float32),  # measured (right, left) / no-load top speed
-    "last_action": np.array([1.0, 1.0], dtype=np.float32),  # the previous (clipped) action
-    "error_integral": np.array([ERROR_INTEGRAL_LIMIT_M_S] * 2, dtype=np.float32),  # integral of (x_e, y_e), m s
-}
-
-
-def tracking_reward(distance_m: Any, heading_error_rad: Any, action_rate: Any, weights, ops: Any = ScalarOps):
-    """The reward of the Rewards section and its position and heading costs; elementwise (ScalarOps or ArrayOps).
-
-    ``action_rate`` is |a_t - a_(t-1)| / (2 sqrt 2), in [0, 1]. The position cost has two scales: a fine one
-    (2 cm), steep where the last centimetres are won, and a coarse one (0.5 m) that still slopes when the robot is
-    far off. With the fine one alone the cost saturates beyond 10 cm, and an agent far from the reference learns
-    to reduce the heading error it can still change (drive parallel to the reference) instead of closing the gap.
-    """
-    fine, coarse = POSITION_SCALES_M
-    position_cost = 0.5 * ops.tanh(distance_m / fine) + 0.5 * ops.tanh(distance_m / coarse)
-    heading_cost = ops.tanh(ops.abs(heading_error_rad) / 0.5)
-    w_position, w_heading, w_rate = weights
-    reward = 1.0 - (w_position * position_cost + w_heading * heading_cost + w_rate * action_rate)
-    return reward, position_cost, heading_cost
+RESET_OPTIONS = ("start",)  # the keys reset(options=...) takes
 
 
 def preview_rows(
@@ -155,54 +139,29 @@ class WMRTrackEnv(gym.Env):
         params: RobotParams | None = None,
         **overrides: Any,
     ) -> None:
-        param_overrides = {k: v for k, v in overrides.items() if k in PARAM_NAMES}
-        disturbance_overrides = {k: v for k, v in overrides.items() if k in DISTURBANCE_NAMES}
-        unknown = sorted(set(overrides) - set(param_overrides) - set(disturbance_overrides))
-        if unknown:
-            raise ValueError(
-                f"unknown argument(s) {', '.join(unknown)}; allowed: the env's own, the robot parameters "
-                f"({', '.join(PARAM_NAMES)}) and the disturbances ({', '.join(DISTURBANCE_NAMES)})"
-            )
-        self.params = (params or RobotParams()).replace(**param_overrides)
-        self.disturbance_model = DisturbanceModel(disturbance, **disturbance_overrides)
-        if start not in STARTS:
-            raise ValueError(f"start must be one of {STARTS}, got {start!r}")
-        if not (isinstance(lost_distance_m, (int, float)) and math.isfinite(lost_distance_m) and lost_distance_m > 0):
-            raise ValueError(f"lost_distance_m must be a finite number > 0, got {lost_distance_m!r}")
-        weights = tuple(float(w) for w in reward_weights)
-        if len(weights) != 3 or any(not math.isfinite(w) or w < 0 for w in weights) or sum(weights) > 1.0 + 1e-12:
-            raise ValueError(
-                f"reward_weights must be three non-negative numbers summing to at most 1, got {reward_weights!r}"
-            )
+        config = TrackConfig.from_kwargs(
+            reference, start, lost_distance_m, reward_weights, disturbance, extra_observations, params, **overrides
+        )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
-        self.reference = make_reference(reference)
-        self.reference.check_feasible(self.params)
-        self.start = start
-        self.lost_distance_m = float(lost_distance_m)
-        self.reward_weights = weights
+        self.config = config
+        self.params = p = config.params
+        self.disturbance_model = config.disturbance_model
+        self.reference = config.reference
+        self.start = config.start
+        self.lost_distance_m = config.lost_distance_m
+        self.reward_weights = config.reward_weights
+        self.extra_observations = config.extra_observations
+        self.observation_features = config.observation_features
         self.render_mode = render_mode
-        self.domain_c1 = 0.6  # c1 of Table 2, for info["in_domain"] (15)
-
-        p = self.params
         self.max_linear_speed_mps = p.max_linear_speed_mps
         self.max_angular_speed_rad_s = p.max_angular_speed_rad_s
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        bound = self._position_bound = 2.0 * self.lost_distance_m
-        self._obs_high = np.array(
-            [bound, bound, math.pi, self.max_linear_speed_mps, self.max_angular_speed_rad_s], dtype=np.float32
-        )
-        extras = tuple(extra_observations)
-        unknown_extras = sorted(set(extras) - set(EXTRA_OBSERVATIONS))
-        if unknown_extras or len(set(extras)) != len(extras):
-            raise ValueError(
-                f"extra_observations must be distinct names from {sorted(EXTRA_OBSERVATIONS)}, "
-                f"got {extra_observations!r}"
-            )
-        self.extra_observations = extras
-        self._obs_high = np.concatenate([self._obs_high] + [EXTRA_OBSERVATIONS[name] for name in extras])
-        self.observation_space = spaces.Box(-self._obs_high, self._obs_high, dtype=np.float32)
+        high = config.observation_high
+        self.observation_space = spaces.Box(-high, high, dtype=np.float32)
+        self._position_bound = POSITION_BOUND_LOST_DISTANCES * self.lost_distance_m
 
+        self.episodes = EpisodeSource(self.reference, self.disturbance_model, p.control_dt_s)
         self.disturbances = self.disturbance_model.fixed
         self.physics = RobotPhysics(p, self.disturbances)
         self.odometry = Odometry(p.wheel_radius_m)
@@ -210,11 +169,11 @@ class WMRTrackEnv(gym.Env):
         self._setpoint_limit = p.wheel_setpoint_limit_rad_s
         self._pi_constants = (p.pi_kp_v_per_rev_s, p.pi_ki_v_per_rev, p.control_dt_s, p.supply_voltage_v)
         self._renderer = None
+        self._trail: list[tuple[float, float]] = []
         self._steps = 0
-        self._pi_integral = (0.0, 0.0)
-        self._last_action = (0.0, 0.0)
+        self._voltages = (0.0, 0.0)
         self._reference_table = np.zeros((0, 5))
-        self._deterministic_table: np.ndarray | None = None
+        self._needs_reset = True
 
     # Conversions -------------------------------------------------------------------------------------------
     def action_to_command(self, action: Any) -> np.ndarray:
@@ -236,13 +195,15 @@ class WMRTrackEnv(gym.Env):
     # Gymnasium API -----------------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        options = options or {}
-        start = options.get("start", self.start)
-        if start not in STARTS:
-            raise ValueError(f"options['start'] must be one of {STARTS}, got {start!r}")
-        p = self.params
-        horizon = self.spec.max_episode_steps if self.spec and self.spec.max_episode_steps else 2000
-        self._reference_table, pose = self.draw_episode(start, horizon)
+        options = {} if options is None else options
+        start = check_start(options.get("start", self.start), "options['start']")
+        horizon = self.spec.max_episode_steps if self.spec and self.spec.max_episode_steps else MAX_EPISODE_STEPS
+        spec = self.episodes.draw(self.np_random, start, horizon)
+        if spec.disturbances is not self.disturbances:
+            self.disturbances = spec.disturbances
+            self.physics.set_disturbances(spec.disturbances)
+        self._reference_table = spec.reference_table
+        pose = spec.initial_pose
         d = self.disturbances
         ref = self._reference_table[0].tolist()
         self.physics.reset(pose)
@@ -254,7 +215,7 @@ class WMRTrackEnv(gym.Env):
         self._encoder_angles = (0.0, 0.0)
         self._heading = pose[2]
         self._delay_queue = collections.deque([(0.0, 0.0)] * d.actuation_delay_steps)
-        self._push_probability = -math.expm1(-d.push_rate_per_s * p.control_dt_s)
+        self._push_probability = -math.expm1(-d.push_rate_per_s * self.params.control_dt_s)
         self._steps = 0
         self._pi_integral = (0.0, 0.0)
         self._last_action = (0.0, 0.0)
@@ -262,36 +223,13 @@ class WMRTrackEnv(gym.Env):
         self._setpoints = (0.0, 0.0)
         self._voltages = (0.0, 0.0)
         self._error_integral = (0.0, 0.0)
+        self._needs_reset = False
         obs, info, _ = self._observe(ref, 0.0, integrate=False)
-        if self.render_mode == "human":
-            self.render()
+        if self.render_mode is not None:
+            self._trail = [tuple(info["pose"][:2])]
+            if self.render_mode == "human":
+                self.render()
         return obs, info
-
-    def draw_episode(self, start: str, horizon_steps: int) -> tuple[np.ndarray, tuple[float, float, float]]:
-        """Everything random about a new episode, drawn from ``self.np_random`` in a fixed order: the reference,
-        the robot (under the randomized preset) and the initial error. Returns the reference tabulated at the
-        episode's control instants, (horizon_steps + 1, 5), and the robot's initial pose. Sets
-        ``self.disturbances`` and the physics' plant. The vector env calls this for each of its robots."""
-        self.reference.reset(self.np_random)
-        cached = self._deterministic_table
-        if cached is not None and len(cached) == horizon_steps + 1:
-            table = cached  # read-only: the same trajectory every episode
-        else:
-            table = self.reference.tabulate(np.arange(horizon_steps + 1) * self.params.control_dt_s)
-            if self.reference.deterministic:
-                table.flags.writeable = False
-                self._deterministic_table = table
-        if self.disturbance_model.randomized:
-            self.disturbances = self.disturbance_model.draw(self.np_random)
-            self.physics.set_disturbances(self.disturbances)
-        error = PAPER_INITIAL_ERROR
-        if start == "random":
-            # uniform(-half, half), written out: the same draws as Generator.uniform, without its array machinery
-            draws = self.np_random.random(3).tolist()
-            error = tuple(
-                e + (-h + (h - -h) * u) for e, h, u in zip(error, RANDOM_START_HALF_RANGE, draws, strict=True)
-            )
-        return table, pose_from_error_scalar(table[0, :3].tolist(), error)
 
     def step(self, action: Any):
         a0, a1 = self._validated_action(action)
@@ -328,15 +266,16 @@ class WMRTrackEnv(gym.Env):
             self._read_sensors(dt)
 
         last0, last1 = self._last_action
-        da0, da1 = a0 - last0, a1 - last1
-        rate_cost = math.sqrt(da0 * da0 + da1 * da1) / MAX_ACTION_CHANGE
+        rate_cost = action_rate(a0 - last0, a1 - last1)
         self._last_action = (a0, a1)
         k = self._steps
         ref = self._reference_table[k].tolist() if k < len(self._reference_table) else self.reference.sample(k * dt)
         obs, info, reward = self._observe(ref, rate_cost)
         terminated = bool(info["position_error"] > self.lost_distance_m)
-        if self.render_mode == "human":
-            self.render()
+        if self.render_mode is not None:
+            self._trail.append(tuple(info["pose"][:2]))
+            if self.render_mode == "human":
+                self.render()
         return obs, reward, terminated, False, info
 
     def _read_sensors(self, dt: float) -> None:
@@ -351,13 +290,15 @@ class WMRTrackEnv(gym.Env):
         if self._uses_odometry:
             d = self.disturbances
             heading = physics.chassis_angle()
-            gyro = (heading - self._heading) / dt + d.gyro_bias_rad_s
+            gyro = gyro_rate(heading, self._heading, dt, d.gyro_bias_rad_s)
             if d.gyro_noise_std_rad_s:
                 gyro += d.gyro_noise_std_rad_s * float(self.np_random.standard_normal())
             self._heading = heading
             self.odometry.update(d_right, d_left, gyro, dt)
 
     def _validated_action(self, action: Any) -> tuple[float, float]:
+        if self._needs_reset:
+            raise gym.error.ResetNeeded("call reset() before step(): the env has no episode yet")
         if type(action) is np.ndarray and action.shape == (2,) and action.dtype.kind == "f":
             a0, a1 = action.tolist()  # the common case, without a copy
             if math.isfinite(a0) and math.isfinite(a1):
@@ -372,23 +313,6 @@ class WMRTrackEnv(gym.Env):
         if not (math.isfinite(a0) and math.isfinite(a1)):
             raise ValueError(f"action must be finite, got {a0!r}, {a1!r}")
         return min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0)
-
-    def _extra_values(self, ox: float, oy: float, integrate: bool) -> list[float]:
-        """The optional observation features, in the order of ``extra_observations``."""
-        if integrate:
-            limit, dt = ERROR_INTEGRAL_LIMIT_M_S, self.params.control_dt_s
-            ix, iy = self._error_integral
-            self._error_integral = (min(max(ix + dt * ox, -limit), limit), min(max(iy + dt * oy, -limit), limit))
-        values: list[float] = []
-        for name in self.extra_observations:
-            if name == "wheel_speeds":
-                scale = self.params.max_wheel_speed_rad_s
-                values += [min(max(w / scale, -1.5), 1.5) for w in self._measured_speeds]
-            elif name == "last_action":
-                values += list(self._last_action)
-            else:  # error_integral
-                values += list(self._error_integral)
-        return values
 
     def _observe(self, ref, rate_cost: float, integrate: bool = True):
         physics = self.physics
@@ -406,9 +330,12 @@ class WMRTrackEnv(gym.Env):
         bound = self._position_bound
         values = [min(max(ox, -bound), bound), min(max(oy, -bound), bound), ot, v_r, w_r]
         if self.extra_observations:
-            values += self._extra_values(values[0], values[1], integrate)
+            if integrate:
+                self._error_integral = integrate_error(*self._error_integral, values[0], values[1],
+                                                       self.params.control_dt_s)  # fmt: skip
+            values += extra_feature_values(self.extra_observations, self._measured_speeds, self._last_action,
+                                           self._error_integral, self.params.max_wheel_speed_rad_s)  # fmt: skip
         obs = np.array(values, dtype=np.float32)
-        domain_bound = self.domain_c1 * (1.0 + ye * ye)
         info = {
             "pose": np.array(pose),
             "reference_pose": np.array(ref[:3]),
@@ -419,12 +346,12 @@ class WMRTrackEnv(gym.Env):
             "wheel_speeds": np.array(physics.wheel_speeds),
             "voltages": np.array(self._voltages),
             "lateral_slip": physics.lateral_slip_mps,
-            "in_domain": bool(xe > -domain_bound if v_r >= 0.0 else xe < domain_bound),  # (15)
+            "in_domain": bool(in_domain(xe, ye, v_r)),  # (15)
             "time": self._steps * self.params.control_dt_s,
             "reward_position": position_cost,
             "reward_heading": heading_cost,
             "reward_action_rate": rate_cost,
-        }
+        }  # the keys and units of wmr_gym.observation.INFO_KEYS, in its order
         if self._uses_odometry:
             info["pose_estimate"] = np.array(self.odometry.pose)
             info["error_estimate"] = np.array((ox, oy, ot))
@@ -452,11 +379,17 @@ class WMRTrackEnv(gym.Env):
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
             return None
+        if self._needs_reset:
+            raise gym.error.ResetNeeded("call reset() before render(): the env has no episode yet")
         if self._renderer is None:
             from wmr_gym.render import Renderer  # pygame only when a frame is asked for
 
-            self._renderer = Renderer(self.render_mode, self.metadata["render_fps"], self.reference, self.params)
-        return self._renderer.draw(self)
+            self._renderer = Renderer(self.render_mode, self.metadata["render_fps"], self.params)
+        time_s = self._steps * self.params.control_dt_s
+        return self._renderer.draw(
+            time_s=time_s, pose=self.physics.pose(), reference_pose=self.reference_preview(1)[0, :3],
+            voltages=self._voltages, trail=self._trail, path=self._reference_table[:, :2],
+        )  # fmt: skip
 
     def close(self) -> None:
         if self._renderer is not None:
@@ -464,4 +397,12 @@ class WMRTrackEnv(gym.Env):
             self._renderer = None
 
 
-__all__ = ["PAPER_INITIAL_ERROR", "WMRTrackEnv", "preview_rows", "tracking_reward"]
+__all__ = [
+    "EXTRA_OBSERVATIONS",
+    "PAPER_INITIAL_ERROR",
+    "RESET_OPTIONS",
+    "STARTS",
+    "WMRTrackEnv",
+    "preview_rows",
+    "tracking_reward",
+]

@@ -5,30 +5,33 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from wmr_gym.actuators import limit_wheel_setpoints, pi_step
-from wmr_gym.envs.track import (
-    ERROR_INTEGRAL_LIMIT_M_S,
-    MAX_ACTION_CHANGE,
-    STARTS,
-    WMRTrackEnv,
-    preview_rows,
+from wmr_gym.envs.config import TrackConfig
+from wmr_gym.envs.track import preview_rows
+from wmr_gym.episode import EpisodeSource, check_start
+from wmr_gym.kinematics import error_in_robot_frame, error_state
+from wmr_gym.observation import (
+    INFO_NAMES,
+    POSITION_BOUND_LOST_DISTANCES,
+    action_rate,
+    extra_feature_values,
+    in_domain,
+    integrate_error,
     tracking_reward,
 )
-from wmr_gym.kinematics import error_in_robot_frame, error_state, wrap_angle
 from wmr_gym.ops import ArrayOps, stack_columns
-from wmr_gym.params import TWO_PI
-from wmr_gym.physics import BatchRobotPhysics
+from wmr_gym.physics import BatchRobotPhysics, Plant
+from wmr_gym.registration import MAX_EPISODE_STEPS
+from wmr_gym.sensors import encoder_angle, gyro_rate, odometry_step
 
-INFO_KEYS = (
-    "pose", "reference_pose", "error", "position_error", "command", "wheel_setpoints", "wheel_speeds", "voltages",
-    "lateral_slip", "in_domain", "time", "reward_position", "reward_heading", "reward_action_rate",
-)  # fmt: skip
-
-
+INFO_KEYS = INFO_NAMES  # the single env's info keys (wmr_gym.observation.INFO_KEYS gives their units)
 MASK_KEYS = tuple(f"_{key}" for key in INFO_KEYS)
 
 
@@ -38,8 +41,8 @@ class WMRTrackVectorEnv(VectorEnv):
     Robot i is the single env with seed ``seed + i``: the same reference, robot, start, physics and sensors,
     with all N chassis in one pymunk Space read and written through ``pymunk.batch``, and the command stage, PI
     loops, motors, sensors, observation and reward computed on arrays by the same elementwise functions the
-    single env runs on floats. Each robot keeps a ``WMRTrackEnv`` of its own for its configuration, its
-    ``np_random`` and its reference, so that every random draw comes in the single env's order.
+    single env runs on floats. Each robot keeps its own ``EpisodeSource`` (its reference) and random generator
+    (``robot_np_random[i]``), so that every random draw comes in the single env's order.
 
     Arguments are those of ``WMRTrackEnv`` (reference, start, disturbance, robot parameters, ...) plus
     ``num_envs``, ``max_episode_steps`` (the env truncates by itself, 2,000 by default) and ``autoreset_mode``:
@@ -57,14 +60,14 @@ class WMRTrackVectorEnv(VectorEnv):
     def __init__(
         self,
         num_envs: int = 1,
-        max_episode_steps: int | None = 2000,
+        max_episode_steps: int | None = MAX_EPISODE_STEPS,
         autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP,
         render_mode: str | None = None,
         **env_kwargs: Any,
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a whole number >= 1, got {num_envs!r}")
-        max_episode_steps = 2000 if max_episode_steps is None else max_episode_steps
+        max_episode_steps = MAX_EPISODE_STEPS if max_episode_steps is None else max_episode_steps
         if (
             isinstance(max_episode_steps, bool)
             or not isinstance(max_episode_steps, (int, np.integer))
@@ -80,37 +83,39 @@ class WMRTrackVectorEnv(VectorEnv):
         if render_mode is not None:
             raise ValueError(f"render_mode must be None for the vector env (render a single env), got {render_mode!r}")
         n = int(num_envs)
-        self.envs = [WMRTrackEnv(**env_kwargs) for _ in range(n)]
-        base = self.envs[0]
+        config = TrackConfig.from_kwargs(**env_kwargs)
+        self.config = config
         self.num_envs = n
         self.max_episode_steps = int(max_episode_steps)
         self.autoreset_mode = mode
         self.metadata = {**self.metadata, "autoreset_mode": mode}
         self.render_mode = None
-        self.params = base.params
-        self.start = base.start
-        self.lost_distance_m = base.lost_distance_m
-        self.reward_weights = base.reward_weights
-        self.max_linear_speed_mps = base.max_linear_speed_mps
-        self.max_angular_speed_rad_s = base.max_angular_speed_rad_s
-        self.single_action_space = base.action_space
-        self.single_observation_space = base.observation_space
+        self.params = p = config.params
+        self.start = config.start
+        self.lost_distance_m = config.lost_distance_m
+        self.reward_weights = config.reward_weights
+        self.extra_observations = config.extra_observations
+        self.observation_features = config.observation_features
+        self.max_linear_speed_mps = p.max_linear_speed_mps
+        self.max_angular_speed_rad_s = p.max_angular_speed_rad_s
+        high = config.observation_high
+        self.single_action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        self.single_observation_space = spaces.Box(-high, high, dtype=np.float32)
         self.action_space = batch_space(self.single_action_space, n)
         self.observation_space = batch_space(self.single_observation_space, n)
-        self._obs_high = base._obs_high.astype(np.float64)
         self._action_scale = np.array([self.max_linear_speed_mps, self.max_angular_speed_rad_s])
-        self.physics = BatchRobotPhysics(self.params, n)
+        self.physics = BatchRobotPhysics(p, n)
 
-        horizon = self.max_episode_steps + 1
+        # one episode source per robot (its own reference) and one generator, seeded as the single env seeds its own
+        first = EpisodeSource(config.reference, config.disturbance_model, p.control_dt_s)
         # the reference tabulated at the control instants: one read-only table for every robot when it is
         # deterministic (the circle, ...), one per robot and episode otherwise
-        self._shared_table: np.ndarray | None = None
-        if base.reference.deterministic:
-            self._shared_table = base.reference.tabulate(np.arange(horizon) * self.params.control_dt_s)
-            self._shared_table.flags.writeable = False
-            for env in self.envs:
-                env._deterministic_table = self._shared_table
-        self._tables = np.zeros((0 if self._shared_table is not None else n, horizon, 5))
+        self._shared_table = first.tabulate(self.max_episode_steps) if config.reference.deterministic else None
+        self.episode_sources = [first] + [first.copy() for _ in range(n - 1)]
+        self.robot_np_random: list[np.random.Generator | None] = [None] * n
+        self._plants: list[Plant | None] = [None] * n
+        self._robot_disturbances: list[Any] = [None] * n
+        self._tables = np.zeros((0 if self._shared_table is not None else n, self.max_episode_steps + 1, 5))
         self._steps = np.zeros(n, dtype=np.int64)
         self._pi_integral = np.zeros((n, 2))
         self._last_action = np.zeros((n, 2))
@@ -131,20 +136,29 @@ class WMRTrackVectorEnv(VectorEnv):
         self._delay = np.zeros(n, dtype=np.int64)
         self._history = np.zeros((1, n, 2))  # commands of the last periods, for actuation delays
         self._autoreset = np.zeros(n, dtype=bool)
+        self._initialised = np.zeros(n, dtype=bool)  # robots that have had a first reset
         self._rows = np.arange(n)
-        self.extra_observations = base.extra_observations
         self._error_integral = np.zeros((n, 2))
         self._any_pushes = self._any_sensors = False  # whether any robot has pushes, encoders or odometry
 
     # Per-robot reset ---------------------------------------------------------------------------------------
+    def _robot_rng(self, i: int, seed: int | None) -> np.random.Generator:
+        """Robot i's generator, (re)seeded as ``gym.Env.reset(seed=...)`` seeds a single env's ``np_random``."""
+        if seed is not None:
+            self.robot_np_random[i], _ = seeding.np_random(seed)
+        elif self.robot_np_random[i] is None:
+            self.robot_np_random[i], _ = seeding.np_random()
+        return self.robot_np_random[i]
+
     def _reset_robot(self, i: int, seed: int | None, start: str) -> None:
-        env = self.envs[i]
-        super(WMRTrackEnv, env).reset(seed=seed)  # gym.Env.reset: seeds env.np_random as the single env does
-        table, pose = env.draw_episode(start, self.max_episode_steps)
+        spec = self.episode_sources[i].draw(self._robot_rng(i, seed), start, self.max_episode_steps)
         if self._shared_table is None:
-            self._tables[i] = table
-        self.physics.set_robot(i, env.physics.plant, pose)
-        d = env.disturbances
+            self._tables[i] = spec.reference_table
+        d = spec.disturbances
+        if d is not self._robot_disturbances[i]:
+            self._robot_disturbances[i], self._plants[i] = d, Plant.build(self.params, d)
+        pose = spec.initial_pose
+        self.physics.set_robot(i, self._plants[i], pose)
         self._steps[i] = 0
         self._pi_integral[i] = self._last_action[i] = self._command[i] = 0.0
         self._setpoints[i] = self._voltages[i] = self._measured[i] = self._encoder_angles[i] = 0.0
@@ -164,6 +178,7 @@ class WMRTrackVectorEnv(VectorEnv):
             self._history = grown
         self._history[:, i] = 0.0
         self._autoreset[i] = False
+        self._initialised[i] = True
         self._error_integral[i] = 0.0
 
     def _reset_robots(self, rows, seeds, start: str) -> None:
@@ -185,9 +200,7 @@ class WMRTrackVectorEnv(VectorEnv):
             if len(seeds) != n:
                 raise ValueError(f"seed as a list must have num_envs = {n} entries, got {len(seeds)}")
         options = dict(options or {})
-        start = options.get("start", self.start)
-        if start not in STARTS:
-            raise ValueError(f"options['start'] must be one of {STARTS}, got {start!r}")
+        start = check_start(options.get("start", self.start), "options['start']")
         mask = options.get("reset_mask")
         if mask is None:
             mask = np.ones(n, dtype=bool)
@@ -195,6 +208,11 @@ class WMRTrackVectorEnv(VectorEnv):
             mask = np.asarray(mask)
             if mask.shape != (n,) or mask.dtype != np.bool_ or not mask.any():
                 raise ValueError(f"options['reset_mask'] must be a boolean array of shape ({n},) with a True entry")
+            if not self._initialised[~mask].all():
+                raise ValueError(
+                    "options['reset_mask'] leaves robots that were never reset: the first reset must reset every "
+                    f"robot, got mask {mask.tolist()}"
+                )
         self._reset_robots(np.flatnonzero(mask), seeds, start)
         obs, info, _ = self._observe(np.zeros(n), integrate=False)
         if not mask.all():
@@ -206,6 +224,8 @@ class WMRTrackVectorEnv(VectorEnv):
     # Step ----------------------------------------------------------------------------------------------
     def step(self, actions: Any):
         n = self.num_envs
+        if not self._initialised.all():
+            raise gym.error.ResetNeeded("call reset() before step(): the robots have no episode yet")
         try:
             a = np.array(actions, dtype=np.float64)
         except (TypeError, ValueError) as exc:
@@ -235,7 +255,7 @@ class WMRTrackVectorEnv(VectorEnv):
         )
         pushed = np.flatnonzero(self._push_probability > 0.0) if self._any_pushes else ()
         for i in pushed:  # the single env's draws, robot by robot
-            rng = self.envs[i].np_random
+            rng = self.robot_np_random[i]
             if active[i] and rng.random() < self._push_probability[i]:
                 direction = rng.uniform(-math.pi, math.pi)
                 magnitude = self._push_impulse[i]
@@ -251,7 +271,7 @@ class WMRTrackVectorEnv(VectorEnv):
         )  # (8)
         self._read_sensors(dt, active)
         change = a - self._last_action
-        rate_cost = np.sqrt(change[:, 0] ** 2 + change[:, 1] ** 2) / MAX_ACTION_CHANGE
+        rate_cost = action_rate(change[:, 0], change[:, 1], ArrayOps)
         self._last_action = a
         if restarting.any():
             # NEXT_STEP: these robots start their new episode now (their action is ignored); reset them before the
@@ -295,25 +315,20 @@ class WMRTrackVectorEnv(VectorEnv):
         if not self._any_sensors:
             self._measured = physics.wheel_speeds
             return
-        safe = np.where(counts > 0, counts, 1.0)[:, None]
-        quantised = np.floor(physics.wheel_angles * safe / TWO_PI) * (TWO_PI / safe)  # sensors.encoder_angle
-        angles = np.where(counts[:, None] > 0, quantised, physics.wheel_angles)
+        angles = encoder_angle(physics.wheel_angles, counts[:, None], ArrayOps)
         increments = angles - self._encoder_angles
         self._encoder_angles = angles
         self._measured = np.where(counts[:, None] > 0, increments / dt, physics.wheel_speeds)
         if self._uses_odometry.any():
             heading = physics.pose()[:, 2]
-            gyro = (heading - self._heading) / dt + self._gyro_bias
+            gyro = gyro_rate(heading, self._heading, dt, self._gyro_bias)
             for i in np.flatnonzero(self._uses_odometry & (self._gyro_noise > 0) & active):
-                gyro[i] += self._gyro_noise[i] * float(self.envs[i].np_random.standard_normal())
+                gyro[i] += self._gyro_noise[i] * float(self.robot_np_random[i].standard_normal())
             self._heading = heading
             x, y, theta = self._odometry[:, 0], self._odometry[:, 1], self._odometry[:, 2]
-            distance = self.params.wheel_radius_m * (increments[:, 0] + increments[:, 1]) / 2.0
-            d_theta = gyro * dt
-            mid = theta + d_theta / 2.0
-            updated = np.stack(
-                [x + distance * np.cos(mid), y + distance * np.sin(mid), wrap_angle(theta + d_theta)], axis=-1
-            )  # sensors.Odometry.update
+            updated = stack_columns(*odometry_step(
+                x, y, theta, increments[:, 0], increments[:, 1], gyro, dt, self.params.wheel_radius_m, ArrayOps
+            ))  # fmt: skip
             self._odometry = np.where(self._uses_odometry[:, None], updated, self._odometry)
 
     def _observe(self, rate_cost: np.ndarray, rows: np.ndarray | None = None, integrate: Any = True):
@@ -350,23 +365,22 @@ class WMRTrackVectorEnv(VectorEnv):
         reward, position_cost, heading_cost = tracking_reward(
             distance, error[:, 2], rate_cost, self.reward_weights, ArrayOps
         )
-        bound = 2.0 * self.lost_distance_m  # the observation's bound on x_e and y_e; the rest lies inside its bounds
-        columns = [np.minimum(np.maximum(believed[:, :2], -bound), bound), believed[:, 2:3], ref[:, 3:5]]
+        bound = POSITION_BOUND_LOST_DISTANCES * self.lost_distance_m  # the rest lies inside its bounds already
+        position = np.minimum(np.maximum(believed[:, :2], -bound), bound)
+        columns = [position[:, 0], position[:, 1], believed[:, 2], ref[:, 3], ref[:, 4]]
         if self.extra_observations:
-            if np.any(integrate):  # as WMRTrackEnv._extra_values
-                limit = ERROR_INTEGRAL_LIMIT_M_S
-                updated = np.clip(self._error_integral[rows] + self.params.control_dt_s * columns[0], -limit, limit)
+            if np.any(integrate):
+                dt = self.params.control_dt_s
+                updated = stack_columns(*integrate_error(*self._error_integral[rows].T, *position.T, dt, ArrayOps))
                 keep = np.asarray(integrate, dtype=bool)
                 self._error_integral[rows] = np.where(keep[..., None], updated, self._error_integral[rows])
-            for name in self.extra_observations:
-                if name == "wheel_speeds":
-                    columns.append(np.clip(self._measured[rows] / self.params.max_wheel_speed_rad_s, -1.5, 1.5))
-                elif name == "last_action":
-                    columns.append(self._last_action[rows])
-                else:
-                    columns.append(self._error_integral[rows])
-        obs = np.concatenate(columns, axis=-1, dtype=np.float32)
-        bound = 0.6 * (1.0 + error[:, 1] ** 2)
+            columns += extra_feature_values(
+                self.extra_observations, self._measured[rows].T, self._last_action[rows].T,
+                self._error_integral[rows].T, self.params.max_wheel_speed_rad_s, ArrayOps,
+            )  # fmt: skip
+        obs = np.empty((n, len(columns)), dtype=np.float32)
+        for j, column in enumerate(columns):
+            obs[:, j] = column
         info = {
             "pose": pose,
             "reference_pose": ref[:, :3].copy(),
@@ -377,12 +391,12 @@ class WMRTrackVectorEnv(VectorEnv):
             "wheel_speeds": fresh(physics.wheel_speeds),
             "voltages": fresh(self._voltages),
             "lateral_slip": fresh(physics.lateral_slip_mps),
-            "in_domain": np.where(ref[:, 3] >= 0.0, error[:, 0] > -bound, error[:, 0] < bound),  # (15)
+            "in_domain": in_domain(error[:, 0], error[:, 1], ref[:, 3], ArrayOps),  # (15)
             "time": self._steps[rows] * self.params.control_dt_s,
             "reward_position": position_cost,
             "reward_heading": heading_cost,
             "reward_action_rate": np.asarray(rate_cost, dtype=np.float64).copy(),
-        }
+        }  # the keys of wmr_gym.observation.INFO_KEYS, in its order
         everyone = np.ones(n, dtype=bool)
         info.update(dict.fromkeys(MASK_KEYS, everyone))
         if self._uses_odometry.any():
@@ -402,10 +416,9 @@ class WMRTrackVectorEnv(VectorEnv):
         dt = self.params.control_dt_s
         return np.stack([
             preview_rows(self._shared_table if self._shared_table is not None else self._tables[i],
-                         self.envs[i].reference, int(self._steps[i]), num_samples, stride, dt)
+                         self.episode_sources[i].reference, int(self._steps[i]), num_samples, stride, dt)
             for i in range(self.num_envs)
         ])  # fmt: skip
 
     def close_extras(self, **kwargs: Any) -> None:
-        for env in self.envs:
-            env.close()
+        """Nothing to release: the robots share one pymunk Space and draw no window."""

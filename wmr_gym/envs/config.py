@@ -1,0 +1,80 @@
+"""The configuration of a WMRTrack env, parsed and validated once: the single and the vector env share it."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from wmr_gym.disturbances import DISTURBANCE_NAMES, DisturbanceModel, Disturbances
+from wmr_gym.episode import check_start
+from wmr_gym.observation import DEFAULT_REWARD_WEIGHTS, check_extra_observations, feature_names, observation_high
+from wmr_gym.params import PARAM_NAMES, RobotParams
+from wmr_gym.references import Reference, make_reference
+
+
+@dataclass(frozen=True)
+class TrackConfig:
+    """What ``WMRTrackEnv(**kwargs)`` was asked for, checked: see the env's Arguments section.
+
+    params: the nominal robot; disturbance_model: the preset and overrides; reference: the reference (one
+    instance: each robot of a vector env gets a copy); start: "paper" or "random"; lost_distance_m (m);
+    reward_weights: (position, heading, action rate); extra_observations: names of EXTRA_OBSERVATIONS.
+    """
+
+    params: RobotParams
+    disturbance_model: DisturbanceModel
+    reference: Reference
+    start: str
+    lost_distance_m: float
+    reward_weights: tuple[float, float, float]
+    extra_observations: tuple[str, ...]
+
+    @classmethod
+    def from_kwargs(
+        cls,
+        reference: str | Reference = "circle",
+        start: str = "random",
+        lost_distance_m: float = 1.0,
+        reward_weights: tuple[float, float, float] = DEFAULT_REWARD_WEIGHTS,
+        disturbance: str | Disturbances = "none",
+        extra_observations: tuple[str, ...] = (),
+        params: RobotParams | None = None,
+        **overrides: Any,
+    ) -> TrackConfig:
+        param_overrides = {k: v for k, v in overrides.items() if k in PARAM_NAMES}
+        disturbance_overrides = {k: v for k, v in overrides.items() if k in DISTURBANCE_NAMES}
+        unknown = sorted(set(overrides) - set(param_overrides) - set(disturbance_overrides))
+        if unknown:
+            raise ValueError(
+                f"unknown argument(s) {', '.join(unknown)}; allowed: the env's own, the robot parameters "
+                f"({', '.join(PARAM_NAMES)}) and the disturbances ({', '.join(DISTURBANCE_NAMES)})"
+            )
+        robot = (params or RobotParams()).replace(**param_overrides)
+        model = DisturbanceModel(disturbance, **disturbance_overrides)
+        if not (isinstance(lost_distance_m, (int, float)) and math.isfinite(lost_distance_m) and lost_distance_m > 0):
+            raise ValueError(f"lost_distance_m must be a finite number > 0, got {lost_distance_m!r}")
+        weights = tuple(float(w) for w in reward_weights)
+        if len(weights) != 3 or any(not math.isfinite(w) or w < 0 for w in weights) or sum(weights) > 1.0 + 1e-12:
+            raise ValueError(
+                f"reward_weights must be three non-negative numbers summing to at most 1, got {reward_weights!r}"
+            )
+        ref = make_reference(reference)
+        ref.check_feasible(robot)
+        return cls(robot, model, ref, check_start(start), float(lost_distance_m), weights,
+                   check_extra_observations(extra_observations))  # fmt: skip
+
+    @property
+    def observation_high(self) -> np.ndarray:
+        """The observation space's upper bound (float32); the lower bound is its negative."""
+        p = self.params
+        return observation_high(
+            self.lost_distance_m, p.max_linear_speed_mps, p.max_angular_speed_rad_s, self.extra_observations
+        )
+
+    @property
+    def observation_features(self) -> tuple[str, ...]:
+        """The name of each entry of the observation, in order."""
+        return feature_names(self.extra_observations)
