@@ -26,6 +26,7 @@ from wmr_gym.disturbances import PRESETS
 from wmr_gym.envs.track import PAPER_INITIAL_ERROR, STARTS
 from wmr_gym.evaluation import EpisodeRecord, run_episode, simulate_ideal
 from wmr_gym.metrics import tracking_metrics
+from wmr_gym.params import RobotParams
 from wmr_gym.references import REFERENCES
 
 
@@ -49,7 +50,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
 
 def run(args: argparse.Namespace) -> dict:
-    steps = int(round(args.seconds * 100))
+    steps = int(round(args.seconds / RobotParams().control_dt_s))
     env_kwargs = {"max_episode_steps": steps}
     if args.reference is not None:
         env_kwargs["reference"] = args.reference

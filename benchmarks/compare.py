@@ -31,6 +31,7 @@ import numpy as np
 import wmr_gym  # noqa: F401
 from wmr_gym.evaluation import run_vector_episodes
 from wmr_gym.metrics import tracking_metrics
+from wmr_gym.params import RobotParams
 from wmr_gym.policies import load_policy
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -104,7 +105,7 @@ def run_cell(spec: str, reference: str, preset: str, start: str, seeds: int, ste
 
 def run(policies: list[str], seeds: int, out: Path, seconds: float, workers: int = 1) -> list[dict]:
     rows, examples = [], {}
-    steps = int(round(seconds * 100))
+    steps = int(round(seconds / RobotParams().control_dt_s))
     cells = [(r, p, s) for r in REFERENCE_IDS for p in PRESETS for s in STARTS]
     pool = ProcessPoolExecutor(workers) if workers > 1 else None
     try:

@@ -12,7 +12,7 @@ P = RobotParams()
 
 
 def test_limiter_keeps_the_steering_when_the_motors_cannot_deliver_both():
-    limit = P.wheel_setpoint_limit_rad_s
+    limit = P.wheel_setpoint_limit_rad_per_s
     # the SMC's first command in the paper's scenario: v = 0.913 m/s, w = 2.12 rad/s (32 and 26 rad/s at the wheels)
     right, left = limit_wheel_setpoints(0.913, 2.1215, P.wheel_radius_m, P.wheel_separation_m, limit)
     assert max(abs(right), abs(left)) == pytest.approx(limit)
@@ -50,8 +50,13 @@ def test_pi_anti_windup_freezes_the_integral_in_saturation():
     # when the set-point comes back into reach the output leaves saturation on the next sample
     u, integral = pi_step(5.0, 5.0, integral, kp, ki, 0.01, 8.7)
     assert abs(u) < 0.2
-    # without anti-windup the same 5 s would have stored 15 rev: 270 V of integral action
-    assert (100.0 - 5.0) / (2 * math.pi) * 5.0 * ki > 100
+    # the counterfactual: the same loop with the clamp disabled (a supply it never reaches) winds up to 15 rev in
+    # those 5 s, 270 V of integral action that would hold the output saturated long after the set-point returned
+    wound = 0.0
+    for _ in range(500):
+        _, wound = pi_step(100.0, 5.0, wound, kp, ki, 0.01, math.inf)
+    assert wound == pytest.approx((100.0 - 5.0) / (2 * math.pi) * 5.0, rel=1e-9)
+    assert min(pi_step(5.0, 5.0, wound, kp, ki, 0.01, 8.7)[0], 8.7) == 8.7  # still saturated with the set-point met
 
 
 def test_pi_tracks_a_wheel_setpoint_step_with_no_steady_state_error():

@@ -7,6 +7,7 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 
 from wmr_gym.controllers import KanayamaController, SlidingModeController, saturation
+from wmr_gym.evaluation import run_episode
 from wmr_gym.kinematics import error_dynamics
 
 from .conftest import paper_run
@@ -121,8 +122,12 @@ def test_evaluate_policy_runs_the_smc_unchanged():
     env = Monitor(gym.make("WMRTrack-v0", start="paper"))
     controller = SlidingModeController.for_env(env)
     mean, std = evaluate_policy(controller, env, n_eval_episodes=1)
-    # reward is in [0, 1] per step; tracking well for most of 2000 steps scores high
-    assert 1000 < mean <= 2000
+    # evaluate_policy's return equals the sum of the rewards of the same episode run by hand
+    record = run_episode(gym.make("WMRTrack-v0", start="paper"), controller)
+    assert mean == pytest.approx(float(np.sum(record.reward[1:])), rel=1e-9) and std == 0.0
+    # and it is what tracking is worth: below 2000 by the transient's costs (9.5 s to settle: over 100 lost),
+    # far above a robot that stands still (its error grows to the circle's diameter, 1 m: lost within 10 s)
+    assert 1000 < mean < 1900
 
 
 def test_predict_needs_limits_and_follows_the_sb3_shape_protocol():

@@ -116,7 +116,7 @@ def test_odometry_matches_the_truth_without_noise_and_drifts_with_it():
     # (0.02 mm over the 20 s at the default 10 ms; 2.8 mm at 5 ms with the earlier force traction and tangent groove).
     assert odometry_gap() < 1e-3
     assert odometry_gap(physics_dt_s=0.0005) < 1e-3
-    drift = odometry_gap(encoder_counts_per_rev=3200, gyro_noise_std_rad_s=0.01, gyro_bias_rad_s=0.005)
+    drift = odometry_gap(encoder_counts_per_rev=3200, gyro_noise_std_rad_per_s=0.01, gyro_bias_rad_per_s=0.005)
     assert drift > 0.01
     assert odometry_gap(wheel_radius_scale=(1.0, 0.97)) > 0.01  # odometry uses the nominal radius
 
@@ -151,7 +151,7 @@ def test_hardware_preset_and_bad_disturbances():
         ({"pose_source": "gps"}, "pose_source"),
         ({"disturbance": "storm"}, "disturbance"),
         ({"push_rate_per_s": -1.0}, "push_rate_per_s"),
-        ({"gyro_bias_rad_s": math.nan}, "gyro_bias_rad_s"),
+        ({"gyro_bias_rad_per_s": math.nan}, "gyro_bias_rad_per_s"),
     ]:
         with pytest.raises(ValueError, match=name):
             gym.make("WMRTrack-v0", **kwargs)

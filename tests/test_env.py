@@ -10,6 +10,7 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 from wmr_gym.kinematics import error_dynamics, error_state, wrap_angle
+from wmr_gym.observation import DEFAULT_REWARD_WEIGHTS, INFO_NAMES, tracking_reward
 
 
 def test_gymnasium_and_sb3_env_checkers_pass_without_warnings():
@@ -24,7 +25,7 @@ def test_spaces():
     assert env.action_space == gym.spaces.Box(-1, 1, (2,), np.float32)
     assert env.observation_space.dtype == np.float32 and env.observation_space.shape == (5,)
     assert np.all(np.isfinite(env.observation_space.high))
-    assert env.spec.max_episode_steps == 2000
+    assert env.spec.max_episode_steps * env.unwrapped.params.control_dt_s == pytest.approx(20.0)  # Section 5.1
 
 
 def rollout(env, seed, steps=300, action_seed=0):
@@ -117,22 +118,8 @@ def test_info_holds_fresh_objects_with_every_key():
     env = gym.make("WMRTrack-v0")
     _, info0 = env.reset(seed=0)
     _, _, _, _, info1 = env.step(env.action_space.sample())
-    keys = {
-        "pose",
-        "reference_pose",
-        "error",
-        "command",
-        "wheel_setpoints",
-        "wheel_speeds",
-        "voltages",
-        "lateral_slip",
-        "in_domain",
-        "time",
-        "reward_position",
-        "reward_heading",
-        "reward_action_rate",
-    }
-    assert keys <= set(info0) and keys <= set(info1)
+    keys = set(INFO_NAMES)
+    assert keys == set(info0) == set(info1)  # exactly the documented keys (no odometry here)
     for key, value in info0.items():
         if isinstance(value, np.ndarray):
             assert not np.shares_memory(value, info1[key])
@@ -146,17 +133,30 @@ def test_reward_is_bounded_and_never_pays_for_speed():
     for _ in range(20):
         _, reward, _, _, info = env.step(np.zeros(2, np.float32))
         assert 0.0 <= reward <= 1.0
+    # never pays for speed: driving at full speed from the paper's start, each step's reward is what its error
+    # alone is worth (the action held, so no rate cost), whatever the speed
     env.reset(seed=0, options={"start": "paper"})
+    env.step(np.array([1.0, 0.0], np.float32))  # one step to take the action rate out of what follows
     for _ in range(20):
-        _, fast_reward, _, _, _ = env.step(np.array([1.0, 0.0], np.float32))
-    env.reset(seed=0, options={"start": "paper"})
-    # at the same error, spinning costs (action rate) and never earns
-    terms = env.unwrapped._observe(env.unwrapped.reference.sample(0.0), 0.0)[2]
-    spin = env.unwrapped._observe(env.unwrapped.reference.sample(0.0), 1.0)[2]
-    assert spin < terms
-    # on the reference the reward is 1: the best there is
-    env.unwrapped.physics.reset(tuple(env.unwrapped.reference.sample(0.0)[:3]))
-    assert env.unwrapped._observe(env.unwrapped.reference.sample(0.0), 0.0)[2] == pytest.approx(1.0)
+        _, fast_reward, _, _, info = env.step(np.array([1.0, 0.0], np.float32))
+        expected, *_ = tracking_reward(info["position_error"], info["error"][2], 0.0, DEFAULT_REWARD_WEIGHTS)
+        assert fast_reward == pytest.approx(expected, abs=1e-15) and fast_reward < 1.0
+    # a change of action costs: the rate term, w_u |a_t - a_(t-1)| / (2 sqrt 2)
+    _, jerk_reward, _, _, info = env.step(np.array([-1.0, 0.0], np.float32))
+    expected, *_ = tracking_reward(info["position_error"], info["error"][2], 0.0, DEFAULT_REWARD_WEIGHTS)
+    assert jerk_reward == pytest.approx(expected - 0.1 * 2.0 / (2.0 * math.sqrt(2.0)), abs=1e-12)
+
+
+def test_reward_at_a_hand_worked_value():
+    # d = 2 cm, theta_e = 0.5 rad, |a_t - a_(t-1)| = sqrt 2 (half the largest change):
+    # c_p = (tanh(1) + tanh(0.04)) / 2 = (0.761594 + 0.039979) / 2 = 0.400787; c_h = tanh(1) = 0.761594; rate 0.5
+    # reward = 1 - (0.8 * 0.400787 + 0.1 * 0.761594 + 0.1 * 0.5) = 0.553211
+    reward, position_cost, heading_cost = tracking_reward(0.02, -0.5, 0.5, DEFAULT_REWARD_WEIGHTS)
+    assert position_cost == pytest.approx(0.400787, abs=1e-6)
+    assert heading_cost == pytest.approx(0.761594, abs=1e-6)
+    assert reward == pytest.approx(0.553211, abs=1e-6)
+    # on the reference, at rest, the reward is 1: the best there is
+    assert tracking_reward(0.0, 0.0, 0.0, DEFAULT_REWARD_WEIGHTS)[0] == 1.0
 
 
 def test_episode_ends_when_lost_and_truncates_at_20_s():
@@ -198,7 +198,7 @@ def test_action_command_conversions_round_trip():
     env = gym.make("WMRTrack-v0").unwrapped
     action = np.array([0.25, -0.5], np.float32)
     v, w = env.action_to_command(action)
-    assert v == pytest.approx(0.25 * env.max_linear_speed_mps)
+    assert v == pytest.approx(0.25 * env.max_linear_speed_m_per_s)
     assert env.command_to_action(v, w) == pytest.approx(action)
     assert env.command_to_action(10.0, -100.0).tolist() == [1.0, -1.0]
 

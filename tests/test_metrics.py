@@ -45,7 +45,7 @@ def test_metrics_of_a_hand_made_record():
     assert m["control_effort_right_v2s"] == pytest.approx(2 * 8.7**2 + 8 * 16)
     assert m["control_effort_left_v2s"] == pytest.approx(10.0)
     assert m["chattering_voltage_v"] == pytest.approx(4.7 + 8.0)
-    assert m["chattering_linear_command_mps"] == pytest.approx(0.2)
+    assert m["chattering_linear_command_m_per_s"] == pytest.approx(0.2)
     assert m["voltage_saturation_time_s"] == 2.0
     assert m["time_outside_domain_s"] == 1.0
 

@@ -20,8 +20,8 @@ def requested_setpoints(env, actions: np.ndarray) -> np.ndarray:
     """Wheel set-points (right, left) in rad/s that the actions ask for, before the limiter: the inverse of (8)."""
     base = env.unwrapped
     p = base.params
-    v = actions[:, 0].astype(np.float64) * base.max_linear_speed_mps
-    w = actions[:, 1].astype(np.float64) * base.max_angular_speed_rad_s
+    v = actions[:, 0].astype(np.float64) * base.max_linear_speed_m_per_s
+    w = actions[:, 1].astype(np.float64) * base.max_angular_speed_rad_per_s
     half = w * p.wheel_separation_m / (2.0 * p.wheel_radius_m)
     return np.stack([v / p.wheel_radius_m + half, v / p.wheel_radius_m - half], axis=-1)
 
@@ -57,7 +57,7 @@ def test_tracks_the_paper_circle_better_than_the_smc(circle_run):
 
 def test_wheel_limits_are_hard_constraints(circle_run):
     env, _, record, actions = circle_run
-    limit = env.unwrapped.params.wheel_setpoint_limit_rad_s
+    limit = env.unwrapped.params.wheel_setpoint_limit_rad_per_s
     requested = requested_setpoints(env, actions)
     assert np.abs(requested).max() <= limit  # at every step, the transient's saturated wheel included
     assert np.abs(requested).max() > 0.99 * limit  # the limit is reached: the bound is active, not idle

@@ -44,8 +44,8 @@ def test_with_the_sides_swapped_every_controller_fails(monkeypatch):
     for controller in (SlidingModeController, KanayamaController):
         record = paper_run(controller)
         assert record.terminated or record.position_error[-500:].min() > 0.05  # never within 5 cm in the last 5 s
-        # while much else still looks plausible: the wheels track their set-points
-        assert np.abs(record.wheel_speeds[-1]).max() < 13.7
+        # while the physics stays sound: the wheels roll without sliding sideways (the failure is the steering's)
+        assert np.abs(record.lateral_slip).max() < 2e-3 and np.all(np.isfinite(record.pose))
 
 
 def test_lateral_slip_on_the_paper_circle_is_below_2_mm_per_s(smc_paper_record):

@@ -61,15 +61,15 @@ def test_random_references_are_reproducible_from_the_seed_and_differ_between_see
 
 def test_infeasible_references_are_refused_naming_the_limit():
     params = RobotParams()
-    with pytest.raises(ValueError, match="max_linear_speed_mps"):
+    with pytest.raises(ValueError, match="max_linear_speed_m_per_s"):
         ConstantVelocityReference(0.5, 0.0).check_feasible(params)
-    with pytest.raises(ValueError, match="max_angular_speed_rad_s"):
+    with pytest.raises(ValueError, match="max_angular_speed_rad_per_s"):
         ConstantVelocityReference(0.05, 10.0).check_feasible(params)
-    with pytest.raises(ValueError, match="wheel_setpoint_limit_rad_s"):
+    with pytest.raises(ValueError, match="wheel_setpoint_limit_rad_per_s"):
         ConstantVelocityReference(0.35, 2.0).check_feasible(params)
-    with pytest.raises(ValueError, match="max_linear_speed_mps"):
-        gym.make("WMRTrack-v0", reference=PathReference(sinusoid_path(speed_mps=0.5)))
-    with pytest.raises(ValueError, match="v_r_mps"):
+    with pytest.raises(ValueError, match="max_linear_speed_m_per_s"):
+        gym.make("WMRTrack-v0", reference=PathReference(sinusoid_path(speed_m_per_s=0.5)))
+    with pytest.raises(ValueError, match="v_r_m_per_s"):
         ConstantVelocityReference(0.0, 0.5)
     # a weaker motor makes the paper's own circle infeasible
     with pytest.raises(ValueError, match="limit"):

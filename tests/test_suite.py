@@ -18,7 +18,7 @@ def test_every_registered_id_passes_both_env_checkers(env_id):
         warnings.simplefilter("error")
         gym_check_env(gym.make(env_id).unwrapped)
         sb3_check_env(gym.make(env_id), warn=True)
-    assert gym.make(env_id).spec.max_episode_steps == 2000
+    assert gym.make(env_id).spec.max_episode_steps * 0.01 == pytest.approx(20.0)  # 20 s at 100 Hz
 
 
 @pytest.mark.parametrize("env_id", sorted(ENV_IDS))

@@ -8,12 +8,13 @@ from wmr_gym.envs.vector import INFO_KEYS, WMRTrackVectorEnv
 from wmr_gym.registration import ENV_IDS
 
 
-def lockstep(env_id, n=3, steps=2300, seed=20, policy=None):
+def lockstep(env_id, n=3, steps=2300, seed=20, policy=None, **env_kwargs):
     """Step the vector env and n single envs (seeds seed + i) with the same actions, autoresetting the singles
-    the NEXT_STEP way; return the largest pose difference seen."""
-    venv = gym.make_vec(env_id, num_envs=n)
+    the NEXT_STEP way; every observation and info value must agree bit for bit (the reward, its costs and the
+    distance to 1e-14: tanh and hypot). Returns the largest pose difference seen (0.0)."""
+    venv = gym.make_vec(env_id, num_envs=n, **env_kwargs)
     obs, info = venv.reset(seed=seed)
-    singles = [gym.make(env_id) for _ in range(n)]
+    singles = [gym.make(env_id, **env_kwargs) for _ in range(n)]
     single_obs = [env.reset(seed=seed + i)[0] for i, env in enumerate(singles)]
     assert np.array_equal(np.array(single_obs), obs)
     rng = np.random.default_rng(0)
@@ -31,7 +32,15 @@ def lockstep(env_id, n=3, steps=2300, seed=20, policy=None):
             single, single_reward, term, trunc, single_info = env.step(actions[i])
             worst = max(worst, float(np.abs(single_info["pose"] - info["pose"][i]).max()))
             assert (term, trunc) == (terminated[i], truncated[i])
-            assert single_reward == pytest.approx(reward[i], abs=1e-9)
+            # the reward's tanh and the distance's hypot are math's on one robot and NumPy's on a batch: they agree
+            # to the last bit or two; everything else (the state, the observation) bit for bit
+            assert single_reward == pytest.approx(reward[i], rel=1e-14, abs=1e-15)
+            assert np.array_equal(single, obs[i])
+            for key in INFO_KEYS:
+                if key.startswith("reward_") or key == "position_error":
+                    assert single_info[key] == pytest.approx(info[key][i], rel=1e-14, abs=1e-15), key
+                else:
+                    assert np.array_equal(single_info[key], info[key][i]), key
             restart[i] = term or trunc
     return worst
 
@@ -40,6 +49,11 @@ def lockstep(env_id, n=3, steps=2300, seed=20, policy=None):
 def test_robot_i_reproduces_the_single_env_with_seed_plus_i(env_id):
     # random actions: episodes end (lost) and restart, so autoresets and reseeding are exercised
     assert lockstep(env_id, steps=600) <= 1e-9
+
+
+def test_equivalence_with_the_extra_observations_the_agents_train_on():
+    extras = ("wheel_speeds", "last_action", "error_integral")
+    assert lockstep("WMRTrackRandom-v0", n=3, steps=700, extra_observations=extras) == 0.0
 
 
 def test_equivalence_over_whole_episodes_under_a_controller():
@@ -140,4 +154,25 @@ def test_sb3_adapter_trains_ppo_under_vecmonitor_vecnormalize_and_evalcallback(t
     assert np.isfinite(callback.last_mean_reward) and callback.last_mean_reward > 0
     # episodes ended and were reported by VecMonitor with SB3's terminal conventions
     assert len(model.ep_info_buffer) > 0
-    assert venv.get_attr("max_linear_speed_mps")[0] == pytest.approx(0.3874, abs=1e-3)
+    assert venv.get_attr("max_linear_speed_m_per_s")[0] == pytest.approx(0.3874, abs=1e-3)
+
+
+def test_sb3_adapter_follows_the_terminal_observation_convention():
+    from wmr_gym.sb3 import make_sb3_vec_env
+
+    venv = make_sb3_vec_env("WMRTrack-v0", n_envs=2, seed=0, max_episode_steps=30)
+    single = gym.make("WMRTrack-v0", max_episode_steps=30)
+    venv.reset()
+    single.reset(seed=0)
+    action = np.full((2, 2), 0.2, np.float32)
+    for step in range(30):
+        obs, rewards, dones, infos = venv.step(action)
+        last, *_ = single.step(action[0])
+        assert rewards.dtype == np.float32 and dones.dtype == bool
+        assert dones.all() == (step == 29)  # truncated at the time limit, not before
+    first, _ = single.reset()
+    for i in range(2):
+        assert "terminal_observation" in infos[i] and infos[i]["TimeLimit.truncated"] is True
+    assert np.array_equal(infos[0]["terminal_observation"], last)  # the last observation of the old episode
+    assert not np.array_equal(obs[0], last)  # and obs is the new episode's first (SB3 resets in the same step)
+    assert infos[0]["time"] == pytest.approx(0.30)  # the final info's per-robot values, not the fresh episode's

@@ -15,14 +15,14 @@ from wmr_gym.params import TWO_PI
 
 
 def limit_wheel_setpoints(
-    v_mps: Any,
-    w_rad_s: Any,
+    v_m_per_s: Any,
+    w_rad_per_s: Any,
     wheel_radius_m: float,
     wheel_separation_m: float,
-    limit_rad_s: float,
+    limit_rad_per_s: float,
     ops: Any = ScalarOps,
 ) -> tuple[Any, Any]:
-    """Inverse of (8) with steering priority: wheel set-points (right, left) in rad/s, each within +-limit_rad_s.
+    """Inverse of (8) with steering priority: wheel set-points (right, left) in rad/s, each within +-limit_rad_per_s.
 
     The rule: the half-difference (w_R - w_L)/2 = w R / (2 r), which alone sets the turn rate, is kept whole up to
     the limit; the mean (w_R + w_L)/2 = v / r, which sets the speed, gets what headroom is left,
@@ -30,15 +30,16 @@ def limit_wheel_setpoints(
     turning as commanded. Clipping each wheel on its own would instead clip both wheels together at the start of
     the paper's scenario, remove the steering and let the loop diverge (paper-notes, "Saturation").
     """
-    half_difference = ops.clip(w_rad_s * wheel_separation_m / (2.0 * wheel_radius_m), -limit_rad_s, limit_rad_s)
-    mean_headroom = limit_rad_s - ops.abs(half_difference)
-    mean = ops.clip(v_mps / wheel_radius_m, -mean_headroom, mean_headroom)
+    limit = limit_rad_per_s
+    half_difference = ops.clip(w_rad_per_s * wheel_separation_m / (2.0 * wheel_radius_m), -limit, limit)
+    mean_headroom = limit_rad_per_s - ops.abs(half_difference)
+    mean = ops.clip(v_m_per_s / wheel_radius_m, -mean_headroom, mean_headroom)
     return mean + half_difference, mean - half_difference
 
 
 def pi_step(
-    setpoint_rad_s: Any,
-    measured_rad_s: Any,
+    setpoint_rad_per_s: Any,
+    measured_rad_per_s: Any,
     integral_rev: Any,
     kp_v_per_rev_s: float,
     ki_v_per_rev: float,
@@ -49,11 +50,11 @@ def pi_step(
     """One sample of the PI loop (29): returns (voltage in V, new integral state in rev).
 
     The error is taken in rev/s, the unit (29)'s gains belong to (paper-notes). The integral is advanced by
-    forward rectangles. Anti-windup by clamping: the integral is frozen while the output would saturate and the
+    backward rectangles (the current error is added before the output is computed). Anti-windup by clamping: the integral is frozen while the output would saturate and the
     error pushes it further into saturation, so it never winds up beyond what the supply can deliver. The output is
     clipped to +-supply_voltage_v.
     """
-    error_rev_s = (setpoint_rad_s - measured_rad_s) / TWO_PI
+    error_rev_s = (setpoint_rad_per_s - measured_rad_per_s) / TWO_PI
     candidate = integral_rev + error_rev_s * dt_s
     unclipped = kp_v_per_rev_s * error_rev_s + ki_v_per_rev * candidate  # (29)
     winding_up = (ops.abs(unclipped) > supply_voltage_v) & (error_rev_s * unclipped > 0.0)

@@ -39,7 +39,7 @@ class Disturbances:
     Sensors:
         encoder_counts_per_rev: wheel encoders (Table 1 implies about 3,200); 0 is an ideal, continuous angle.
             With an encoder the PI loops see the speed from the counts of the last period.
-        gyro_noise_std_rad_s, gyro_bias_rad_s: white noise (per sample) and bias of the yaw-rate gyro.
+        gyro_noise_std_rad_per_s, gyro_bias_rad_per_s: white noise (per sample) and bias of the yaw-rate gyro.
         pose_source: "ground_truth" or "odometry" (the robot's estimate from encoders and gyro; the observation
             then uses it, and info reports both).
     Environment:
@@ -58,8 +58,8 @@ class Disturbances:
     payload_offset_m: tuple[float, float] = (0.0, 0.0)
     friction_scale: float = 1.0
     encoder_counts_per_rev: int = 0
-    gyro_noise_std_rad_s: float = 0.0
-    gyro_bias_rad_s: float = 0.0
+    gyro_noise_std_rad_per_s: float = 0.0
+    gyro_bias_rad_per_s: float = 0.0
     pose_source: str = "ground_truth"
     actuation_delay_steps: int = 0
     push_rate_per_s: float = 0.0
@@ -78,14 +78,14 @@ class Disturbances:
             "payload_mass_kg",
             "payload_inertia_kgm2",
             "friction_scale",
-            "gyro_noise_std_rad_s",
+            "gyro_noise_std_rad_per_s",
             "push_rate_per_s",
             "push_impulse_n_s",
         ):
             if not (_finite(getattr(self, name)) and getattr(self, name) >= 0):
                 raise ValueError(f"{name} must be a finite number >= 0, got {getattr(self, name)!r}")
-        if not _finite(self.gyro_bias_rad_s):
-            raise ValueError(f"gyro_bias_rad_s must be finite, got {self.gyro_bias_rad_s!r}")
+        if not _finite(self.gyro_bias_rad_per_s):
+            raise ValueError(f"gyro_bias_rad_per_s must be finite, got {self.gyro_bias_rad_per_s!r}")
         offset = self.payload_offset_m
         if len(offset) != 2 or not all(_finite(c) for c in offset):
             raise ValueError(f"payload_offset_m must be two finite numbers (forward, left) in m, got {offset!r}")
@@ -96,11 +96,6 @@ class Disturbances:
             object.__setattr__(self, name, int(value))
         if self.pose_source not in POSE_SOURCES:
             raise ValueError(f"pose_source must be one of {POSE_SOURCES}, got {self.pose_source!r}")
-
-    @property
-    def has_noise(self) -> bool:
-        """Whether any sensor is imperfect (then odometry drifts from the truth)."""
-        return bool(self.encoder_counts_per_rev or self.gyro_noise_std_rad_s or self.gyro_bias_rad_s)
 
 
 def _finite(value: Any) -> bool:
@@ -120,8 +115,8 @@ HARDWARE = Disturbances(
     motor_time_constant_scale=(1.0, 1.08),
     wheel_radius_scale=(1.0, 0.99),
     encoder_counts_per_rev=3200,
-    gyro_noise_std_rad_s=0.005,
-    gyro_bias_rad_s=0.002,
+    gyro_noise_std_rad_per_s=0.005,
+    gyro_bias_rad_per_s=0.002,
     pose_source="odometry",
 )
 
@@ -137,8 +132,8 @@ RANDOMIZED_RANGES: dict[str, Any] = {
     "payload_offset_m": (-0.02, 0.02),
     "friction_scale": (0.5, 1.2),
     "encoder_counts_per_rev": (3200, 3200),
-    "gyro_noise_std_rad_s": (0.0, 0.01),
-    "gyro_bias_rad_s": (-0.003, 0.003),
+    "gyro_noise_std_rad_per_s": (0.0, 0.01),
+    "gyro_bias_rad_per_s": (-0.003, 0.003),
     "actuation_delay_steps": (0, 1),
     "push_rate_per_s": (0.0, 0.1),
     "push_impulse_n_s": (0.0, 0.05),

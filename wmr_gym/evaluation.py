@@ -9,10 +9,9 @@ import numpy as np
 
 from wmr_gym.controllers.base import TrackingController
 from wmr_gym.kinematics import error_state, integrate_unicycle, pose_from_error
+from wmr_gym.observation import INFO_NAMES, ODOMETRY_INFO_NAMES
 from wmr_gym.references import Reference
-
-RECORDED_INFO = ("pose", "reference_pose", "error", "command", "wheel_setpoints", "wheel_speeds", "voltages")
-OPTIONAL_INFO = ("pose_estimate", "error_estimate")  # with pose_source="odometry"
+from wmr_gym.registration import MAX_EPISODE_STEPS
 
 
 @dataclass
@@ -48,6 +47,11 @@ class EpisodeRecord:
         return len(self.time)
 
 
+# the info keys an EpisodeRecord keeps as its fields (the reward's costs are left out), and the optional ones
+RECORDED_INFO = tuple(key for key in INFO_NAMES if key in EpisodeRecord.__dataclass_fields__)
+OPTIONAL_INFO = ODOMETRY_INFO_NAMES  # with pose_source="odometry"
+
+
 def run_episode(
     env: Any,
     policy: Any,
@@ -79,10 +83,6 @@ def run_episode(
     extra = {key: np.array([row[key] for row in rows]) for key in OPTIONAL_INFO if key in rows[0]}
     vel = np.array(velocities)
     return EpisodeRecord(
-        time=np.array([row["time"] for row in rows]),
-        position_error=np.array([row["position_error"] for row in rows]),
-        lateral_slip=np.array([row["lateral_slip"] for row in rows]),
-        in_domain=np.array([row["in_domain"] for row in rows]),
         reward=np.array(rewards),
         measured_velocity=vel[:, [0, 2]],
         dt=base.params.control_dt_s,
@@ -138,7 +138,7 @@ def run_vector_episodes(
     seed: int,
     num_episodes: int,
     start: str = "random",
-    max_steps: int = 2000,
+    max_steps: int = MAX_EPISODE_STEPS,
     **env_kwargs: Any,
 ) -> list[EpisodeRecord]:
     """``num_episodes`` seed-matched episodes at once in the native vector env: robot i has seed ``seed + i``,
@@ -149,8 +149,7 @@ def run_vector_episodes(
     if hasattr(policy, "bind"):
         policy.bind(venv)
     obs, info = venv.reset(seed=seed, options={"start": start})
-    keys = ("time", "pose", "reference_pose", "error", "position_error", "command", "wheel_setpoints",
-            "wheel_speeds", "voltages", "lateral_slip", "in_domain")  # fmt: skip
+    keys = RECORDED_INFO
     history = {key: [info[key].copy()] for key in keys}
     rewards = [np.full(num_episodes, np.nan)]
     alive = np.ones(num_episodes, dtype=bool)
@@ -177,17 +176,7 @@ def run_vector_episodes(
         n = min(length[i], len(reward_array))
         records.append(
             EpisodeRecord(
-                time=stacked["time"][:n, i],
-                pose=stacked["pose"][:n, i],
-                reference_pose=stacked["reference_pose"][:n, i],
-                error=stacked["error"][:n, i],
-                position_error=stacked["position_error"][:n, i],
-                command=stacked["command"][:n, i],
-                wheel_setpoints=stacked["wheel_setpoints"][:n, i],
-                wheel_speeds=stacked["wheel_speeds"][:n, i],
-                voltages=stacked["voltages"][:n, i],
-                lateral_slip=stacked["lateral_slip"][:n, i],
-                in_domain=stacked["in_domain"][:n, i],
+                **{key: stacked[key][:n, i] for key in keys},
                 reward=reward_array[:n, i],
                 measured_velocity=np.full((n, 2), np.nan),
                 dt=params.control_dt_s,

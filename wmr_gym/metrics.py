@@ -59,8 +59,8 @@ def tracking_metrics(record: Any, supply_voltage_v: float | None = None, final_w
         "control_effort_right_v2s": float(np.sum(u[steps, 0] ** 2) * dt),
         "control_effort_left_v2s": float(np.sum(u[steps, 1] ** 2) * dt),
         "chattering_voltage_v": total_variation(u[steps]),
-        "chattering_linear_command_mps": total_variation(cmd[steps, 0]),
-        "chattering_angular_command_rad_s": total_variation(cmd[steps, 1]),
+        "chattering_linear_command_m_per_s": total_variation(cmd[steps, 0]),
+        "chattering_angular_command_rad_per_s": total_variation(cmd[steps, 1]),
         "voltage_saturation_time_s": float(np.sum(np.any(np.abs(u[steps]) >= 0.999 * supply, axis=1)) * dt),
         "time_outside_domain_s": float(np.sum(~np.asarray(record.in_domain, dtype=bool)[steps]) * dt),
     }

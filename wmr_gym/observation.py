@@ -40,8 +40,8 @@ OBSERVATION_FEATURES = (
     Feature("x_e", "m", "+-2 lost_distance_m"),
     Feature("y_e", "m", "+-2 lost_distance_m"),
     Feature("theta_e", "rad", "[-pi, pi]"),
-    Feature("v_r", "m/s", "+-max_linear_speed_mps"),
-    Feature("w_r", "rad/s", "+-max_angular_speed_rad_s"),
+    Feature("v_r", "m/s", "+-max_linear_speed_m_per_s"),
+    Feature("w_r", "rad/s", "+-max_angular_speed_rad_per_s"),
 )
 # the optional features -> their entries, in order, and their bounds
 EXTRA_OBSERVATIONS = {
@@ -92,11 +92,11 @@ ODOMETRY_INFO_NAMES = tuple(key.name for key in ODOMETRY_INFO_KEYS)
 
 
 def observation_high(
-    lost_distance_m: float, max_linear_speed_mps: float, max_angular_speed_rad_s: float, extras: tuple[str, ...]
+    lost_distance_m: float, max_linear_speed_m_per_s: float, max_angular_speed_rad_per_s: float, extras: tuple[str, ...]
 ) -> np.ndarray:
     """The observation space's upper bound (float32, the lower is its negative), features in the env's order."""
     bound = POSITION_BOUND_LOST_DISTANCES * lost_distance_m
-    high = [bound, bound, math.pi, max_linear_speed_mps, max_angular_speed_rad_s]
+    high = [bound, bound, math.pi, max_linear_speed_m_per_s, max_angular_speed_rad_per_s]
     for name in extras:
         high += EXTRA_BOUNDS[name]
     return np.array(high, dtype=np.float32)

@@ -28,7 +28,7 @@ class RobotParams:
         inertia_kgm2: moment of inertia about the vertical axis through the centre of mass.
         com_offset_m: position (forward, left) of the centre of mass relative to the axle midpoint, in the
             robot's frame. (0, 0) puts it on the axle, so a load-free ball caster carries no weight.
-        gravity_mps2: gravitational acceleration, for the wheels' normal loads.
+        gravity_m_per_s2: gravitational acceleration, for the wheels' normal loads.
         friction: tyre-ground Coulomb friction coefficient mu (dimensionless). 0.8 is rubber on a dry floor;
             about 0.05 is a slippery floor.
 
@@ -58,7 +58,7 @@ class RobotParams:
     mass_kg: float = 0.5
     inertia_kgm2: float = 1.0e-3
     com_offset_m: tuple[float, float] = (0.0, 0.0)
-    gravity_mps2: float = 9.81
+    gravity_m_per_s2: float = 9.81
     friction: float = 0.8
     motor_pole_per_s: float = 15.385
     motor_gain_rev_per_s2_per_v: float = 3.846
@@ -76,7 +76,7 @@ class RobotParams:
             "wheel_separation_m",
             "mass_kg",
             "inertia_kgm2",
-            "gravity_mps2",
+            "gravity_m_per_s2",
             "motor_pole_per_s",
             "motor_gain_rev_per_s2_per_v",
             "wheel_inertia_kgm2",
@@ -122,24 +122,24 @@ class RobotParams:
         return self.motor_gain_rad_per_s2_per_v / self.motor_pole_per_s
 
     @property
-    def max_wheel_speed_rad_s(self) -> float:
+    def max_wheel_speed_rad_per_s(self) -> float:
         """No-load top speed of a wheel at the supply voltage (rad/s)."""
         return self.motor_static_gain_rad_per_s_per_v * self.supply_voltage_v
 
     @property
-    def wheel_setpoint_limit_rad_s(self) -> float:
+    def wheel_setpoint_limit_rad_per_s(self) -> float:
         """Largest wheel-speed set-point the command stage passes to a PI loop (rad/s)."""
-        return self.setpoint_limit_fraction * self.max_wheel_speed_rad_s
+        return self.setpoint_limit_fraction * self.max_wheel_speed_rad_per_s
 
     @property
-    def max_linear_speed_mps(self) -> float:
+    def max_linear_speed_m_per_s(self) -> float:
         """v limit of the action space: both wheels at the set-point limit."""
-        return self.wheel_radius_m * self.wheel_setpoint_limit_rad_s
+        return self.wheel_radius_m * self.wheel_setpoint_limit_rad_per_s
 
     @property
-    def max_angular_speed_rad_s(self) -> float:
+    def max_angular_speed_rad_per_s(self) -> float:
         """w limit of the action space: wheels at +-the set-point limit, by (8)."""
-        return 2.0 * self.wheel_radius_m * self.wheel_setpoint_limit_rad_s / self.wheel_separation_m
+        return 2.0 * self.wheel_radius_m * self.wheel_setpoint_limit_rad_per_s / self.wheel_separation_m
 
     def replace(self, **overrides: Any) -> RobotParams:
         """A copy with some fields changed; unknown names raise ValueError listing the allowed ones."""

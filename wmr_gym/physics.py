@@ -74,7 +74,7 @@ class Plant:
     inertia_kgm2: float
     com_m: tuple[float, float]
     friction: float
-    gravity_mps2: float
+    gravity_m_per_s2: float
     physics_dt_s: float
     n_substeps: int
 
@@ -104,7 +104,7 @@ class Plant:
             inertia_kgm2=inertia,
             com_m=com,
             friction=params.friction * d.friction_scale,
-            gravity_mps2=params.gravity_mps2,
+            gravity_m_per_s2=params.gravity_m_per_s2,
             physics_dt_s=params.physics_dt_s,
             n_substeps=params.n_substeps,
         )
@@ -160,7 +160,7 @@ class TractionModel:
         det = a11 * a22 - a12 * a12
         # Normal loads: the wheels carry the weight, shared by the lateral position of the centre of mass
         # (the caster is taken as load-free and frictionless).
-        weight = m * plant.gravity_mps2
+        weight = m * plant.gravity_m_per_s2
         share_right = min(max(0.5 - com_left / plant.wheel_separation_m, 0.0), 1.0)
         gain = plant.motor_gain_rad_per_s2_per_v
         return cls(
@@ -297,7 +297,7 @@ def substep_motion(
         vx, vy, omega, c, s, force_right, force_left, constants.dt_s, constants.arm_right_m, constants.arm_left_m,
         constants.inverse_mass_per_kg, constants.inverse_inertia_per_kgm2,
     )  # fmt: skip
-    return speed_right, speed_left, force_right, force_left, vx, vy, omega, theta + constants.groove_lead_rad_s * omega
+    return speed_right, speed_left, force_right, force_left, vx, vy, omega, theta + constants.groove_lead_s * omega
 
 
 def axle_position(px, py, c, s, axle_x, axle_y):
@@ -314,7 +314,7 @@ class SubstepConstants(NamedTuple):
     arm_left_m: Float
     inverse_mass_per_kg: Float
     inverse_inertia_per_kgm2: Float
-    groove_lead_rad_s: float  # GROOVE_LEAD h: the groove's heading leads the chassis' by this times w
+    groove_lead_s: float  # GROOVE_LEAD h: the groove's heading leads the chassis' by this times w
 
     @classmethod
     def of(cls, model: TractionModel) -> SubstepConstants:
@@ -328,7 +328,7 @@ def wheel_constraint(
     """The constraint (5)-(6): the axle may not move sideways, up to Coulomb's limit."""
     groove = pymunk.GrooveJoint(ground, chassis, (-GROOVE_HALF_LENGTH_M, 0.0), (GROOVE_HALF_LENGTH_M, 0.0), axle_local)
     groove.max_bias = 0.0  # a velocity constraint: never pulls the robot back onto a line
-    groove.max_force = plant.friction * plant.mass_kg * plant.gravity_mps2
+    groove.max_force = plant.friction * plant.mass_kg * plant.gravity_m_per_s2
     return groove
 
 
@@ -337,7 +337,7 @@ class RobotPhysics:
 
     Attributes after ``reset``/``step``: ``wheel_speeds`` (right, left; rad/s), ``wheel_angles`` (right, left;
     rad since reset, the encoders' shafts), ``traction_n`` (right, left; N),
-    ``lateral_slip_mps`` (sideways speed of the axle midpoint relative to the wheels' rolling direction at the
+    ``lateral_slip_m_per_s`` (sideways speed of the axle midpoint relative to the wheels' rolling direction at the
     last substep; m/s).
     """
 
@@ -389,7 +389,7 @@ class RobotPhysics:
         self.wheel_speeds = (float(wheel_speeds[0]), float(wheel_speeds[1]))
         self.wheel_angles = (0.0, 0.0)
         self.traction_n = (0.0, 0.0)
-        self.lateral_slip_mps = 0.0
+        self.lateral_slip_m_per_s = 0.0
         self._bind()
         self._read_state()
 
@@ -424,7 +424,7 @@ class RobotPhysics:
             _set_angle(ground, groove_heading)
             _space_step(space, h)
             theta, c, s, px, py, vx, vy, omega = self._read_state()
-        self.lateral_slip_mps = lateral_slip(c, s, groove_heading, vx, vy, omega, ax, ay)
+        self.lateral_slip_m_per_s = lateral_slip(c, s, groove_heading, vx, vy, omega, ax, ay)
         self.wheel_speeds = (speed_right, speed_left)
         self.wheel_angles = (angle_right, angle_left)
         self.traction_n = (force_right, force_left)
@@ -480,7 +480,7 @@ class BatchRobotPhysics:
     chassis' position and angle are written back exactly as read in the same substep (unchanged, bit for bit),
     along with their forces, while the ground bodies are re-placed under the axles.
 
-    Arrays: ``wheel_speeds`` and ``wheel_angles`` (N, 2), ``lateral_slip_mps`` (N,).
+    Arrays: ``wheel_speeds`` and ``wheel_angles`` (N, 2), ``lateral_slip_m_per_s`` (N,).
     """
 
     _READ = (
@@ -529,7 +529,7 @@ class BatchRobotPhysics:
         self._write_buffer.set_float_buf(self._write)
         self.wheel_speeds = np.zeros((n, 2))
         self.wheel_angles = np.zeros((n, 2))
-        self.lateral_slip_mps = np.zeros(n)
+        self.lateral_slip_m_per_s = np.zeros(n)
         self.plants: list[Plant] = [nominal] * n
         self._initialised = np.zeros(n, dtype=bool)
         self._state: np.ndarray | None = None
@@ -553,7 +553,7 @@ class BatchRobotPhysics:
         self.space.add(self.grooves[index])
         self.wheel_speeds[index] = 0.0
         self.wheel_angles[index] = 0.0
-        self.lateral_slip_mps[index] = 0.0
+        self.lateral_slip_m_per_s[index] = 0.0
         self.plants[index] = plant
         theta, position = chipmunk.body_angle(pointer), chipmunk.body_position(pointer)
         if self._state is not None:  # keep the cached read valid: this robot now stands still at its new pose
@@ -609,7 +609,7 @@ class BatchRobotPhysics:
             self._state = None
         state = self._read()
         c, s = self.pose_cos, self.pose_sin
-        self.lateral_slip_mps = lateral_slip(
+        self.lateral_slip_m_per_s = lateral_slip(
             c, s, groove_heading, state[:, 3], state[:, 4], state[:, 5], ax, ay, ArrayOps
         )
         self.wheel_speeds = stack_columns(speed_right, speed_left)

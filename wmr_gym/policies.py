@@ -29,7 +29,7 @@ POLICY_NAMES = (*CONTROLLERS, *PLANNERS)
 
 def _nominal_limits() -> tuple[float, float]:
     params = RobotParams()
-    return params.max_linear_speed_mps, params.max_angular_speed_rad_s
+    return params.max_linear_speed_m_per_s, params.max_angular_speed_rad_per_s
 
 
 class ClassicalPolicy:

@@ -9,7 +9,7 @@ reset). Three kinds:
   ``v_r = |p'|`` and ``w_r = (p'_x p''_y - p'_y p''_x) / |p'|^2``: exactly the (v_r, w_r) whose integration by (9)
   from q_r(0) retraces p(t), so the closed-form pose is (9)'s solution.
 * ``RandomReference``: band-limited random (v_r(t), w_r(t)), sums of slow sinusoids drawn with the env's
-  ``np_random`` at reset, integrated by (9) with classical Runge-Kutta on a 5 ms grid.
+  ``np_random`` at reset; the heading in closed form, the position by the trapezoidal rule on a 2 ms grid.
 
 Each has a reverse version (v_r < 0: the robot drives backwards along the same path, heading turned by pi; the
 sliding-mode controller uses the surface (27)). ``check_feasible`` refuses a reference the motors cannot follow,
@@ -57,27 +57,27 @@ class Reference(ABC):
     def check_feasible(self, params: RobotParams, horizon_s: float = FEASIBILITY_HORIZON_S) -> None:
         """Raise ValueError if riding on this reference needs more than the command stage can deliver.
 
-        Checked on a 10 ms grid over ``horizon_s``: |v_r| against max_linear_speed_mps, |w_r| against
-        max_angular_speed_rad_s, and the wheel speed (|v_r| + |w_r| R / 2) / r of the inverse of (8) against
-        wheel_setpoint_limit_rad_s, which leaves the controller nothing to correct errors with at the limit.
+        Checked on a 10 ms grid over ``horizon_s``: |v_r| against max_linear_speed_m_per_s, |w_r| against
+        max_angular_speed_rad_per_s, and the wheel speed (|v_r| + |w_r| R / 2) / r of the inverse of (8) against
+        wheel_setpoint_limit_rad_per_s, which leaves the controller nothing to correct errors with at the limit.
         """
         rows = self.tabulate(np.arange(0.0, horizon_s + 1e-9, 0.01))
         v, w = np.abs(rows[:, 3]), np.abs(rows[:, 4])
-        if v.max() > params.max_linear_speed_mps:
+        if v.max() > params.max_linear_speed_m_per_s:
             raise ValueError(
                 f"reference {self.name!r} needs |v_r| up to {v.max():.3f} m/s, above the robot's speed limit "
-                f"max_linear_speed_mps = {params.max_linear_speed_mps:.3f} m/s"
+                f"max_linear_speed_m_per_s = {params.max_linear_speed_m_per_s:.3f} m/s"
             )
-        if w.max() > params.max_angular_speed_rad_s:
+        if w.max() > params.max_angular_speed_rad_per_s:
             raise ValueError(
                 f"reference {self.name!r} needs |w_r| up to {w.max():.3f} rad/s, above the robot's turn-rate "
-                f"limit max_angular_speed_rad_s = {params.max_angular_speed_rad_s:.3f} rad/s"
+                f"limit max_angular_speed_rad_per_s = {params.max_angular_speed_rad_per_s:.3f} rad/s"
             )
         demand = ((v + w * params.wheel_separation_m / 2.0) / params.wheel_radius_m).max()
-        if demand > params.wheel_setpoint_limit_rad_s:
+        if demand > params.wheel_setpoint_limit_rad_per_s:
             raise ValueError(
                 f"reference {self.name!r} needs a wheel speed of {demand:.2f} rad/s, above the set-point limit "
-                f"wheel_setpoint_limit_rad_s = {params.wheel_setpoint_limit_rad_s:.2f} rad/s"
+                f"wheel_setpoint_limit_rad_per_s = {params.wheel_setpoint_limit_rad_per_s:.2f} rad/s"
             )
 
 
@@ -85,24 +85,24 @@ class ConstantVelocityReference(Reference):
     """(9) with constant (v_r, w_r): a circle of radius |v_r / w_r|, or a straight line when w_r = 0.
 
     Args:
-        v_r_mps: reference linear speed; negative drives backwards (the surface (27)).
-        w_r_rad_s: reference turn rate.
+        v_r_m_per_s: reference linear speed; negative drives backwards (the surface (27)).
+        w_r_rad_per_s: reference turn rate.
         start_pose: q_r(0) = (x, y, theta) in m and rad.
     """
 
     def __init__(
         self,
-        v_r_mps: float = 0.25,
-        w_r_rad_s: float = 0.5,
+        v_r_m_per_s: float = 0.25,
+        w_r_rad_per_s: float = 0.5,
         start_pose: tuple[float, float, float] = PAPER_START_POSE,
         name: str = "circle",
     ) -> None:
-        _check_finite(v_r_mps=v_r_mps, w_r_rad_s=w_r_rad_s)
-        if v_r_mps == 0.0:
-            raise ValueError("v_r_mps must be non-zero: the sliding surfaces (16) and (27) need v_r != 0")
+        _check_finite(v_r_m_per_s=v_r_m_per_s, w_r_rad_per_s=w_r_rad_per_s)
+        if v_r_m_per_s == 0.0:
+            raise ValueError("v_r_m_per_s must be non-zero: the sliding surfaces (16) and (27) need v_r != 0")
         if len(start_pose) != 3 or not all(isinstance(c, (int, float)) and math.isfinite(c) for c in start_pose):
             raise ValueError(f"start_pose must be three finite numbers (x, y, theta), got {start_pose!r}")
-        self.v_r, self.w_r = float(v_r_mps), float(w_r_rad_s)
+        self.v_r, self.w_r = float(v_r_m_per_s), float(w_r_rad_per_s)
         self.start_pose = tuple(float(c) for c in start_pose)
         self.name = name
         self.reverse = self.v_r < 0
@@ -168,12 +168,12 @@ def figure_eight_path(amplitude_m: float = 0.6, period_s: float = 20.0):
     return path
 
 
-def sinusoid_path(speed_mps: float = 0.2, amplitude_m: float = 0.2, period_s: float = 8.0):
+def sinusoid_path(speed_m_per_s: float = 0.2, amplitude_m: float = 0.2, period_s: float = 8.0):
     """``(V t, A sin(W t))``: a wavy line along x."""
-    _check_finite(speed_mps=speed_mps, amplitude_m=amplitude_m, period_s=period_s)
-    if speed_mps <= 0 or period_s <= 0:
-        raise ValueError(f"speed_mps and period_s must be > 0, got {speed_mps!r}, {period_s!r}")
-    v, a, om = float(speed_mps), float(amplitude_m), 2.0 * math.pi / float(period_s)
+    _check_finite(speed_m_per_s=speed_m_per_s, amplitude_m=amplitude_m, period_s=period_s)
+    if speed_m_per_s <= 0 or period_s <= 0:
+        raise ValueError(f"speed_m_per_s and period_s must be > 0, got {speed_m_per_s!r}, {period_s!r}")
+    v, a, om = float(speed_m_per_s), float(amplitude_m), 2.0 * math.pi / float(period_s)
 
     def path(t: np.ndarray):
         p = np.stack([v * t, a * np.sin(om * t)], axis=-1)
@@ -205,21 +205,21 @@ class RandomReference(Reference):
 
     def __init__(
         self,
-        v_mean_mps: float = 0.2,
-        v_ripple_mps: float = 0.1,
-        w_max_rad_s: float = 1.0,
+        v_mean_m_per_s: float = 0.2,
+        v_ripple_m_per_s: float = 0.1,
+        w_max_rad_per_s: float = 1.0,
         reverse: bool = False,
         name: str = "random",
     ) -> None:
-        _check_finite(v_mean_mps=v_mean_mps, v_ripple_mps=v_ripple_mps, w_max_rad_s=w_max_rad_s)
-        if not 0 <= v_ripple_mps < v_mean_mps:
+        _check_finite(v_mean_m_per_s=v_mean_m_per_s, v_ripple_m_per_s=v_ripple_m_per_s, w_max_rad_per_s=w_max_rad_per_s)
+        if not 0 <= v_ripple_m_per_s < v_mean_m_per_s:
             raise ValueError(
-                f"v_ripple_mps must lie in [0, v_mean_mps) so that |v_r| stays away from zero, got "
-                f"v_mean_mps = {v_mean_mps!r}, v_ripple_mps = {v_ripple_mps!r}"
+                f"v_ripple_m_per_s must lie in [0, v_mean_m_per_s) so that |v_r| stays away from zero, got "
+                f"v_mean_m_per_s = {v_mean_m_per_s!r}, v_ripple_m_per_s = {v_ripple_m_per_s!r}"
             )
-        if w_max_rad_s < 0:
-            raise ValueError(f"w_max_rad_s must be >= 0, got {w_max_rad_s!r}")
-        self.v_mean, self.v_ripple, self.w_max = float(v_mean_mps), float(v_ripple_mps), float(w_max_rad_s)
+        if w_max_rad_per_s < 0:
+            raise ValueError(f"w_max_rad_per_s must be >= 0, got {w_max_rad_per_s!r}")
+        self.v_mean, self.v_ripple, self.w_max = float(v_mean_m_per_s), float(v_ripple_m_per_s), float(w_max_rad_per_s)
         self.reverse, self.name = bool(reverse), name
         self.reset(np.random.default_rng(0))
 

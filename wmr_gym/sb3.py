@@ -30,7 +30,7 @@ class WMRTrackSB3VecEnv(VecEnv):
     """SB3 ``VecEnv`` over a ``WMRTrackVectorEnv`` in SAME_STEP autoreset mode.
 
     The robots share one configuration, so ``get_attr`` reads the vector env's attribute (through its wrappers,
-    such as ``max_linear_speed_mps`` or ``params``) once for each robot asked for, and ``env_method`` calls the
+    such as ``max_linear_speed_m_per_s`` or ``params``) once for each robot asked for, and ``env_method`` calls the
     vector env's method once and returns its result for each robot asked for. ``set_attr`` sets an attribute of
     the vector env, for every robot at once.
     """

@@ -10,11 +10,12 @@ from numpy.typing import ArrayLike, NDArray
 
 
 def env_command_limits(env: Any) -> tuple[float, float]:
-    """(max_linear_speed_mps, max_angular_speed_rad_s) of a WMRTrack env, a Gymnasium vector env or an SB3 VecEnv.
+    """(max_linear_speed_m_per_s, max_angular_speed_rad_per_s) of a WMRTrack env, a Gymnasium vector env or an SB3
+    VecEnv.
 
     These are the command values that action +-1 maps to.
     """
-    names = ("max_linear_speed_mps", "max_angular_speed_rad_s")
+    names = ("max_linear_speed_m_per_s", "max_angular_speed_rad_per_s")
     if hasattr(env, "get_attr") and hasattr(env, "num_envs") and not hasattr(env, "unwrapped"):
         return tuple(float(env.get_attr(name)[0]) for name in names)  # SB3 VecEnv
     target = env.unwrapped if hasattr(env, "unwrapped") else env
@@ -35,22 +36,22 @@ class TrackingController(ABC):
     command limits: set them with ``for_env(env)`` or ``with_limits(v_max, w_max)``.
     """
 
-    max_linear_speed_mps: float | None = None
-    max_angular_speed_rad_s: float | None = None
+    max_linear_speed_m_per_s: float | None = None
+    max_angular_speed_rad_per_s: float | None = None
 
     @abstractmethod
     def command(self, error: ArrayLike, v_r: ArrayLike, w_r: ArrayLike) -> NDArray[np.float64]:
         """Body command(s) (..., 2) = (v, w) for error state(s) (..., 3)."""
 
-    def with_limits(self, max_linear_speed_mps: float, max_angular_speed_rad_s: float):
+    def with_limits(self, max_linear_speed_m_per_s: float, max_angular_speed_rad_per_s: float):
         """Set the command values that action +-1 stands for; returns self."""
-        if not (max_linear_speed_mps > 0 and max_angular_speed_rad_s > 0):
+        if not (max_linear_speed_m_per_s > 0 and max_angular_speed_rad_per_s > 0):
             raise ValueError(
-                "max_linear_speed_mps and max_angular_speed_rad_s must be > 0, got "
-                f"{max_linear_speed_mps!r}, {max_angular_speed_rad_s!r}"
+                "max_linear_speed_m_per_s and max_angular_speed_rad_per_s must be > 0, got "
+                f"{max_linear_speed_m_per_s!r}, {max_angular_speed_rad_per_s!r}"
             )
-        self.max_linear_speed_mps = float(max_linear_speed_mps)
-        self.max_angular_speed_rad_s = float(max_angular_speed_rad_s)
+        self.max_linear_speed_m_per_s = float(max_linear_speed_m_per_s)
+        self.max_angular_speed_rad_per_s = float(max_angular_speed_rad_per_s)
         return self
 
     @classmethod
@@ -73,8 +74,8 @@ class TrackingController(ABC):
         deterministic: bool = True,
     ) -> tuple[NDArray[np.float32], Any]:
         """SB3's protocol: normalised float32 action(s) (..., 2) in [-1, 1] for observation(s) (..., 5)."""
-        if self.max_linear_speed_mps is None or self.max_angular_speed_rad_s is None:
+        if self.max_linear_speed_m_per_s is None or self.max_angular_speed_rad_per_s is None:
             raise ValueError("the controller has no command limits; build it with for_env(env) or with_limits()")
         command = self.command_from_observation(observation)
-        scale = np.array([self.max_linear_speed_mps, self.max_angular_speed_rad_s])
+        scale = np.array([self.max_linear_speed_m_per_s, self.max_angular_speed_rad_per_s])
         return np.clip(command / scale, -1.0, 1.0).astype(np.float32), state

@@ -37,18 +37,18 @@ class MPCWeights:
     """The scales of the tracking cost: each term is (deviation / scale)^2, summed over the horizon.
 
     position_m: the position error ||p - p_r|| (m); heading_rad: the periodic heading error 2 sin(dtheta / 2)
-    (rad), so a heading table that jumps by 2 pi costs nothing; effort_rad_s: the set-points' deviation from the
-    reference's own wheel speeds (the inverse of (8) on v_r, w_r), in rad/s; rate_rad_s: the change of the
+    (rad), so a heading table that jumps by 2 pi costs nothing; effort_rad_per_s: the set-points' deviation from the
+    reference's own wheel speeds (the inverse of (8) on v_r, w_r), in rad/s; rate_rad_per_s: the change of the
     set-points from one interval to the next (and from the last applied one), in rad/s.
     """
 
     position_m: float = 0.01
     heading_rad: float = 0.2
-    effort_rad_s: float = 20.0
-    rate_rad_s: float = 5.0
+    effort_rad_per_s: float = 20.0
+    rate_rad_per_s: float = 5.0
 
     def __post_init__(self) -> None:
-        for name in ("position_m", "heading_rad", "effort_rad_s", "rate_rad_s"):
+        for name in ("position_m", "heading_rad", "effort_rad_per_s", "rate_rad_per_s"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
                 raise TypeError(f"MPCWeights.{name} must be a number, got {value!r}")
@@ -106,7 +106,7 @@ class MPCController:
         *,
         wheel_radius_m: float = 0.0315,
         wheel_separation_m: float = 0.09,
-        setpoint_limit_rad_s: float = 12.3,
+        setpoint_limit_rad_per_s: float = 12.3,
         control_dt_s: float = 0.01,
     ) -> None:
         self.horizon_steps = _positive("horizon_steps", horizon_steps, whole=True)
@@ -125,7 +125,7 @@ class MPCController:
         self.substeps = _positive("substeps", substeps, whole=True)
         self.wheel_radius_m = _positive("wheel_radius_m", wheel_radius_m)
         self.wheel_separation_m = _positive("wheel_separation_m", wheel_separation_m)
-        self.setpoint_limit_rad_s = _positive("setpoint_limit_rad_s", setpoint_limit_rad_s)
+        self.setpoint_limit_rad_per_s = _positive("setpoint_limit_rad_per_s", setpoint_limit_rad_per_s)
         self.control_dt_s = _positive("control_dt_s", control_dt_s)
         ratio = self.step_s / self.control_dt_s
         if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
@@ -133,8 +133,9 @@ class MPCController:
                 f"step_s must be a whole number of control periods ({self.control_dt_s} s), got {step_s!r}"
             )
         self.stride = int(round(ratio))
-        self.max_linear_speed_mps = self.wheel_radius_m * self.setpoint_limit_rad_s
-        self.max_angular_speed_rad_s = 2.0 * self.wheel_radius_m * self.setpoint_limit_rad_s / self.wheel_separation_m
+        self.max_linear_speed_m_per_s = self.wheel_radius_m * self.setpoint_limit_rad_per_s
+        limit, r = self.setpoint_limit_rad_per_s, self.wheel_radius_m
+        self.max_angular_speed_rad_per_s = 2.0 * r * limit / self.wheel_separation_m
         self.env: Any = None
         self.stats: dict[str, Any] = {"solves": 0, "fallbacks": 0, "solve_times_s": []}
         self._robots: list[_RobotState] = []
@@ -155,7 +156,7 @@ class MPCController:
             **options,
             wheel_radius_m=p.wheel_radius_m,
             wheel_separation_m=p.wheel_separation_m,
-            setpoint_limit_rad_s=p.wheel_setpoint_limit_rad_s,
+            setpoint_limit_rad_per_s=p.wheel_setpoint_limit_rad_per_s,
             control_dt_s=p.control_dt_s,
         )
         return controller.bind(env)
@@ -207,8 +208,8 @@ class MPCController:
                 (x[0] - ref[0, k]) / w.position_m,
                 (x[1] - ref[1, k]) / w.position_m,
                 2.0 * ca.sin((x[2] - ref[2, k]) / 2.0) / w.heading_rad,  # periodic in the heading error
-                (u - u_ref[:, k]) / w.effort_rad_s,
-                (u - previous) / w.rate_rad_s,
+                (u - u_ref[:, k]) / w.effort_rad_per_s,
+                (u - previous) / w.rate_rad_per_s,
             ]
         res = ca.vertcat(*residuals)
         u_flat = ca.reshape(U, 2 * n, 1)
@@ -230,7 +231,7 @@ class MPCController:
                  "ipopt.max_iter": self.ipopt_max_iterations, "ipopt.tol": 1e-10,
                  "ipopt.warm_start_init_point": "yes"},
             )  # fmt: skip
-        bound = self.setpoint_limit_rad_s * (1.0 - BOUND_MARGIN)
+        bound = self.setpoint_limit_rad_per_s * (1.0 - BOUND_MARGIN)
         self._lower = np.full(2 * n, -bound)
         self._upper = np.full(2 * n, bound)
 
@@ -314,12 +315,12 @@ class MPCController:
             robot.wheels = robot.wheels + (1.0 - math.exp(-self.control_dt_s / self.wheel_lag_s)) * (u - robot.wheels)
         v = r * (u[0] + u[1]) / 2.0  # (8)
         w = r * (u[0] - u[1]) / sep  # (8)
-        return np.array([v / self.max_linear_speed_mps, w / self.max_angular_speed_rad_s])
+        return np.array([v / self.max_linear_speed_m_per_s, w / self.max_angular_speed_rad_per_s])
 
     def _measured_wheels(self, obs: NDArray[np.float64], robot: _RobotState) -> NDArray[np.float64]:
         if "wheel_speeds" in self._extras:  # measured, over the no-load top speed
             offset = 5 + 2 * self._extras.index("wheel_speeds")
-            return obs[offset : offset + 2] * self.env.params.max_wheel_speed_rad_s
+            return obs[offset : offset + 2] * self.env.params.max_wheel_speed_rad_per_s
         return robot.wheels
 
     def _solve(self, robot: _RobotState, params: NDArray[np.float64], iterations: int):

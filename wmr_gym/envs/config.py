@@ -71,7 +71,7 @@ class TrackConfig:
         """The observation space's upper bound (float32); the lower bound is its negative."""
         p = self.params
         return observation_high(
-            self.lost_distance_m, p.max_linear_speed_mps, p.max_angular_speed_rad_s, self.extra_observations
+            self.lost_distance_m, p.max_linear_speed_m_per_s, p.max_angular_speed_rad_per_s, self.extra_observations
         )
 
     @property

@@ -67,8 +67,8 @@ class WMRTrackEnv(gym.Env):
 
     | Num | Action        | Unit  | Scale (action 1.0)                            |
     |-----|---------------|-------|-----------------------------------------------|
-    | 0   | linear speed v | m/s   | `max_linear_speed_mps` = r * set-point limit (0.387 by default) |
-    | 1   | turn rate w   | rad/s | `max_angular_speed_rad_s` = 2 r * limit / R (8.60 by default)   |
+    | 0   | linear speed v | m/s   | `max_linear_speed_m_per_s` = r * set-point limit (0.387 by default) |
+    | 1   | turn rate w   | rad/s | `max_angular_speed_rad_per_s` = 2 r * limit / R (8.60 by default)   |
 
     Actions outside [-1, 1] are clipped; non-finite actions or actions of another shape raise ValueError.
     `env.unwrapped.action_to_command(action)` and `command_to_action(v, w)` convert both ways. The command then
@@ -83,8 +83,8 @@ class WMRTrackEnv(gym.Env):
     | 0   | x_e         | m     | +-2 * lost_distance_m   |
     | 1   | y_e         | m     | +-2 * lost_distance_m   |
     | 2   | theta_e     | rad   | [-pi, pi]               |
-    | 3   | v_r         | m/s   | +-max_linear_speed_mps  |
-    | 4   | w_r         | rad/s | +-max_angular_speed_rad_s |
+    | 3   | v_r         | m/s   | +-max_linear_speed_m_per_s  |
+    | 4   | w_r         | rad/s | +-max_angular_speed_rad_per_s |
 
     `extra_observations` appends, in the order given: `"wheel_speeds"` (measured right, left over the no-load top
     speed, +-1.5), `"last_action"` (+-1), `"error_integral"` (integrals of x_e and y_e, m s, +-1). With
@@ -154,8 +154,8 @@ class WMRTrackEnv(gym.Env):
         self.extra_observations = config.extra_observations
         self.observation_features = config.observation_features
         self.render_mode = render_mode
-        self.max_linear_speed_mps = p.max_linear_speed_mps
-        self.max_angular_speed_rad_s = p.max_angular_speed_rad_s
+        self.max_linear_speed_m_per_s = p.max_linear_speed_m_per_s
+        self.max_angular_speed_rad_per_s = p.max_angular_speed_rad_per_s
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         high = config.observation_high
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
@@ -166,7 +166,7 @@ class WMRTrackEnv(gym.Env):
         self.physics = RobotPhysics(p, self.disturbances)
         self.odometry = Odometry(p.wheel_radius_m)
         # constants of the step, read once (the dataclass' derived properties are recomputed on every access)
-        self._setpoint_limit = p.wheel_setpoint_limit_rad_s
+        self._setpoint_limit = p.wheel_setpoint_limit_rad_per_s
         self._pi_constants = (p.pi_kp_v_per_rev_s, p.pi_ki_v_per_rev, p.control_dt_s, p.supply_voltage_v)
         self._renderer = None
         self._trail: list[tuple[float, float]] = []
@@ -179,14 +179,14 @@ class WMRTrackEnv(gym.Env):
     def action_to_command(self, action: Any) -> np.ndarray:
         """Normalised action(s) (..., 2) to body command(s) (v in m/s, w in rad/s), clipped to [-1, 1] first."""
         a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
-        return a * np.array([self.max_linear_speed_mps, self.max_angular_speed_rad_s])
+        return a * np.array([self.max_linear_speed_m_per_s, self.max_angular_speed_rad_per_s])
 
-    def command_to_action(self, v_mps: Any, w_rad_s: Any) -> np.ndarray:
+    def command_to_action(self, v_m_per_s: Any, w_rad_per_s: Any) -> np.ndarray:
         """Body command(s) to normalised float32 action(s) (..., 2), clipped to the action space."""
         a = np.stack(
             [
-                np.asarray(v_mps, dtype=np.float64) / self.max_linear_speed_mps,
-                np.asarray(w_rad_s, dtype=np.float64) / self.max_angular_speed_rad_s,
+                np.asarray(v_m_per_s, dtype=np.float64) / self.max_linear_speed_m_per_s,
+                np.asarray(w_rad_per_s, dtype=np.float64) / self.max_angular_speed_rad_per_s,
             ],
             axis=-1,
         )
@@ -235,7 +235,7 @@ class WMRTrackEnv(gym.Env):
         a0, a1 = self._validated_action(action)
         p = self.params
         d = self.disturbances
-        command = (a0 * self.max_linear_speed_mps, a1 * self.max_angular_speed_rad_s)
+        command = (a0 * self.max_linear_speed_m_per_s, a1 * self.max_angular_speed_rad_per_s)
         if d.actuation_delay_steps:
             self._delay_queue.append(command)
             command = self._delay_queue.popleft()
@@ -290,9 +290,9 @@ class WMRTrackEnv(gym.Env):
         if self._uses_odometry:
             d = self.disturbances
             heading = physics.chassis_angle()
-            gyro = gyro_rate(heading, self._heading, dt, d.gyro_bias_rad_s)
-            if d.gyro_noise_std_rad_s:
-                gyro += d.gyro_noise_std_rad_s * float(self.np_random.standard_normal())
+            gyro = gyro_rate(heading, self._heading, dt, d.gyro_bias_rad_per_s)
+            if d.gyro_noise_std_rad_per_s:
+                gyro += d.gyro_noise_std_rad_per_s * float(self.np_random.standard_normal())
             self._heading = heading
             self.odometry.update(d_right, d_left, gyro, dt)
 
@@ -334,7 +334,7 @@ class WMRTrackEnv(gym.Env):
                 self._error_integral = integrate_error(*self._error_integral, values[0], values[1],
                                                        self.params.control_dt_s)  # fmt: skip
             values += extra_feature_values(self.extra_observations, self._measured_speeds, self._last_action,
-                                           self._error_integral, self.params.max_wheel_speed_rad_s)  # fmt: skip
+                                           self._error_integral, self.params.max_wheel_speed_rad_per_s)  # fmt: skip
         obs = np.array(values, dtype=np.float32)
         info = {
             "pose": np.array(pose),
@@ -345,7 +345,7 @@ class WMRTrackEnv(gym.Env):
             "wheel_setpoints": np.array(self._setpoints),
             "wheel_speeds": np.array(physics.wheel_speeds),
             "voltages": np.array(self._voltages),
-            "lateral_slip": physics.lateral_slip_mps,
+            "lateral_slip": physics.lateral_slip_m_per_s,
             "in_domain": bool(in_domain(xe, ye, v_r)),  # (15)
             "time": self._steps * self.params.control_dt_s,
             "reward_position": position_cost,

@@ -96,14 +96,14 @@ class WMRTrackVectorEnv(VectorEnv):
         self.reward_weights = config.reward_weights
         self.extra_observations = config.extra_observations
         self.observation_features = config.observation_features
-        self.max_linear_speed_mps = p.max_linear_speed_mps
-        self.max_angular_speed_rad_s = p.max_angular_speed_rad_s
+        self.max_linear_speed_m_per_s = p.max_linear_speed_m_per_s
+        self.max_angular_speed_rad_per_s = p.max_angular_speed_rad_per_s
         high = config.observation_high
         self.single_action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self.single_observation_space = spaces.Box(-high, high, dtype=np.float32)
         self.action_space = batch_space(self.single_action_space, n)
         self.observation_space = batch_space(self.single_observation_space, n)
-        self._action_scale = np.array([self.max_linear_speed_mps, self.max_angular_speed_rad_s])
+        self._action_scale = np.array([self.max_linear_speed_m_per_s, self.max_angular_speed_rad_per_s])
         self.physics = BatchRobotPhysics(p, n)
 
         # one episode source per robot (its own reference) and one generator, seeded as the single env seeds its own
@@ -166,8 +166,8 @@ class WMRTrackVectorEnv(VectorEnv):
         self._odometry[i] = pose
         self._supply_scale[i] = d.supply_voltage_scale
         self._counts[i] = d.encoder_counts_per_rev
-        self._gyro_bias[i] = d.gyro_bias_rad_s
-        self._gyro_noise[i] = d.gyro_noise_std_rad_s
+        self._gyro_bias[i] = d.gyro_bias_rad_per_s
+        self._gyro_noise[i] = d.gyro_noise_std_rad_per_s
         self._push_probability[i] = -math.expm1(-d.push_rate_per_s * self.params.control_dt_s)
         self._push_impulse[i] = d.push_impulse_n_s
         self._uses_odometry[i] = d.pose_source == "odometry"
@@ -245,7 +245,8 @@ class WMRTrackVectorEnv(VectorEnv):
             self._history[0] = command
             command = self._history[self._delay, self._rows]
         sp_right, sp_left = limit_wheel_setpoints(
-            command[:, 0], command[:, 1], p.wheel_radius_m, p.wheel_separation_m, p.wheel_setpoint_limit_rad_s, ArrayOps
+            command[:, 0], command[:, 1], p.wheel_radius_m, p.wheel_separation_m, p.wheel_setpoint_limit_rad_per_s,
+            ArrayOps,
         )
         setpoints = stack_columns(sp_right, sp_left)
         kp, ki, dt, supply = p.pi_kp_v_per_rev_s, p.pi_ki_v_per_rev, p.control_dt_s, p.supply_voltage_v
@@ -376,7 +377,7 @@ class WMRTrackVectorEnv(VectorEnv):
                 self._error_integral[rows] = np.where(keep[..., None], updated, self._error_integral[rows])
             columns += extra_feature_values(
                 self.extra_observations, self._measured[rows].T, self._last_action[rows].T,
-                self._error_integral[rows].T, self.params.max_wheel_speed_rad_s, ArrayOps,
+                self._error_integral[rows].T, self.params.max_wheel_speed_rad_per_s, ArrayOps,
             )  # fmt: skip
         obs = np.empty((n, len(columns)), dtype=np.float32)
         for j, column in enumerate(columns):
@@ -390,7 +391,7 @@ class WMRTrackVectorEnv(VectorEnv):
             "wheel_setpoints": fresh(self._setpoints),
             "wheel_speeds": fresh(physics.wheel_speeds),
             "voltages": fresh(self._voltages),
-            "lateral_slip": fresh(physics.lateral_slip_mps),
+            "lateral_slip": fresh(physics.lateral_slip_m_per_s),
             "in_domain": in_domain(error[:, 0], error[:, 1], ref[:, 3], ArrayOps),  # (15)
             "time": self._steps[rows] * self.params.control_dt_s,
             "reward_position": position_cost,
