@@ -7,7 +7,7 @@
 Every policy runs the same episodes: references (circle, line, figure-eight, sinusoid: none of them in the
 random training set; and random references like the training set's) x disturbance presets (none, hardware,
 randomized) x starts (the paper's, random) x seeds. Episode k of a cell has env seed ``base + k`` for every
-policy, so the same robot, reference and start are met by each. The MPC alone sees the reference ahead (its 2 s
+policy, so the same robot, reference and start are met by each. The MPC alone sees the reference ahead (its 1.5 s
 horizon); the others see the current sample only. ``--workers K`` runs the scenario cells in K processes, with
 results identical to the serial run. Writes, under ``--out`` (default out/comparison):
   episodes.csv   one row per episode with the metrics of wmr_gym.metrics
@@ -22,6 +22,7 @@ import argparse
 import csv
 import functools
 import json
+import math
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -81,6 +82,13 @@ def bootstrap_interval(values: np.ndarray, confidence: float = 0.95, resamples: 
     return (float(result.confidence_interval.low), float(result.confidence_interval.high))
 
 
+def _one_thread() -> None:
+    """A worker's torch uses one thread: the workers already share the cores between them."""
+    import torch
+
+    torch.set_num_threads(1)
+
+
 @functools.cache
 def _policy(spec: str):
     return load_policy(spec)
@@ -107,7 +115,7 @@ def run(policies: list[str], seeds: int, out: Path, seconds: float, workers: int
     rows, examples = [], {}
     steps = int(round(seconds / RobotParams().control_dt_s))
     cells = [(r, p, s) for r in REFERENCE_IDS for p in PRESETS for s in STARTS]
-    pool = ProcessPoolExecutor(workers) if workers > 1 else None
+    pool = ProcessPoolExecutor(workers, initializer=_one_thread) if workers > 1 else None
     try:
         for spec in policies:
             name = _policy(spec).name
@@ -154,12 +162,23 @@ def groups(rows: list[dict]):
         yield f"random references, {preset}", lambda r, p=preset: (not r["held_out"]) and r["disturbance"] == p
 
 
+def _same_episode(a: dict, b: dict) -> bool:
+    """Whether two episodes have the same headline metrics, to 1e-9 relative: a batched network's output can
+    differ in the last bit from one row of the batch to another, so exact equality would miss a deterministic
+    scenario."""
+    for key in HEADLINE:
+        x, y = a[key], b[key]
+        if (x is None) != (y is None) or (x is not None and not math.isclose(x, y, rel_tol=1e-9, abs_tol=1e-12)):
+            return False
+    return True
+
+
 def summarise(rows: list[dict]) -> list[dict]:
     summary = []
     for policy in dict.fromkeys(r["policy"] for r in rows):
         for label, select in groups(rows):
             chosen = [r for r in rows if r["policy"] == policy and select(r)]
-            if len({tuple(r[key] for key in HEADLINE) for r in chosen}) == 1:
+            if chosen and all(_same_episode(chosen[0], r) for r in chosen[1:]):
                 chosen = chosen[:1]  # a deterministic scenario: one episode, however many seeds ran it
             entry = {"policy": policy, "scenario": label, "episodes": len(chosen),
                      "lost": sum(r["terminated"] for r in chosen),

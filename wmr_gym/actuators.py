@@ -49,10 +49,10 @@ def pi_step(
 ) -> tuple[Any, Any]:
     """One sample of the PI loop (29): returns (voltage in V, new integral state in rev).
 
-    The error is taken in rev/s, the unit (29)'s gains belong to (paper-notes). The integral is advanced by
-    backward rectangles (the current error is added before the output is computed). Anti-windup by clamping: the integral is frozen while the output would saturate and the
-    error pushes it further into saturation, so it never winds up beyond what the supply can deliver. The output is
-    clipped to +-supply_voltage_v.
+    The error is taken in rev/s, the unit (29)'s gains belong to (docs/paper.md). The integral is advanced by
+    backward rectangles (the current error is added before the output is computed). Anti-windup by clamping: the
+    integral is frozen while the output would saturate and the error pushes it further into saturation, so it
+    never winds up beyond what the supply can deliver. The output is clipped to +-supply_voltage_v.
     """
     error_rev_s = (setpoint_rad_per_s - measured_rad_per_s) / TWO_PI
     candidate = integral_rev + error_rev_s * dt_s

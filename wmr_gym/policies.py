@@ -58,7 +58,7 @@ class MPCPolicy:
         self.options = options
         self.controller: MPCController | None = None
         self.env_kwargs: dict[str, Any] = {}
-        self.observed = "error state (10) + reference velocities + the reference over its 2 s horizon"
+        self.observed = "error state (10) + reference velocities + the reference over its 1.5 s horizon"
 
     def bind(self, env: Any) -> MPCPolicy:
         """A fresh MPC for ``env`` (its robot, limits and reference preview); returns self."""
