@@ -28,6 +28,9 @@ from typing import Any
 import numpy as np
 import yaml
 
+from wmr_gym.observation import feature_names
+from wmr_gym.policies import run_record
+
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "agents" / "configs"
 EVAL_ENV_ID = "WMRTrack-v0"  # the paper's circle: no random reference of the training set is a circle
@@ -211,6 +214,8 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         data = np.load(evaluations)
         manifest["final_eval_mean_reward"] = float(data["results"][-1].mean())
         manifest["best_eval_mean_reward"] = float(data["results"].mean(axis=1).max())
+    # what load_policy checks: the observation layout and the checksums of model.zip and vecnormalize.pkl
+    manifest.update(run_record(out, feature_names(tuple(env_kwargs.get("extra_observations", ())))))
     (out / "manifest.json").write_text(json.dumps(manifest, indent=2, default=str))
     print(f"trained {name}: {model.num_timesteps} steps in {wall_s:.0f} s -> {out}")
     return manifest

@@ -74,3 +74,28 @@ def test_infeasible_references_are_refused_naming_the_limit():
     # a weaker motor makes the paper's own circle infeasible
     with pytest.raises(ValueError, match="limit"):
         gym.make("WMRTrack-v0", supply_voltage_v=4.0)
+
+
+def test_random_reference_grows_in_bounded_memory_with_the_same_values():
+    from wmr_gym.references import RandomReference
+
+    grown, fresh = RandomReference(), RandomReference()
+    for ref in (grown, fresh):
+        ref.reset(np.random.default_rng(5))
+    late = np.array([299.99])
+    for t in np.arange(0.0, 300.0, 0.5):  # an endless episode, sampled as it goes
+        grown.tabulate(np.array([t]))
+    assert len(grown._grid_xy) <= RandomReference.GRID_WINDOW  # 2 minutes of grid at most, not 5
+    np.testing.assert_array_equal(grown.tabulate(late), fresh.tabulate(late))  # bit for bit the one-go values
+    np.testing.assert_array_equal(grown.tabulate(np.array([1.0])), fresh.tabulate(np.array([1.0])))  # behind
+
+
+def test_random_reference_feasibility_is_checked_on_its_worst_case():
+    from wmr_gym.params import RobotParams
+    from wmr_gym.references import RandomReference
+
+    RandomReference().check_feasible(RobotParams())  # the default fits
+    with pytest.raises(ValueError, match="w_max_rad_per_s"):
+        RandomReference(0.30, 0.08, 3.2).check_feasible(RobotParams())  # drew 13.3 rad/s against 12.3 at times
+    with pytest.raises(ValueError, match="motors cannot follow"):
+        gym.make("WMRTrackRandom-v0", supply_voltage_v=6.0)

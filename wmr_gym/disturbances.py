@@ -13,11 +13,12 @@ plausibly had) and ``"randomized"`` (every episode draws every field from ``RAND
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+
+from wmr_gym.validation import pair, real, whole
 
 POSE_SOURCES = ("ground_truth", "odometry")
 
@@ -46,6 +47,10 @@ class Disturbances:
         actuation_delay_steps: the body command reaches the motors this many control periods late.
         push_rate_per_s, push_impulse_n_s: random pushes on the chassis, a Poisson process of this rate, each an
             impulse of this size in a uniformly random direction at the centre of mass.
+
+    Ranges: the per-wheel factors and wheel_separation_scale in [0.1, 10] (one number stands for both wheels);
+    the rest as ``DISTURBANCE_RANGES``; payload_offset_m within +-0.5 m; encoder_counts_per_rev up to 10^7;
+    actuation_delay_steps up to 100 (1 s). Values outside, and values that are not numbers, are refused.
     """
 
     motor_gain_scale: tuple[float, float] = (1.0, 1.0)
@@ -67,43 +72,32 @@ class Disturbances:
 
     def __post_init__(self) -> None:
         for name in ("motor_gain_scale", "motor_time_constant_scale", "wheel_radius_scale"):
-            pair = getattr(self, name)
-            if len(pair) != 2 or not all(_finite(c) and c > 0 for c in pair):
-                raise ValueError(f"{name} must be two finite numbers > 0 (right, left), got {pair!r}")
-            object.__setattr__(self, name, (float(pair[0]), float(pair[1])))
-        for name in ("supply_voltage_scale", "wheel_separation_scale"):
-            if not (_finite(getattr(self, name)) and getattr(self, name) > 0):
-                raise ValueError(f"{name} must be a finite number > 0, got {getattr(self, name)!r}")
-        for name in (
-            "payload_mass_kg",
-            "payload_inertia_kgm2",
-            "friction_scale",
-            "gyro_noise_std_rad_per_s",
-            "push_rate_per_s",
-            "push_impulse_n_s",
-        ):
-            if not (_finite(getattr(self, name)) and getattr(self, name) >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0, got {getattr(self, name)!r}")
-        if not _finite(self.gyro_bias_rad_per_s):
-            raise ValueError(f"gyro_bias_rad_per_s must be finite, got {self.gyro_bias_rad_per_s!r}")
-        offset = self.payload_offset_m
-        if len(offset) != 2 or not all(_finite(c) for c in offset):
-            raise ValueError(f"payload_offset_m must be two finite numbers (forward, left) in m, got {offset!r}")
-        for name in ("encoder_counts_per_rev", "actuation_delay_steps"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
-                raise ValueError(f"{name} must be a whole number >= 0, got {value!r}")
-            object.__setattr__(self, name, int(value))
-        if self.pose_source not in POSE_SOURCES:
+            object.__setattr__(self, name, pair(name, getattr(self, name), *SCALE_RANGE))  # one number: both
+        for name, (low, high) in DISTURBANCE_RANGES.items():
+            object.__setattr__(self, name, real(name, getattr(self, name), low, high, low_open=name in _OPEN))
+        offset = pair("payload_offset_m", self.payload_offset_m, -0.5, 0.5, unit="m",
+                      meaning="(forward, left) in m", scalar_for_both=False)  # fmt: skip
+        object.__setattr__(self, "payload_offset_m", offset)
+        for name, high in (("encoder_counts_per_rev", 10**7), ("actuation_delay_steps", MAX_DELAY_STEPS)):
+            object.__setattr__(self, name, whole(name, getattr(self, name), 0, high))
+        if not isinstance(self.pose_source, str) or self.pose_source not in POSE_SOURCES:
             raise ValueError(f"pose_source must be one of {POSE_SOURCES}, got {self.pose_source!r}")
 
 
-def _finite(value: Any) -> bool:
-    return (
-        isinstance(value, (int, float, np.floating, np.integer))
-        and not isinstance(value, bool)
-        and math.isfinite(value)
-    )
+SCALE_RANGE = (0.1, 10.0)  # factors on nominal values: a tenth to ten times
+MAX_DELAY_STEPS = 100  # 1 s at 100 Hz
+DISTURBANCE_RANGES: dict[str, tuple[float, float]] = {
+    "supply_voltage_scale": (0.0, 2.0),
+    "wheel_separation_scale": SCALE_RANGE,
+    "payload_mass_kg": (0.0, 100.0),
+    "payload_inertia_kgm2": (0.0, 100.0),
+    "friction_scale": (0.0, 10.0),
+    "gyro_noise_std_rad_per_s": (0.0, 10.0),
+    "gyro_bias_rad_per_s": (-10.0, 10.0),
+    "push_rate_per_s": (0.0, 1000.0),
+    "push_impulse_n_s": (0.0, 100.0),
+}
+_OPEN = ("supply_voltage_scale",)  # (0, high]
 
 
 DISTURBANCE_NAMES: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Disturbances))

@@ -12,7 +12,30 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+from wmr_gym.validation import pair, real
+
 TWO_PI = 2.0 * math.pi
+MAX_SUBSTEPS = 1000  # physics substeps per control period
+
+# The plausible range of each scalar field (a robot between a toy and a small cart); values outside are refused.
+PARAM_RANGES: dict[str, tuple[float, float]] = {
+    "wheel_radius_m": (1e-3, 1.0),
+    "wheel_separation_m": (1e-2, 5.0),
+    "mass_kg": (1e-3, 1e3),
+    "inertia_kgm2": (1e-7, 1e3),
+    "gravity_m_per_s2": (0.1, 100.0),
+    "friction": (0.0, 5.0),
+    "motor_pole_per_s": (0.1, 1e4),
+    "motor_gain_rev_per_s2_per_v": (0.0, 1e4),
+    "wheel_inertia_kgm2": (1e-8, 1.0),
+    "supply_voltage_v": (0.1, 1e3),
+    "pi_kp_v_per_rev_s": (0.0, 1e4),
+    "pi_ki_v_per_rev": (0.0, 1e5),
+    "setpoint_limit_fraction": (0.0, 1.0),
+    "control_dt_s": (1e-4, 1.0),
+    "physics_dt_s": (1e-5, 1.0),
+}
+_POSITIVE = ("motor_gain_rev_per_s2_per_v", "pi_kp_v_per_rev_s", "setpoint_limit_fraction")  # (0, high]
 
 
 @dataclass(frozen=True)
@@ -46,6 +69,9 @@ class RobotParams:
         setpoint_limit_fraction: wheel-speed set-points are limited to this fraction of the no-load top speed
             ``b/a * supply_voltage`` (13.7 rad/s by default), so that the PI loop keeps headroom.
 
+    Ranges: every field must lie in its plausible range, ``PARAM_RANGES`` (com_offset_m: within +-0.5 m forward
+    and between the wheels sideways); values outside, and values that are not real numbers, are refused.
+
     Timing:
         control_dt_s: period of the control loop, PI loops and the agent's actions (100 Hz).
         physics_dt_s: pymunk substep. Must divide control_dt_s. The default, 10 ms (one substep per control
@@ -71,38 +97,23 @@ class RobotParams:
     physics_dt_s: float = 0.01
 
     def __post_init__(self) -> None:
-        positive = (
-            "wheel_radius_m",
-            "wheel_separation_m",
-            "mass_kg",
-            "inertia_kgm2",
-            "gravity_m_per_s2",
-            "motor_pole_per_s",
-            "motor_gain_rev_per_s2_per_v",
-            "wheel_inertia_kgm2",
-            "supply_voltage_v",
-            "pi_kp_v_per_rev_s",
-            "control_dt_s",
-            "physics_dt_s",
-        )
-        for name in positive:
-            value = getattr(self, name)
-            if not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-        for name in ("friction", "pi_ki_v_per_rev"):
-            value = getattr(self, name)
-            if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
-                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
-        if not 0.0 < self.setpoint_limit_fraction <= 1.0:
-            raise ValueError(f"setpoint_limit_fraction must lie in (0, 1], got {self.setpoint_limit_fraction!r}")
-        offset = self.com_offset_m
-        if len(offset) != 2 or not all(isinstance(c, (int, float)) and math.isfinite(c) for c in offset):
-            raise ValueError(f"com_offset_m must be two finite numbers (forward, left) in m, got {offset!r}")
+        for name, (low, high) in PARAM_RANGES.items():
+            value = real(name, getattr(self, name), low, high, low_open=low == 0.0 and name in _POSITIVE)
+            object.__setattr__(self, name, value)
+        forward, left = pair("com_offset_m", self.com_offset_m, -0.5, 0.5, unit="m", meaning="(forward, left) in m",
+                             scalar_for_both=False)  # fmt: skip
+        half_track = self.wheel_separation_m / 2.0
+        if abs(left) > half_track:
+            raise ValueError(
+                f"com_offset_m's left component must lie between the wheels, within +-{half_track:g} m "
+                f"(wheel_separation_m / 2), got {left!r}"
+            )
+        object.__setattr__(self, "com_offset_m", (forward, left))
         ratio = self.control_dt_s / self.physics_dt_s
-        if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
+        if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1 or round(ratio) > MAX_SUBSTEPS:
             raise ValueError(
                 f"physics_dt_s must divide control_dt_s = {self.control_dt_s} s into a whole number of "
-                f"substeps, got physics_dt_s = {self.physics_dt_s} s"
+                f"substeps, 1 to {MAX_SUBSTEPS}, got physics_dt_s = {self.physics_dt_s} s"
             )
 
     # Derived quantities -------------------------------------------------------------------------------

@@ -13,8 +13,11 @@ the nominal robot (``RobotParams()``). The MPC cannot act unbound.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import pickle
+import uuid
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -22,6 +25,7 @@ import numpy as np
 
 from wmr_gym.controllers import CONTROLLERS, PLANNERS, MPCController, SlidingModeController, TrackingController
 from wmr_gym.controllers.base import env_command_limits
+from wmr_gym.observation import feature_names
 from wmr_gym.params import RobotParams
 
 POLICY_NAMES = (*CONTROLLERS, *PLANNERS)
@@ -76,24 +80,65 @@ class MPCPolicy:
         return self.controller.predict(observation, state, episode_start, deterministic)
 
 
+RUN_FILES = ("model.zip", "vecnormalize.pkl")
+
+
+def file_sha256(path: Path) -> str:
+    """The SHA-256 of a file, hex: what a run's manifest records of its model and statistics."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def run_record(out: Path, observation_features: tuple[str, ...]) -> dict[str, Any]:
+    """What a run folder records about itself for ``load_policy`` to check: a run id, the observation layout and
+    the checksum of each of its files (agents/train.py adds it to manifest.json)."""
+    out = Path(out)
+    return {
+        "run_id": uuid.uuid4().hex,
+        "observation_features": list(observation_features),
+        "normalized": (out / "vecnormalize.pkl").exists(),
+        "files": {name: file_sha256(out / name) for name in RUN_FILES if (out / name).exists()},
+    }
+
+
 class SB3Policy:
-    """A trained SB3 model with its VecNormalize observation statistics, optionally residual on the SMC."""
+    """A trained SB3 model with its VecNormalize observation statistics, optionally residual on the SMC.
+
+    The run folder must be intact: its manifest's checksums must match model.zip and vecnormalize.pkl (a missing
+    or swapped statistics file is refused, since the policy would then act on differently scaled inputs), and the
+    env it is bound to must produce the observation layout it was trained on.
+    """
 
     def __init__(self, run_dir: Path) -> None:
         from stable_baselines3 import PPO, SAC
 
         run_dir = Path(run_dir)
-        manifest = json.loads((run_dir / "manifest.json").read_text())
-        algo = {"ppo": PPO, "sac": SAC}[manifest["algo"]]
-        self.model = algo.load(run_dir / "model.zip", device="cpu")
+        manifest = _read_manifest(run_dir / "manifest.json")
+        algorithms = {"ppo": PPO, "sac": SAC}
+        if manifest.get("algo") not in algorithms:
+            raise ValueError(f"{run_dir / 'manifest.json'}: 'algo' must be one of {sorted(algorithms)}, "
+                             f"got {manifest.get('algo')!r}")  # fmt: skip
+        self._check_files(run_dir, manifest)
+        try:
+            self.model = algorithms[manifest["algo"]].load(run_dir / "model.zip", device="cpu")
+        except Exception as exc:  # a truncated or foreign zip: SB3 and zipfile raise many kinds
+            raise ValueError(f"cannot load {run_dir / 'model.zip'} as a {manifest['algo']} model: {exc}") from exc
         normalizer = run_dir / "vecnormalize.pkl"
         self.normalizer = None
         if normalizer.exists():
-            with open(normalizer, "rb") as f:
-                self.normalizer = pickle.load(f)  # a VecNormalize without its venv: obs_rms, clip_obs, epsilon
+            try:
+                with open(normalizer, "rb") as f:
+                    self.normalizer = pickle.load(f)  # a VecNormalize without its venv: obs_rms, clip_obs, epsilon
+            except Exception as exc:
+                raise ValueError(f"cannot read the normalisation statistics {normalizer}: {exc}") from exc
         self.name = manifest.get("name", run_dir.name)
         self.manifest = manifest
         self.env_kwargs = dict(manifest.get("env_kwargs") or {})
+        extras = tuple(self.env_kwargs.get("extra_observations", ()))
+        self.observation_features = tuple(manifest.get("observation_features") or feature_names(extras))
+        expected = self.model.observation_space.shape
+        if expected != (len(self.observation_features),):
+            raise ValueError(f"{run_dir}: the model takes observations of shape {expected}, but the manifest "
+                             f"describes {len(self.observation_features)} features")  # fmt: skip
         self.residual = manifest.get("residual")
         self.base = None
         if self.residual:
@@ -101,14 +146,47 @@ class SB3Policy:
         inputs = ", ".join(manifest.get("observation", []))
         self.observed = f"{inputs}" + (" (residual on the SMC)" if self.base else "")
 
+    @staticmethod
+    def _check_files(run_dir: Path, manifest: dict[str, Any]) -> None:
+        recorded = manifest.get("files")
+        if manifest.get("normalized") and not (run_dir / "vecnormalize.pkl").exists():
+            raise ValueError(f"{run_dir} was trained with VecNormalize but its vecnormalize.pkl is missing")
+        if recorded is None:
+            warnings.warn(f"{run_dir}/manifest.json records no checksums: its files cannot be checked", stacklevel=3)
+            return
+        for name in RUN_FILES:
+            path = run_dir / name
+            if name in recorded and not path.exists():
+                raise ValueError(f"{path} is missing (the manifest records it)")
+            if path.exists() and name not in recorded:
+                raise ValueError(f"{path} is not part of this run (the manifest records no such file)")
+            if path.exists() and file_sha256(path) != recorded[name]:
+                raise ValueError(f"{path} is not the file this run saved (its checksum differs from the manifest's): "
+                                 "copied from another run, or changed since")  # fmt: skip
+
     def bind(self, env: Any) -> SB3Policy:
-        """Use ``env``'s command limits for the SMC a residual agent corrects; returns self."""
+        """Use ``env``'s command limits for the SMC a residual agent corrects, after checking that ``env`` makes
+        the observations this agent was trained on; returns self."""
+        target = getattr(env, "unwrapped", env)
+        features = getattr(target, "observation_features", None)
+        if features is None and hasattr(env, "get_attr"):
+            features = env.get_attr("observation_features")[0]
+        if features is not None and tuple(features) != self.observation_features:
+            raise ValueError(
+                f"the env's observation is {list(features)}, but {self.name} was trained on "
+                f"{list(self.observation_features)}: make the env with **policy.env_kwargs"
+            )
         if self.base is not None:
             self.base.with_limits(*env_command_limits(env))
         return self
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         obs = np.asarray(observation, dtype=np.float32)
+        if obs.ndim == 0 or obs.shape[-1] != len(self.observation_features):
+            raise ValueError(f"{self.name} takes observations of {len(self.observation_features)} features "
+                             f"({', '.join(self.observation_features)}), got shape {obs.shape}")  # fmt: skip
+        if not np.all(np.isfinite(obs)):
+            raise ValueError("observation must be finite (no NaN or inf entries)")
         normalised = self.normalizer.normalize_obs(obs) if self.normalizer is not None else obs
         action, _ = self.model.predict(normalised, deterministic=deterministic)
         if self.base is not None:
@@ -117,6 +195,16 @@ class SB3Policy:
             fade_m, fade_start_m = self.residual.get("fade_m"), self.residual.get("fade_start_m", 0.0)
             action = compose(self.base.predict(obs)[0], action, self.residual["scale"], obs, fade_m, fade_start_m)
         return np.asarray(action, dtype=np.float32), state
+
+
+def _read_manifest(path: Path) -> dict[str, Any]:
+    try:
+        manifest = json.loads(Path(path).read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"cannot read the run's manifest {path}: {exc}") from exc
+    if not isinstance(manifest, dict):
+        raise ValueError(f"{path} must hold a JSON object, got {type(manifest).__name__}")
+    return manifest
 
 
 def load_policy(spec: str | Path, env: Any = None) -> ClassicalPolicy | MPCPolicy | SB3Policy:

@@ -25,6 +25,7 @@ from collections.abc import Callable
 import numpy as np
 
 from wmr_gym.params import RobotParams
+from wmr_gym.validation import boolean, real
 
 PAPER_START_POSE = (0.0, 0.0, math.pi / 4.0)  # q_r(0) of Section 5.1
 FEASIBILITY_HORIZON_S = 20.0
@@ -32,8 +33,7 @@ FEASIBILITY_HORIZON_S = 20.0
 
 def _check_finite(**values: float) -> None:
     for name, value in values.items():
-        if not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise ValueError(f"{name} must be a finite number, got {value!r}")
+        real(name, value)
 
 
 class Reference(ABC):
@@ -100,10 +100,10 @@ class ConstantVelocityReference(Reference):
         _check_finite(v_r_m_per_s=v_r_m_per_s, w_r_rad_per_s=w_r_rad_per_s)
         if v_r_m_per_s == 0.0:
             raise ValueError("v_r_m_per_s must be non-zero: the sliding surfaces (16) and (27) need v_r != 0")
-        if len(start_pose) != 3 or not all(isinstance(c, (int, float)) and math.isfinite(c) for c in start_pose):
+        if isinstance(start_pose, (str, bytes)) or not hasattr(start_pose, "__len__") or len(start_pose) != 3:
             raise ValueError(f"start_pose must be three finite numbers (x, y, theta), got {start_pose!r}")
         self.v_r, self.w_r = float(v_r_m_per_s), float(w_r_rad_per_s)
-        self.start_pose = tuple(float(c) for c in start_pose)
+        self.start_pose = tuple(real(f"start_pose[{i}]", c) for i, c in enumerate(start_pose))
         self.name = name
         self.reverse = self.v_r < 0
 
@@ -136,12 +136,27 @@ class PathReference(Reference):
         reverse: bool = False,
         name: str = "path",
     ) -> None:
-        self.path, self.reverse, self.name = path, bool(reverse), name
+        if not callable(path):
+            raise TypeError(f"path must be a function t -> (p, p', p''), got {path!r}")
+        self.path, self.reverse, self.name = path, boolean("reverse", reverse), name
+        self.tabulate(np.arange(0.0, FEASIBILITY_HORIZON_S + 1e-9, 0.01))  # fails now on a path that is not one
 
     def tabulate(self, times_s: np.ndarray) -> np.ndarray:
         t = np.asarray(times_s, dtype=np.float64)
-        p, dp, ddp = self.path(t)
+        try:
+            p, dp, ddp = (np.asarray(a, dtype=np.float64) for a in self.path(t))
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"path {self.name!r} must return three arrays (p, p', p'') for times t: {exc}") from exc
+        if not (p.shape == dp.shape == ddp.shape == (len(t), 2)):
+            raise ValueError(f"path {self.name!r} must return three arrays of shape ({len(t)}, 2), got shapes "
+                             f"{p.shape}, {dp.shape}, {ddp.shape}")  # fmt: skip
         speed_sq = dp[:, 0] ** 2 + dp[:, 1] ** 2
+        bad = ~(np.isfinite(p).all(axis=1) & np.isfinite(ddp).all(axis=1) & np.isfinite(speed_sq) & (speed_sq > 0))
+        if bad.any():
+            raise ValueError(
+                f"path {self.name!r} must be finite with p'(t) != 0 (the heading is the direction of p'), but at "
+                f"t = {t[bad][0]:g} s it gives p = {p[bad][0]}, p' = {dp[bad][0]}"
+            )
         speed = np.sqrt(speed_sq)
         theta = np.arctan2(dp[:, 1], dp[:, 0])
         w = (dp[:, 0] * ddp[:, 1] - dp[:, 1] * ddp[:, 0]) / speed_sq
@@ -200,6 +215,8 @@ class RandomReference(Reference):
     """
 
     GRID_S = 0.002
+    GRID_CHUNK = 10_000  # 20 s of grid
+    GRID_WINDOW = 60_000  # at most 2 minutes of grid kept (about 1 MB)
     COMPONENTS = 4
     deterministic = False
 
@@ -211,7 +228,8 @@ class RandomReference(Reference):
         reverse: bool = False,
         name: str = "random",
     ) -> None:
-        _check_finite(v_mean_m_per_s=v_mean_m_per_s, v_ripple_m_per_s=v_ripple_m_per_s, w_max_rad_per_s=w_max_rad_per_s)
+        _check_finite(v_mean_m_per_s=v_mean_m_per_s, v_ripple_m_per_s=v_ripple_m_per_s)
+        _check_finite(w_max_rad_per_s=w_max_rad_per_s)
         if not 0 <= v_ripple_m_per_s < v_mean_m_per_s:
             raise ValueError(
                 f"v_ripple_m_per_s must lie in [0, v_mean_m_per_s) so that |v_r| stays away from zero, got "
@@ -219,8 +237,9 @@ class RandomReference(Reference):
             )
         if w_max_rad_per_s < 0:
             raise ValueError(f"w_max_rad_per_s must be >= 0, got {w_max_rad_per_s!r}")
-        self.v_mean, self.v_ripple, self.w_max = float(v_mean_m_per_s), float(v_ripple_m_per_s), float(w_max_rad_per_s)
-        self.reverse, self.name = bool(reverse), name
+        self.v_mean, self.v_ripple = float(v_mean_m_per_s), float(v_ripple_m_per_s)
+        self.w_max = float(w_max_rad_per_s)
+        self.reverse, self.name = boolean("reverse", reverse), name
         self.reset(np.random.default_rng(0))
 
     def reset(self, np_random: np.random.Generator) -> None:
@@ -232,7 +251,8 @@ class RandomReference(Reference):
         self._w_omega = 2 * math.pi * np_random.uniform(0.02, 0.15, k)
         self._w_phase = np_random.uniform(0.0, 2 * math.pi, k)
         self._theta0 = float(np_random.uniform(-math.pi, math.pi))
-        self._grid_xy = np.zeros((1, 2))
+        self._grid_xy = np.zeros((1, 2))  # the running integral at grid points _grid_base, _grid_base + 1, ...
+        self._grid_base = 0
 
     def _velocities_heading(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         tt = np.asarray(t, dtype=np.float64)[..., None]
@@ -249,25 +269,56 @@ class RandomReference(Reference):
         v, _, theta = self._velocities_heading(t)
         return np.stack([v * np.cos(theta), v * np.sin(theta)], axis=-1)  # (9)
 
-    def _extend_grid(self, t_max: float) -> None:
-        needed = int(math.floor(t_max / self.GRID_S)) + 2
-        if needed <= len(self._grid_xy):
+    def _extend_grid(self, t_min: float, t_max: float) -> None:
+        """Make the grid cover [t_min, t_max]. It grows by at least GRID_CHUNK points at a time and keeps at most
+        GRID_WINDOW points (the latest), so an endless episode holds bounded memory. The running sums are
+        sequential from t = 0 however the grid grows, so every value is the same bit for bit."""
+        needed = int(math.floor(t_max / self.GRID_S)) + 2  # grid points 0 .. needed - 1
+        if int(math.floor(t_min / self.GRID_S)) < self._grid_base:  # behind the window: start again from 0
+            self._grid_xy, self._grid_base = np.zeros((1, 2)), 0
+        end = self._grid_base + len(self._grid_xy)
+        if needed <= end:
             return
-        needed = max(needed, 2 * len(self._grid_xy))
-        f = self._integrand(np.arange(needed) * self.GRID_S)
+        needed = max(needed, 2 * end if end < self.GRID_CHUNK else end + self.GRID_CHUNK)
+        f = self._integrand(np.arange(end - 1, needed) * self.GRID_S)
         steps = (f[1:] + f[:-1]) * (self.GRID_S / 2)
-        self._grid_xy = np.concatenate([np.zeros((1, 2)), np.cumsum(steps, axis=0)])
+        # cumsum from the last running sum: the same additions, in the same order, as one cumsum from 0
+        extended = np.cumsum(np.concatenate([self._grid_xy[-1:], steps]), axis=0)[1:]
+        grid = np.concatenate([self._grid_xy, extended])
+        drop = max(0, len(grid) - self.GRID_WINDOW)
+        self._grid_xy, self._grid_base = grid[drop:], self._grid_base + drop
 
     def tabulate(self, times_s: np.ndarray) -> np.ndarray:
         t = np.asarray(times_s, dtype=np.float64)
         if np.any(t < 0):
             raise ValueError("times must be >= 0")
-        self._extend_grid(float(t.max(initial=0.0)))
+        self._extend_grid(float(t.min(initial=np.inf)) if len(t) else 0.0, float(t.max(initial=0.0)))
         index = np.floor(t / self.GRID_S).astype(int)
         base_t = index * self.GRID_S
-        xy = self._grid_xy[index] + (t - base_t)[:, None] / 2 * (self._integrand(base_t) + self._integrand(t))
+        xy = self._grid_xy[index - self._grid_base] + (t - base_t)[:, None] / 2 * (
+            self._integrand(base_t) + self._integrand(t)
+        )
         v, w, theta = self._velocities_heading(t)
         return np.concatenate([xy, theta[:, None], v[:, None], w[:, None]], axis=-1)
+
+    def check_feasible(self, params: RobotParams, horizon_s: float = FEASIBILITY_HORIZON_S) -> None:
+        """Every draw, for any duration: by construction |v_r| <= v_mean + v_ripple and |w_r| <= w_max, so the
+        worst case is checked against the limits (``horizon_s`` is not needed)."""
+        v, w = self.v_mean + self.v_ripple, self.w_max
+        demand = (v + w * params.wheel_separation_m / 2.0) / params.wheel_radius_m
+        limits = (
+            (v, params.max_linear_speed_m_per_s, "v_mean_m_per_s + v_ripple_m_per_s", "max_linear_speed_m_per_s"),
+            (w, params.max_angular_speed_rad_per_s, "w_max_rad_per_s", "max_angular_speed_rad_per_s"),
+            (demand, params.wheel_setpoint_limit_rad_per_s, "the wheel speed (v + w R / 2) / r they can ask for",
+             "wheel_setpoint_limit_rad_per_s"),
+        )  # fmt: skip
+        for value, limit, what, name in limits:
+            if value > limit:
+                raise ValueError(
+                    f"random reference {self.name!r} can draw references the motors cannot follow: {what} reaches "
+                    f"{value:.3f}, above {name} = {limit:.3f}; lower v_mean_m_per_s, v_ripple_m_per_s or "
+                    "w_max_rad_per_s"
+                )
 
 
 def paper_circle(reverse: bool = False) -> ConstantVelocityReference:

@@ -8,6 +8,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from wmr_gym.validation import check_observation, real
+
 
 def env_command_limits(env: Any) -> tuple[float, float]:
     """(max_linear_speed_m_per_s, max_angular_speed_rad_per_s) of a WMRTrack env, a Gymnasium vector env or an SB3
@@ -45,13 +47,10 @@ class TrackingController(ABC):
 
     def with_limits(self, max_linear_speed_m_per_s: float, max_angular_speed_rad_per_s: float):
         """Set the command values that action +-1 stands for; returns self."""
-        if not (max_linear_speed_m_per_s > 0 and max_angular_speed_rad_per_s > 0):
-            raise ValueError(
-                "max_linear_speed_m_per_s and max_angular_speed_rad_per_s must be > 0, got "
-                f"{max_linear_speed_m_per_s!r}, {max_angular_speed_rad_per_s!r}"
-            )
-        self.max_linear_speed_m_per_s = float(max_linear_speed_m_per_s)
-        self.max_angular_speed_rad_per_s = float(max_angular_speed_rad_per_s)
+        self.max_linear_speed_m_per_s = real("max_linear_speed_m_per_s", max_linear_speed_m_per_s, 0.0, low_open=True)
+        self.max_angular_speed_rad_per_s = real(
+            "max_angular_speed_rad_per_s", max_angular_speed_rad_per_s, 0.0, low_open=True
+        )
         return self
 
     @classmethod
@@ -61,9 +60,7 @@ class TrackingController(ABC):
 
     def command_from_observation(self, observation: ArrayLike) -> NDArray[np.float64]:
         """Body command(s) (..., 2) from env observation(s) (..., 5 or more: extra features are ignored)."""
-        obs = np.asarray(observation, dtype=np.float64)
-        if obs.ndim == 0 or obs.shape[-1] < 5:
-            raise ValueError(f"observation must have a last dimension of at least 5, got shape {obs.shape}")
+        obs = check_observation(observation, 5)
         return self.command(obs[..., :3], obs[..., 3], obs[..., 4])
 
     def predict(

@@ -6,6 +6,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from wmr_gym.controllers.base import TrackingController
+from wmr_gym.validation import real
 
 
 class KanayamaController(TrackingController):
@@ -19,10 +20,9 @@ class KanayamaController(TrackingController):
     """
 
     def __init__(self, kx: float = 1.0, ky: float = 16.0, ktheta: float = 8.0) -> None:
-        for name, value in (("kx", kx), ("ky", ky), ("ktheta", ktheta)):
-            if not np.isfinite(value) or value <= 0:
-                raise ValueError(f"{name} must be a finite gain > 0, got {value!r}")
-        self.kx, self.ky, self.ktheta = float(kx), float(ky), float(ktheta)
+        self.kx = real("kx", kx, 0.0, low_open=True, unit="1/s")
+        self.ky = real("ky", ky, 0.0, low_open=True, unit="1/m^2")
+        self.ktheta = real("ktheta", ktheta, 0.0, low_open=True, unit="1/m")
 
     def command(self, error: ArrayLike, v_r: ArrayLike, w_r: ArrayLike) -> NDArray[np.float64]:
         e = np.asarray(error, dtype=np.float64)

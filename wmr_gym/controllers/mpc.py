@@ -28,6 +28,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from wmr_gym.validation import check_observation
+
 LINE_SEARCH_HALVINGS = 8  # the smallest step tried is 1/256 of Gauss-Newton's
 BOUND_MARGIN = 1e-6  # the planned set-points stay this fraction inside the limit: the float32 action keeps them in
 
@@ -258,8 +260,7 @@ class MPCController:
         rows = obs if batched else obs[None]
         if rows.ndim != 2 or rows.shape[-1] < 5:
             raise ValueError(f"observation must have shape (d,) or (N, d) with d >= 5, got {obs.shape}")
-        if not np.all(np.isfinite(rows)):
-            raise ValueError("observation must be finite")
+        check_observation(rows, 5)
         preview = self.env.reference_preview(self.horizon_steps + 1, self.stride)
         steps = np.atleast_1d(self.env.elapsed_steps)
         if preview.ndim == 2:

@@ -6,6 +6,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from wmr_gym.controllers.base import TrackingController
+from wmr_gym.validation import real
 
 
 def saturation(x: ArrayLike, width: float) -> NDArray[np.float64]:
@@ -45,19 +46,14 @@ class SlidingModeController(TrackingController):
         delta2: float = 0.01,
         min_denominator: float | None = None,
     ) -> None:
-        if not np.isfinite(c1) or c1 <= 0.5:
-            raise ValueError(f"c1 must be > 0.5 (the domain (15) requires it), got {c1!r}")
-        for name, value in (("eta1", eta1), ("eta2", eta2)):
-            if not np.isfinite(value) or value <= 0:
-                raise ValueError(f"{name} must be a finite reaching gain > 0, got {value!r}")
-        for name, value in (("delta1", delta1), ("delta2", delta2)):
-            if not np.isfinite(value) or value < 0:
-                raise ValueError(f"{name} must be a boundary-layer width >= 0, got {value!r}")
-        self.c1, self.eta1, self.eta2 = float(c1), float(eta1), float(eta2)
-        self.delta1, self.delta2 = float(delta1), float(delta2)
-        self.min_denominator = 0.1 * self.c1 if min_denominator is None else float(min_denominator)
-        if not self.min_denominator > 0:
-            raise ValueError(f"min_denominator must be > 0, got {min_denominator!r}")
+        self.c1 = real("c1", c1, 0.5, low_open=True)  # the domain (15) requires c1 > 1/2
+        self.eta1 = real("eta1", eta1, 0.0, low_open=True, unit="rad/s")
+        self.eta2 = real("eta2", eta2, 0.0, low_open=True, unit="m/s")
+        self.delta1 = real("delta1", delta1, 0.0)
+        self.delta2 = real("delta2", delta2, 0.0, unit="m")
+        self.min_denominator = (
+            0.1 * self.c1 if min_denominator is None else real("min_denominator", min_denominator, 0.0, low_open=True)
+        )
 
     @staticmethod
     def surface_sign(v_r: ArrayLike) -> NDArray[np.float64]:

@@ -30,6 +30,7 @@ from wmr_gym.physics import RobotPhysics
 from wmr_gym.references import Reference
 from wmr_gym.registration import MAX_EPISODE_STEPS
 from wmr_gym.sensors import Odometry, encoder_angle, gyro_rate
+from wmr_gym.validation import options_dict, whole
 
 RESET_OPTIONS = ("start",)  # the keys reset(options=...) takes
 
@@ -194,8 +195,10 @@ class WMRTrackEnv(gym.Env):
 
     # Gymnasium API -----------------------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed)
-        options = {} if options is None else options
+        if seed is not None:
+            whole("seed", seed, 0)
+        super().reset(seed=None if seed is None else int(seed))
+        options = options_dict("options", options, RESET_OPTIONS)
         start = check_start(options.get("start", self.start), "options['start']")
         horizon = self.spec.max_episode_steps if self.spec and self.spec.max_episode_steps else MAX_EPISODE_STEPS
         spec = self.episodes.draw(self.np_random, start, horizon)

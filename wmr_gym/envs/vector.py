@@ -30,7 +30,9 @@ from wmr_gym.ops import ArrayOps, stack_columns
 from wmr_gym.physics import BatchRobotPhysics, Plant
 from wmr_gym.registration import MAX_EPISODE_STEPS
 from wmr_gym.sensors import encoder_angle, gyro_rate, odometry_step
+from wmr_gym.validation import REAL_TYPES, options_dict, whole
 
+VECTOR_RESET_OPTIONS = ("start", "reset_mask")  # the keys reset(options=...) takes
 INFO_KEYS = INFO_NAMES  # the single env's info keys (wmr_gym.observation.INFO_KEYS gives their units)
 MASK_KEYS = tuple(f"_{key}" for key in INFO_KEYS)
 
@@ -74,10 +76,17 @@ class WMRTrackVectorEnv(VectorEnv):
             or (max_episode_steps < 1)
         ):
             raise ValueError(f"max_episode_steps must be a whole number >= 1, got {max_episode_steps!r}")
-        try:
-            mode = AutoresetMode(autoreset_mode)
-        except ValueError as exc:
-            raise ValueError(f"autoreset_mode must be next_step or same_step, got {autoreset_mode!r}") from exc
+        by_name = {m.name.lower(): m for m in AutoresetMode} | {m.value.lower(): m for m in AutoresetMode}
+        if isinstance(autoreset_mode, str) and autoreset_mode.lower() in by_name:
+            mode = by_name[autoreset_mode.lower()]
+        else:
+            try:
+                mode = AutoresetMode(autoreset_mode)
+            except ValueError as exc:
+                raise ValueError(
+                    f"autoreset_mode must be AutoresetMode.NEXT_STEP or SAME_STEP (or 'next_step', 'same_step'), "
+                    f"got {autoreset_mode!r}"
+                ) from exc
         if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
             raise ValueError(f"autoreset_mode must be NEXT_STEP or SAME_STEP, got {mode}")
         if render_mode is not None:
@@ -189,17 +198,22 @@ class WMRTrackVectorEnv(VectorEnv):
         self._any_sensors = bool(self._counts.any() or self._uses_odometry.any())
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=int(seed) if isinstance(seed, (int, np.integer)) else None)
         n = self.num_envs
         if seed is None:
             seeds = [None] * n
-        elif isinstance(seed, (int, np.integer)):
-            seeds = [int(seed) + i for i in range(n)]
+        elif isinstance(seed, REAL_TYPES) and not isinstance(seed, (bool, np.bool_)):
+            seeds = [whole("seed", seed, 0) + i for i in range(n)]
+        elif isinstance(seed, (list, tuple)):
+            if len(seed) != n:
+                raise ValueError(f"seed as a list must have num_envs = {n} entries, got {len(seed)}")
+            seeds = [None if s is None else whole(f"seed[{i}]", s, 0) for i, s in enumerate(seed)]
         else:
-            seeds = list(seed)
-            if len(seeds) != n:
-                raise ValueError(f"seed as a list must have num_envs = {n} entries, got {len(seeds)}")
-        options = dict(options or {})
+            raise TypeError(
+                f"seed must be None, a whole number >= 0 (robot i gets seed + i) or a list of {n} of them (or None), "
+                f"got {seed!r}"
+            )
+        super().reset(seed=seeds[0] if isinstance(seed, REAL_TYPES) else None)
+        options = options_dict("options", options, VECTOR_RESET_OPTIONS)
         start = check_start(options.get("start", self.start), "options['start']")
         mask = options.get("reset_mask")
         if mask is None:
