@@ -50,18 +50,25 @@ def test_same_seed_same_episode_bit_for_bit():
     assert rollout(env, seed=7) == rollout(env, seed=7)
 
 
-def test_env_survives_cloudpickle_mid_episode():
-    env = gym.make("WMRTrack-v0")
-    env.reset(seed=3)
-    for _ in range(50):
-        env.step(np.array([0.4, 0.1], np.float32))
-    clone = cloudpickle.loads(cloudpickle.dumps(env))
-    clone_std = pickle.loads(pickle.dumps(env))
-    for _ in range(100):
-        a = env.step(np.array([0.2, -0.3], np.float32))
-        b = clone.step(np.array([0.2, -0.3], np.float32))
-        c = clone_std.step(np.array([0.2, -0.3], np.float32))
-        assert a[0].tobytes() == b[0].tobytes() == c[0].tobytes()
+def test_copies_are_exact_or_refused():
+    import copy
+
+    # before the first reset a copy is exact: every episode it runs is the original's, bit for bit
+    for env_id in ("WMRTrack-v0", "WMRTrackHardware-v0", "WMRTrackRandom-v0"):
+        env = gym.make(env_id)
+        clones = [cloudpickle.loads(cloudpickle.dumps(env)), pickle.loads(pickle.dumps(env)), copy.deepcopy(env)]
+        runs = []
+        for e in (env, *clones):
+            e.reset(seed=3)
+            runs.append([e.step(np.array([0.4, 0.1], np.float32))[0].tobytes() for _ in range(150)])
+        assert all(run == runs[0] for run in runs[1:]), env_id
+        # mid-episode pymunk cannot carry the groove joint's warm start over: refused, with the way out
+        for copier in (pickle.dumps, cloudpickle.dumps, copy.deepcopy):
+            with pytest.raises(TypeError, match="before its first reset"):
+                copier(env)
+    venv = gym.make_vec("WMRTrack-v0", num_envs=2)
+    with pytest.raises(TypeError, match="make it in each process"):
+        pickle.dumps(venv)
 
 
 def test_paper_start_is_exact_and_random_start_is_drawn_around_it():

@@ -366,7 +366,14 @@ class RobotPhysics:
         )
 
     def __getstate__(self) -> dict:
-        state = self.__dict__.copy()  # the Space pickles itself (pymunk); the kernels and C pointers are rebuilt
+        if self.space is not None:
+            raise TypeError(
+                "a WMRTrack robot cannot be copied or pickled exactly mid-episode: pymunk does not expose the groove "
+                "joint's accumulated impulse (Chipmunk's warm start), so a copy would drift from the original by "
+                "1e-16 m and more. Copy or pickle the env before its first reset(), or make a new env and reset it "
+                "with the same seed"
+            )
+        state = self.__dict__.copy()  # the kernels are rebuilt
         for name in ("_kernel", "_kernel_off_ground", "_chassis_pointer", "_ground_pointer", "_space_pointer"):
             state.pop(name, None)
         return state
@@ -374,8 +381,6 @@ class RobotPhysics:
     def __setstate__(self, state: dict) -> None:
         self.__dict__.update(state)
         self._build_kernels()
-        if self.space is not None:
-            self._bind()
 
     def reset(self, pose: tuple[float, float, float], wheel_speeds: tuple[float, float] = (0.0, 0.0)) -> None:
         """Build a fresh Space (no warm-start impulses carried over) with the robot at rest at ``pose``."""
@@ -534,6 +539,12 @@ class BatchRobotPhysics:
         self._initialised = np.zeros(n, dtype=bool)
         self._state: np.ndarray | None = None
         self._pose: np.ndarray | None = None
+
+    def __getstate__(self) -> dict:
+        raise TypeError(
+            "the native vector env cannot be copied or pickled (its robots share one pymunk Space, and Chipmunk's "
+            "warm-start impulses are not exposed): make it in each process with gym.make_vec instead"
+        )
 
     def set_robot(self, index: int, plant: Plant, pose) -> None:
         """Reset robot ``index`` at rest at ``pose`` with the given plant, as ``RobotPhysics.reset`` does."""

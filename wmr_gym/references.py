@@ -29,6 +29,8 @@ from wmr_gym.validation import boolean, real
 
 PAPER_START_POSE = (0.0, 0.0, math.pi / 4.0)  # q_r(0) of Section 5.1
 FEASIBILITY_HORIZON_S = 20.0
+MAX_SPEED_M_PER_S = 10.0  # references beyond these are refused at construction (the robot's limits are far below)
+MAX_TURN_RATE_RAD_PER_S = 100.0
 
 
 def _check_finite(**values: float) -> None:
@@ -97,7 +99,8 @@ class ConstantVelocityReference(Reference):
         start_pose: tuple[float, float, float] = PAPER_START_POSE,
         name: str = "circle",
     ) -> None:
-        _check_finite(v_r_m_per_s=v_r_m_per_s, w_r_rad_per_s=w_r_rad_per_s)
+        real("v_r_m_per_s", v_r_m_per_s, -MAX_SPEED_M_PER_S, MAX_SPEED_M_PER_S, unit="m/s")
+        real("w_r_rad_per_s", w_r_rad_per_s, -MAX_TURN_RATE_RAD_PER_S, MAX_TURN_RATE_RAD_PER_S, unit="rad/s")
         if v_r_m_per_s == 0.0:
             raise ValueError("v_r_m_per_s must be non-zero: the sliding surfaces (16) and (27) need v_r != 0")
         if isinstance(start_pose, (str, bytes)) or not hasattr(start_pose, "__len__") or len(start_pose) != 3:
@@ -112,7 +115,7 @@ class ConstantVelocityReference(Reference):
         x0, y0, th0 = self.start_pose
         v, w = self.v_r, self.w_r
         theta = th0 + w * t
-        if w == 0.0:
+        if abs(w) < 1e-9:  # a line (a radius above 1e8 m is one, to 1e-7 m over a minute; and v / w overflows)
             x, y = x0 + v * t * math.cos(th0), y0 + v * t * math.sin(th0)
         else:
             radius = v / w
@@ -228,8 +231,9 @@ class RandomReference(Reference):
         reverse: bool = False,
         name: str = "random",
     ) -> None:
-        _check_finite(v_mean_m_per_s=v_mean_m_per_s, v_ripple_m_per_s=v_ripple_m_per_s)
-        _check_finite(w_max_rad_per_s=w_max_rad_per_s)
+        real("v_mean_m_per_s", v_mean_m_per_s, 0.0, MAX_SPEED_M_PER_S, unit="m/s")
+        real("v_ripple_m_per_s", v_ripple_m_per_s, 0.0, MAX_SPEED_M_PER_S, unit="m/s")
+        real("w_max_rad_per_s", w_max_rad_per_s, 0.0, MAX_TURN_RATE_RAD_PER_S, unit="rad/s")
         if not 0 <= v_ripple_m_per_s < v_mean_m_per_s:
             raise ValueError(
                 f"v_ripple_m_per_s must lie in [0, v_mean_m_per_s) so that |v_r| stays away from zero, got "

@@ -20,9 +20,9 @@ class KanayamaController(TrackingController):
     """
 
     def __init__(self, kx: float = 1.0, ky: float = 16.0, ktheta: float = 8.0) -> None:
-        self.kx = real("kx", kx, 0.0, low_open=True, unit="1/s")
-        self.ky = real("ky", ky, 0.0, low_open=True, unit="1/m^2")
-        self.ktheta = real("ktheta", ktheta, 0.0, low_open=True, unit="1/m")
+        self.kx = real("kx", kx, 0.0, 1e4, low_open=True, unit="1/s")
+        self.ky = real("ky", ky, 0.0, 1e4, low_open=True, unit="1/m^2")
+        self.ktheta = real("ktheta", ktheta, 0.0, 1e4, low_open=True, unit="1/m")
 
     def command(self, error: ArrayLike, v_r: ArrayLike, w_r: ArrayLike) -> NDArray[np.float64]:
         e = np.asarray(error, dtype=np.float64)

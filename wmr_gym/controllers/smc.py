@@ -33,8 +33,9 @@ class SlidingModeController(TrackingController):
     least ``min_denominator`` (default 0.1 c1), so near and outside the border the law acts as if just inside it:
     finite, with the turn direction it has inside the domain. The command limits of the env then bound it.
 
-    Args (Table 2): c1 > 0.5 (the domain (15) needs it), eta1 > 0 and eta2 > 0 (reaching gains, rad/s and m/s),
-    delta1 >= 0 and delta2 >= 0 (boundary layers; 0 is the pure sgn).
+    Args (Table 2): c1 in (0.5, 100] (the domain (15) needs c1 > 1/2), eta1 and eta2 in (0, 1000] (reaching gains,
+    rad/s and m/s), delta1 and delta2 in [0, 100] (boundary layers; 0 is the pure sgn), min_denominator in
+    (0, 1000].
     """
 
     def __init__(
@@ -46,13 +47,15 @@ class SlidingModeController(TrackingController):
         delta2: float = 0.01,
         min_denominator: float | None = None,
     ) -> None:
-        self.c1 = real("c1", c1, 0.5, low_open=True)  # the domain (15) requires c1 > 1/2
-        self.eta1 = real("eta1", eta1, 0.0, low_open=True, unit="rad/s")
-        self.eta2 = real("eta2", eta2, 0.0, low_open=True, unit="m/s")
-        self.delta1 = real("delta1", delta1, 0.0)
-        self.delta2 = real("delta2", delta2, 0.0, unit="m")
+        self.c1 = real("c1", c1, 0.5, 100.0, low_open=True)  # the domain (15) requires c1 > 1/2
+        self.eta1 = real("eta1", eta1, 0.0, 1e3, low_open=True, unit="rad/s")
+        self.eta2 = real("eta2", eta2, 0.0, 1e3, low_open=True, unit="m/s")
+        self.delta1 = real("delta1", delta1, 0.0, 100.0)
+        self.delta2 = real("delta2", delta2, 0.0, 100.0, unit="m")
         self.min_denominator = (
-            0.1 * self.c1 if min_denominator is None else real("min_denominator", min_denominator, 0.0, low_open=True)
+            0.1 * self.c1
+            if min_denominator is None
+            else real("min_denominator", min_denominator, 0.0, 1e3, low_open=True)
         )
 
     @staticmethod

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -13,6 +12,7 @@ from wmr_gym.episode import check_start
 from wmr_gym.observation import DEFAULT_REWARD_WEIGHTS, check_extra_observations, feature_names, observation_high
 from wmr_gym.params import PARAM_NAMES, RobotParams
 from wmr_gym.references import Reference, make_reference
+from wmr_gym.validation import real
 
 
 @dataclass(frozen=True)
@@ -54,16 +54,18 @@ class TrackConfig:
             )
         robot = (params or RobotParams()).replace(**param_overrides)
         model = DisturbanceModel(disturbance, **disturbance_overrides)
-        if not (isinstance(lost_distance_m, (int, float)) and math.isfinite(lost_distance_m) and lost_distance_m > 0):
-            raise ValueError(f"lost_distance_m must be a finite number > 0, got {lost_distance_m!r}")
-        weights = tuple(float(w) for w in reward_weights)
-        if len(weights) != 3 or any(not math.isfinite(w) or w < 0 for w in weights) or sum(weights) > 1.0 + 1e-12:
-            raise ValueError(
-                f"reward_weights must be three non-negative numbers summing to at most 1, got {reward_weights!r}"
-            )
+        lost = real("lost_distance_m", lost_distance_m, 0.0, 100.0, low_open=True, unit="m")
+        allowed = "three numbers >= 0 (position, heading, action rate) summing to at most 1"
+        if isinstance(reward_weights, (str, bytes)) or not hasattr(reward_weights, "__len__"):
+            raise TypeError(f"reward_weights must be {allowed}, got {reward_weights!r}")
+        if len(reward_weights) != 3:
+            raise ValueError(f"reward_weights must be {allowed}, got {reward_weights!r}")
+        weights = tuple(real(f"reward_weights[{i}]", w, 0.0) for i, w in enumerate(reward_weights))
+        if sum(weights) > 1.0 + 1e-12:
+            raise ValueError(f"reward_weights must be {allowed}, got {reward_weights!r} (sum {sum(weights):g})")
         ref = make_reference(reference)
         ref.check_feasible(robot)
-        return cls(robot, model, ref, check_start(start), float(lost_distance_m), weights,
+        return cls(robot, model, ref, check_start(start), lost, weights,
                    check_extra_observations(extra_observations))  # fmt: skip
 
     @property

@@ -1,0 +1,255 @@
+"""Every input the public API takes either works or is refused clearly (hypothesis, plus a regression per case).
+
+"Works": every observation lies in ``observation_space``, every reward and info value is finite. "Refused": a
+ValueError or TypeError (or gymnasium's ResetNeeded for a call-order mistake) whose message names the input.
+"""
+
+from __future__ import annotations
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import wmr_gym  # noqa: F401
+from wmr_gym.controllers import KanayamaController, SlidingModeController
+from wmr_gym.disturbances import DISTURBANCE_NAMES
+from wmr_gym.params import PARAM_NAMES
+from wmr_gym.references import ConstantVelocityReference, PathReference, RandomReference
+
+REFUSALS = (ValueError, TypeError)
+SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+odd_numbers = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True, width=64),
+    st.floats(min_value=-1e3, max_value=1e3),
+    st.integers(min_value=-10**6, max_value=10**6),
+    st.floats(min_value=1e-3, max_value=10.0).map(np.float32),
+    st.integers(min_value=0, max_value=5000).map(np.int64),
+    st.booleans(),
+)
+odd_values = st.one_of(
+    odd_numbers,
+    st.text(max_size=4),
+    st.none(),
+    st.tuples(odd_numbers, odd_numbers),
+    st.tuples(odd_numbers),
+    st.lists(odd_numbers, max_size=3),
+)
+ENV_ARGUMENTS = (*PARAM_NAMES, *DISTURBANCE_NAMES, "lost_distance_m", "start", "reward_weights", "disturbance",
+                 "extra_observations", "reference")  # fmt: skip
+
+
+def assert_works(env, steps: int = 5, seed: int = 0) -> None:
+    obs, info = env.reset(seed=seed)
+    assert env.observation_space.contains(obs), obs
+    rng = np.random.default_rng(seed)
+    for _ in range(steps):
+        obs, reward, terminated, truncated, info = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+        assert env.observation_space.contains(obs), obs
+        assert math.isfinite(reward)
+        for key, value in info.items():
+            assert np.all(np.isfinite(np.asarray(value, dtype=np.float64))), key
+        if terminated or truncated:
+            break
+
+
+def assert_names_one_of(exc: BaseException, names) -> None:
+    message = str(exc)
+    assert any(name in message for name in names), f"{message!r} names none of {names}"
+
+
+@SETTINGS
+@given(st.dictionaries(st.sampled_from(ENV_ARGUMENTS), odd_values, min_size=1, max_size=3))
+def test_any_make_arguments_work_or_are_refused_by_name(kwargs):
+    try:
+        env = gym.make("WMRTrack-v0", **kwargs)
+    except REFUSALS as exc:
+        assert_names_one_of(exc, list(kwargs) + ["reference", "motors cannot follow", "wheel speed"])
+        return
+    assert_works(env)
+
+
+@SETTINGS
+@given(st.dictionaries(st.sampled_from(("start", "strat", "reset_mask", "seed", "Start")), odd_values, max_size=2))
+def test_any_reset_options_work_or_are_refused_by_name(options):
+    env = gym.make("WMRTrack-v0")
+    try:
+        env.reset(seed=0, options=options)
+    except REFUSALS as exc:
+        assert_names_one_of(exc, ["options", *options])
+        return
+    assert set(options) <= {"start"}
+
+
+actions = st.one_of(
+    st.lists(odd_numbers, min_size=0, max_size=4),
+    st.tuples(st.floats(-5, 5), st.floats(-5, 5)),
+    st.text(max_size=3),
+    st.none(),
+    st.lists(st.floats(-2, 2), min_size=2, max_size=2).map(lambda a: np.array(a, dtype=np.float32)),
+    st.lists(st.integers(-3, 3), min_size=2, max_size=2).map(np.array),
+)
+
+
+@SETTINGS
+@given(st.lists(actions, min_size=1, max_size=5))
+def test_any_actions_work_or_are_refused(sequence):
+    env = gym.make("WMRTrack-v0")
+    env.reset(seed=0)
+    for action in sequence:
+        try:
+            obs, reward, *_ = env.step(action)
+        except REFUSALS as exc:
+            assert "action" in str(exc)
+            continue
+        assert env.observation_space.contains(obs) and math.isfinite(reward)
+
+
+observations = st.one_of(
+    st.lists(odd_numbers, min_size=0, max_size=7),
+    st.lists(st.floats(-3, 3), min_size=5, max_size=5),
+    st.lists(st.floats(allow_nan=False, allow_infinity=False), min_size=5, max_size=5),
+)
+
+
+@SETTINGS
+@given(observations, st.sampled_from((SlidingModeController, KanayamaController)))
+def test_controllers_act_in_the_box_or_refuse(observation, controller):
+    policy = controller().with_limits(0.387, 8.6)
+    try:
+        action, _ = policy.predict(observation)
+    except REFUSALS as exc:
+        assert "observation" in str(exc)
+        return
+    assert np.all(np.isfinite(action)) and np.all(np.abs(action) <= 1.0)
+
+
+@SETTINGS
+@given(st.dictionaries(st.sampled_from(("c1", "eta1", "eta2", "delta1", "delta2", "min_denominator")), odd_numbers,
+                       min_size=1, max_size=2))  # fmt: skip
+def test_smc_gains_work_or_are_refused_by_name(gains):
+    try:
+        controller = SlidingModeController(**gains).with_limits(0.387, 8.6)
+    except REFUSALS as exc:
+        assert_names_one_of(exc, list(gains))
+        return
+    action, _ = controller.predict(np.array([0.2, 0.3, 0.7, 0.25, 0.5]))
+    assert np.all(np.isfinite(action))
+
+
+@SETTINGS
+@given(odd_numbers, odd_numbers, odd_values)
+def test_reference_constructors_work_or_are_refused_by_name(a, b, reverse):
+    for build, names in (
+        (lambda: ConstantVelocityReference(a, b), ("v_r_m_per_s", "w_r_rad_per_s")),
+        (lambda: RandomReference(a, b, reverse=reverse), ("v_mean_m_per_s", "v_ripple_m_per_s", "reverse")),
+    ):
+        try:
+            reference = build()
+        except REFUSALS as exc:
+            assert_names_one_of(exc, names)
+            continue
+        rows = reference.tabulate(np.linspace(0.0, 20.0, 50))
+        assert np.all(np.isfinite(rows))
+
+
+@SETTINGS
+@given(st.one_of(st.integers(-3, 10), st.floats(-1, 10), st.lists(st.integers(0, 5), max_size=4), st.text(max_size=2),
+                 st.none()))  # fmt: skip
+def test_vector_seeds_work_or_are_refused_by_name(seed):
+    venv = gym.make_vec("WMRTrack-v0", num_envs=3)
+    try:
+        obs, _ = venv.reset(seed=seed)
+    except REFUSALS as exc:
+        assert "seed" in str(exc)
+        return
+    assert venv.observation_space.contains(obs)
+
+
+# Regressions: each case the battery of issue 12 found -------------------------------------------------------
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"physics_dt_s": 1e-9}, "physics_dt_s"),
+        ({"control_dt_s": 1e9}, "control_dt_s"),
+        ({"com_offset_m": (1e9, 0.0)}, "com_offset_m"),
+        ({"actuation_delay_steps": 10**7}, "actuation_delay_steps"),
+        ({"setpoint_limit_fraction": "0.5"}, "setpoint_limit_fraction"),
+        ({"reward_weights": ("a", 0, 0)}, "reward_weights"),
+        ({"wheel_separation_scale": 1e9}, "wheel_separation_scale"),
+        ({"payload_offset_m": 0.1}, "payload_offset_m"),
+        ({"com_offset_m": 0.1}, "com_offset_m"),
+        ({"supply_voltage_v": 6.0, "reference": "random"}, "motors cannot follow"),
+    ],
+)
+def test_regressions_refused_with_the_name(kwargs, name):
+    with pytest.raises(REFUSALS, match=name):
+        gym.make("WMRTrack-v0", **kwargs)
+
+
+@pytest.mark.parametrize("name", ["motor_gain_scale", "motor_time_constant_scale", "wheel_radius_scale"])
+def test_one_number_stands_for_both_wheels(name):
+    env = gym.make("WMRTrack-v0", **{name: 1.02})
+    assert getattr(env.unwrapped.disturbance_model.fixed, name) == (1.02, 1.02)
+    assert_works(env)
+
+
+def test_numpy_scalars_are_accepted_where_numbers_are():
+    env = gym.make("WMRTrack-v0", mass_kg=np.float32(0.5), lost_distance_m=np.float64(1.0), friction=np.int64(1))
+    assert env.unwrapped.params.mass_kg == 0.5 and type(env.unwrapped.params.mass_kg) is float
+    assert_works(env)
+    ConstantVelocityReference(np.float32(0.25), np.float64(0.5))
+    RandomReference(np.float32(0.2), np.float32(0.1), np.float32(1.0))
+
+
+def test_call_order_mistakes_say_to_reset_first():
+    env = gym.make("WMRTrack-v0").unwrapped
+    with pytest.raises(gym.error.ResetNeeded, match="reset"):
+        env.step(np.zeros(2, np.float32))
+    venv = gym.make_vec("WMRTrack-v0", num_envs=2)
+    with pytest.raises(gym.error.ResetNeeded, match="reset"):
+        venv.step(np.zeros((2, 2), np.float32))
+    with pytest.raises(ValueError, match="first reset must reset every robot"):
+        venv.reset(seed=0, options={"reset_mask": np.array([True, False])})
+
+
+def test_reset_options_typos_and_types():
+    env = gym.make("WMRTrack-v0")
+    with pytest.raises(ValueError, match="'strat'.*allowed: start"):
+        env.reset(options={"strat": "paper"})
+    with pytest.raises(TypeError, match="options must be a dict"):
+        env.reset(options="paper")
+    venv = gym.make_vec("WMRTrack-v0", num_envs=3)
+    with pytest.raises(TypeError, match="seed must be"):
+        venv.reset(seed="3")
+    venv.reset(seed=3.0)  # a whole number as a float: robot i gets seed 3 + i
+
+
+def test_controllers_refuse_what_would_give_nan_or_zero():
+    with pytest.raises(ValueError, match="min_denominator"):
+        SlidingModeController(min_denominator=math.inf)
+    with pytest.raises(ValueError, match="max_linear_speed_m_per_s"):
+        SlidingModeController().with_limits(math.inf, math.inf)
+    controller = SlidingModeController().with_limits(0.387, 8.6)
+    for bad in ([math.nan, 0, 0, 0.25, 0.5], [0, math.inf, 0, 0.25, 0.5], [0, 1e200, 0, 0.25, 0.5]):
+        with pytest.raises(ValueError, match="observation"):
+            controller.predict(np.array(bad))
+
+
+def test_references_refuse_what_is_not_a_path():
+    for path in ("x", None):
+        with pytest.raises(TypeError, match="path"):
+            PathReference(path)
+
+    def standing(t):
+        zeros = np.zeros((len(t), 2))
+        return zeros, zeros, zeros
+
+    with pytest.raises(ValueError, match="p'\\(t\\) != 0"):
+        PathReference(standing)
+    with pytest.raises(TypeError, match="reverse"):
+        RandomReference(reverse="no")
