@@ -1,7 +1,7 @@
 """Time per control step of each controller's ``predict``, on the paper's scenario (one robot, 20 s).
 
     python benchmarks/bench_controllers.py                 # MPC (RTI and IPOPT), SMC, Kanayama, the shipped PPO
-    python benchmarks/bench_controllers.py --out out/bench # folder for controllers.json and controllers.md
+    python benchmarks/bench_controllers.py --out out/bench # another folder for controllers.json, controllers.md
 
 Each controller drives a whole episode of WMRTrack-v0 from the paper's start; every ``predict`` call is timed with
 ``time.perf_counter`` (the env's step is not). Reports the median, the 99th percentile and the maximum per call,
@@ -59,7 +59,8 @@ def time_controller(name: str, policy) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", type=Path, default=Path("out/bench"), help="folder (default out/bench)")
+    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results",
+                        help="folder for controllers.json and controllers.md (default benchmarks/results)")  # fmt: skip
     parser.add_argument("--no-ipopt", action="store_true", help="skip the IPOPT variant (about a minute)")
     args = parser.parse_args()
     runs = [("mpc (RTI, qrqp)", MPCPolicy())]

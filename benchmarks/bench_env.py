@@ -144,7 +144,8 @@ def main() -> None:
     parser.add_argument("--round-seconds", type=float, default=0.5, help="duration of each single-env round")
     parser.add_argument("--quick", action="store_true", help="the single-env comparison only")
     parser.add_argument("--profile", action="store_true")
-    parser.add_argument("--out", type=Path, default=RESULTS / "bench_env.json")
+    parser.add_argument("--out", type=Path, default=RESULTS, help="folder for bench_env.json and bench_env.png "
+                        "(default benchmarks/results)")  # fmt: skip
     args = parser.parse_args()
 
     wmr, pendulum = [], []
@@ -202,11 +203,12 @@ def main() -> None:
             "per_robot_kib": (large - small) / 1023,
         }
         print(f"peak memory per robot (native): {(large - small) / 1023:.1f} KiB")
-        plot(result, args.out.with_suffix(".png"))
+        args.out.mkdir(parents=True, exist_ok=True)
+        plot(result, args.out / "bench_env.png")
 
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(json.dumps(result, indent=2))
-    print(f"written to {args.out}")
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "bench_env.json").write_text(json.dumps(result, indent=2))
+    print(f"wrote {args.out / 'bench_env.json'}" + ("" if args.quick else " and bench_env.png"))
     if args.profile:
         print(profile_step())
 

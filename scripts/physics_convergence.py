@@ -29,6 +29,9 @@ def max_gap_mm(physics_dt_s: float, fine: np.ndarray, env_id: str = "WMRTrack-v0
 
 
 if __name__ == "__main__":
+    import argparse
+
+    argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter).parse_args()
     fine = trajectory(FINE_DT_S)
     print("paper scenario (circle):")
     print(f"{'physics_dt_s':>12s} {'substeps':>8s} {'max gap to 2 kHz (mm)':>22s}")

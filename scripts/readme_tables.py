@@ -1,18 +1,18 @@
-"""Print the README's tables from the files the scripts wrote (so the README quotes what the code produced).
+"""Print the tables of docs/results.md from the files the scripts wrote (so the docs quote what the code produced).
 
-python scripts/readme_tables.py metrics docs/figures/metrics.json
-python scripts/readme_tables.py bench benchmarks/results/bench_env.json
+    python scripts/readme_tables.py metrics docs/figures/metrics.json
+    python scripts/readme_tables.py bench benchmarks/results/bench_env.json
 """
 
+import argparse
 import json
-import sys
 
 
 def metrics_table(path: str) -> str:
     data = json.loads(open(path).read())
     rows = ["| metric | WMRTrack-v0 | ideal kinematic model (7) |", "|---|---|---|"]
     for key, value in data["wmrtrack"].items():
-        ideal = data["ideal_kinematic"][key]
+        ideal = (data["ideal_kinematic"] or {}).get(key)
         cells = ["never" if v is None else f"{v:.4g}" for v in (value, ideal)]
         rows.append(f"| {key} | {cells[0]} | {cells[1]} |")
     return "\n".join(rows)
@@ -44,7 +44,7 @@ def bench_table(path: str) -> str:
         lines += [
             "",
             f"- native N = 256: {data['native_256_over_pendulum']:.1f} x Pendulum-v1's best single-env round "
-            "(target 15), "
+            "(target 20), "
             f"{data['native_256_over_sync_256']:.1f} x SyncVectorEnv at N = 256 (target 5);",
             f"- PPO training, 16 robots: {ppo['dummy_vec_env_16']:.0f} timesteps/s with DummyVecEnv, "
             f"{ppo['native_adapter_16']:.0f} with the native adapter ({ppo['speed_up']:.2f} x);",
@@ -54,5 +54,8 @@ def bench_table(path: str) -> str:
 
 
 if __name__ == "__main__":
-    kind, path = sys.argv[1], sys.argv[2]
-    print(metrics_table(path) if kind == "metrics" else bench_table(path))
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("kind", choices=("metrics", "bench"), help="which table")
+    parser.add_argument("path", help="the JSON file baselines/smc.py or benchmarks/bench_env.py wrote")
+    args = parser.parse_args()
+    print(metrics_table(args.path) if args.kind == "metrics" else bench_table(args.path))

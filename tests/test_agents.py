@@ -3,6 +3,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import pytest
 
@@ -11,6 +12,7 @@ from wmr_gym.policies import load_policy
 
 ROOT = Path(__file__).resolve().parents[1]
 PRETRAINED = ROOT / "agents" / "pretrained"
+PRETRAINED_PPO = PRETRAINED / "ppo"
 
 
 def test_tiny_pipeline_trains_and_evaluates(tmp_path):
@@ -97,3 +99,21 @@ def test_shipped_agent_tracks_the_paper_circle(name):
     assert not record.terminated and record.time[-1] == pytest.approx(20.0)
     assert record.position_error[record.time > 15.0].mean() < 0.02
     assert (path / "COMMAND").read_text().strip().startswith("python agents/train.py")
+
+
+def test_evaluate_takes_any_policy_and_fits_the_env_to_it():
+    from wmr_gym.evaluation import evaluate
+
+    ppo = evaluate(PRETRAINED_PPO, "WMRTrack-v0", seeds=[0], start="paper", max_steps=300)
+    smc = evaluate("smc", "WMRTrack-v0", seeds=[0, 1], start="paper", max_steps=300)
+    assert len(ppo) == 1 and len(smc) == 2 and smc[0]["seed"] == 0
+    assert smc[0]["rms_position_error_m"] == smc[1]["rms_position_error_m"]  # the paper's start: deterministic
+    assert 0.0 < ppo[0]["rms_position_error_m"] < 0.5 and not ppo[0]["terminated"]  # 3 s: the transient
+    # the same episode run by hand, with the env made to the agent's needs, gives the same number
+    from wmr_gym.evaluation import run_episode
+    from wmr_gym.metrics import tracking_metrics
+
+    policy = load_policy(PRETRAINED_PPO)
+    env = gym.make("WMRTrack-v0", max_episode_steps=300, **policy.env_kwargs)
+    by_hand = tracking_metrics(run_episode(env, policy, seed=0, options={"start": "paper"}))
+    assert by_hand["rms_position_error_m"] == ppo[0]["rms_position_error_m"]

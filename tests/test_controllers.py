@@ -26,7 +26,7 @@ def law_by_matrices(error, v_r, w_r, c1=0.6, eta=(1.2, 0.1), delta=(0.05, 0.01))
 
 
 def test_first_command_of_the_paper_scenario_by_hand():
-    # paper-notes: at e(0) = (0.2, 0.3, pi/4) the SMC asks for v = 0.91 m/s and w = 2.12 rad/s
+    # docs/paper.md: at e(0) = (0.2, 0.3, pi/4) the SMC asks for v = 0.91 m/s and w = 2.12 rad/s
     v, w = SlidingModeController().command([0.2, 0.3, math.pi / 4], 0.25, 0.5)
     # by hand: sigma1 = 0.6 pi/4 + atan 0.3 = 0.7625 -> sat = 1; sigma2 = 0.2 -> sat = 1
     w_hand = (0.25 * math.sin(math.pi / 4) + 1.09 * (0.6 * 0.5 + 1.2)) / (0.6 * 1.09 + 0.2)

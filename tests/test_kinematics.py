@@ -19,7 +19,7 @@ from wmr_gym.kinematics import (
 
 
 def test_wheel_map_8_and_its_inverse_on_the_paper_circle():
-    # paper-notes: the circle needs about 8.65 rad/s (right) and 7.22 rad/s (left)
+    # docs/paper.md: the circle needs about 8.65 rad/s (right) and 7.22 rad/s (left)
     wheels = body_to_wheels([0.25, 0.5], 0.0315, 0.09)
     assert wheels == pytest.approx([8.6508, 7.2222], abs=1e-4)
     assert wheels_to_body(wheels, 0.0315, 0.09) == pytest.approx([0.25, 0.5])

@@ -10,7 +10,7 @@ def test_derived_limits_follow_the_motor_model_in_rev_per_second():
     p = RobotParams()
     # (28): static gain 3.846 / 15.385 = 0.25 rev/s per volt
     assert p.motor_static_gain_rad_per_s_per_v == pytest.approx(2 * math.pi * 3.846 / 15.385)
-    assert p.max_wheel_speed_rad_per_s == pytest.approx(13.665, abs=1e-3)  # paper-notes: about 13.7 rad/s at 8.7 V
+    assert p.max_wheel_speed_rad_per_s == pytest.approx(13.665, abs=1e-3)  # docs/paper.md: about 13.7 rad/s at 8.7 V
     assert p.max_linear_speed_m_per_s == pytest.approx(0.9 * 13.665 * 0.0315, rel=1e-4)
     assert p.max_angular_speed_rad_per_s == pytest.approx(2 * 0.0315 * 0.9 * 13.665 / 0.09, rel=1e-4)
     assert p.n_substeps == 1

@@ -28,7 +28,7 @@ def limit_wheel_setpoints(
     the limit; the mean (w_R + w_L)/2 = v / r, which sets the speed, gets what headroom is left,
     ``limit - |half-difference|``. So when the motors cannot deliver both v and w, the robot slows down but keeps
     turning as commanded. Clipping each wheel on its own would instead clip both wheels together at the start of
-    the paper's scenario, remove the steering and let the loop diverge (paper-notes, "Saturation").
+    the paper's scenario, remove the steering and let the loop diverge (docs/paper.md, "Saturation").
     """
     limit = limit_rad_per_s
     half_difference = ops.clip(w_rad_per_s * wheel_separation_m / (2.0 * wheel_radius_m), -limit, limit)

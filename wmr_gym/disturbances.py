@@ -2,7 +2,7 @@
 
 The command stage and every controller use the nominal ``RobotParams`` (r, R, the motor model, the supply); the
 plant, the sensors and the environment use these. Most act in the input channel of the kinematic model (14):
-the matched uncertainty the sliding-mode controller is claimed to reject (Remark 5.1, paper-notes).
+the matched uncertainty the sliding-mode controller is claimed to reject (Remark 5.1, docs/paper.md).
 
 Presets (``disturbance=`` at ``gym.make``): ``"none"`` (the default), ``"hardware"`` (what the paper's robot
 plausibly had) and ``"randomized"`` (every episode draws every field from ``RANDOMIZED_RANGES`` with the env's

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -185,3 +186,41 @@ def run_vector_episodes(
             )
         )
     return records
+
+
+def evaluate(
+    policy: Any,
+    env_id: str = "WMRTrack-v0",
+    seeds: Any = (0,),
+    start: str = "random",
+    max_steps: int | None = None,
+    **env_kwargs: Any,
+) -> list[dict]:
+    """Evaluate any policy on any registered id: one episode per seed, the metrics of each.
+
+    ``policy`` is a name (``"smc"``, ``"kanayama"``, ``"mpc"``), a run folder of agents/train.py, a policy of
+    ``wmr_gym.policies`` or any object with SB3's ``predict``. The env is made to fit it: the observation features
+    a trained agent needs (its ``env_kwargs``) are added, and the policy is bound to the env (its robot's limits,
+    the MPC's preview). Each dict holds the seed, whether the robot was lost, and ``wmr_gym.metrics.
+    tracking_metrics`` of the episode (``rms_position_error_m``, ``mean_position_error_last_5s_m``, ...)::
+
+        from wmr_gym.evaluation import evaluate
+        results = evaluate("agents/pretrained/ppo", "WMRTrackFigure8-v0", seeds=range(5), start="paper")
+    """
+    import gymnasium as gym
+
+    from wmr_gym.metrics import tracking_metrics
+    from wmr_gym.policies import load_policy
+
+    if isinstance(policy, (str, Path)):
+        policy = load_policy(policy)
+    kwargs = {**dict(getattr(policy, "env_kwargs", None) or {}), **env_kwargs}
+    if max_steps is not None:
+        kwargs["max_episode_steps"] = max_steps
+    env = gym.make(env_id, **kwargs)
+    results = []
+    for seed in seeds:
+        record = run_episode(env, policy, seed=int(seed), options={"start": start})
+        results.append({"seed": int(seed), "terminated": record.terminated, **tracking_metrics(record)})
+    env.close()
+    return results

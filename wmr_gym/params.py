@@ -1,7 +1,7 @@
 """Physical, actuator and timing parameters of the robot, in one frozen dataclass.
 
 Every field carries its unit in its name or docstring. The defaults are Table 2 of the paper (r, R), the motor
-model (28) converted to SI units (paper-notes, "Units"), the PI gains of (29), and documented choices for what the
+model (28) converted to SI units (docs/paper.md, "Units"), the PI gains of (29), and documented choices for what the
 paper does not give (mass, inertia, friction, wheel inertia).
 """
 
@@ -57,7 +57,7 @@ class RobotParams:
 
     DC motor (28), ``w' = -a w + b u - tau_load / J``:
         motor_pole_per_s: a = 15.385 1/s (time constant 65 ms).
-        motor_gain_rev_per_s2_per_v: b = 3.846 rev/s^2 per volt, as (28) states it in rev/s (paper-notes);
+        motor_gain_rev_per_s2_per_v: b = 3.846 rev/s^2 per volt, as (28) states it in rev/s (docs/paper.md);
             the simulation uses ``motor_gain_rad_per_s2_per_v`` = 2 pi b = 24.17.
         wheel_inertia_kgm2: J, rotor and gearbox inertia reflected to the wheel shaft. With (28) it fixes the
             torque constant: stall torque = J b u. 2.5e-4 gives 53 mN m (1.67 N at the rim) at 8.7 V.

@@ -16,7 +16,7 @@ class KanayamaController(TrackingController):
     ``te'' + |v_r| ktheta te' + v_r^2 ky te = 0``; with the original ``v_r ktheta`` the damping would turn
     negative for v_r < 0, so the heading term takes |v_r| to drive backwards as well.
     The default gains (kx = 1 1/s, ky = 16 1/m^2, ktheta = 8 1/m; critically damped, ktheta^2 = 4 ky) suit this
-    robot; the original ones (10, 64, 16) are far too aggressive for its motors (paper-notes).
+    robot; the original ones (10, 64, 16) are far too aggressive for its motors (docs/paper.md).
     """
 
     def __init__(self, kx: float = 1.0, ky: float = 16.0, ktheta: float = 8.0) -> None:
