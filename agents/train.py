@@ -9,8 +9,14 @@ Hyperparameters come from a YAML file in rl-zoo3's format (``agents/configs/<alg
 The training env is the native vector env through ``wmr_gym.sb3`` (VecMonitor, then VecNormalize, whose
 statistics are saved); the evaluation env is a fixed held-out set, the paper's circle from random starts, reseeded
 identically before every evaluation. Writes to ``--out`` (default agents/runs/<name>): model.zip,
-vecnormalize.pkl, best/ (the best evaluation), checkpoints/, evaluations.npz, manifest.json (configuration, git
-commit, package versions, seeds, wall time) and TensorBoard logs when tensorboard is installed.
+vecnormalize.pkl, manifest.json (configuration, git commit, package versions, seeds, wall time, observation layout,
+checksums), progress.csv, and TensorBoard logs when tensorboard is installed; evaluations.npz and best/ (the best
+evaluation) once the run has passed --eval-freq steps, checkpoints/ every ten evaluations.
+
+Each evaluation prints one line (steps, mean return, mean position error, elapsed time, steps/s), so a run whose
+output goes to a file can be watched. Ctrl-C stops it cleanly: the model and statistics reached so far are saved
+to the run folder, with ``"interrupted": true`` in the manifest, and load_policy reads it like any run. The
+default PPO run (5 M steps) took 13 minutes on this 2-core machine.
 """
 
 from __future__ import annotations
@@ -111,12 +117,35 @@ def build_callbacks(evaluation, out: Path, eval_freq: int, n_envs: int):
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
 
     class HeldOutEvalCallback(EvalCallback):
-        """EvalCallback on the same episodes every time: the eval env is reseeded before each evaluation."""
+        """EvalCallback on the same episodes every time (the eval env is reseeded before each evaluation), which
+        also prints a line per evaluation: the mean return, the mean position error over its steps, the elapsed
+        time and the training steps per second."""
+
+        def _init_callback(self) -> None:
+            super()._init_callback()
+            self._started, self._errors = time.perf_counter(), []
+
+        def _log_success_callback(self, locals_: dict[str, Any], globals_: dict[str, Any]) -> None:
+            super()._log_success_callback(locals_, globals_)
+            error = locals_["info"].get("position_error")
+            if error is not None:
+                self._errors.append(float(error))
 
         def _on_step(self) -> bool:
-            if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
+            evaluating = self.eval_freq > 0 and self.n_calls % self.eval_freq == 0
+            if evaluating:
                 self.eval_env.seed(EVAL_SEED)
-            return super()._on_step()
+                self._errors = []
+            keep_going = super()._on_step()
+            if evaluating:
+                elapsed = time.perf_counter() - self._started
+                error = 1000 * float(np.mean(self._errors)) if self._errors else float("nan")
+                print(
+                    f"{self.num_timesteps:>10d} steps | eval return {self.last_mean_reward:8.1f} | mean position "
+                    f"error {error:7.1f} mm | {elapsed:6.0f} s | {self.num_timesteps / elapsed:6.0f} steps/s",
+                    flush=True,
+                )
+            return keep_going
 
     per_env = max(eval_freq // n_envs, 1)  # EvalCallback counts vector steps
     return CallbackList(
@@ -144,6 +173,12 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     torch.set_num_threads(args.threads)
     algo_name = args.algo
     config_path = args.config or CONFIGS / (f"residual_{algo_name}.yml" if args.residual else f"{algo_name}.yml")
+    if not Path(config_path).exists():
+        available = ", ".join(sorted(p.name for p in CONFIGS.glob("*.yml")))
+        raise SystemExit(
+            f"no configuration {config_path} for {'residual ' if args.residual else ''}{algo_name.upper()}: "
+            f"pass --config FILE (an rl-zoo3 YAML with a section for {args.env}); shipped: {available}"
+        )
     run, algo_kwargs = split_config(load_config(config_path, args.env))
     n_envs = args.n_envs or int(run.get("n_envs", 16))
     timesteps = int(args.timesteps or run.get("n_timesteps", 1e6))
@@ -182,7 +217,12 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     callbacks = build_callbacks(eval_env, out, args.eval_freq, n_envs)
     commit = git_commit()  # the code the run starts from
     started = time.perf_counter()
-    model.learn(total_timesteps=timesteps, callback=callbacks, progress_bar=args.progress_bar)
+    interrupted = False
+    try:
+        model.learn(total_timesteps=timesteps, callback=callbacks, progress_bar=args.progress_bar)
+    except KeyboardInterrupt:  # Ctrl-C: keep what was learnt, as a run folder load_policy reads
+        interrupted = True
+        print(f"\ninterrupted at {model.num_timesteps} steps: saving the model and statistics", flush=True)
     wall_s = time.perf_counter() - started
     model.save(out / "model.zip")
     train_env.save(str(out / "vecnormalize.pkl")) if hasattr(train_env, "save") else None
@@ -208,6 +248,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         "python": platform.python_version(),
         "command": " ".join([Path(sys.executable).name, *sys.argv]),
         "date": time.strftime("%Y-%m-%d %H:%M:%S"),
+        "interrupted": interrupted,
     }
     evaluations = out / "evaluations.npz"
     if evaluations.exists():
@@ -230,7 +271,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--timesteps", type=int, default=None, help="override n_timesteps")
     parser.add_argument("--n-envs", type=int, default=None, help="override n_envs")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--eval-freq", type=int, default=50_000, help="timesteps between evaluations")
+    parser.add_argument(
+        "--eval-freq", type=int, default=50_000,
+        help="timesteps between evaluations (a shorter run writes no evaluations.npz, best/)",
+    )  # fmt: skip
     parser.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
     parser.add_argument("--name", default=None)
     parser.add_argument("--out", type=Path, default=None)

@@ -117,3 +117,39 @@ def test_evaluate_takes_any_policy_and_fits_the_env_to_it():
     env = gym.make("WMRTrack-v0", max_episode_steps=300, **policy.env_kwargs)
     by_hand = tracking_metrics(run_episode(env, policy, seed=0, options={"start": "paper"}))
     assert by_hand["rms_position_error_m"] == ppo[0]["rms_position_error_m"]
+
+
+def test_training_prints_each_evaluation_and_stops_cleanly_on_ctrl_c(tmp_path):
+    import signal
+    import time
+
+    out = tmp_path / "interrupted"
+    process = subprocess.Popen(
+        [sys.executable, "-u", str(ROOT / "agents" / "train.py"), "--timesteps", "1000000", "--n-envs", "4",
+         "--eval-freq", "1024", "--no-progress-bar", "--out", str(out)],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    lines = []
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline:
+        line = process.stdout.readline()
+        lines.append(line)
+        if "eval return" in line:
+            break
+    assert "mean position error" in lines[-1] and "steps/s" in lines[-1], lines  # visible in a file or a pipe
+    process.send_signal(signal.SIGINT)
+    stdout, stderr = process.communicate(timeout=300)
+    assert process.returncode == 0, stderr
+    assert "Traceback" not in stderr and "interrupted at" in stdout
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["interrupted"] is True and manifest["timesteps"] < 1_000_000
+    policy = load_policy(out)  # the folder is whole: checksums, statistics, model
+    action, _ = policy.predict(np.zeros(len(policy.observation_features), np.float32))
+    assert action.shape == (2,)
+
+
+def test_residual_sac_without_a_config_is_refused_clearly():
+    done = subprocess.run([sys.executable, str(ROOT / "agents" / "train.py"), "--algo", "sac", "--residual"],
+                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert done.returncode != 0 and "Traceback" not in done.stderr
+    assert "residual_sac.yml" in done.stderr and "--config" in done.stderr

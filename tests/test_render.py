@@ -90,3 +90,28 @@ def test_baseline_records_a_video(tmp_path):
     frames = imageio.mimread(gif)
     assert len(frames) == 100 // 4 + 1  # 101 frames (reset + 100 steps), one in four kept
     assert frames[0].shape[:2] == (600, 600)
+
+
+def test_the_trail_records_every_step_however_seldom_render_is_called():
+    env = gym.make("WMRTrack-v0", render_mode="rgb_array")
+    env.reset(seed=0, options={"start": "paper"})
+    for _ in range(50):
+        env.step(np.array([0.5, 0.2], np.float32))
+    base = env.unwrapped
+    assert len(base._trail) == 51  # the reset pose and every step, with no render() call at all
+    first = env.render()
+    second = env.render()  # a second frame at the same step keeps the trail
+    assert np.array_equal(first, second) and len(base._trail) == 51
+    env.reset(seed=1)
+    assert len(base._trail) == 1  # a new episode starts a new trail
+
+
+def test_the_random_env_draws_the_current_episodes_reference():
+    env = gym.make("WMRTrackRandom-v0", render_mode="rgb_array")
+    env.reset(seed=0)
+    first = env.render()
+    env.reset(seed=1)
+    second = env.render()
+    renderer = env.unwrapped._renderer
+    np.testing.assert_array_equal(renderer._path, env.unwrapped._reference_table[:, :2])  # this episode's path
+    assert not np.array_equal(first, second)
