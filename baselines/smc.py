@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import textwrap
 from pathlib import Path
 
 import gymnasium as gym
@@ -98,14 +99,17 @@ def run(args: argparse.Namespace) -> dict:
             "p99_solve_ms": 1e3 * float(np.percentile(times, 99)),
         }
     (args.out / "metrics.json").write_text(json.dumps(metrics, indent=2))
-    title = (
+    title = textwrap.fill(
         f"{args.controller.upper()} on the {env.unwrapped.reference.name}, start '{args.start}', "
-        f"disturbance '{env.unwrapped.disturbance_model.preset}' ({args.env_id})"
-    )
+        f"disturbance '{env.unwrapped.disturbance_model.preset}' ({args.env_id})",
+        width=60,
+    )  # wrapped: a long id's title is not cut off
     plot_all(record, ideal, args.out, title)
     if args.video is not None:
         from wmr_gym.render import save_video
 
+        kept = len(frames[:: args.video_every])
+        print(f"encoding {kept} frames to {args.video} (about {kept // 25 + 1} s) ...", flush=True)
         save_video(
             frames,
             args.video,
@@ -113,6 +117,7 @@ def run(args: argparse.Namespace) -> dict:
             every=args.video_every,
             shrink=args.video_shrink,
         )
+        print(f"wrote {args.video}", flush=True)
     print_table(metrics)
     if "solver" in metrics:
         print("solver: " + ", ".join(f"{key} {value:.4g}" for key, value in metrics["solver"].items()))
@@ -138,7 +143,7 @@ def plot_all(record: EpisodeRecord, ideal: EpisodeRecord | None, out: Path, titl
     ax.set_ylabel("y (m)")
     ax.set_aspect("equal")
     ax.grid(alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=3, fontsize=8)  # below: never over the path
     ax.set_title(f"Motion in the x-y plane (Fig. 5)\n{title}", fontsize=10)
     save_figure(fig, out / "trajectory.png")
 

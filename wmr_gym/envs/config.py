@@ -68,6 +68,17 @@ class TrackConfig:
         return cls(robot, model, ref, check_start(start), lost, weights,
                    check_extra_observations(extra_observations))  # fmt: skip
 
+    def env_attributes(self) -> dict[str, Any]:
+        """The public attributes both envs expose from their configuration (names and values)."""
+        p = self.params
+        return {
+            "config": self, "params": p, "disturbance_model": self.disturbance_model, "reference": self.reference,
+            "start": self.start, "lost_distance_m": self.lost_distance_m, "reward_weights": self.reward_weights,
+            "extra_observations": self.extra_observations, "observation_features": self.observation_features,
+            "max_linear_speed_m_per_s": p.max_linear_speed_m_per_s,
+            "max_angular_speed_rad_per_s": p.max_angular_speed_rad_per_s,
+        }  # fmt: skip
+
     @property
     def observation_high(self) -> np.ndarray:
         """The observation space's upper bound (float32); the lower bound is its negative."""

@@ -145,18 +145,10 @@ class WMRTrackEnv(gym.Env):
         )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
-        self.config = config
-        self.params = p = config.params
-        self.disturbance_model = config.disturbance_model
-        self.reference = config.reference
-        self.start = config.start
-        self.lost_distance_m = config.lost_distance_m
-        self.reward_weights = config.reward_weights
-        self.extra_observations = config.extra_observations
-        self.observation_features = config.observation_features
+        for name, value in config.env_attributes().items():  # params, reference, start, the command limits, ...
+            setattr(self, name, value)
+        p = self.params
         self.render_mode = render_mode
-        self.max_linear_speed_m_per_s = p.max_linear_speed_m_per_s
-        self.max_angular_speed_rad_per_s = p.max_angular_speed_rad_per_s
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         high = config.observation_high
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)

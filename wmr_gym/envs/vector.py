@@ -93,20 +93,14 @@ class WMRTrackVectorEnv(VectorEnv):
             raise ValueError(f"render_mode must be None for the vector env (render a single env), got {render_mode!r}")
         n = int(num_envs)
         config = TrackConfig.from_kwargs(**env_kwargs)
-        self.config = config
         self.num_envs = n
         self.max_episode_steps = int(max_episode_steps)
         self.autoreset_mode = mode
         self.metadata = {**self.metadata, "autoreset_mode": mode}
         self.render_mode = None
-        self.params = p = config.params
-        self.start = config.start
-        self.lost_distance_m = config.lost_distance_m
-        self.reward_weights = config.reward_weights
-        self.extra_observations = config.extra_observations
-        self.observation_features = config.observation_features
-        self.max_linear_speed_m_per_s = p.max_linear_speed_m_per_s
-        self.max_angular_speed_rad_per_s = p.max_angular_speed_rad_per_s
+        for name, value in config.env_attributes().items():  # params, reference, start, the command limits, ...
+            setattr(self, name, value)
+        p = self.params
         high = config.observation_high
         self.single_action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self.single_observation_space = spaces.Box(-high, high, dtype=np.float32)
