@@ -16,7 +16,7 @@ evaluation) once the run has passed --eval-freq steps, checkpoints/ every ten ev
 Each evaluation prints one line (steps, mean return, mean position error, elapsed time, steps/s), so a run whose
 output goes to a file can be watched. Ctrl-C stops it cleanly: the model and statistics reached so far are saved
 to the run folder, with ``"interrupted": true`` in the manifest, and load_policy reads it like any run. The
-default PPO run (5 M steps) took 13 minutes on this 2-core machine.
+default PPO run (5 M steps) took 800 s on this 2-core machine.
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ import numpy as np
 import yaml
 
 from wmr_gym.observation import feature_names
-from wmr_gym.policies import run_record
+from wmr_gym.policies import residual_options, run_record
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "agents" / "configs"
@@ -63,17 +63,6 @@ def split_config(config: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]
 
         algo["policy_kwargs"] = eval(algo["policy_kwargs"], {"dict": dict, "torch": __import__("torch")})  # noqa: S307
     return run, algo
-
-
-def residual_options(run: dict[str, Any]) -> dict[str, Any] | None:
-    """The ResidualControl arguments (scale, fade_m) of an rl-zoo3 ``env_wrapper`` entry, if there is one."""
-    for entry in run.get("env_wrapper") or []:
-        if isinstance(entry, dict) and any(name.endswith("ResidualControl") for name in entry):
-            kwargs = dict(next(iter(entry.values())) or {})
-            scale = kwargs.get("scale", 0.3)
-            kwargs["scale"] = tuple(float(x) for x in scale) if isinstance(scale, (list, tuple)) else float(scale)
-            return kwargs
-    return None
 
 
 def git_commit() -> str | None:

@@ -153,3 +153,22 @@ def test_residual_sac_without_a_config_is_refused_clearly():
                           capture_output=True, text=True, timeout=120)  # fmt: skip
     assert done.returncode != 0 and "Traceback" not in done.stderr
     assert "residual_sac.yml" in done.stderr and "--config" in done.stderr
+
+
+def test_an_rl_zoo3_run_folder_loads_and_enjoys(tmp_path):
+    train = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "WMRTrackRandom-v0", "--gym-packages",
+             "wmr_gym", "--conf-file", str(ROOT / "agents" / "configs" / "ppo.yml"), "-n", "4096", "-f", str(tmp_path),
+             "--eval-freq", "-1", "--seed", "0"]  # fmt: skip
+    subprocess.run(train, check=True, capture_output=True, timeout=600, cwd=tmp_path)
+    folder = tmp_path / "ppo" / "WMRTrackRandom-v0_1"
+    policy = load_policy(folder)  # the model, its VecNormalize statistics and the env_kwargs of config.yml
+    assert policy.env_kwargs == {"extra_observations": ["wheel_speeds", "last_action", "error_integral"]}
+    assert policy.normalizer is not None and policy.observed.startswith("x_e")
+    from wmr_gym.evaluation import evaluate
+
+    (result,) = evaluate(folder, "WMRTrack-v0", seeds=[0], max_steps=50)  # the env made to fit it
+    assert result["rms_position_error_m"] > 0
+    enjoy = [sys.executable, "-m", "rl_zoo3.enjoy", "--algo", "ppo", "--env", "WMRTrackRandom-v0", "--gym-packages",
+             "wmr_gym", "-f", str(tmp_path), "--no-render", "-n", "100"]  # fmt: skip
+    done = subprocess.run(enjoy, capture_output=True, text=True, timeout=600, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr

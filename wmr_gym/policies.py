@@ -83,6 +83,62 @@ class MPCPolicy:
 RUN_FILES = ("model.zip", "vecnormalize.pkl")
 
 
+def residual_options(run: dict[str, Any]) -> dict[str, Any] | None:
+    """The ResidualControl arguments (scale, fade_m) of an rl-zoo3 ``env_wrapper`` entry, if there is one."""
+    for entry in run.get("env_wrapper") or []:
+        if isinstance(entry, dict) and any(name.endswith("ResidualControl") for name in entry):
+            kwargs = dict(next(iter(entry.values())) or {})
+            scale = kwargs.get("scale", 0.3)
+            kwargs["scale"] = tuple(float(x) for x in scale) if isinstance(scale, (list, tuple)) else float(scale)
+            return kwargs
+    return None
+
+
+def is_zoo_run(path: Path) -> bool:
+    """Whether ``path`` is a run folder of rl-zoo3 (``logs/<algo>/<env_id>_<n>``: <env_id>.zip, <env_id>/)."""
+    env_id = Path(path).name.rsplit("_", 1)[0]
+    return (Path(path) / f"{env_id}.zip").exists() and (Path(path) / env_id / "config.yml").exists()
+
+
+def _zoo_yaml(path: Path) -> Any:
+    """rl-zoo3's YAML files, which tag their mappings as OrderedDicts: read them without running any other code."""
+    import yaml
+
+    class Loader(yaml.SafeLoader):
+        pass
+
+    def ordered_dict(loader, node):
+        return dict(loader.construct_sequence(node.value[0], deep=True)) if node.value else {}
+
+    Loader.add_constructor("tag:yaml.org,2002:python/object/apply:collections.OrderedDict", ordered_dict)
+    try:
+        return yaml.load(Path(path).read_text(), Loader=Loader)  # noqa: S506 - a SafeLoader with one more tag
+    except (OSError, yaml.YAMLError) as exc:
+        raise ValueError(f"cannot read the rl-zoo3 file {path}: {exc}") from exc
+
+
+def zoo_manifest(run_dir: Path) -> dict[str, Any]:
+    """A manifest for an rl-zoo3 run folder, from its config.yml (hyperparameters, env_kwargs, env_wrapper) and
+    args.yml (algo, env, env_kwargs given on the command line, which override the config's)."""
+    run_dir = Path(run_dir)
+    env_id = run_dir.name.rsplit("_", 1)[0]
+    config = _zoo_yaml(run_dir / env_id / "config.yml") or {}
+    args = _zoo_yaml(run_dir / env_id / "args.yml") if (run_dir / env_id / "args.yml").exists() else {}
+    env_kwargs = {**dict(config.get("env_kwargs") or {}), **dict(args.get("env_kwargs") or {})}
+    algo = args.get("algo") or run_dir.parent.name
+    return {
+        "name": f"{algo}_{run_dir.name}",
+        "algo": algo,
+        "env_id": env_id,
+        "env_kwargs": env_kwargs,
+        "residual": residual_options(config),
+        "observation": ["x_e", "y_e", "theta_e", "v_r", "w_r", *env_kwargs.get("extra_observations", [])],
+        "normalized": bool(config.get("normalize")) and str(config.get("normalize")) != "False",
+        "model_file": f"{env_id}.zip",
+        "statistics_file": f"{env_id}/vecnormalize.pkl",
+    }
+
+
 def file_sha256(path: Path) -> str:
     """The SHA-256 of a file, hex: what a run's manifest records of its model and statistics."""
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
@@ -112,17 +168,25 @@ class SB3Policy:
         from stable_baselines3 import PPO, SAC
 
         run_dir = Path(run_dir)
-        manifest = _read_manifest(run_dir / "manifest.json")
+        if (run_dir / "manifest.json").exists():  # agents/train.py
+            manifest = _read_manifest(run_dir / "manifest.json")
+        else:  # rl-zoo3
+            manifest = zoo_manifest(run_dir)
+        model_path = run_dir / manifest.get("model_file", "model.zip")
+        normalizer = run_dir / manifest.get("statistics_file", "vecnormalize.pkl")
         algorithms = {"ppo": PPO, "sac": SAC}
         if manifest.get("algo") not in algorithms:
             raise ValueError(f"{run_dir / 'manifest.json'}: 'algo' must be one of {sorted(algorithms)}, "
                              f"got {manifest.get('algo')!r}")  # fmt: skip
-        self._check_files(run_dir, manifest)
+        if "model_file" in manifest:  # rl-zoo3 records no checksums: only the statistics' presence is checked
+            if manifest["normalized"] and not normalizer.exists():
+                raise ValueError(f"{run_dir} was trained with VecNormalize but {normalizer} is missing")
+        else:
+            self._check_files(run_dir, manifest)
         try:
-            self.model = algorithms[manifest["algo"]].load(run_dir / "model.zip", device="cpu")
+            self.model = algorithms[manifest["algo"]].load(model_path, device="cpu")
         except Exception as exc:  # a truncated or foreign zip: SB3 and zipfile raise many kinds
-            raise ValueError(f"cannot load {run_dir / 'model.zip'} as a {manifest['algo']} model: {exc}") from exc
-        normalizer = run_dir / "vecnormalize.pkl"
+            raise ValueError(f"cannot load {model_path} as a {manifest['algo']} model: {exc}") from exc
         self.normalizer = None
         if normalizer.exists():
             try:
@@ -208,16 +272,19 @@ def _read_manifest(path: Path) -> dict[str, Any]:
 
 
 def load_policy(spec: str | Path, env: Any = None) -> ClassicalPolicy | MPCPolicy | SB3Policy:
-    """``"smc"``, ``"kanayama"``, ``"mpc"``, or a run folder written by agents/train.py; bound to ``env`` if given."""
+    """``"smc"``, ``"kanayama"``, ``"mpc"``, or a run folder written by agents/train.py or by rl-zoo3; bound to
+    ``env`` if given."""
     if str(spec) in CONTROLLERS:
         policy = ClassicalPolicy(str(spec), CONTROLLERS[str(spec)]())
     elif str(spec) in PLANNERS:
         policy = MPCPolicy(str(spec))
     elif (Path(spec) / "manifest.json").exists() and (Path(spec) / "model.zip").exists():
         policy = SB3Policy(Path(spec))
+    elif is_zoo_run(Path(spec)):
+        policy = SB3Policy(Path(spec))
     else:
         raise ValueError(
-            f"policy must be one of {list(POLICY_NAMES)} or a run folder with model.zip and manifest.json, "
-            f"got {spec!r}"
+            f"policy must be one of {list(POLICY_NAMES)}, a run folder of agents/train.py (model.zip and "
+            f"manifest.json) or of rl-zoo3 (logs/<algo>/<env_id>_<n>), got {spec!r}"
         )
     return policy if env is None else policy.bind(env)
