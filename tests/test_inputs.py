@@ -21,7 +21,9 @@ from wmr_gym.params import PARAM_NAMES
 from wmr_gym.references import ConstantVelocityReference, PathReference, RandomReference
 
 REFUSALS = (ValueError, TypeError)
-SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# derandomized: CI runs the same examples every time (a search that varies per run would make CI flaky); the
+# examples still cover NaN, infinities, extremes, NumPy scalars, strings, None and wrong shapes
+SETTINGS = settings(max_examples=150, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 
 odd_numbers = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True, width=64),

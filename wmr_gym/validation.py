@@ -113,8 +113,9 @@ def options_dict(name: str, options: Any, allowed: Iterable[str]) -> dict[str, A
 
 
 def check_observation(observation: Any, min_features: int, position_limit_m: float = 1e3):
-    """A controller's input: a finite float64 array (..., d >= min_features) whose x_e and y_e lie within
-    +-position_limit_m (the envs bound them at 2 lost distances; far beyond, the laws' arithmetic overflows)."""
+    """A controller's input: a finite float64 array (..., d >= min_features) whose first five entries (x_e, y_e,
+    theta_e, v_r, w_r) lie within +-position_limit_m (m, rad, m/s, rad/s; the envs keep them far inside, and far
+    beyond the laws' arithmetic overflows)."""
     try:
         obs = np.asarray(observation, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -123,10 +124,10 @@ def check_observation(observation: Any, min_features: int, position_limit_m: flo
         raise ValueError(f"observation must have a last dimension of at least {min_features}, got shape {obs.shape}")
     if not np.all(np.isfinite(obs)):
         raise ValueError("observation must be finite (no NaN or inf entries)")
-    if np.any(np.abs(obs[..., :2]) > position_limit_m):
+    if np.any(np.abs(obs[..., :5]) > position_limit_m):
         raise ValueError(
-            f"observation's x_e and y_e must lie within +-{position_limit_m:g} m, got up to "
-            f"{np.abs(obs[..., :2]).max():g} m"
+            f"observation's x_e, y_e, theta_e, v_r and w_r must lie within +-{position_limit_m:g} (m, rad, m/s, "
+            f"rad/s), got up to {np.abs(obs[..., :5]).max():g}"
         )
     return obs
 

@@ -52,6 +52,9 @@ class SlidingModeController(TrackingController):
         self.eta2 = real("eta2", eta2, 0.0, 1e3, low_open=True, unit="m/s")
         self.delta1 = real("delta1", delta1, 0.0, 100.0)
         self.delta2 = real("delta2", delta2, 0.0, 100.0, unit="m")
+        for name, width in (("delta1", self.delta1), ("delta2", self.delta2)):
+            if 0.0 < width < 1e-9:
+                raise ValueError(f"{name} must be 0 (the pure sgn) or a width of at least 1e-9, got {width!r}")
         self.min_denominator = (
             0.1 * self.c1
             if min_denominator is None

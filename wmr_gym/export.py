@@ -1,0 +1,405 @@
+"""Export a controller of the comparison to self-contained C99 for a microcontroller, and a trained policy to ONNX.
+
+    python -m wmr_gym.export smc --out build/smc                       # the paper's SMC
+    python -m wmr_gym.export agents/pretrained/residual_ppo --out build/rppo --onnx
+
+Writes ``wmr_policy.h`` and ``wmr_policy.c`` into the folder: float32 arithmetic, no dynamic allocation, no library
+beyond libm; they compile with ``-std=c99 -Wall -Werror``. Two entry points:
+
+* ``void wmr_policy_act(const float *obs, float *action)``: the policy's map from one observation, in the env's
+  layout (``WMR_OBS_DIM`` floats), to the action in [-1, 1]^2.
+* ``void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[5], const float wheel_speeds[2],
+  float voltages[2])``: one 10 ms control period on the robot, from the pose estimate (x, y, theta), the
+  reference sample (x_r, y_r, theta_r, v_r, w_r) and the measured wheel speeds (right, left; rad/s) to the two
+  motor voltages: the error transform (10), the observation (with the extra features the agent was trained with),
+  the policy, the command limiter and the PI loops (29). Its state (PI integrals, last action, error integral) is
+  the caller's ``wmr_state``; ``wmr_controller_reset(&s)`` starts an episode.
+
+It covers the SMC (21)/(27) with its gains, the Kanayama law, the limiter, (10) and (29), and for a trained SB3 run
+(PPO, or SAC) its MLP with the weights as const arrays, the VecNormalize statistics folded into the first layer's
+input scaling, the residual composition with the SMC, and the extra observation features. With ``--onnx`` the
+run's policy network, with its observation normalisation, is also written as ``policy.onnx`` (torch.onnx; check it
+with onnxruntime, the ``export`` extra).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wmr_gym.controllers import KanayamaController, SlidingModeController
+from wmr_gym.observation import (
+    ERROR_INTEGRAL_LIMIT_METRE_SECONDS,
+    POSITION_BOUND_LOST_DISTANCES,
+    WHEEL_SPEED_BOUND,
+)
+from wmr_gym.params import TWO_PI, RobotParams
+from wmr_gym.policies import ClassicalPolicy, SB3Policy, load_policy
+
+EXTRA_CODE = {"wheel_speeds": 0, "last_action": 1, "error_integral": 2}
+
+SMC_C = """/* (21) / (27) in closed form (docs/paper.md), the denominator kept off E's singular set (Remark 4.2) */
+static void smc_act(const float *obs, float *action)
+{
+    float xe = obs[0], ye = obs[1], te = obs[2], vr = obs[3], wr = obs[4];
+    float s = vr >= 0.0f ? 1.0f : -1.0f;
+    float sigma1 = SMC_C1 * te + s * atanf(ye);
+    float sat1 = SMC_INV_DELTA1 > 0.0f ? clampf(sigma1 * SMC_INV_DELTA1, -1.0f, 1.0f)
+                                       : (sigma1 > 0.0f ? 1.0f : (sigma1 < 0.0f ? -1.0f : 0.0f));
+    float sat2 = SMC_INV_DELTA2 > 0.0f ? clampf(xe * SMC_INV_DELTA2, -1.0f, 1.0f)
+                                       : (xe > 0.0f ? 1.0f : (xe < 0.0f ? -1.0f : 0.0f));
+    float q = 1.0f + ye * ye;
+    float den = SMC_C1 * q + s * xe;
+    float w, v;
+    if (den < SMC_MIN_DEN) den = SMC_MIN_DEN;
+    w = (s * vr * sinf(te) + q * (SMC_C1 * wr + SMC_ETA1 * sat1)) / den;
+    v = vr * cosf(te) + ye * w + SMC_ETA2 * sat2;
+    action[0] = clampf(v * INV_MAX_V, -1.0f, 1.0f);
+    action[1] = clampf(w * INV_MAX_W, -1.0f, 1.0f);
+}
+
+"""
+
+KANAYAMA_C = """/* Kanayama et al. (1990), with |v_r| in the heading term */
+static void kanayama_act(const float *obs, float *action)
+{
+    float xe = obs[0], ye = obs[1], te = obs[2], vr = obs[3], wr = obs[4];
+    float v = vr * cosf(te) + KAN_KX * xe;
+    float w = wr + vr * KAN_KY * ye + absf(vr) * KAN_KTHETA * sinf(te);
+    action[0] = clampf(v * INV_MAX_V, -1.0f, 1.0f);
+    action[1] = clampf(w * INV_MAX_W, -1.0f, 1.0f);
+}
+
+"""
+
+
+def _f(x: float) -> str:
+    """A float32 C literal that round-trips the value's float32 rounding."""
+    value = float(np.float32(x))
+    if value == 0.0:
+        return "0.0f"
+    return f"{value:.9g}f" if ("e" in f"{value:.9g}" or "." in f"{value:.9g}") else f"{value:.9g}.0f"
+
+
+def _array(name: str, values: np.ndarray) -> str:
+    flat = np.asarray(values, dtype=np.float32).ravel()
+    body = ",\n    ".join(", ".join(_f(v) for v in flat[i : i + 6]) for i in range(0, len(flat), 6))
+    return f"static const float {name}[{len(flat)}] = {{\n    {body}\n}};\n"
+
+
+def _mlp_layers(policy: SB3Policy) -> tuple[list[tuple[np.ndarray, np.ndarray]], str, str]:
+    """The actor as [(W, b), ...] (W of shape (out, in)), its hidden activation and how its output is squashed."""
+    import torch
+
+    model = policy.model.policy
+    if hasattr(model, "mlp_extractor"):  # PPO / A2C ActorCriticPolicy: action = clip(action_net(pi(obs)))
+        modules = [*model.mlp_extractor.policy_net, model.action_net]
+        squash = "clip"
+    elif hasattr(model, "actor") and hasattr(model.actor, "latent_pi"):  # SAC: action = tanh(mu(latent_pi(obs)))
+        modules = [*model.actor.latent_pi, model.actor.mu]
+        squash = "tanh"
+    else:
+        raise ValueError(f"cannot export a {type(model).__name__}: only SB3's PPO (ActorCriticPolicy) and SAC actors")
+    layers, activations = [], set()
+    for module in modules:
+        if isinstance(module, torch.nn.Linear):
+            layers.append((module.weight.detach().cpu().numpy(), module.bias.detach().cpu().numpy()))
+        elif isinstance(module, (torch.nn.Tanh, torch.nn.ReLU)):
+            activations.add(type(module).__name__)
+        else:
+            raise ValueError(f"cannot export a layer of type {type(module).__name__}: Linear, Tanh and ReLU only")
+    if len(activations) > 1:
+        raise ValueError(f"cannot export mixed activations {sorted(activations)}")
+    return layers, (activations.pop() if activations else "Tanh"), squash
+
+
+def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: float = 1.0) -> tuple[str, str]:
+    """(header, source) of the C export of ``policy`` (a ClassicalPolicy for "smc"/"kanayama", or an SB3Policy)."""
+    p = params or RobotParams()
+    extras: tuple[str, ...] = ()
+    kind = "smc"
+    mlp = ""
+    if isinstance(policy, ClassicalPolicy):
+        kind = policy.name
+    elif isinstance(policy, SB3Policy):
+        kind = "mlp"
+        extras = tuple(policy.env_kwargs.get("extra_observations", ()))
+    else:
+        raise ValueError(f"cannot export {policy!r}: the SMC, Kanayama or a trained SB3 run")
+    smc = SlidingModeController() if kind in ("smc", "mlp") else None
+    if kind == "smc" or (kind == "mlp" and policy.residual):
+        smc = policy.controller if kind == "smc" else SlidingModeController()
+    kanayama = policy.controller if kind == "kanayama" else KanayamaController()
+    obs_dim = 5 + 2 * len(extras)
+    defines = [
+        f"#define WMR_OBS_DIM {obs_dim}",
+        f"#define WMR_POLICY_{kind.upper()} 1",
+    ]
+    constants = {
+        "WHEEL_RADIUS": p.wheel_radius_m, "WHEEL_SEPARATION": p.wheel_separation_m,
+        "SETPOINT_LIMIT": p.wheel_setpoint_limit_rad_per_s, "MAX_V": p.max_linear_speed_m_per_s,
+        "MAX_W": p.max_angular_speed_rad_per_s, "INV_MAX_V": 1.0 / p.max_linear_speed_m_per_s,
+        "INV_MAX_W": 1.0 / p.max_angular_speed_rad_per_s, "DT": p.control_dt_s, "KP": p.pi_kp_v_per_rev_s,
+        "KI": p.pi_ki_v_per_rev, "SUPPLY": p.supply_voltage_v, "INV_TWO_PI": 1.0 / TWO_PI, "PI_F": np.pi,
+        "TWO_PI_F": TWO_PI, "POSITION_BOUND": POSITION_BOUND_LOST_DISTANCES * lost_distance_m,
+        "INV_MAX_WHEEL_SPEED": 1.0 / p.max_wheel_speed_rad_per_s, "WHEEL_SPEED_BOUND": WHEEL_SPEED_BOUND,
+        "INTEGRAL_LIMIT": ERROR_INTEGRAL_LIMIT_METRE_SECONDS,
+        "SMC_C1": smc.c1 if smc else 0.6, "SMC_ETA1": smc.eta1 if smc else 1.2, "SMC_ETA2": smc.eta2 if smc else 0.1,
+        "SMC_INV_DELTA1": 1.0 / smc.delta1 if smc and smc.delta1 else 0.0,
+        "SMC_INV_DELTA2": 1.0 / smc.delta2 if smc and smc.delta2 else 0.0,
+        "SMC_MIN_DEN": smc.min_denominator if smc else 0.06,
+        "KAN_KX": kanayama.kx, "KAN_KY": kanayama.ky, "KAN_KTHETA": kanayama.ktheta,
+    }  # fmt: skip
+    consts = "\n".join(f"#define {name} {_f(value)}" for name, value in constants.items())
+    extra_list = ", ".join(str(EXTRA_CODE[name]) for name in extras) or "-1"
+    body_policy = ""
+    if kind == "mlp":
+        layers, activation, squash = _mlp_layers(policy)
+        normalizer = policy.normalizer
+        if normalizer is not None:
+            mean = normalizer.obs_rms.mean
+            inv_std = 1.0 / np.sqrt(normalizer.obs_rms.var + normalizer.epsilon)
+            clip_obs = float(normalizer.clip_obs)
+        else:
+            mean, inv_std, clip_obs = np.zeros(obs_dim), np.ones(obs_dim), 1e30
+        mlp += _array("OBS_MEAN", mean) + _array("OBS_INV_STD", inv_std)
+        mlp += f"#define OBS_CLIP {_f(clip_obs)}\n"
+        sizes = [layers[0][0].shape[1]] + [w.shape[0] for w, _ in layers]
+        if sizes[0] != obs_dim:
+            raise ValueError(f"the network takes {sizes[0]} inputs, the observation has {obs_dim}")
+        for k, (w, b) in enumerate(layers):
+            mlp += _array(f"W{k}", w) + _array(f"B{k}", b)
+        widest = max(sizes)
+        act = "tanhf(x)" if activation == "Tanh" else "(x > 0.0f ? x : 0.0f)"
+        calls = []
+        for k in range(len(layers)):
+            src, dst = ("a", "b") if k % 2 == 0 else ("b", "a")
+            last = k == len(layers) - 1
+            calls.append(f"    dense(W{k}, B{k}, {src}, {dst}, {sizes[k]}, {sizes[k + 1]}, {0 if last else 1});")
+        out = "b" if len(layers) % 2 == 1 else "a"
+        squash_code = (
+            f"    action[0] = clampf({out}[0], -1.0f, 1.0f);\n    action[1] = clampf({out}[1], -1.0f, 1.0f);"
+            if squash == "clip"
+            else f"    action[0] = tanhf({out}[0]);\n    action[1] = tanhf({out}[1]);"
+        )
+        residual = policy.residual
+        compose = ""
+        if residual:
+            scale = residual["scale"]
+            sv, sw = (scale, scale) if np.isscalar(scale) else scale
+            fade_m, fade_start = residual.get("fade_m"), residual.get("fade_start_m", 0.0) or 0.0
+            gain = "1.0f"
+            if fade_m is not None:
+                gain = (f"clampf((sqrtf(obs[0] * obs[0] + obs[1] * obs[1]) - {_f(fade_start)}) * "
+                        f"{_f(1.0 / (fade_m - fade_start))}, 0.0f, 1.0f)")  # fmt: skip
+            compose = f"""    {{ /* residual on the SMC: clip(SMC(obs) + scale * a * fade, -1, 1) */
+        float base[2];
+        float gain = {gain};
+        smc_act(obs, base);
+        action[0] = clampf(base[0] + action[0] * {_f(sv)} * gain, -1.0f, 1.0f);
+        action[1] = clampf(base[1] + action[1] * {_f(sw)} * gain, -1.0f, 1.0f);
+    }}
+"""
+        body_policy = f"""{mlp}
+static void dense(const float *w, const float *bias, const float *in, float *out, int n_in, int n_out, int hidden)
+{{
+    int i, j;
+    for (i = 0; i < n_out; ++i) {{
+        float x = bias[i];
+        for (j = 0; j < n_in; ++j) x += w[i * n_in + j] * in[j];
+        out[i] = hidden ? {act} : x;
+    }}
+}}
+
+void wmr_policy_act(const float *obs, float *action)
+{{
+    float a[{widest}], b[{widest}];
+    int i;
+    for (i = 0; i < WMR_OBS_DIM; ++i) a[i] = clampf((obs[i] - OBS_MEAN[i]) * OBS_INV_STD[i], -OBS_CLIP, OBS_CLIP);
+{chr(10).join(calls)}
+{squash_code}
+{compose}}}
+"""
+    elif kind == "smc":
+        body_policy = "void wmr_policy_act(const float *obs, float *action) { smc_act(obs, action); }\n"
+    else:
+        body_policy = "void wmr_policy_act(const float *obs, float *action) { kanayama_act(obs, action); }\n"
+
+    uses_smc = kind == "smc" or (kind == "mlp" and bool(policy.residual))
+    laws = (SMC_C if uses_smc else "") + (KANAYAMA_C if kind == "kanayama" else "")
+    header = f"""/* wmr_policy.h: the {kind} controller of wmr-gym (python -m wmr_gym.export). C99, float32. */
+#ifndef WMR_POLICY_H
+#define WMR_POLICY_H
+
+{chr(10).join(defines)}
+
+/* What the firmware keeps between control periods (zero it with wmr_controller_reset). */
+typedef struct {{
+    float pi_integral[2];   /* (right, left), rev: the PI loops (29) */
+    float last_action[2];   /* the previous action in [-1, 1] */
+    float error_integral[2];/* integrals of x_e and y_e, m s */
+    int started;            /* 0 until the first step of an episode */
+}} wmr_state;
+
+/* The policy: one observation in the env's layout (WMR_OBS_DIM floats) to the action in [-1, 1]^2. */
+void wmr_policy_act(const float *obs, float *action);
+/* One control period: pose estimate (x, y, theta), reference (x_r, y_r, theta_r, v_r, w_r), measured wheel
+   speeds (right, left; rad/s) to the motor voltages (right, left; V). */
+void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[5], const float wheel_speeds[2],
+                         float voltages[2]);
+void wmr_controller_reset(wmr_state *s);
+
+#endif
+"""
+    source = f"""/* wmr_policy.c: exported by python -m wmr_gym.export. No dynamic allocation; libm only. */
+#include <math.h>
+#include "wmr_policy.h"
+
+{consts}
+
+static const int EXTRAS[] = {{{extra_list}}};
+#define N_EXTRAS {len(extras)}
+
+static float clampf(float x, float lo, float hi) {{ return x < lo ? lo : (x > hi ? hi : x); }}
+static float absf(float x) {{ return x < 0.0f ? -x : x; }}
+
+{laws}{body_policy}
+/* the inverse of (8) with steering priority: the turn is kept whole, the speed gets the headroom left */
+static void limit_setpoints(float v, float w, float *right, float *left)
+{{
+    float half = clampf(w * (WHEEL_SEPARATION / (2.0f * WHEEL_RADIUS)), -SETPOINT_LIMIT, SETPOINT_LIMIT);
+    float headroom = SETPOINT_LIMIT - absf(half);
+    float mean = clampf(v * (1.0f / WHEEL_RADIUS), -headroom, headroom);
+    *right = mean + half;
+    *left = mean - half;
+}}
+
+/* (29) on the speed error in rev/s, backward rectangles, anti-windup by clamping */
+static float pi_step(float setpoint, float measured, float *integral)
+{{
+    float error = (setpoint - measured) * INV_TWO_PI;
+    float candidate = *integral + error * DT;
+    float unclipped = KP * error + KI * candidate;
+    if (!(absf(unclipped) > SUPPLY && error * unclipped > 0.0f)) *integral = candidate;
+    return clampf(KP * error + KI * *integral, -SUPPLY, SUPPLY);
+}}
+
+void wmr_controller_reset(wmr_state *s)
+{{
+    s->pi_integral[0] = s->pi_integral[1] = 0.0f;
+    s->last_action[0] = s->last_action[1] = 0.0f;
+    s->error_integral[0] = s->error_integral[1] = 0.0f;
+    s->started = 0;
+}}
+
+void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[5], const float wheel_speeds[2],
+                         float voltages[2])
+{{
+    float obs[WMR_OBS_DIM], action[2], right, left;
+    float dx = ref[0] - pose[0], dy = ref[1] - pose[1];
+    float c = cosf(pose[2]), sn = sinf(pose[2]);
+    float te = fmodf(ref[2] - pose[2] + PI_F, TWO_PI_F);
+    int i, k = 5;
+    if (te < 0.0f) te += TWO_PI_F;
+    obs[0] = clampf(c * dx + sn * dy, -POSITION_BOUND, POSITION_BOUND); /* (10) */
+    obs[1] = clampf(-sn * dx + c * dy, -POSITION_BOUND, POSITION_BOUND);
+    obs[2] = te - PI_F;
+    obs[3] = ref[3];
+    obs[4] = ref[4];
+    if (s->started) {{
+        s->error_integral[0] = clampf(s->error_integral[0] + DT * obs[0], -INTEGRAL_LIMIT, INTEGRAL_LIMIT);
+        s->error_integral[1] = clampf(s->error_integral[1] + DT * obs[1], -INTEGRAL_LIMIT, INTEGRAL_LIMIT);
+    }}
+    for (i = 0; i < N_EXTRAS; ++i) {{
+        if (EXTRAS[i] == 0) {{
+            obs[k++] = clampf(wheel_speeds[0] * INV_MAX_WHEEL_SPEED, -WHEEL_SPEED_BOUND, WHEEL_SPEED_BOUND);
+            obs[k++] = clampf(wheel_speeds[1] * INV_MAX_WHEEL_SPEED, -WHEEL_SPEED_BOUND, WHEEL_SPEED_BOUND);
+        }} else if (EXTRAS[i] == 1) {{
+            obs[k++] = s->last_action[0];
+            obs[k++] = s->last_action[1];
+        }} else {{
+            obs[k++] = s->error_integral[0];
+            obs[k++] = s->error_integral[1];
+        }}
+    }}
+    wmr_policy_act(obs, action);
+    s->last_action[0] = action[0];
+    s->last_action[1] = action[1];
+    s->started = 1;
+    limit_setpoints(action[0] * MAX_V, action[1] * MAX_W, &right, &left);
+    voltages[0] = pi_step(right, wheel_speeds[0], &s->pi_integral[0]);
+    voltages[1] = pi_step(left, wheel_speeds[1], &s->pi_integral[1]);
+}}
+"""
+    return header, source
+
+
+def export_onnx(policy: SB3Policy, path: Path) -> Path:
+    """The run's actor with its observation normalisation (and the clip/tanh of its output) as ONNX."""
+    import torch
+
+    layers, activation, squash = _mlp_layers(policy)
+    normalizer = policy.normalizer
+    dim = layers[0][0].shape[1]
+    mean = normalizer.obs_rms.mean if normalizer is not None else np.zeros(dim)
+    inv_std = 1.0 / np.sqrt(normalizer.obs_rms.var + normalizer.epsilon) if normalizer is not None else np.ones(dim)
+    clip_obs = float(normalizer.clip_obs) if normalizer is not None else 1e30
+
+    class Actor(torch.nn.Module):
+        def __init__(self) -> None:
+            super().__init__()
+            self.register_buffer("mean", torch.tensor(mean, dtype=torch.float32))
+            self.register_buffer("inv_std", torch.tensor(inv_std, dtype=torch.float32))
+            self.linears = torch.nn.ModuleList()
+            for w, b in layers:
+                linear = torch.nn.Linear(w.shape[1], w.shape[0])
+                linear.weight.data, linear.bias.data = torch.tensor(w), torch.tensor(b)
+                self.linears.append(linear)
+            self.act = torch.nn.Tanh() if activation == "Tanh" else torch.nn.ReLU()
+
+        def forward(self, obs: torch.Tensor) -> torch.Tensor:
+            x = torch.clamp((obs - self.mean) * self.inv_std, -clip_obs, clip_obs)
+            for k, linear in enumerate(self.linears):
+                x = linear(x)
+                if k < len(self.linears) - 1:
+                    x = self.act(x)
+            return torch.clamp(x, -1.0, 1.0) if squash == "clip" else torch.tanh(x)
+
+    actor = Actor().eval()
+    path = Path(path)
+    torch.onnx.export(actor, (torch.zeros(1, dim),), str(path), input_names=["obs"], output_names=["action"],
+                      dynamic_axes={"obs": {0: "batch"}, "action": {0: "batch"}}, dynamo=False)  # fmt: skip
+    return path
+
+
+def export(spec: str, out: Path, onnx: bool = False) -> list[Path]:
+    """Write the C export of ``spec`` (anything load_policy takes) into ``out``; returns the files written."""
+    policy = load_policy(spec)
+    header, source = generate_c(policy)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "wmr_policy.h").write_text(header)
+    (out / "wmr_policy.c").write_text(source)
+    written = [out / "wmr_policy.h", out / "wmr_policy.c"]
+    if onnx:
+        if not isinstance(policy, SB3Policy):
+            raise ValueError("--onnx exports a trained run's network; the classical laws have none")
+        written.append(export_onnx(policy, out / "policy.onnx"))
+    return written
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("policy", help='"smc", "kanayama" or a run folder (anything load_policy takes)')
+    parser.add_argument("--out", type=Path, required=True, help="folder for wmr_policy.h and wmr_policy.c")
+    parser.add_argument("--onnx", action="store_true", help="also write policy.onnx (a trained run only)")
+    args = parser.parse_args(argv)
+    for path in export(args.policy, args.out, args.onnx):
+        print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()
