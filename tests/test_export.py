@@ -1,0 +1,148 @@
+"""The C export against Python: the policy map, a closed-loop episode, the firmware step; and the ONNX export."""
+
+from __future__ import annotations
+
+import ctypes
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import wmr_gym  # noqa: F401
+from wmr_gym.export import export
+from wmr_gym.policies import load_policy
+
+ROOT = Path(__file__).resolve().parents[1]
+COMPILER = shutil.which("cc") or shutil.which("gcc")
+needs_compiler = pytest.mark.skipif(COMPILER is None, reason="no C compiler (cc or gcc) found")
+POLICIES = ["smc", "kanayama", str(ROOT / "agents/pretrained/ppo"), str(ROOT / "agents/pretrained/residual_ppo")]
+FLOATS = ctypes.POINTER(ctypes.c_float)
+ACT_BOUND = 1e-5  # float32 against float64 arithmetic: |C - Python| per action component
+
+
+class State(ctypes.Structure):  # wmr_state of wmr_policy.h
+    _fields_ = [("pi_integral", ctypes.c_float * 2), ("last_action", ctypes.c_float * 2),
+                ("error_integral", ctypes.c_float * 2), ("started", ctypes.c_int)]  # fmt: skip
+
+
+def build(spec: str, folder: Path) -> ctypes.CDLL:
+    export(spec, folder)
+    library = folder / "libwmr.so"
+    flags = ["-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", "-O2", "-shared", "-fPIC"]
+    subprocess.run([COMPILER, *flags, "-o", str(library), str(folder / "wmr_policy.c"), "-lm"], check=True,
+                   capture_output=True)  # fmt: skip
+    return ctypes.CDLL(str(library))
+
+
+def c_act(lib: ctypes.CDLL, obs: np.ndarray) -> np.ndarray:
+    obs = np.ascontiguousarray(obs, dtype=np.float32)
+    action = np.zeros(2, np.float32)
+    lib.wmr_policy_act(obs.ctypes.data_as(FLOATS), action.ctypes.data_as(FLOATS))
+    return action
+
+
+def episode_observations(policy, count: int) -> np.ndarray:
+    """``count`` observations from real episodes of the training env, driven by the policy itself."""
+    env = gym.make("WMRTrackRandom-v0", **policy.env_kwargs)
+    policy.bind(env)
+    observations, seed = [], 0
+    while len(observations) < count:
+        obs, _ = env.reset(seed=seed)
+        seed += 1
+        for _ in range(2000):
+            observations.append(obs)
+            obs, _, terminated, truncated, _ = env.step(policy.predict(obs)[0])
+            if terminated or truncated:
+                break
+    return np.array(observations[:count], dtype=np.float32)
+
+
+@needs_compiler
+@pytest.mark.parametrize("spec", POLICIES, ids=lambda s: Path(s).name)
+def test_the_c_policy_matches_python_on_10000_observations(spec, tmp_path):
+    lib = build(spec, tmp_path)
+    policy = load_policy(spec)
+    observations = episode_observations(policy, 10_000)
+    worst = max(float(np.abs(c_act(lib, obs) - policy.predict(obs)[0]).max()) for obs in observations)
+    assert worst < ACT_BOUND  # measured: 2e-7 (SMC) to 4e-7 (PPO)
+
+
+@needs_compiler
+@pytest.mark.parametrize("spec", ["smc", str(ROOT / "agents/pretrained/residual_ppo")], ids=lambda s: Path(s).name)
+def test_a_20_s_episode_driven_by_the_c_stays_within_1_mm_of_python(spec, tmp_path):
+    lib = build(spec, tmp_path)
+    policy = load_policy(spec)
+    runs = {}
+    for driver in ("python", "c"):
+        env = gym.make("WMRTrack-v0", **policy.env_kwargs)
+        policy.bind(env)
+        obs, info = env.reset(seed=0, options={"start": "paper"})
+        poses = [info["pose"]]
+        for _ in range(2000):
+            action = policy.predict(obs)[0] if driver == "python" else c_act(lib, obs)
+            obs, _, _, _, info = env.step(action)
+            poses.append(info["pose"])
+        runs[driver] = np.array(poses)
+    assert np.abs(runs["c"][:, :2] - runs["python"][:, :2]).max() < 1e-3  # measured: 5e-9 m
+
+
+@needs_compiler
+@pytest.mark.parametrize("spec", ["smc", str(ROOT / "agents/pretrained/residual_ppo")], ids=lambda s: Path(s).name)
+def test_the_firmware_step_gives_the_envs_voltages(spec, tmp_path):
+    """wmr_controller_step from the pose, the reference sample and the measured wheel speeds: the error transform,
+    the observation with its extra features, the policy, the limiter and the PI loops, as the env runs them."""
+    lib = build(spec, tmp_path)
+    policy = load_policy(spec)
+    env = gym.make("WMRTrack-v0", **policy.env_kwargs)
+    policy.bind(env)
+    obs, info = env.reset(seed=0, options={"start": "paper"})
+    state = State()
+    lib.wmr_controller_reset(ctypes.byref(state))
+    voltages = np.zeros(2, np.float32)
+    worst = 0.0
+    for _ in range(2000):
+        pose = np.ascontiguousarray(info["pose"], np.float32)
+        ref = np.ascontiguousarray(np.r_[info["reference_pose"], obs[3:5]], np.float32)
+        speeds = np.ascontiguousarray(info["wheel_speeds"], np.float32)  # ideal encoders: the PI loops' input
+        lib.wmr_controller_step(ctypes.byref(state), pose.ctypes.data_as(FLOATS), ref.ctypes.data_as(FLOATS),
+                                speeds.ctypes.data_as(FLOATS), voltages.ctypes.data_as(FLOATS))  # fmt: skip
+        obs, _, _, _, info = env.step(policy.predict(obs)[0])
+        worst = max(worst, float(np.abs(voltages - info["voltages"]).max()))
+    assert worst < 1e-3  # V, over 20 s of float32 PI integration (measured: 8e-5)
+
+
+def test_the_export_is_self_contained_c99(tmp_path):
+    written = export(str(ROOT / "agents/pretrained/residual_ppo"), tmp_path)
+    source = (tmp_path / "wmr_policy.c").read_text()
+    assert [p.name for p in written] == ["wmr_policy.h", "wmr_policy.c"]
+    assert "malloc" not in source and "double" not in source
+    includes = {line.split()[1] for line in source.splitlines() if line.startswith("#include")}
+    assert includes == {"<math.h>", '"wmr_policy.h"'}  # libm only
+    assert "static const float W0[704]" in source  # the 11 x 64 first layer, as a const array
+
+
+def test_the_mpc_is_refused_with_a_reason(tmp_path):
+    with pytest.raises(ValueError, match="cannot export"):
+        export("mpc", tmp_path)
+
+
+def test_the_command_line(tmp_path):
+    done = subprocess.run([sys.executable, "-m", "wmr_gym.export", "kanayama", "--out", str(tmp_path)],
+                          capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert done.returncode == 0 and "wrote" in done.stdout and (tmp_path / "wmr_policy.c").exists()
+
+
+def test_onnx_runtime_matches_the_sb3_policy(tmp_path):
+    ort = pytest.importorskip("onnxruntime", reason="the export extra (onnx, onnxruntime) is not installed")
+    spec = str(ROOT / "agents/pretrained/ppo")
+    export(spec, tmp_path, onnx=True)
+    policy = load_policy(spec)
+    observations = episode_observations(policy, 2000)
+    session = ort.InferenceSession(str(tmp_path / "policy.onnx"))
+    onnx_actions = session.run(None, {"obs": observations})[0]
+    sb3_actions = np.array([policy.predict(obs)[0] for obs in observations])
+    assert np.abs(onnx_actions - sb3_actions).max() < ACT_BOUND
