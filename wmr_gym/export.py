@@ -301,9 +301,11 @@ void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[5], 
     float obs[WMR_OBS_DIM], action[2], right, left;
     float dx = ref[0] - pose[0], dy = ref[1] - pose[1];
     float c = cosf(pose[2]), sn = sinf(pose[2]);
-    float te = fmodf(ref[2] - pose[2] + PI_F, TWO_PI_F);
+    float te = ref[2] - pose[2] + PI_F; /* wrapped to [-pi, pi) below: floorf is far cheaper than fmodf */
     int i, k = 5;
+    te -= TWO_PI_F * floorf(te * INV_TWO_PI);
     if (te < 0.0f) te += TWO_PI_F;
+    if (te >= TWO_PI_F) te -= TWO_PI_F;
     obs[0] = clampf(c * dx + sn * dy, -POSITION_BOUND, POSITION_BOUND); /* (10) */
     obs[1] = clampf(-sn * dx + c * dy, -POSITION_BOUND, POSITION_BOUND);
     obs[2] = te - PI_F;

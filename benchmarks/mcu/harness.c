@@ -1,0 +1,61 @@
+/* Bare-metal harness for the exported controllers on an emulated Cortex-M3 (QEMU's lm3s6965evb board).
+   benchmarks/mcu_cost.py runs it under QEMU with one instruction per translation block and an execution trace,
+   and counts the instructions executed between a wmr_mark_begin() and the next wmr_mark_end(): first a loop of
+   known length (the count's own check), then one wmr_policy_act, then one wmr_controller_step. */
+#include <stdint.h>
+#include "wmr_policy.h"
+extern uint32_t _sidata, _sdata, _edata, _sbss, _ebss, _estack;
+int main(void);
+static void hang(void) { for (;;) { } }
+void reset_handler(void)
+{
+    uint32_t *src = &_sidata, *dst = &_sdata;
+    while (dst < &_edata) *dst++ = *src++;
+    for (dst = &_sbss; dst < &_ebss; ++dst) *dst = 0;
+    main();
+    hang();
+}
+__attribute__((section(".vectors"), used)) static void (*const vectors[16])(void) = {
+    (void (*)(void))(&_estack), reset_handler, hang, hang, hang, hang, hang, 0, 0, 0, 0, hang, hang, 0, hang, hang,
+};
+static int semihost(int op, void *arg)
+{
+    register int r0 __asm__("r0") = op;
+    register void *r1 __asm__("r1") = arg;
+    __asm__ volatile("bkpt 0xAB" : "+r"(r0) : "r"(r1) : "memory");
+    return r0;
+}
+/* the markers the instruction trace is cut at: the instructions between their calls are the call measured */
+__attribute__((noinline)) void wmr_mark_begin(void) { __asm__ volatile("nop"); }
+__attribute__((noinline)) void wmr_mark_end(void) { __asm__ volatile("nop"); }
+volatile float sink;
+
+static void spin(uint32_t n) /* 2 instructions an iteration (subs, bne): 2000 for n = 1000 */
+{
+    __asm__ volatile("1: subs %0, %0, #1\n bne 1b" : "+r"(n));
+}
+int main(void)
+{
+    float obs[WMR_OBS_DIM], action[2], volts[2];
+    const float pose[3] = {-0.2f, -0.3f, 0.0f}, ref[5] = {0.0f, 0.0f, 0.785398f, 0.25f, 0.5f};
+    const float speeds[2] = {3.0f, 2.5f};
+    wmr_state state;
+    int i;
+    for (i = 0; i < WMR_OBS_DIM; ++i) obs[i] = 0.05f * (float)(i + 1);
+    obs[3] = 0.25f;
+    obs[4] = 0.5f;
+    wmr_controller_reset(&state);
+    wmr_controller_step(&state, pose, ref, speeds, volts); /* the first step of an episode integrates nothing */
+    wmr_mark_begin();
+    spin(1000);
+    wmr_mark_end();
+    wmr_mark_begin();
+    wmr_policy_act(obs, action);
+    wmr_mark_end();
+    wmr_mark_begin();
+    wmr_controller_step(&state, pose, ref, speeds, volts);
+    wmr_mark_end();
+    sink = action[0] + volts[0];
+    semihost(0x18, (void *)0x20026); /* SYS_EXIT, ADP_Stopped_ApplicationExit: QEMU exits with status 0 */
+    return 0;
+}

@@ -1,0 +1,130 @@
+"""Cost of the exported controllers on the paper's class of processor: an ARM Cortex-M3 without FPU.
+
+    python benchmarks/mcu_cost.py                 # SMC, Kanayama, the shipped PPO and residual PPO
+    python benchmarks/mcu_cost.py --policies smc agents/runs/my_run
+
+For each controller: ``python -m wmr_gym.export``, then ``arm-none-eabi-gcc -mcpu=cortex-m3 -mthumb -O2`` (soft
+float: the Arduino Due's SAM3X8E has no FPU) with newlib's libm and a bare-metal harness
+(benchmarks/mcu/harness.c, link.ld). The code and data size come from ``arm-none-eabi-size``. The instructions
+executed per call come from running the harness on QEMU's lm3s6965evb board (a Cortex-M3) with one instruction per
+translation block and an execution trace (``-singlestep -d exec,nochain``): every executed instruction is one line,
+and the script counts the lines between two marker calls. The same count on a loop of known length (2,000
+instructions) checks the method; the few instructions of the call itself (argument set-up, ``bl``, the marker's
+return) are included, a constant of under 10.
+
+Time at 84 MHz assumes a number of cycles per instruction: 1.0 (every instruction in one cycle, the Cortex-M3's
+best case with the flash accelerator always hitting) and 1.5 (branches, loads and the flash's wait states: the
+SAM3X8E needs 4 wait states at 84 MHz, partly hidden by its 128-bit prefetch buffer). The fraction is of the
+10 ms control period. Writes benchmarks/results/mcu_cost.json and mcu_cost.md. Needs Debian's gcc-arm-none-eabi,
+libnewlib-arm-none-eabi and qemu-system-arm: installed with apt-get when missing (as root). A benchmark, not part
+of CI.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+MCU = ROOT / "benchmarks" / "mcu"
+CLOCK_HZ = 84e6  # the Arduino Due
+PERIOD_S = 0.01
+CPI = (1.0, 1.5)
+PACKAGES = {"arm-none-eabi-gcc": "gcc-arm-none-eabi", "qemu-system-arm": "qemu-system-arm"}
+DEFAULT = ["smc", "kanayama", str(ROOT / "agents/pretrained/ppo"), str(ROOT / "agents/pretrained/residual_ppo")]
+
+
+def ensure_tools() -> None:
+    missing = [package for tool, package in PACKAGES.items() if shutil.which(tool) is None]
+    if missing:
+        print(f"installing {' '.join(missing)} with apt-get ...", flush=True)
+        subprocess.run(["apt-get", "update", "-qq"], check=True)
+        subprocess.run(["apt-get", "install", "-y", "-qq", *missing, "libnewlib-arm-none-eabi"], check=True)
+
+
+def build(spec: str, folder: Path) -> Path:
+    subprocess.run(["python", "-m", "wmr_gym.export", spec, "--out", str(folder)], check=True, capture_output=True)
+    elf = folder / "controller.elf"
+    subprocess.run(["arm-none-eabi-gcc", "-mcpu=cortex-m3", "-mthumb", "-O2", "-std=c99", "-Wall", "-Werror",
+                    "-ffreestanding", "-nostartfiles", "-T", str(MCU / "link.ld"), "-I", str(folder), "-o", str(elf),
+                    str(MCU / "harness.c"), str(folder / "wmr_policy.c"), "-lm", "-lc", "-lgcc"],
+                   check=True, capture_output=True)  # fmt: skip
+    return elf
+
+
+def sizes(elf: Path) -> dict[str, int]:
+    out = subprocess.run(["arm-none-eabi-size", str(elf)], check=True, capture_output=True, text=True).stdout
+    text, data, bss = (int(x) for x in out.splitlines()[1].split()[:3])
+    return {"text_bytes": text, "data_bytes": data, "bss_bytes": bss}
+
+
+def instruction_counts(elf: Path, folder: Path) -> list[int]:
+    """Instructions executed between each wmr_mark_begin() and the following wmr_mark_end()."""
+    trace = folder / "trace.log"
+    subprocess.run(["qemu-system-arm", "-M", "lm3s6965evb", "-nographic", "-semihosting-config",
+                    "enable=on,target=native", "-singlestep", "-d", "exec,nochain", "-D", str(trace),
+                    "-kernel", str(elf)], check=True, capture_output=True, timeout=600)  # fmt: skip
+    counts, inside, count, previous = [], False, 0, ""
+    pattern = re.compile(r"\] (\S+)\s*$")
+    with open(trace) as lines:
+        for line in lines:
+            match = pattern.search(line)
+            symbol = match.group(1) if match else ""
+            if symbol == "wmr_mark_begin":
+                inside, count = True, 0
+            elif symbol == "wmr_mark_end" and inside and previous != "wmr_mark_end":
+                counts.append(count)
+                inside = False
+            elif inside:
+                count += 1
+            previous = symbol
+    trace.unlink()
+    return counts
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--policies", nargs="+", default=DEFAULT, help="anything wmr_gym.export takes")
+    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results", help="folder for the table")
+    args = parser.parse_args()
+    ensure_tools()
+    results = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for spec in args.policies:
+            folder = Path(tmp) / Path(spec).name
+            elf = build(spec, folder)
+            check, act, step = instruction_counts(elf, folder)
+            entry = {"controller": Path(spec).name, **sizes(elf), "loop_check_instructions": check,
+                     "policy_act_instructions": act, "controller_step_instructions": step}  # fmt: skip
+            for cpi in CPI:
+                entry[f"step_us_cpi_{cpi:g}"] = 1e6 * step * cpi / CLOCK_HZ
+                entry[f"period_fraction_cpi_{cpi:g}"] = step * cpi / CLOCK_HZ / PERIOD_S
+            results.append(entry)
+            print(f"{entry['controller']:>14s}: policy {act:8d}, step {step:8d} instructions "  # fmt: skip
+                  f"({100 * entry['period_fraction_cpi_1']:.2f} to {100 * entry['period_fraction_cpi_1.5']:.2f} % "
+                  f"of the period); flash {entry['text_bytes'] + entry['data_bytes']} B; loop check {check}",
+                  flush=True)  # fmt: skip
+    lines = ["| controller | instructions, wmr_policy_act | instructions, wmr_controller_step | time per step at "
+             "84 MHz (CPI 1 to 1.5) | share of the 10 ms period | flash (text + data) | RAM (data + bss) |",
+             "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for r in results:
+        lines.append(
+            f"| {r['controller']} | {r['policy_act_instructions']:,} | {r['controller_step_instructions']:,} | "
+            f"{r['step_us_cpi_1']:.0f} to {r['step_us_cpi_1.5']:.0f} us | {100 * r['period_fraction_cpi_1']:.2f} to "
+            f"{100 * r['period_fraction_cpi_1.5']:.2f} % | {r['text_bytes'] + r['data_bytes']:,} B | "
+            f"{r['data_bytes'] + r['bss_bytes']:,} B |"
+        )
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "mcu_cost.json").write_text(json.dumps(results, indent=2))
+    (args.out / "mcu_cost.md").write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    print(f"wrote {args.out}/mcu_cost.json and mcu_cost.md")
+
+
+if __name__ == "__main__":
+    main()
