@@ -168,7 +168,13 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
             f"no configuration {config_path} for {'residual ' if args.residual else ''}{algo_name.upper()}: "
             f"pass --config FILE (an rl-zoo3 YAML with a section for {args.env}); shipped: {available}"
         )
-    run, algo_kwargs = split_config(load_config(config_path, args.env))
+    section = load_config(config_path, args.env)
+    for override in args.hyperparameter:  # KEY=VALUE, the value read as YAML (1e-4, [64, 64], true, ...)
+        key, sep, value = override.partition("=")
+        if not sep or not key:
+            raise SystemExit(f"--hyperparameter must be KEY=VALUE, got {override!r}")
+        section[key] = yaml.safe_load(value)
+    run, algo_kwargs = split_config(section)
     n_envs = args.n_envs or int(run.get("n_envs", 16))
     timesteps = int(args.timesteps or run.get("n_timesteps", 1e6))
     residual = residual_options(run)
@@ -265,6 +271,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         help="timesteps between evaluations (a shorter run writes no evaluations.npz, best/)",
     )  # fmt: skip
     parser.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+    parser.add_argument("--hyperparameter", action="append", default=[], metavar="KEY=VALUE",
+                        help="override an entry of the config's section, e.g. learning_rate=1e-4 (repeatable)")
     parser.add_argument("--name", default=None)
     parser.add_argument("--out", type=Path, default=None)
     parser.add_argument("--no-progress-bar", dest="progress_bar", action="store_false")

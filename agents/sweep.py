@@ -1,0 +1,151 @@
+"""Many training runs at once on Ray: agent configs x seeds x optional hyper-parameter overrides.
+
+    python agents/sweep.py --config agents/configs/ppo.yml agents/configs/residual_ppo.yml --seeds 0 1 2 3 4 \\
+        --timesteps 1000000 --out agents/sweeps/main                     # a local Ray on this machine
+    ray start --head --port 6379                                         # on the head node
+    ray start --address HEAD_IP:6379                                     # on each worker node
+    python agents/sweep.py --address HEAD_IP:6379 --config ... --seeds 0 1 2 3 4 5 6 7 8 9 --out /shared/sweep
+
+Each trial is one ``agents/train.py`` run in its own process, a Ray task holding ``--cpus-per-trial`` CPUs (1 by
+default; torch gets as many threads), and writes exactly the run folder train.py writes (model.zip,
+vecnormalize.pkl, manifest.json with the seed, progress.csv, evaluations) to ``OUT/<config>[-<override>]/seed_<k>/``,
+which ``load_policy`` reads. A trial that fails is reported with the end of its output and does not stop the others
+(the sweep exits with status 1 if any failed). Running the same command again skips every trial whose folder holds
+a finished run (a manifest not marked interrupted): a sweep resumes where it stopped. Without ``--address`` a local
+Ray starts with ``--num-cpus`` CPUs (all of this machine's by default); on a cluster the run folders are written on
+the nodes that run them, so ``--out`` must be a shared filesystem, and the repository must be at the same path on
+every node (or pass ``--ship-code`` to send it with Ray's runtime_env).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+TRAIN = ROOT / "agents" / "train.py"
+
+
+def trial_name(config: Path, overrides: list[str]) -> str:
+    """The trial group's folder name: the config's stem, and the overrides if any (``ppo-learning_rate=0.0001``)."""
+    return "-".join([config.stem, *(o.replace("/", "_").replace(" ", "") for o in overrides)])
+
+
+def finished(folder: Path) -> bool:
+    """Whether ``folder`` holds a run that ran to its end."""
+    manifest = folder / "manifest.json"
+    if not manifest.exists() or not (folder / "model.zip").exists():
+        return False
+    try:
+        return not json.loads(manifest.read_text()).get("interrupted", False)
+    except json.JSONDecodeError:
+        return False
+
+
+def trial_command(config: Path, seed: int, out: Path, timesteps: int | None, threads: int, overrides: list[str],
+                  residual: bool, eval_freq: int | None) -> list[str]:  # fmt: skip
+    command = [sys.executable, str(TRAIN), "--config", str(config), "--seed", str(seed), "--out", str(out),
+               "--threads", str(threads), "--name", f"{out.parent.name}_seed{seed}", "--no-progress-bar"]  # fmt: skip
+    if residual:
+        command.append("--residual")
+    if timesteps is not None:
+        command += ["--timesteps", str(timesteps)]
+    if eval_freq is not None:
+        command += ["--eval-freq", str(eval_freq)]
+    for override in overrides:
+        command += ["--hyperparameter", override]
+    return command
+
+
+def run_trial(command: list[str], out: str) -> dict[str, Any]:
+    """One trial in a subprocess (a Ray task's body): its status, duration and the end of its output."""
+    import subprocess
+
+    started = time.perf_counter()
+    Path(out).mkdir(parents=True, exist_ok=True)
+    with open(Path(out) / "sweep.log", "w") as log:
+        done = subprocess.run(command, cwd=str(ROOT), stdout=log, stderr=subprocess.STDOUT)
+    tail = (Path(out) / "sweep.log").read_text()[-2000:]
+    return {"out": out, "returncode": done.returncode, "seconds": time.perf_counter() - started, "tail": tail}
+
+
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--config", type=Path, nargs="+", required=True, help="rl-zoo3 YAML files (one or several)")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0], help="training seeds (default 0)")
+    parser.add_argument("--timesteps", type=int, default=None, help="override each config's n_timesteps")
+    parser.add_argument("--eval-freq", type=int, default=None, help="timesteps between evaluations (train.py's)")
+    parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                        help="a hyper-parameter override for every trial (repeatable)")  # fmt: skip
+    parser.add_argument("--out", type=Path, default=ROOT / "agents" / "sweeps" / "sweep", help="sweep folder")
+    parser.add_argument("--address", default=None, help="join this Ray cluster (default: start a local Ray)")
+    parser.add_argument("--num-cpus", type=int, default=None, help="CPUs of the local Ray (default: all)")
+    parser.add_argument("--cpus-per-trial", type=int, default=1, help="CPUs (and torch threads) per trial")
+    parser.add_argument("--ship-code", action="store_true", help="send the repository to the nodes (runtime_env)")
+    args = parser.parse_args(argv)
+    for config in args.config:
+        if not config.exists():
+            parser.error(f"--config {config} does not exist")
+    if args.cpus_per_trial < 1:
+        parser.error("--cpus-per-trial must be >= 1")
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parse_args(argv)
+    import ray
+    import yaml
+
+    from wmr_gym.policies import residual_options
+
+    trials, skipped = [], []
+    for config in args.config:
+        with open(config) as f:
+            sections = yaml.safe_load(f)
+        residual = residual_options(dict(sections.get("WMRTrackRandom-v0") or {})) is not None
+        for seed in args.seeds:
+            out = args.out / trial_name(config, args.overrides) / f"seed_{seed}"
+            if finished(out):
+                skipped.append(out)
+                continue
+            command = trial_command(config.resolve(), seed, out.resolve(), args.timesteps, args.cpus_per_trial,
+                                    args.overrides, residual, args.eval_freq)  # fmt: skip
+            trials.append((command, str(out.resolve())))
+    print(f"{len(trials)} trials to run, {len(skipped)} finished already (skipped) under {args.out}", flush=True)
+    if not trials:
+        return 0
+    runtime_env = {"working_dir": str(ROOT), "excludes": [".git", ".venv", "out", "logs"]} if args.ship_code else None
+    if args.address:
+        ray.init(address=args.address, runtime_env=runtime_env, log_to_driver=False)
+    else:
+        ray.init(num_cpus=args.num_cpus, runtime_env=runtime_env, log_to_driver=False, include_dashboard=False)
+    remote = ray.remote(num_cpus=args.cpus_per_trial)(run_trial)
+    started = time.perf_counter()
+    pending = {remote.remote(command, out): out for command, out in trials}
+    failures = []
+    while pending:
+        done, _ = ray.wait(list(pending), num_returns=1)
+        result = ray.get(done[0])
+        del pending[done[0]]
+        status = "ok" if result["returncode"] == 0 else f"FAILED (status {result['returncode']})"
+        print(f"{status}: {result['out']} in {result['seconds']:.0f} s; {len(pending)} left", flush=True)
+        if result["returncode"] != 0:
+            failures.append(result)
+            print(result["tail"], flush=True)
+    ray.shutdown()
+    wall = time.perf_counter() - started
+    summary = {"trials": len(trials), "skipped": len(skipped), "failed": [f["out"] for f in failures],
+               "wall_time_s": wall, "cpus_per_trial": args.cpus_per_trial}  # fmt: skip
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "sweep.json").write_text(json.dumps(summary, indent=2))
+    ok = len(trials) - len(failures)
+    print(f"{ok} of {len(trials)} trials finished in {wall:.0f} s; wrote {args.out}/sweep.json", flush=True)
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
