@@ -61,7 +61,7 @@ BASE_SEED = 1000
 def default_policies() -> list[str]:
     shipped = [
         str(PRETRAINED / name)
-        for name in ("ppo", "residual_ppo", "residual_ppo_nofade")
+        for name in ("ppo", "ppo_small", "residual_ppo", "residual_ppo_small", "residual_ppo_nofade")
         if (PRETRAINED / name / "model.zip").exists()
     ]
     return ["smc", "kanayama", "mpc", *shipped]

@@ -36,7 +36,11 @@ CLOCK_HZ = 84e6  # the Arduino Due
 PERIOD_S = 0.01
 CPI = (1.0, 1.5)
 PACKAGES = {"arm-none-eabi-gcc": "gcc-arm-none-eabi", "qemu-system-arm": "qemu-system-arm"}
-DEFAULT = ["smc", "kanayama", str(ROOT / "agents/pretrained/ppo"), str(ROOT / "agents/pretrained/residual_ppo")]
+DEFAULT = ["smc", "kanayama"] + [
+    str(ROOT / "agents" / "pretrained" / name)
+    for name in ("ppo", "residual_ppo", "ppo_small", "residual_ppo_small")
+    if (ROOT / "agents" / "pretrained" / name / "model.zip").exists()
+]
 
 
 def ensure_tools() -> None:
