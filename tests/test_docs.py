@@ -21,6 +21,7 @@ SCRIPTS = [
     *sorted((ROOT / "scripts").glob("*.py")),
     ROOT / "baselines" / "smc.py",
     ROOT / "agents" / "train.py",
+    ROOT / "agents" / "sweep.py",
 ]
 
 
