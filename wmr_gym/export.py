@@ -41,12 +41,76 @@ from wmr_gym.policies import ClassicalPolicy, SB3Policy, load_policy
 
 EXTRA_CODE = {"wheel_speeds": 0, "last_action": 1, "error_integral": 2}
 
+SIN_COS_C = """/* Single-precision sine and cosine with one shared range reduction (Cody-Waite, three parts of pi/4), by
+   Cephes' minimax polynomials: within 1e-7 of the exact values (checked against libm's sin and cos over
+   [-60, 60] rad), and cheaper than the soft-float sinf and cosf of libm. */
+static void sin_cos(float x, float *s, float *c)
+{
+    float sign_s = 1.0f, sign_c = 1.0f, y, z, zz, ps, pc;
+    int j;
+    if (x < 0.0f) {
+        x = -x;
+        sign_s = -1.0f;
+    }
+    j = (int)(1.27323954473516f * x);
+    y = (float)j;
+    if (j & 1) {
+        j += 1;
+        y += 1.0f;
+    }
+    j &= 7;
+    if (j > 3) {
+        sign_s = -sign_s;
+        sign_c = -sign_c;
+        j -= 4;
+    }
+    if (j > 1) sign_c = -sign_c;
+    z = ((x - y * 0.78515625f) - y * 2.4187564849853515625e-4f) - y * 3.77489497744594108e-8f;
+    zz = z * z;
+    ps = ((-1.9515295891e-4f * zz + 8.3321608736e-3f) * zz - 1.6666654611e-1f) * zz * z + z;
+    pc = ((2.443315711809948e-5f * zz - 1.388731625493765e-3f) * zz + 4.166664568298827e-2f) * zz * zz
+         - 0.5f * zz + 1.0f;
+    if (j == 1 || j == 2) {
+        *s = sign_s * pc;
+        *c = sign_c * ps;
+    } else {
+        *s = sign_s * ps;
+        *c = sign_c * pc;
+    }
+}
+
+"""
+
+ARCTAN_C = """/* The arctangent by Cephes' minimax polynomial: within 1.4e-7 of atan over [-50, 50], and cheaper
+   than atanf. */
+static float arctan(float x)
+{
+    float sign = 1.0f, y = 0.0f, z;
+    if (x < 0.0f) {
+        sign = -1.0f;
+        x = -x;
+    }
+    if (x > 2.414213562373095f) {
+        y = 1.5707963267948966f;
+        x = -1.0f / x;
+    } else if (x > 0.4142135623730950f) {
+        y = 0.7853981633974483f;
+        x = (x - 1.0f) / (x + 1.0f);
+    }
+    z = x * x;
+    y += (((8.05374449538e-2f * z - 1.38776856032e-1f) * z + 1.99777106478e-1f) * z - 3.33329491539e-1f)
+         * z * x + x;
+    return sign * y;
+}
+
+"""
+
 SMC_C = """/* (21) / (27) in closed form (docs/paper.md), the denominator kept off E's singular set (Remark 4.2) */
 static void smc_act(const float *obs, float *action)
 {
     float xe = obs[0], ye = obs[1], te = obs[2], vr = obs[3], wr = obs[4];
     float s = vr >= 0.0f ? 1.0f : -1.0f;
-    float sigma1 = SMC_C1 * te + s * atanf(ye);
+    float sigma1 = SMC_C1 * te + s * arctan(ye);
     float sat1 = SMC_INV_DELTA1 > 0.0f ? clampf(sigma1 * SMC_INV_DELTA1, -1.0f, 1.0f)
                                        : (sigma1 > 0.0f ? 1.0f : (sigma1 < 0.0f ? -1.0f : 0.0f));
     float sat2 = SMC_INV_DELTA2 > 0.0f ? clampf(xe * SMC_INV_DELTA2, -1.0f, 1.0f)
@@ -55,8 +119,10 @@ static void smc_act(const float *obs, float *action)
     float den = SMC_C1 * q + s * xe;
     float w, v;
     if (den < SMC_MIN_DEN) den = SMC_MIN_DEN;
-    w = (s * vr * sinf(te) + q * (SMC_C1 * wr + SMC_ETA1 * sat1)) / den;
-    v = vr * cosf(te) + ye * w + SMC_ETA2 * sat2;
+    float sin_te, cos_te;
+    sin_cos(te, &sin_te, &cos_te);
+    w = (s * vr * sin_te + q * (SMC_C1 * wr + SMC_ETA1 * sat1)) / den;
+    v = vr * cos_te + ye * w + SMC_ETA2 * sat2;
     action[0] = clampf(v * INV_MAX_V, -1.0f, 1.0f);
     action[1] = clampf(w * INV_MAX_W, -1.0f, 1.0f);
 }
@@ -67,8 +133,10 @@ KANAYAMA_C = """/* Kanayama et al. (1990), with |v_r| in the heading term */
 static void kanayama_act(const float *obs, float *action)
 {
     float xe = obs[0], ye = obs[1], te = obs[2], vr = obs[3], wr = obs[4];
-    float v = vr * cosf(te) + KAN_KX * xe;
-    float w = wr + vr * KAN_KY * ye + absf(vr) * KAN_KTHETA * sinf(te);
+    float sin_te, cos_te, v, w;
+    sin_cos(te, &sin_te, &cos_te);
+    v = vr * cos_te + KAN_KX * xe;
+    w = wr + vr * KAN_KY * ye + absf(vr) * KAN_KTHETA * sin_te;
     action[0] = clampf(v * INV_MAX_V, -1.0f, 1.0f);
     action[1] = clampf(w * INV_MAX_W, -1.0f, 1.0f);
 }
@@ -229,7 +297,7 @@ void wmr_policy_act(const float *obs, float *action)
         body_policy = "void wmr_policy_act(const float *obs, float *action) { kanayama_act(obs, action); }\n"
 
     uses_smc = kind == "smc" or (kind == "mlp" and bool(policy.residual))
-    laws = (SMC_C if uses_smc else "") + (KANAYAMA_C if kind == "kanayama" else "")
+    laws = SIN_COS_C + (ARCTAN_C + SMC_C if uses_smc else "") + (KANAYAMA_C if kind == "kanayama" else "")
     header = f"""/* wmr_policy.h: the {kind} controller of wmr-gym (python -m wmr_gym.export). C99, float32. */
 #ifndef WMR_POLICY_H
 #define WMR_POLICY_H
@@ -300,9 +368,10 @@ void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[5], 
 {{
     float obs[WMR_OBS_DIM], action[2], right, left;
     float dx = ref[0] - pose[0], dy = ref[1] - pose[1];
-    float c = cosf(pose[2]), sn = sinf(pose[2]);
+    float c, sn;
     float te = ref[2] - pose[2] + PI_F; /* wrapped to [-pi, pi) below: floorf is far cheaper than fmodf */
     int i, k = 5;
+    sin_cos(pose[2], &sn, &c);
     te -= TWO_PI_F * floorf(te * INV_TWO_PI);
     if (te < 0.0f) te += TWO_PI_F;
     if (te >= TWO_PI_F) te -= TWO_PI_F;
