@@ -197,9 +197,8 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
         extras = tuple(policy.env_kwargs.get("extra_observations", ()))
     else:
         raise ValueError(f"cannot export {policy!r}: the SMC, Kanayama or a trained SB3 run")
-    smc = SlidingModeController() if kind in ("smc", "mlp") else None
-    if kind == "smc" or (kind == "mlp" and policy.residual):
-        smc = policy.controller if kind == "smc" else SlidingModeController()
+    # the laws' gains: the exported controller's own, or (for a residual run) the SMC it corrects
+    smc = policy.controller if kind == "smc" else getattr(policy, "base", None) or SlidingModeController()
     kanayama = policy.controller if kind == "kanayama" else KanayamaController()
     obs_dim = 5 + 2 * len(extras)
     defines = [
@@ -215,10 +214,10 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
         "TWO_PI_F": TWO_PI, "POSITION_BOUND": POSITION_BOUND_LOST_DISTANCES * lost_distance_m,
         "INV_MAX_WHEEL_SPEED": 1.0 / p.max_wheel_speed_rad_per_s, "WHEEL_SPEED_BOUND": WHEEL_SPEED_BOUND,
         "INTEGRAL_LIMIT": ERROR_INTEGRAL_LIMIT_METRE_SECONDS,
-        "SMC_C1": smc.c1 if smc else 0.6, "SMC_ETA1": smc.eta1 if smc else 1.2, "SMC_ETA2": smc.eta2 if smc else 0.1,
-        "SMC_INV_DELTA1": 1.0 / smc.delta1 if smc and smc.delta1 else 0.0,
-        "SMC_INV_DELTA2": 1.0 / smc.delta2 if smc and smc.delta2 else 0.0,
-        "SMC_MIN_DEN": smc.min_denominator if smc else 0.06,
+        "SMC_C1": smc.c1, "SMC_ETA1": smc.eta1, "SMC_ETA2": smc.eta2,
+        "SMC_INV_DELTA1": 1.0 / smc.delta1 if smc.delta1 else 0.0,
+        "SMC_INV_DELTA2": 1.0 / smc.delta2 if smc.delta2 else 0.0,
+        "SMC_MIN_DEN": smc.min_denominator,
         "KAN_KX": kanayama.kx, "KAN_KY": kanayama.ky, "KAN_KTHETA": kanayama.ktheta,
     }  # fmt: skip
     consts = "\n".join(f"#define {name} {_f(value)}" for name, value in constants.items())

@@ -29,11 +29,13 @@ DOMAIN_C1 = 0.6  # c1 of Table 2, for the in-domain flag (15) in info
 
 
 class Feature(NamedTuple):
-    """One entry of the observation: its name, unit and the bound it is clipped to (or lies within)."""
+    """One entry of the observation: its name, unit and the bound it is clipped to (or lies within), as text and,
+    where it does not depend on the env's configuration, as the number of the observation space."""
 
     name: str
     unit: str
     bound: str
+    limit: float | None = None
 
 
 OBSERVATION_FEATURES = (
@@ -46,16 +48,14 @@ OBSERVATION_FEATURES = (
 # the optional features -> their entries, in order, and their bounds
 EXTRA_OBSERVATIONS = {
     "wheel_speeds": (
-        Feature("wheel_speed_right", "1 (over the no-load top speed)", "+-1.5"),
-        Feature("wheel_speed_left", "1 (over the no-load top speed)", "+-1.5"),
+        Feature("wheel_speed_right", "1 (over the no-load top speed)", "+-1.5", WHEEL_SPEED_BOUND),
+        Feature("wheel_speed_left", "1 (over the no-load top speed)", "+-1.5", WHEEL_SPEED_BOUND),
     ),
-    "last_action": (Feature("last_action_v", "1", "+-1"), Feature("last_action_w", "1", "+-1")),
-    "error_integral": (Feature("integral_x_e", "m s", "+-1"), Feature("integral_y_e", "m s", "+-1")),
-}
-EXTRA_BOUNDS = {
-    "wheel_speeds": (WHEEL_SPEED_BOUND, WHEEL_SPEED_BOUND),
-    "last_action": (1.0, 1.0),
-    "error_integral": (ERROR_INTEGRAL_LIMIT_METRE_SECONDS, ERROR_INTEGRAL_LIMIT_METRE_SECONDS),
+    "last_action": (Feature("last_action_v", "1", "+-1", 1.0), Feature("last_action_w", "1", "+-1", 1.0)),
+    "error_integral": (
+        Feature("integral_x_e", "m s", "+-1", ERROR_INTEGRAL_LIMIT_METRE_SECONDS),
+        Feature("integral_y_e", "m s", "+-1", ERROR_INTEGRAL_LIMIT_METRE_SECONDS),
+    ),
 }
 
 
@@ -98,7 +98,7 @@ def observation_high(
     bound = POSITION_BOUND_LOST_DISTANCES * lost_distance_m
     high = [bound, bound, math.pi, max_linear_speed_m_per_s, max_angular_speed_rad_per_s]
     for name in extras:
-        high += EXTRA_BOUNDS[name]
+        high += [feature.limit for feature in EXTRA_OBSERVATIONS[name]]
     return np.array(high, dtype=np.float32)
 
 

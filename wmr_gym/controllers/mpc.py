@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from wmr_gym.validation import check_observation
+from wmr_gym.validation import check_observation, real, whole
 
 LINE_SEARCH_HALVINGS = 8  # the smallest step tried is 1/256 of Gauss-Newton's
 BOUND_MARGIN = 1e-6  # the planned set-points stay this fraction inside the limit: the float32 action keeps them in
@@ -51,23 +51,10 @@ class MPCWeights:
 
     def __post_init__(self) -> None:
         for name in ("position_m", "heading_rad", "effort_rad_per_s", "rate_rad_per_s"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-                raise TypeError(f"MPCWeights.{name} must be a number, got {value!r}")
-            if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"MPCWeights.{name} must be a finite scale > 0, got {value!r}")
+            object.__setattr__(self, name, real(f"MPCWeights.{name}", getattr(self, name), 0.0, low_open=True))
 
 
 SOLVERS = ("rti", "ipopt")
-
-
-def _positive(name: str, value: Any, whole: bool = False) -> float | int:
-    kinds = (int, np.integer) if whole else (int, float, np.integer, np.floating)
-    if isinstance(value, bool) or not isinstance(value, kinds):
-        raise TypeError(f"{name} must be a {'whole number' if whole else 'number'}, got {value!r}")
-    if not (math.isfinite(value) and value > 0):
-        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
-    return int(value) if whole else float(value)
 
 
 class MPCController:
@@ -112,24 +99,24 @@ class MPCController:
         setpoint_limit_rad_per_s: float = 12.3,
         control_dt_s: float = 0.01,
     ) -> None:
-        self.horizon_steps = _positive("horizon_steps", horizon_steps, whole=True)
-        self.step_s = _positive("step_s", step_s)
+        self.horizon_steps = whole("horizon_steps", horizon_steps, 1)
+        self.step_s = real("step_s", step_s, 0.0, low_open=True)
         self.weights = MPCWeights() if weights is None else weights
         if not isinstance(self.weights, MPCWeights):
             raise TypeError(f"weights must be an MPCWeights, got {weights!r}")
-        self.wheel_lag_s = None if wheel_lag_s is None else _positive("wheel_lag_s", wheel_lag_s)
+        self.wheel_lag_s = None if wheel_lag_s is None else real("wheel_lag_s", wheel_lag_s, 0.0, low_open=True)
         if solver not in SOLVERS:
             raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
         self.solver = solver
-        self.max_qp_iterations = _positive("max_qp_iterations", max_qp_iterations, whole=True)
-        self.ipopt_max_iterations = _positive("ipopt_max_iterations", ipopt_max_iterations, whole=True)
-        self.initial_iterations = _positive("initial_iterations", initial_iterations, whole=True)
-        self.iterations_per_step = _positive("iterations_per_step", iterations_per_step, whole=True)
-        self.substeps = _positive("substeps", substeps, whole=True)
-        self.wheel_radius_m = _positive("wheel_radius_m", wheel_radius_m)
-        self.wheel_separation_m = _positive("wheel_separation_m", wheel_separation_m)
-        self.setpoint_limit_rad_per_s = _positive("setpoint_limit_rad_per_s", setpoint_limit_rad_per_s)
-        self.control_dt_s = _positive("control_dt_s", control_dt_s)
+        self.max_qp_iterations = whole("max_qp_iterations", max_qp_iterations, 1)
+        self.ipopt_max_iterations = whole("ipopt_max_iterations", ipopt_max_iterations, 1)
+        self.initial_iterations = whole("initial_iterations", initial_iterations, 1)
+        self.iterations_per_step = whole("iterations_per_step", iterations_per_step, 1)
+        self.substeps = whole("substeps", substeps, 1)
+        self.wheel_radius_m = real("wheel_radius_m", wheel_radius_m, 0.0, low_open=True)
+        self.wheel_separation_m = real("wheel_separation_m", wheel_separation_m, 0.0, low_open=True)
+        self.setpoint_limit_rad_per_s = real("setpoint_limit_rad_per_s", setpoint_limit_rad_per_s, 0.0, low_open=True)
+        self.control_dt_s = real("control_dt_s", control_dt_s, 0.0, low_open=True)
         ratio = self.step_s / self.control_dt_s
         if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
             raise ValueError(
@@ -217,7 +204,6 @@ class MPCController:
         res = ca.vertcat(*residuals)
         u_flat = ca.reshape(U, 2 * n, 1)
         params = ca.vertcat(x0, ca.reshape(ref, 3 * n, 1), ca.reshape(u_ref, 2 * n, 1), u_last)
-        self._n_state = nx
         self._gauss_newton = ca.Function("gauss_newton", [u_flat, params], [res, ca.jacobian(res, u_flat)])
         self._cost = ca.Function("cost", [u_flat, params], [ca.sumsqr(res)])
         hessian = ca.Sparsity.dense(2 * n, 2 * n)

@@ -40,10 +40,8 @@ def preview_rows(
 ) -> np.ndarray:
     """Rows of ``table`` (the reference at the control instants) at step, step + stride, ...; instants past its
     end are tabulated from ``reference``. Shared by the single and the vector env's ``reference_preview``."""
-    for name, value, low in (("num_samples", num_samples, 1), ("stride", stride, 1)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-            raise ValueError(f"{name} must be a whole number >= {low}, got {value!r}")
-    index = int(step) + int(stride) * np.arange(int(num_samples))
+    num_samples, stride = whole("num_samples", num_samples, 1), whole("stride", stride, 1)
+    index = int(step) + stride * np.arange(num_samples)
     inside = index < len(table)
     if inside.all():
         return table[index].copy()
@@ -160,6 +158,7 @@ class WMRTrackEnv(gym.Env):
         self.odometry = Odometry(p.wheel_radius_m)
         # constants of the step, read once (the dataclass' derived properties are recomputed on every access)
         self._setpoint_limit = p.wheel_setpoint_limit_rad_per_s
+        self._max_wheel_speed = p.max_wheel_speed_rad_per_s
         self._pi_constants = (p.pi_kp_v_per_rev_s, p.pi_ki_v_per_rev, p.control_dt_s, p.supply_voltage_v)
         self._renderer = None
         self._trail: list[tuple[float, float]] = []
@@ -329,7 +328,7 @@ class WMRTrackEnv(gym.Env):
                 self._error_integral = integrate_error(*self._error_integral, values[0], values[1],
                                                        self.params.control_dt_s)  # fmt: skip
             values += extra_feature_values(self.extra_observations, self._measured_speeds, self._last_action,
-                                           self._error_integral, self.params.max_wheel_speed_rad_per_s)  # fmt: skip
+                                           self._error_integral, self._max_wheel_speed)  # fmt: skip
         obs = np.array(values, dtype=np.float32)
         info = {
             "pose": np.array(pose),
