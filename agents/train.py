@@ -7,8 +7,11 @@
 
 Hyperparameters come from a YAML file in rl-zoo3's format (``agents/configs/<algo>.yml``, the env id's section).
 The training env is the native vector env through ``wmr_gym.sb3`` (VecMonitor, then VecNormalize, whose
-statistics are saved); the evaluation env is a fixed held-out set, the paper's circle from random starts, reseeded
-identically before every evaluation. Writes to ``--out`` (default agents/runs/<name>): model.zip,
+statistics are saved). The evaluation env is the validation set: random references and random starts like the
+training env's, from env seeds 20000..20007 (disjoint from the training seeds and from the test seeds of
+benchmarks/compare.py, 1000 and up), the same eight episodes at every evaluation. The checkpoint rule is fixed in
+advance: the run's result is its final model (model.zip); best/ (the best validation return) is kept for reference
+only and nothing ships it. Writes to ``--out`` (default agents/runs/<name>): model.zip,
 vecnormalize.pkl, manifest.json (configuration, git commit, package versions, seeds, wall time, observation layout,
 checksums), progress.csv, and TensorBoard logs when tensorboard is installed; evaluations.npz and best/ (the best
 evaluation) once the run has passed --eval-freq steps, checkpoints/ every ten evaluations.
@@ -39,8 +42,9 @@ from wmr_gym.policies import residual_options, run_record
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "agents" / "configs"
-EVAL_ENV_ID = "WMRTrack-v0"  # the paper's circle: no random reference of the training set is a circle
-EVAL_SEED = 10_000  # the held-out evaluation set: seeds 10000..10000+n_eval_envs-1
+VALIDATION_ENV_ID = "WMRTrackRandom-v0"  # the training distribution; the test set (compare.py) is not tuned on
+VALIDATION_SEED = 20_000  # validation episodes: env seeds 20000..20000+VALIDATION_EPISODES-1
+VALIDATION_EPISODES = 8
 PACKAGES = ("wmr-gym", "gymnasium", "numpy", "pymunk", "stable-baselines3", "torch", "rl-zoo3")
 
 
@@ -92,7 +96,9 @@ def make_envs(
     from wmr_gym.sb3 import make_sb3_vec_env
 
     train = VecMonitor(make_sb3_vec_env(env_id, n_envs=n_envs, seed=seed, residual=residual, **env_kwargs))
-    evaluation = VecMonitor(make_sb3_vec_env(EVAL_ENV_ID, n_envs=4, residual=residual, **env_kwargs))
+    evaluation = VecMonitor(
+        make_sb3_vec_env(VALIDATION_ENV_ID, n_envs=VALIDATION_EPISODES, residual=residual, **env_kwargs)
+    )
     if isinstance(normalize, str):  # rl-zoo3 writes options as a string, "{'norm_obs': True, ...}"
         normalize = eval(normalize, {})  # noqa: S307
     if normalize:
@@ -105,10 +111,10 @@ def make_envs(
 def build_callbacks(evaluation, out: Path, eval_freq: int, n_envs: int):
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
 
-    class HeldOutEvalCallback(EvalCallback):
-        """EvalCallback on the same episodes every time (the eval env is reseeded before each evaluation), which
-        also prints a line per evaluation: the mean return, the mean position error over its steps, the elapsed
-        time and the training steps per second."""
+    class ValidationCallback(EvalCallback):
+        """EvalCallback on the same validation episodes every time (the eval env is reseeded before each
+        evaluation). It also prints a line per evaluation (the mean return, the mean position error over its steps,
+        the elapsed time, the training steps per second) and appends it to validation.csv, the learning curve."""
 
         def _init_callback(self) -> None:
             super()._init_callback()
@@ -123,12 +129,16 @@ def build_callbacks(evaluation, out: Path, eval_freq: int, n_envs: int):
         def _on_step(self) -> bool:
             evaluating = self.eval_freq > 0 and self.n_calls % self.eval_freq == 0
             if evaluating:
-                self.eval_env.seed(EVAL_SEED)
+                self.eval_env.seed(VALIDATION_SEED)
                 self._errors = []
             keep_going = super()._on_step()
             if evaluating:
                 elapsed = time.perf_counter() - self._started
                 error = 1000 * float(np.mean(self._errors)) if self._errors else float("nan")
+                with open(out / "validation.csv", "a") as f:
+                    if f.tell() == 0:
+                        f.write("timesteps,mean_return,mean_position_error_m,elapsed_s\n")
+                    f.write(f"{self.num_timesteps},{self.last_mean_reward!r},{error / 1000!r},{elapsed:.1f}\n")
                 print(
                     f"{self.num_timesteps:>10d} steps | eval return {self.last_mean_reward:8.1f} | mean position "
                     f"error {error:7.1f} mm | {elapsed:6.0f} s | {self.num_timesteps / elapsed:6.0f} steps/s",
@@ -139,9 +149,9 @@ def build_callbacks(evaluation, out: Path, eval_freq: int, n_envs: int):
     per_env = max(eval_freq // n_envs, 1)  # EvalCallback counts vector steps
     return CallbackList(
         [
-            HeldOutEvalCallback(
+            ValidationCallback(
                 evaluation,
-                n_eval_episodes=4,
+                n_eval_episodes=VALIDATION_EPISODES,
                 eval_freq=per_env,
                 best_model_save_path=str(out / "best"),
                 log_path=str(out),
@@ -186,6 +196,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
     name = args.name or f"{'residual_' if residual else ''}{algo_name}_{args.env}_seed{args.seed}"
     out = args.out or ROOT / "agents" / "runs" / name
     out.mkdir(parents=True, exist_ok=True)
+    (out / "validation.csv").unlink(missing_ok=True)  # a rerun into the same folder starts its curve afresh
 
     train_env, eval_env = make_envs(
         args.env, n_envs, args.seed, env_kwargs, residual, run.get("normalize", False), algo_kwargs.get("gamma", 0.99)
@@ -233,7 +244,9 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         "timesteps": int(model.num_timesteps),
         "wall_time_s": wall_s,
         "seed": args.seed,
-        "eval": {"env_id": EVAL_ENV_ID, "seeds": [EVAL_SEED + i for i in range(4)], "start": "random"},
+        "validation": {"env_id": VALIDATION_ENV_ID, "start": "random",
+                       "seeds": [VALIDATION_SEED + i for i in range(VALIDATION_EPISODES)]},  # fmt: skip
+        "checkpoint": "final",
         "config_file": str(Path(config_path).resolve().relative_to(ROOT))
         if ROOT in Path(config_path).resolve().parents
         else str(config_path),
@@ -267,7 +280,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--n-envs", type=int, default=None, help="override n_envs")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
-        "--eval-freq", type=int, default=50_000,
+        "--eval-freq", type=int, default=100_000,
         help="timesteps between evaluations (a shorter run writes no evaluations.npz, best/)",
     )  # fmt: skip
     parser.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
