@@ -21,7 +21,9 @@ from wmr_gym.references import Reference
 
 PAPER_INITIAL_ERROR = (0.2, 0.3, math.pi / 4.0)  # e(0) of Section 5.1: q_r(0) = (0, 0, pi/4), q(0) = (-0.2, -0.3, 0)
 RANDOM_START_HALF_RANGE = (0.1, 0.1, math.pi / 8.0)  # uniform offsets (m, m, rad) around the paper's e(0)
-STARTS = ("paper", "random")
+NEAR_START_DISTANCE_M = (1e-3, 0.3)  # "near" starts: position error log-uniform between 1 mm and 30 cm
+NEAR_START_HEADING_RAD = math.pi / 8.0  # ... and a heading error up to this, scaled by distance / 30 cm
+STARTS = ("paper", "random", "near")
 
 
 def check_start(start: object, name: str = "start") -> str:
@@ -73,7 +75,9 @@ class EpisodeSource:
 
     def draw(self, np_random: np.random.Generator, start: str, horizon_steps: int) -> EpisodeSpec:
         """The episode, drawn from ``np_random`` in a fixed order: the reference, the robot (under the randomized
-        preset), the initial error (``start="random"``: the paper's e(0) plus uniform offsets)."""
+        preset), the initial error: the paper's e(0) for ``start="paper"``; for ``"random"``, e(0) plus uniform
+        offsets; for ``"near"`` (the steady-state starts of the test set), a position error of log-uniform length in
+        [1 mm, 30 cm] in a uniform direction and a heading error uniform within +-pi/8 times length / 30 cm."""
         self.reference.reset(np_random)
         table = self.tabulate(horizon_steps)
         model = self.disturbance_model
@@ -85,7 +89,22 @@ class EpisodeSource:
             error = tuple(
                 e + (-h + (h - -h) * u) for e, h, u in zip(error, RANDOM_START_HALF_RANGE, draws, strict=True)
             )
+        elif start == "near":
+            u_length, u_direction, u_heading = np_random.random(3).tolist()
+            low, high = NEAR_START_DISTANCE_M
+            length = low * (high / low) ** u_length
+            direction = math.pi * (2.0 * u_direction - 1.0)
+            heading = NEAR_START_HEADING_RAD * (length / high) * (2.0 * u_heading - 1.0)
+            error = (length * math.cos(direction), length * math.sin(direction), heading)
         return EpisodeSpec(table, disturbances, pose_from_error_scalar(table[0, :3].tolist(), error))
 
 
-__all__ = ["PAPER_INITIAL_ERROR", "RANDOM_START_HALF_RANGE", "STARTS", "EpisodeSource", "EpisodeSpec", "check_start"]
+__all__ = [
+    "NEAR_START_DISTANCE_M",
+    "PAPER_INITIAL_ERROR",
+    "RANDOM_START_HALF_RANGE",
+    "STARTS",
+    "EpisodeSource",
+    "EpisodeSpec",
+    "check_start",
+]

@@ -1,6 +1,7 @@
 """Loading any policy of the comparison by name: the classical controllers, or a trained SB3 run.
 
     policy = load_policy("smc")                               # or "kanayama", "mpc"
+    policy = load_policy("smc_tuned")                         # the gains of baselines/tune.py (validation set)
     policy = load_policy("agents/pretrained/residual_ppo")    # model.zip + vecnormalize.pkl + manifest.json
     policy = load_policy("smc", env=env)                      # bound to that env's robot (its command limits)
 
@@ -28,7 +29,17 @@ from wmr_gym.controllers.base import env_command_limits
 from wmr_gym.observation import feature_names
 from wmr_gym.params import RobotParams
 
-POLICY_NAMES = (*CONTROLLERS, *PLANNERS)
+TUNED_GAINS = Path(__file__).resolve().parent / "controllers" / "tuned_gains.json"  # written by baselines/tune.py
+TUNED = {f"{name}_tuned": name for name in ("smc", "kanayama")}
+POLICY_NAMES = (*CONTROLLERS, *TUNED, *PLANNERS)
+
+
+def tuned_controller(name: str) -> TrackingController:
+    """The controller ``name`` ("smc" or "kanayama") with the gains baselines/tune.py found on the validation set."""
+    shipped = json.loads(TUNED_GAINS.read_text()) if TUNED_GAINS.exists() else {}
+    if name not in shipped:
+        raise ValueError(f"no tuned gains for {name!r} in {TUNED_GAINS}: run python baselines/tune.py --write")
+    return CONTROLLERS[name](**shipped[name]["gains"])
 
 
 def _nominal_limits() -> tuple[float, float]:
@@ -185,6 +196,7 @@ class SB3Policy:
             self._check_files(run_dir, manifest)
         try:
             self.model = algorithms[manifest["algo"]].load(model_path, device="cpu")
+            self.model.policy.set_training_mode(False)  # once, instead of at every predict
         except Exception as exc:  # a truncated or foreign zip: SB3 and zipfile raise many kinds
             raise ValueError(f"cannot load {model_path} as a {manifest['algo']} model: {exc}") from exc
         self.normalizer = None
@@ -244,6 +256,22 @@ class SB3Policy:
             self.base.with_limits(*env_command_limits(env))
         return self
 
+    def _network_action(self, normalised: np.ndarray, deterministic: bool) -> np.ndarray:
+        """SB3's BasePolicy.predict, step for step and so bit for bit, without its per-call mode switch and checks
+        (half the cost of an evaluation step with a batch of robots)."""
+        import torch
+
+        policy = self.model.policy
+        batch = np.asarray(normalised).reshape((-1, *policy.observation_space.shape))
+        with torch.no_grad():
+            actions = policy._predict(torch.as_tensor(batch), deterministic=deterministic)
+        actions = actions.cpu().numpy().reshape((-1, *policy.action_space.shape))
+        if policy.squash_output:
+            actions = policy.unscale_action(actions)
+        else:
+            actions = np.clip(actions, policy.action_space.low, policy.action_space.high)
+        return actions[0] if np.ndim(normalised) == 1 else actions
+
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         obs = np.asarray(observation, dtype=np.float32)
         if obs.ndim == 0 or obs.shape[-1] != len(self.observation_features):
@@ -252,7 +280,7 @@ class SB3Policy:
         if not np.all(np.isfinite(obs)):
             raise ValueError("observation must be finite (no NaN or inf entries)")
         normalised = self.normalizer.normalize_obs(obs) if self.normalizer is not None else obs
-        action, _ = self.model.predict(normalised, deterministic=deterministic)
+        action = self._network_action(normalised, deterministic)
         if self.base is not None:
             from wmr_gym.wrappers import compose
 
@@ -272,10 +300,12 @@ def _read_manifest(path: Path) -> dict[str, Any]:
 
 
 def load_policy(spec: str | Path, env: Any = None) -> ClassicalPolicy | MPCPolicy | SB3Policy:
-    """``"smc"``, ``"kanayama"``, ``"mpc"``, or a run folder written by agents/train.py or by rl-zoo3; bound to
-    ``env`` if given."""
+    """``"smc"``, ``"kanayama"``, their tuned gains ``"smc_tuned"`` and ``"kanayama_tuned"``, ``"mpc"``, or a run
+    folder written by agents/train.py or by rl-zoo3; bound to ``env`` if given."""
     if str(spec) in CONTROLLERS:
         policy = ClassicalPolicy(str(spec), CONTROLLERS[str(spec)]())
+    elif str(spec) in TUNED:
+        policy = ClassicalPolicy(str(spec), tuned_controller(TUNED[str(spec)]))
     elif str(spec) in PLANNERS:
         policy = MPCPolicy(str(spec))
     elif (Path(spec) / "manifest.json").exists() and (Path(spec) / "model.zip").exists():

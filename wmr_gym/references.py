@@ -354,12 +354,26 @@ def random_reference(reverse: bool = False) -> RandomReference:
     return RandomReference(reverse=reverse, name="random_reverse" if reverse else "random")
 
 
+def random_fast_reference(reverse: bool = False) -> RandomReference:
+    """Out of the training distribution, faster: |v_r| in [0.32, 0.36] m/s (training draws stay within 0.1 to
+    0.3), turns gentler to stay feasible (|w_r| <= 0.5 rad/s)."""
+    return RandomReference(0.34, 0.02, 0.5, reverse, "random_fast_reverse" if reverse else "random_fast")
+
+
+def random_tight_reference(reverse: bool = False) -> RandomReference:
+    """Out of the training distribution, tighter turns: |w_r| up to 2 rad/s (training draws: 1 rad/s) at
+    |v_r| in [0.1, 0.2] m/s, so radii down to 5 cm."""
+    return RandomReference(0.15, 0.05, 2.0, reverse, "random_tight_reverse" if reverse else "random_tight")
+
+
 _FACTORIES = {
     "circle": paper_circle,
     "line": straight_line,
     "figure8": figure_eight,
     "sinusoid": sinusoid,
     "random": random_reference,
+    "random_fast": random_fast_reference,
+    "random_tight": random_tight_reference,
 }
 REFERENCES: dict[str, Callable[[], Reference]] = {}
 for _name, _factory in _FACTORIES.items():

@@ -1,17 +1,20 @@
+# SAC, rl-zoo3 format (agents/train.py --algo sac reads the same file). Sized for a 1 M-step budget on one CPU
+# core: 16 robots collect 16 transitions per vector step and the agent takes 2 gradient steps after each, so
+# 125k updates in 1 M steps; gamma 0.99, the usual horizon for SAC.
 WMRTrackRandom-v0: &wmrtrack
-  n_envs: 4
-  n_timesteps: !!float 3e5
+  n_envs: 16
+  n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   learning_rate: !!float 3e-4
-  buffer_size: 300000
+  buffer_size: 1000000
   batch_size: 256
-  gamma: 0.995
+  gamma: 0.99
   tau: 0.01
-  train_freq: 4
-  gradient_steps: 4
+  train_freq: 1
+  gradient_steps: 2
   learning_starts: 10000
-  policy_kwargs: "dict(net_arch=[64, 64])"
+  policy_kwargs: "dict(net_arch=[128, 128])"
   env_kwargs:
     extra_observations: ['wheel_speeds', 'last_action', 'error_integral']
 

@@ -20,7 +20,7 @@ class TrackConfig:
     """What ``WMRTrackEnv(**kwargs)`` was asked for, checked: see the env's Arguments section.
 
     params: the nominal robot; disturbance_model: the preset and overrides; reference: the reference (one
-    instance: each robot of a vector env gets a copy); start: "paper" or "random"; lost_distance_m (m);
+    instance: each robot of a vector env gets a copy); start: "paper", "random" or "near"; lost_distance_m (m);
     reward_weights: (position, heading, action rate); extra_observations: names of EXTRA_OBSERVATIONS.
     """
 

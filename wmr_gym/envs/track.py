@@ -99,7 +99,9 @@ class WMRTrackEnv(gym.Env):
     The reference starts at its q_r(0) ((0, 0, pi/4) for the circle). With `start="paper"` the robot starts at the
     paper's initial error e(0) = (0.2, 0.3, pi/4), i.e. q(0) = (-0.2, -0.3, 0) on the circle. With
     `start="random"` (the default) e(0) is the paper's plus uniform offsets in +-0.1 m, +-0.1 m, +-pi/8 rad, drawn
-    with `self.np_random`. `reset(options={"start": ...})` overrides the constructor's choice for one episode.
+    with `self.np_random`. `start="near"` (the test set's steady-state starts) puts the robot a log-uniform distance
+    between 1 mm and 30 cm from the reference, in a uniform direction, with a heading error up to pi/8 scaled by that
+    distance over 30 cm. `reset(options={"start": ...})` overrides the constructor's choice for one episode.
     The robot starts at rest, the PI integrators empty.
 
     ## Episode End
