@@ -47,9 +47,10 @@ def finished(folder: Path) -> bool:
 
 
 def trial_command(config: Path, seed: int, out: Path, timesteps: int | None, threads: int, overrides: list[str],
-                  residual: bool, eval_freq: int | None) -> list[str]:  # fmt: skip
-    command = [sys.executable, str(TRAIN), "--config", str(config), "--seed", str(seed), "--out", str(out),
-               "--threads", str(threads), "--name", f"{out.parent.name}_seed{seed}", "--no-progress-bar"]  # fmt: skip
+                  residual: bool, eval_freq: int | None, algo: str = "ppo") -> list[str]:  # fmt: skip
+    command = [sys.executable, str(TRAIN), "--algo", algo, "--config", str(config), "--seed", str(seed),
+               "--out", str(out), "--threads", str(threads), "--name", f"{out.parent.name}_seed{seed}",
+               "--no-progress-bar"]  # fmt: skip
     if residual:
         command.append("--residual")
     if timesteps is not None:
@@ -76,6 +77,7 @@ def run_trial(command: list[str], out: str) -> dict[str, Any]:
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--config", type=Path, nargs="+", required=True, help="rl-zoo3 YAML files (one or several)")
+    parser.add_argument("--algo", choices=("ppo", "sac"), default="ppo", help="the configs' algorithm (default ppo)")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0], help="training seeds (default 0)")
     parser.add_argument("--timesteps", type=int, default=None, help="override each config's n_timesteps")
     parser.add_argument("--eval-freq", type=int, default=None, help="timesteps between evaluations (train.py's)")
@@ -113,7 +115,7 @@ def main(argv: list[str] | None = None) -> int:
                 skipped.append(out)
                 continue
             command = trial_command(config.resolve(), seed, out.resolve(), args.timesteps, args.cpus_per_trial,
-                                    args.overrides, residual, args.eval_freq)  # fmt: skip
+                                    args.overrides, residual, args.eval_freq, args.algo)  # fmt: skip
             trials.append((command, str(out.resolve())))
     print(f"{len(trials)} trials to run, {len(skipped)} finished already (skipped) under {args.out}", flush=True)
     if not trials:
@@ -136,12 +138,21 @@ def main(argv: list[str] | None = None) -> int:
         if result["returncode"] != 0:
             failures.append(result)
             print(result["tail"], flush=True)
+    cpus = ray.cluster_resources().get("CPU")
     ray.shutdown()
     wall = time.perf_counter() - started
-    summary = {"trials": len(trials), "skipped": len(skipped), "failed": [f["out"] for f in failures],
-               "wall_time_s": wall, "cpus_per_trial": args.cpus_per_trial}  # fmt: skip
+    summary = {"command": " ".join(["python", "agents/sweep.py", *(argv if argv is not None else sys.argv[1:])]),
+               "trials": len(trials), "skipped": len(skipped), "failed": [f["out"] for f in failures],
+               "wall_time_s": wall, "cpus_per_trial": args.cpus_per_trial,
+               "cpus": cpus}  # fmt: skip
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "sweep.json").write_text(json.dumps(summary, indent=2))
+    history = args.out / "sweep.json"  # one entry per sweep run into this folder
+    try:
+        previous = json.loads(history.read_text()) if history.exists() else []
+    except json.JSONDecodeError:
+        previous = []
+    previous = previous if isinstance(previous, list) else [previous]
+    history.write_text(json.dumps([*previous, summary], indent=2))
     ok = len(trials) - len(failures)
     print(f"{ok} of {len(trials)} trials finished in {wall:.0f} s; wrote {args.out}/sweep.json", flush=True)
     return 1 if failures else 0

@@ -9,7 +9,8 @@ The test set, fixed before any result was seen and never trained or tuned on (tr
 from env seeds below 1000 and validation uses env seeds 20000-20007; the test episodes have env seeds 1000 and up):
   references   held out: circle (the paper's), line, figure8, sinusoid; in distribution: random (unseen seeds);
                out of distribution: circle_reverse and random_reverse (driving backwards, never trained),
-               random_fast (|v_r| 0.32-0.36 m/s, above every training draw), random_tight (|w_r| up to 2 rad/s)
+               random_fast (|v_r| 0.32-0.36 m/s, above every training draw), circle_tight (a 10 cm radius at
+               w_r = 1.5 rad/s; training draws |w_r| <= 1 rad/s)
   transient    every reference from random starts, 20 s, under the presets none and randomized, and hardware on
                the held-out and in-distribution references: RMS error, IAE, settling time
   steady state every reference from "near" starts (1 mm to 30 cm off, log-uniform), 10 s, nominal robot: the mean
@@ -67,11 +68,11 @@ REFERENCES: dict[str, tuple[str, dict]] = {
     "circle_reverse": ("WMRTrackReverse-v0", {}),
     "random_reverse": ("WMRTrackRandom-v0", {"reference": "random_reverse"}),
     "random_fast": ("WMRTrackRandom-v0", {"reference": "random_fast"}),
-    "random_tight": ("WMRTrackRandom-v0", {"reference": "random_tight"}),
+    "circle_tight": ("WMRTrack-v0", {"reference": "circle_tight"}),
 }
 HELD_OUT = ("circle", "line", "figure8", "sinusoid")
 IN_DISTRIBUTION = ("random",)
-OUT_OF_DISTRIBUTION = ("circle_reverse", "random_reverse", "random_fast", "random_tight")
+OUT_OF_DISTRIBUTION = ("circle_reverse", "random_reverse", "random_fast", "circle_tight")
 HEADLINE = (
     "rms_position_error_m",
     "iae_position_error_m_s",
@@ -169,17 +170,24 @@ def _ray_cell(*args):
 
 
 def run(specs: list[str], episodes: int, out: Path, workers: int = 1, use_ray: bool = False,
-        address: str | None = None, max_seconds: float | None = None) -> list[dict]:  # fmt: skip
+        address: str | None = None, max_seconds: float | None = None, cells: list[Cell] | None = None,
+        ) -> list[dict]:  # fmt: skip
+    """Evaluate every policy (every seed of every agent) on the test set, or on ``cells``, and write the outputs."""
     _one_thread()
     entries = expand_policies(specs)
-    cells = scenario_cells(max_seconds)
+    cells = cells if cells is not None else scenario_cells(max_seconds)
     tasks = [(agent, seed, spec, cell, episodes) for agent, seed, spec in entries for cell in cells]
     print(f"{len(entries)} policies x {len(cells)} cells x {episodes} episodes", flush=True)
     started = time.perf_counter()
     if use_ray:
+        import os
+
         import ray
 
-        ray.init(address=address, log_to_driver=False, **({} if address else {"include_dashboard": False}))
+        # the workers import this module as "compare" (the tests do) or get its functions by value (the script)
+        path = os.pathsep.join(p for p in (str(ROOT / "benchmarks"), os.environ.get("PYTHONPATH")) if p)
+        ray.init(address=address, log_to_driver=False, runtime_env={"env_vars": {"PYTHONPATH": path}},
+                 **({} if address else {"include_dashboard": False}))  # fmt: skip
         remote = ray.remote(num_cpus=1)(_ray_cell)
         results = ray.get([remote.remote(*task) for task in tasks])
         ray.shutdown()

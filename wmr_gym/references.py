@@ -360,10 +360,11 @@ def random_fast_reference(reverse: bool = False) -> RandomReference:
     return RandomReference(0.34, 0.02, 0.5, reverse, "random_fast_reverse" if reverse else "random_fast")
 
 
-def random_tight_reference(reverse: bool = False) -> RandomReference:
-    """Out of the training distribution, tighter turns: |w_r| up to 2 rad/s (training draws: 1 rad/s) at
-    |v_r| in [0.1, 0.2] m/s, so radii down to 5 cm."""
-    return RandomReference(0.15, 0.05, 2.0, reverse, "random_tight_reverse" if reverse else "random_tight")
+def tight_circle(reverse: bool = False) -> ConstantVelocityReference:
+    """Out of the training distribution, a tight turn: a 10 cm radius at v_r = 0.15 m/s, w_r = 1.5 rad/s (training
+    draws |w_r| <= 1 rad/s), from the paper's start pose."""
+    name = "circle_tight_reverse" if reverse else "circle_tight"
+    return ConstantVelocityReference(-0.15 if reverse else 0.15, 1.5, PAPER_START_POSE, name=name)
 
 
 _FACTORIES = {
@@ -373,7 +374,7 @@ _FACTORIES = {
     "sinusoid": sinusoid,
     "random": random_reference,
     "random_fast": random_fast_reference,
-    "random_tight": random_tight_reference,
+    "circle_tight": tight_circle,
 }
 REFERENCES: dict[str, Callable[[], Reference]] = {}
 for _name, _factory in _FACTORIES.items():

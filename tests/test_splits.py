@@ -1,0 +1,94 @@
+"""The data splits: near starts, the out-of-distribution test references, the validation set of train.py, and the
+comparison's Ray path against its serial one."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import wmr_gym  # noqa: F401
+from wmr_gym.references import make_reference
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_near_starts_are_log_uniform_between_1mm_and_30cm():
+    from scipy.stats import kstest
+
+    env = gym.make("WMRTrack-v0", start="near")
+    distances, headings = [], []
+    for seed in range(1000):
+        obs, info = env.reset(seed=seed)
+        distances.append(math.hypot(obs[0], obs[1]))
+        headings.append(abs(obs[2]))
+    distances, headings = np.array(distances), np.array(headings)
+    assert distances.min() >= 1e-3 - 1e-9 and distances.max() <= 0.3 + 1e-9
+    # log-uniform: log(d / 1 mm) / log(300) uniform on [0, 1] (Kolmogorov-Smirnov at 1000 draws: D < 0.05)
+    assert kstest(np.log(distances / 1e-3) / math.log(300.0), "uniform").statistic < 0.05
+    assert np.all(headings <= math.pi / 8 * distances / 0.3 + 1e-6)  # heading error scales with the distance
+
+
+def test_the_out_of_distribution_references_leave_the_training_range():
+    times = np.arange(0, 60, 0.05)
+    rng = np.random.default_rng(0)
+    training = make_reference("random")
+    fast, tight, reverse = (make_reference(name) for name in ("random_fast", "circle_tight", "random_reverse"))
+    for reference in (training, fast, reverse):
+        reference.reset(rng)
+    v_train, w_train = training.tabulate(times)[:, 3], training.tabulate(times)[:, 4]
+    assert 0.1 <= v_train.min() and v_train.max() <= 0.3 and np.abs(w_train).max() <= 1.0
+    assert fast.tabulate(times)[:, 3].min() >= 0.32  # faster than any training draw, all the time
+    assert np.all(tight.tabulate(times)[:, 4] == 1.5)  # turns tighter than any training draw (1 rad/s at most)
+    assert reverse.tabulate(times)[:, 3].max() < 0  # backwards: never trained
+    for name in ("random_fast", "circle_tight", "random_reverse"):
+        env = gym.make("WMRTrackRandom-v0", reference=name)  # feasible on the nominal robot
+        env.reset(seed=0)
+
+
+def train_tiny(out: Path) -> None:
+    subprocess.run(
+        [sys.executable, str(ROOT / "agents" / "train.py"), "--timesteps", "2048", "--n-envs", "4",
+         "--eval-freq", "1024", "--no-progress-bar", "--out", str(out)],
+        check=True, capture_output=True, timeout=600,
+    )  # fmt: skip
+
+
+def test_training_writes_its_validation_curve(tmp_path):
+    pytest.importorskip("stable_baselines3")
+    import json
+
+    out = tmp_path / "run"
+    train_tiny(out)
+    curve = np.genfromtxt(out / "validation.csv", delimiter=",", names=True)
+    assert list(curve["timesteps"]) == [1024, 2048]
+    assert np.all(np.isfinite(curve["mean_return"])) and np.all(curve["mean_position_error_m"] > 0)
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["checkpoint"] == "final"
+    assert manifest["validation"]["seeds"] == list(range(20_000, 20_008))  # disjoint from the test seeds (1000+)
+
+
+def test_compare_on_ray_equals_the_serial_run(tmp_path):
+    pytest.importorskip("ray")
+    pytest.importorskip("rliable")
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import compare
+
+    pytest.importorskip("stable_baselines3")
+    agent = tmp_path / "agent"
+    train_tiny(agent / "seed_0")
+    cells = [compare.Cell("paper", "circle", "none", "paper", 0.5),
+             compare.Cell("transient", "random_fast", "randomized", "random", 0.5),
+             compare.Cell("steady", "line", "none", "near", 0.5)]  # fmt: skip
+    policies = ["smc", str(agent)]
+    serial = compare.run(policies, 3, tmp_path / "serial", cells=cells)
+    distributed = compare.run(policies, 3, tmp_path / "ray", use_ray=True, cells=cells)
+    assert len(serial) == 2 * 3 * 3
+    assert serial == distributed  # bit for bit: every metric of every episode
+    assert (tmp_path / "ray" / "episodes.csv").read_text() == (tmp_path / "serial" / "episodes.csv").read_text()
+    assert {r["training_seed"] for r in serial if r["policy"] == "agent"} == {0}
