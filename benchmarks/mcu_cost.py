@@ -67,28 +67,32 @@ def sizes(elf: Path) -> dict[str, int]:
     return {"text_bytes": text, "data_bytes": data, "bss_bytes": bss}
 
 
-def instruction_counts(elf: Path, folder: Path) -> list[int]:
-    """Instructions executed between each wmr_mark_begin() and the following wmr_mark_end()."""
+def instruction_counts(elf: Path, folder: Path) -> tuple[list[int], list[dict[str, int]]]:
+    """Instructions executed between each wmr_mark_begin() and the following wmr_mark_end(), and for each such
+    region the instructions per function (the trace names the symbol of every instruction's block)."""
     trace = folder / "trace.log"
     subprocess.run(["qemu-system-arm", "-M", "lm3s6965evb", "-nographic", "-semihosting-config",
                     "enable=on,target=native", "-singlestep", "-d", "exec,nochain", "-D", str(trace),
                     "-kernel", str(elf)], check=True, capture_output=True, timeout=600)  # fmt: skip
-    counts, inside, count, previous = [], False, 0, ""
+    counts, breakdowns, inside, count, previous = [], [], False, 0, ""
+    per_function: dict[str, int] = {}
     pattern = re.compile(r"\] (\S+)\s*$")
     with open(trace) as lines:
         for line in lines:
             match = pattern.search(line)
             symbol = match.group(1) if match else ""
             if symbol == "wmr_mark_begin":
-                inside, count = True, 0
+                inside, count, per_function = True, 0, {}
             elif symbol == "wmr_mark_end" and inside and previous != "wmr_mark_end":
                 counts.append(count)
+                breakdowns.append(dict(sorted(per_function.items(), key=lambda item: -item[1])))
                 inside = False
             elif inside:
                 count += 1
+                per_function[symbol] = per_function.get(symbol, 0) + 1
             previous = symbol
     trace.unlink()
-    return counts
+    return counts, breakdowns
 
 
 def main() -> None:
@@ -102,9 +106,10 @@ def main() -> None:
         for spec in args.policies:
             folder = Path(tmp) / Path(spec).name
             elf = build(spec, folder)
-            check, act, step = instruction_counts(elf, folder)
+            (check, act, step), (_, _, step_functions) = instruction_counts(elf, folder)
             entry = {"controller": Path(spec).name, **sizes(elf), "loop_check_instructions": check,
-                     "policy_act_instructions": act, "controller_step_instructions": step}  # fmt: skip
+                     "policy_act_instructions": act, "controller_step_instructions": step,
+                     "step_instructions_per_function": step_functions}  # fmt: skip
             for cpi in CPI:
                 entry[f"step_us_cpi_{cpi:g}"] = 1e6 * step * cpi / CLOCK_HZ
                 entry[f"period_fraction_cpi_{cpi:g}"] = step * cpi / CLOCK_HZ / PERIOD_S
@@ -113,6 +118,8 @@ def main() -> None:
                   f"({100 * entry['period_fraction_cpi_1']:.2f} to {100 * entry['period_fraction_cpi_1.5']:.2f} % "
                   f"of the period); flash {entry['text_bytes'] + entry['data_bytes']} B; loop check {check}",
                   flush=True)  # fmt: skip
+            top = ", ".join(f"{name} {n}" for name, n in list(step_functions.items())[:6])
+            print(f"{'':>16s}where the step's instructions go: {top}", flush=True)
     lines = ["| controller | instructions, wmr_policy_act | instructions, wmr_controller_step | time per step at "
              "84 MHz (CPI 1 to 1.5) | share of the 10 ms period | flash (text + data) | RAM (data + bss) |",
              "|---|---|---|---|---|---|---|"]  # fmt: skip

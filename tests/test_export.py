@@ -121,7 +121,7 @@ def test_the_export_is_self_contained_c99(tmp_path):
     assert [p.name for p in written] == ["wmr_policy.h", "wmr_policy.c"]
     assert "malloc" not in source and "double" not in source
     includes = {line.split()[1] for line in source.splitlines() if line.startswith("#include")}
-    assert includes == {"<math.h>", '"wmr_policy.h"'}  # libm only
+    assert includes == {"<math.h>", "<stdint.h>", '"wmr_policy.h"'}  # libm only (stdint.h: types, no code)
     assert "static const float W0[704]" in source  # the 11 x 64 first layer, as a const array
 
 

@@ -47,8 +47,8 @@ SIN_COS_C = """/* Single-precision sine and cosine with one shared range reducti
 static void sin_cos(float x, float *s, float *c)
 {
     float sign_s = 1.0f, sign_c = 1.0f, y, z, zz, ps, pc;
-    int j;
-    if (x < 0.0f) {
+    int j, octant;
+    if (lessf(x, 0.0f)) {
         x = -x;
         sign_s = -1.0f;
     }
@@ -58,6 +58,7 @@ static void sin_cos(float x, float *s, float *c)
         j += 1;
         y += 1.0f;
     }
+    octant = j; /* y, as an integer */
     j &= 7;
     if (j > 3) {
         sign_s = -sign_s;
@@ -65,7 +66,8 @@ static void sin_cos(float x, float *s, float *c)
         j -= 4;
     }
     if (j > 1) sign_c = -sign_c;
-    z = ((x - y * 0.78515625f) - y * 2.4187564849853515625e-4f) - y * 3.77489497744594108e-8f;
+    /* below pi/4 (a heading error, mostly) there is nothing to reduce: x - 0 * C is x, so skipping is exact */
+    z = octant == 0 ? x : ((x - y * 0.78515625f) - y * 2.4187564849853515625e-4f) - y * 3.77489497744594108e-8f;
     zz = z * z;
     ps = ((-1.9515295891e-4f * zz + 8.3321608736e-3f) * zz - 1.6666654611e-1f) * zz * z + z;
     pc = ((2.443315711809948e-5f * zz - 1.388731625493765e-3f) * zz + 4.166664568298827e-2f) * zz * zz
@@ -86,14 +88,14 @@ ARCTAN_C = """/* The arctangent by Cephes' minimax polynomial: within 1.4e-7 of 
 static float arctan(float x)
 {
     float sign = 1.0f, y = 0.0f, z;
-    if (x < 0.0f) {
+    if (lessf(x, 0.0f)) {
         sign = -1.0f;
         x = -x;
     }
-    if (x > 2.414213562373095f) {
+    if (lessf(2.414213562373095f, x)) {
         y = 1.5707963267948966f;
         x = -1.0f / x;
-    } else if (x > 0.4142135623730950f) {
+    } else if (lessf(0.4142135623730950f, x)) {
         y = 0.7853981633974483f;
         x = (x - 1.0f) / (x + 1.0f);
     }
@@ -109,16 +111,16 @@ SMC_C = """/* (21) / (27) in closed form (docs/paper.md), the denominator kept o
 static void smc_act(const float *obs, float *action)
 {
     float xe = obs[0], ye = obs[1], te = obs[2], vr = obs[3], wr = obs[4];
-    float s = vr >= 0.0f ? 1.0f : -1.0f;
+    float s = lessf(vr, 0.0f) ? -1.0f : 1.0f;
     float sigma1 = SMC_C1 * te + s * arctan(ye);
     float sat1 = SMC_INV_DELTA1 > 0.0f ? clampf(sigma1 * SMC_INV_DELTA1, -1.0f, 1.0f)
-                                       : (sigma1 > 0.0f ? 1.0f : (sigma1 < 0.0f ? -1.0f : 0.0f));
+                                       : (lessf(0.0f, sigma1) ? 1.0f : (lessf(sigma1, 0.0f) ? -1.0f : 0.0f));
     float sat2 = SMC_INV_DELTA2 > 0.0f ? clampf(xe * SMC_INV_DELTA2, -1.0f, 1.0f)
-                                       : (xe > 0.0f ? 1.0f : (xe < 0.0f ? -1.0f : 0.0f));
+                                       : (lessf(0.0f, xe) ? 1.0f : (lessf(xe, 0.0f) ? -1.0f : 0.0f));
     float q = 1.0f + ye * ye;
     float den = SMC_C1 * q + s * xe;
     float w, v;
-    if (den < SMC_MIN_DEN) den = SMC_MIN_DEN;
+    if (lessf(den, SMC_MIN_DEN)) den = SMC_MIN_DEN;
     float sin_te, cos_te;
     sin_cos(te, &sin_te, &cos_te);
     w = (s * vr * sin_te + q * (SMC_C1 * wr + SMC_ETA1 * sat1)) / den;
@@ -240,7 +242,7 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
         for k, (w, b) in enumerate(layers):
             mlp += _array(f"W{k}", w) + _array(f"B{k}", b)
         widest = max(sizes)
-        act = "tanhf(x)" if activation == "Tanh" else "(x > 0.0f ? x : 0.0f)"
+        act = "tanhf(x)" if activation == "Tanh" else "(lessf(0.0f, x) ? x : 0.0f)"
         calls = []
         for k in range(len(layers)):
             src, dst = ("a", "b") if k % 2 == 0 else ("b", "a")
@@ -323,15 +325,37 @@ void wmr_controller_reset(wmr_state *s);
 """
     source = f"""/* wmr_policy.c: exported by python -m wmr_gym.export. No dynamic allocation; libm only. */
 #include <math.h>
+#include <stdint.h>
 #include "wmr_policy.h"
 
 {consts}
 
 static const int EXTRAS[] = {{{extra_list}}};
 #define N_EXTRAS {len(extras)}
+#define TRACKS_ERROR_INTEGRAL {int("error_integral" in extras)}
 
-static float clampf(float x, float lo, float hi) {{ return x < lo ? lo : (x > hi ? hi : x); }}
-static float absf(float x) {{ return x < 0.0f ? -x : x; }}
+/* Comparisons without soft-float library calls (the Cortex-M3 has no FPU; each float compare would be one): for
+   floats that are not NaN, the sign-magnitude bit patterns mapped to two's complement order like the values (-0
+   and +0 equal). A NaN orders beyond every number, so a clamp maps it to one of its bounds. */
+typedef union {{
+    float f;
+    int32_t i;
+}} float_bits;
+static int32_t order_key(float x)
+{{
+    float_bits b;
+    b.f = x;
+    return b.i < 0 ? (int32_t)(0x80000000u - (uint32_t)b.i) : b.i;
+}}
+static int lessf(float a, float b) {{ return order_key(a) < order_key(b); }}
+static float clampf(float x, float lo, float hi) {{ return lessf(x, lo) ? lo : (lessf(hi, x) ? hi : x); }}
+static float absf(float x)
+{{
+    float_bits b;
+    b.f = x;
+    b.i &= 0x7fffffff;
+    return b.f;
+}}
 
 {laws}{body_policy}
 /* the inverse of (8) with steering priority: the turn is kept whole, the speed gets the headroom left */
@@ -349,9 +373,13 @@ static float pi_step(float setpoint, float measured, float *integral)
 {{
     float error = (setpoint - measured) * INV_TWO_PI;
     float candidate = *integral + error * DT;
-    float unclipped = KP * error + KI * candidate;
-    if (!(absf(unclipped) > SUPPLY && error * unclipped > 0.0f)) *integral = candidate;
-    return clampf(KP * error + KI * *integral, -SUPPLY, SUPPLY);
+    float proportional = KP * error;
+    float unclipped = proportional + KI * candidate;
+    if (lessf(SUPPLY, absf(unclipped)) && lessf(0.0f, error * unclipped)) /* winding up: the integral holds */
+        unclipped = proportional + KI * *integral;
+    else
+        *integral = candidate;
+    return clampf(unclipped, -SUPPLY, SUPPLY);
 }}
 
 void wmr_controller_reset(wmr_state *s)
@@ -372,14 +400,14 @@ void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[5], 
     int i, k = 5;
     sin_cos(pose[2], &sn, &c);
     te -= TWO_PI_F * floorf(te * INV_TWO_PI);
-    if (te < 0.0f) te += TWO_PI_F;
-    if (te >= TWO_PI_F) te -= TWO_PI_F;
+    if (lessf(te, 0.0f)) te += TWO_PI_F;
+    if (!lessf(te, TWO_PI_F)) te -= TWO_PI_F;
     obs[0] = clampf(c * dx + sn * dy, -POSITION_BOUND, POSITION_BOUND); /* (10) */
     obs[1] = clampf(-sn * dx + c * dy, -POSITION_BOUND, POSITION_BOUND);
     obs[2] = te - PI_F;
     obs[3] = ref[3];
     obs[4] = ref[4];
-    if (s->started) {{
+    if (TRACKS_ERROR_INTEGRAL && s->started) {{ /* only where the policy observes it: it costs 4 float operations */
         s->error_integral[0] = clampf(s->error_integral[0] + DT * obs[0], -INTEGRAL_LIMIT, INTEGRAL_LIMIT);
         s->error_integral[1] = clampf(s->error_integral[1] + DT * obs[1], -INTEGRAL_LIMIT, INTEGRAL_LIMIT);
     }}
