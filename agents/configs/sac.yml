@@ -1,6 +1,7 @@
-# SAC, rl-zoo3 format (agents/train.py --algo sac reads the same file). Sized for a 1 M-step budget on one CPU
-# core: 16 robots collect 16 transitions per vector step and the agent takes 2 gradient steps after each, so
-# 125k updates in 1 M steps; gamma 0.99, the usual horizon for SAC.
+# SAC, rl-zoo3 format (agents/train.py --algo sac reads the same file). Sized for the sweep's 1 M-step budget on one
+# CPU core: 16 robots collect 16 transitions per vector step and the agent takes one gradient step after each, so
+# 62.5k updates in 1 M steps (a trial with two gradient steps learnt, 915 validation return at 700k steps, but cost
+# twice the time); gamma 0.99, the usual horizon for SAC.
 WMRTrackRandom-v0: &wmrtrack
   n_envs: 16
   n_timesteps: !!float 1e6
@@ -12,7 +13,7 @@ WMRTrackRandom-v0: &wmrtrack
   gamma: 0.99
   tau: 0.01
   train_freq: 1
-  gradient_steps: 2
+  gradient_steps: 1
   learning_starts: 10000
   policy_kwargs: "dict(net_arch=[128, 128])"
   env_kwargs:
