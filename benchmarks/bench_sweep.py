@@ -1,6 +1,6 @@
 """Sweep throughput: training steps per second of one trial alone against two trials at once (agents/sweep.py).
 
-    python benchmarks/bench_sweep.py                       # PPO, 300k steps per trial, writes out/bench_sweep
+    python benchmarks/bench_sweep.py                       # PPO, 300k steps per trial, writes benchmarks/results
     python benchmarks/bench_sweep.py --config agents/configs/residual_ppo.yml --timesteps 200000
 
 Runs the sweep twice on a local Ray with 2 CPUs, in a temporary folder: first one seed alone, then two seeds at once,
@@ -45,7 +45,7 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--config", type=Path, default=ROOT / "agents" / "configs" / "ppo.yml")
     parser.add_argument("--timesteps", type=int, default=300_000, help="training steps per trial")
-    parser.add_argument("--out", type=Path, default=ROOT / "out" / "bench_sweep", help="output folder")
+    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results", help="output folder")
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         one = run_sweep(args.config, [0], args.timesteps, Path(tmp) / "one")
