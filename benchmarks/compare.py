@@ -20,7 +20,8 @@ Episode k of a cell has env seed ``1000 + k`` for every policy, so each meets th
 A policy is "smc", "smc_tuned", "kanayama", "kanayama_tuned", "mpc", a run folder, or an agent folder holding
 ``seed_<k>/`` run folders (each seed is evaluated; the agent's rows pool them). The MPC alone sees the reference
 ahead. ``--workers K`` or ``--ray`` spread the (policy, cell) tasks; every result is bit for bit the serial run's
-(torch runs one thread everywhere).
+(torch runs one thread everywhere). ``--cache DIR`` keeps each (policy, cell) result and reuses it on the next run
+(keyed by the policy's manifest or tuned gains, the cell and the episodes).
 
 Aggregation over training seeds (wmr_gym.statistics, rliable): per (seed, cell) a normalised score, the SMC's (paper
 gains) mean error over the cell's episodes divided by the policy's (errors floored at 0.1 mm), so that the SMC
@@ -169,9 +170,45 @@ def _ray_cell(*args):
     return run_cell(*args)
 
 
+def fingerprint(spec: str) -> str:
+    """What a cached result depends on besides the cell: the run folder's manifest (its checksums), or the tuned
+    gains file for the tuned controllers, or the name."""
+    import hashlib
+
+    from wmr_gym.policies import TUNED, TUNED_GAINS
+
+    path = Path(spec) / "manifest.json"
+    if path.exists():
+        content = path.read_bytes()
+    elif spec in TUNED and TUNED_GAINS.exists():
+        content = TUNED_GAINS.read_bytes()
+    else:
+        content = spec.encode()
+    return hashlib.sha256(content).hexdigest()
+
+
+def cached(task: tuple, cache: Path | None):
+    """run_cell(*task), read from ``cache`` when a run of the same policy, cell and episodes is there."""
+    if cache is None:
+        return run_cell(*task)
+    import dataclasses
+    import hashlib
+    import pickle
+
+    agent, seed, spec, cell, episodes = task
+    key = json.dumps([agent, seed, fingerprint(spec), dataclasses.asdict(cell), episodes, BASE_SEED])
+    path = cache / f"{hashlib.sha256(key.encode()).hexdigest()}.pkl"
+    if path.exists():
+        return pickle.loads(path.read_bytes())
+    result = run_cell(*task)
+    cache.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(pickle.dumps(result))
+    return result
+
+
 def run(specs: list[str], episodes: int, out: Path, workers: int = 1, use_ray: bool = False,
         address: str | None = None, max_seconds: float | None = None, cells: list[Cell] | None = None,
-        ) -> list[dict]:  # fmt: skip
+        cache: Path | None = None) -> list[dict]:  # fmt: skip
     """Evaluate every policy (every seed of every agent) on the test set, or on ``cells``, and write the outputs."""
     _one_thread()
     entries = expand_policies(specs)
@@ -193,11 +230,11 @@ def run(specs: list[str], episodes: int, out: Path, workers: int = 1, use_ray: b
         ray.shutdown()
     elif workers > 1:
         with ProcessPoolExecutor(workers, initializer=_one_thread) as pool:
-            results = list(pool.map(run_cell, *zip(*tasks, strict=True), chunksize=1))
+            results = list(pool.map(cached, tasks, [cache] * len(tasks), chunksize=1))
     else:
         results = []
         for k, task in enumerate(tasks, 1):
-            results.append(run_cell(*task))
+            results.append(cached(task, cache))
             if k % len(cells) == 0:
                 print(f"  {task[0]} seed {task[1]}: {time.perf_counter() - started:.0f} s", flush=True)
     print(f"evaluated in {time.perf_counter() - started:.0f} s", flush=True)
@@ -569,6 +606,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--workers", type=int, default=1, help="processes for the (policy, cell) tasks (default 1)")
     parser.add_argument("--ray", action="store_true", help="run the tasks on Ray (a local one, or --address)")
     parser.add_argument("--address", default=None, help="with --ray: join this cluster")
+    parser.add_argument("--cache", type=Path, default=None,
+                        help="keep each (policy, cell) result in this folder and reuse it on the next run")  # fmt: skip
     args = parser.parse_args(argv)
     if args.episodes < 1:
         parser.error("--episodes must be >= 1")
@@ -581,7 +620,7 @@ def main(argv: list[str] | None = None) -> None:
     if args.docs:
         args.out = ROOT / "docs" / "comparison"
     run(args.policies or default_policies(), args.episodes, args.out, args.workers, args.ray, args.address,
-        args.seconds)
+        args.seconds, cache=args.cache)
     print((args.out / "table.md").read_text())
 
 

@@ -32,14 +32,15 @@ def test_tiny_pipeline_trains_and_evaluates(tmp_path):
     out = tmp_path / "compare"
     subprocess.run(
         [sys.executable, str(ROOT / "benchmarks" / "compare.py"), "--policies", "smc", str(tmp_path / "plain"),
-         str(tmp_path / "residual"), "--seeds", "2", "--seconds", "1", "--out", str(out)],
+         str(tmp_path / "residual"), "--episodes", "2", "--seconds", "1", "--out", str(out)],
         check=True, capture_output=True, timeout=600,
     )  # fmt: skip
-    for name in ("episodes.csv", "summary.csv", "table.md", "trajectories.png", "errors.png", "boxplots.png",
-                 "controls.png"):  # fmt: skip
+    for name in ("episodes.csv", "summary.csv", "aggregate.json", "table.md", "trajectories.png", "errors.png",
+                 "boxplots.png", "profiles.png"):  # fmt: skip
         assert (out / name).stat().st_size > 100
     rows = (out / "episodes.csv").read_text().splitlines()
-    assert len(rows) == 1 + 3 * 5 * 3 * 2 * 2  # policies x references x presets x starts x seeds
+    # policies x cells (the paper's 2, transient 5 x 3 + 4 x 2 out of distribution, steady state 9) x episodes
+    assert len(rows) == 1 + 3 * (2 + 23 + 9) * 2
 
 
 def test_residual_with_zero_correction_is_the_smc():

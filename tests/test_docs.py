@@ -19,7 +19,7 @@ SNIPPETS = [
 SCRIPTS = [
     *sorted((ROOT / "benchmarks").glob("*.py")),
     *sorted((ROOT / "scripts").glob("*.py")),
-    ROOT / "baselines" / "smc.py",
+    *sorted((ROOT / "baselines").glob("*.py")),
     ROOT / "agents" / "train.py",
     ROOT / "agents" / "sweep.py",
 ]
