@@ -10,13 +10,14 @@ benchmarks/compare.py (env seeds 1000 and up, and references no training or tuni
 trial is the paper's gains (Table 2) or the shipped Kanayama gains; Optuna's TPE sampler (seeded) proposes the rest
 within log-uniform ranges around them. With ``--write`` the best gains go to ``wmr_gym/controllers/tuned_gains.json``,
 which ``load_policy("smc_tuned")`` and ``load_policy("kanayama_tuned")`` read. Writes ``OUT/<controller>.json``
-(every trial) and prints the best.
+(every trial; the shipped tuning is in benchmarks/results/tuning/) and prints the best.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -131,8 +132,8 @@ def main(argv: list[str] | None = None) -> None:
               f"last 5 s {1000 * default['mean_position_error_last_5s_m']:.2f} -> "
               f"{1000 * best['mean_position_error_last_5s_m']:.2f} mm; gains {best['gains']}", flush=True)
         shipped[controller] = {key: result[key] for key in ("trials", "searcher", "objective", "validation")}
-        shipped[controller].update(gains=best["gains"], validation_return=best["validation_return"],
-                                   command="python baselines/tune.py " + " ".join(argv or []))  # fmt: skip
+        command = " ".join(["python baselines/tune.py", *(sys.argv[1:] if argv is None else argv)])
+        shipped[controller].update(gains=best["gains"], validation_return=best["validation_return"], command=command)
     ray.shutdown()
     if args.write:
         shipped_path.write_text(json.dumps(shipped, indent=2) + "\n")

@@ -136,3 +136,23 @@ def test_predict_needs_limits_and_follows_the_sb3_shape_protocol():
     controller = SlidingModeController().with_limits(0.387, 8.6)
     action, state = controller.predict(np.zeros((4, 5), np.float32))
     assert action.shape == (4, 2) and action.dtype == np.float32 and state is None
+
+
+def test_the_tuned_gains_reproduce_their_validation_score():
+    """baselines/tune.py's best gains, shipped in wmr_gym/controllers/tuned_gains.json, give the validation return
+    the tuning recorded, to the last digit, and load_policy("smc_tuned") uses them."""
+    import importlib.util
+    import json
+    from pathlib import Path
+
+    from wmr_gym.policies import TUNED_GAINS, load_policy
+
+    shipped = json.loads(TUNED_GAINS.read_text())
+    spec = importlib.util.spec_from_file_location("tune", Path(__file__).resolve().parents[1] / "baselines" / "tune.py")
+    tune = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tune)
+    gains = shipped["smc"]["gains"]
+    assert tune.validation_score("smc", gains)["validation_return"] == shipped["smc"]["validation_return"]
+    controller = load_policy("smc_tuned").controller
+    assert (controller.c1, controller.eta2) == (gains["c1"], gains["eta2"])
+    assert load_policy("kanayama_tuned").controller.ky == shipped["kanayama"]["gains"]["ky"]
