@@ -10,7 +10,8 @@ executed per call come from running the harness on QEMU's lm3s6965evb board (a C
 translation block and an execution trace (``-singlestep -d exec,nochain``): every executed instruction is one line,
 and the script counts the lines between two marker calls. The same count on a loop of known length (2,000
 instructions) checks the method; the few instructions of the call itself (argument set-up, ``bl``, the marker's
-return) are included, a constant of under 10.
+return) are included, a constant of under 10. The step runs at eight headings around the circle (the trigonometry's
+range reduction depends on the angle); the table gives the dearest, the JSON all eight.
 
 Time at 84 MHz assumes a number of cycles per instruction: 1.0 (every instruction in one cycle, the Cortex-M3's
 best case with the flash accelerator always hitting) and 1.5 (branches, loads and the flash's wait states: the
@@ -106,9 +107,14 @@ def main() -> None:
         for spec in args.policies:
             folder = Path(tmp) / Path(spec).name
             elf = build(spec, folder)
-            (check, act, step), (_, _, step_functions) = instruction_counts(elf, folder)
+            counts, breakdowns = instruction_counts(elf, folder)
+            check, act, steps = counts[0], counts[1], counts[2:]
+            step = max(steps)  # the dearest of the eight headings: the table's figure
+            step_functions = breakdowns[2 + steps.index(step)]
             entry = {"controller": Path(spec).name, **sizes(elf), "loop_check_instructions": check,
                      "policy_act_instructions": act, "controller_step_instructions": step,
+                     "controller_step_instructions_mean": sum(steps) / len(steps),
+                     "controller_step_instructions_all": steps,
                      "step_instructions_per_function": step_functions}  # fmt: skip
             for cpi in CPI:
                 entry[f"step_us_cpi_{cpi:g}"] = 1e6 * step * cpi / CLOCK_HZ

@@ -1,7 +1,7 @@
 /* Bare-metal harness for the exported controllers on an emulated Cortex-M3 (QEMU's lm3s6965evb board).
    benchmarks/mcu_cost.py runs it under QEMU with one instruction per translation block and an execution trace,
    and counts the instructions executed between a wmr_mark_begin() and the next wmr_mark_end(): first a loop of
-   known length (the count's own check), then one wmr_policy_act, then one wmr_controller_step. */
+   known length (the count's own check), then one wmr_policy_act, then wmr_controller_step at eight headings. */
 #include <stdint.h>
 #include "wmr_policy.h"
 extern uint32_t _sidata, _sdata, _edata, _sbss, _ebss, _estack;
@@ -52,9 +52,12 @@ int main(void)
     wmr_mark_begin();
     wmr_policy_act(obs, action);
     wmr_mark_end();
-    wmr_mark_begin();
-    wmr_controller_step(&state, pose, ref, speeds, volts);
-    wmr_mark_end();
+    for (i = 0; i < 8; ++i) { /* the step at eight headings around the circle: the trigonometry's cost varies */
+        float turned[3] = {pose[0], pose[1], -3.0f + 0.8f * (float)i};
+        wmr_mark_begin();
+        wmr_controller_step(&state, turned, ref, speeds, volts);
+        wmr_mark_end();
+    }
     sink = action[0] + volts[0];
     semihost(0x18, (void *)0x20026); /* SYS_EXIT, ADP_Stopped_ApplicationExit: QEMU exits with status 0 */
     return 0;
