@@ -258,6 +258,10 @@ def write_outputs(rows: list[dict], examples: dict, entries: list, out: Path) ->
     agent_folders = {agent: Path(spec).parent for agent, seed, spec in entries if seed is not None}
     if agent_folders:
         plot_learning_curves(agent_folders, out / "learning_curves.png")
+        costs = training_costs(agent_folders)
+        (out / "training.json").write_text(json.dumps(costs, indent=2))
+        with open(out / "table.md", "a") as f:
+            f.write("\n" + training_table(costs))
     print(f"wrote episodes.csv, summary.csv, aggregate.json, table.md and the figures to {out}/")
 
 
@@ -583,6 +587,31 @@ def plot_learning_curves(agent_folders: dict[str, Path], path: Path) -> None:
         ax.grid(alpha=0.3, which="both")
     axes[0].legend(fontsize=8)
     save_figure(fig, path)
+
+
+def training_costs(agent_folders: dict[str, Path]) -> dict[str, dict]:
+    """Per agent, from its seeds' manifests: the training steps and wall time of each seed."""
+    costs = {}
+    for agent, folder in agent_folders.items():
+        seeds = {}
+        for manifest_path in sorted(folder.glob("seed_*/manifest.json")):
+            manifest = json.loads(manifest_path.read_text())
+            seeds[manifest["seed"]] = {"timesteps": manifest["timesteps"], "wall_time_s": manifest["wall_time_s"],
+                                       "interrupted": manifest.get("interrupted", False)}  # fmt: skip
+        costs[agent] = {"seeds": seeds, "total_wall_time_s": sum(s["wall_time_s"] for s in seeds.values())}
+    return costs
+
+
+def training_table(costs: dict[str, dict]) -> str:
+    lines = ["| agent | seeds | steps per seed | wall time per seed (min to max) | summed over seeds |",
+             "|---|---|---|---|---|"]  # fmt: skip
+    for agent, cost in costs.items():
+        walls = [s["wall_time_s"] for s in cost["seeds"].values()]
+        steps = sorted({s["timesteps"] for s in cost["seeds"].values()})
+        if walls:
+            lines.append(f"| {agent} | {len(walls)} | {', '.join(f'{n:,}' for n in steps)} | {min(walls) / 60:.1f} "
+                         f"to {max(walls) / 60:.1f} min | {sum(walls) / 3600:.2f} h |")  # fmt: skip
+    return "\n".join(lines) + "\n"
 
 
 def save_figure(fig, path: Path, dpi: int = 110, layout: bool = True) -> None:
