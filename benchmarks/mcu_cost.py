@@ -96,6 +96,54 @@ def instruction_counts(elf: Path, folder: Path) -> tuple[list[int], list[dict[st
     return counts, breakdowns
 
 
+def static_counts(elf: Path) -> list[int | None]:
+    """The instructions each marked region of main executes, counted from ``arm-none-eabi-objdump -d`` alone:
+    main's instructions between a ``bl wmr_mark_begin`` and the next ``bl wmr_mark_end`` (that call included), a
+    ``subs``/``bne`` loop's body times the count its ``mov #N`` loads, and the whole listing of a called function
+    without branches. None for a region whose path depends on data (a call into anything that branches)."""
+    listing = subprocess.run(["arm-none-eabi-objdump", "-d", str(elf)], check=True, capture_output=True,
+                             text=True).stdout  # fmt: skip
+    functions: dict[str, list[tuple[int, str, str]]] = {}
+    current = None
+    for line in listing.splitlines():
+        header = re.match(r"^[0-9a-f]+ <(\w+)>:$", line)
+        if header:
+            current = functions.setdefault(header.group(1), [])
+            continue
+        instruction = re.match(r"^\s*([0-9a-f]+):\s+(?:[0-9a-f]{4} ?){1,2}\s+(\S+)\s*(.*)$", line)
+        if instruction and current is not None:
+            current.append((int(instruction.group(1), 16), instruction.group(2), instruction.group(3)))
+
+    def straight(name: str) -> int | None:
+        body = functions.get(name, [])
+        branches = [op for _, op, _ in body[:-1] if op.startswith("b") and not op.startswith("bic")]
+        return len(body) if body and body[-1][1] == "bx" and not branches else None
+
+    main, counts, region = functions["main"], [], None
+    for k, (address, op, args) in enumerate(main):
+        if op == "bl" and "<wmr_mark_begin>" in args:
+            region = 0
+        elif region is not None and op == "bl" and "<wmr_mark_end>" in args:
+            counts.append(None if region is None else region + 1)
+            region = None
+        elif region is not None:
+            target = re.match(r"([0-9a-f]+) <", args)
+            if op == "bl":
+                callee = straight(re.search(r"<(\w+)>", args).group(1))
+                region = None if callee is None else region + 1 + callee
+                if region is None:
+                    counts.append(None)
+            elif op.startswith("bne") and target and int(target.group(1), 16) < address:
+                start = int(target.group(1), 16)
+                body = sum(1 for a, _, _ in main if start <= a <= address)
+                trips = next(int(m.group(1)) for _, o, x in reversed(main[:k]) if o.startswith("mov")
+                             for m in [re.search(r"#(\d+)", x)] if m)  # fmt: skip
+                region += 1 + body * (trips - 1)  # the body ran `trips` times; one pass is counted line by line
+            else:
+                region += 1
+    return counts
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--policies", nargs="+", default=DEFAULT, help="anything wmr_gym.export takes")
@@ -108,14 +156,17 @@ def main() -> None:
             folder = Path(tmp) / Path(spec).name
             elf = build(spec, folder)
             counts, breakdowns = instruction_counts(elf, folder)
-            check, act, steps = counts[0], counts[1], counts[2:]
+            check, act, steps, reset = counts[0], counts[1], counts[2:-1], counts[-1]
+            static = static_counts(elf)
+            static_check = {"loop": (check, static[0]), "wmr_controller_reset": (reset, static[-1])}
             step = max(steps)  # the dearest of the eight headings: the table's figure
             step_functions = breakdowns[2 + steps.index(step)]
             entry = {"controller": Path(spec).name, **sizes(elf), "loop_check_instructions": check,
                      "policy_act_instructions": act, "controller_step_instructions": step,
                      "controller_step_instructions_mean": sum(steps) / len(steps),
                      "controller_step_instructions_all": steps,
-                     "step_instructions_per_function": step_functions}  # fmt: skip
+                     "step_instructions_per_function": step_functions,
+                     "trace_against_objdump": static_check}  # fmt: skip
             for cpi in CPI:
                 entry[f"step_us_cpi_{cpi:g}"] = 1e6 * step * cpi / CLOCK_HZ
                 entry[f"period_fraction_cpi_{cpi:g}"] = step * cpi / CLOCK_HZ / PERIOD_S
@@ -124,6 +175,8 @@ def main() -> None:
                   f"({100 * entry['period_fraction_cpi_1']:.2f} to {100 * entry['period_fraction_cpi_1.5']:.2f} % "
                   f"of the period); flash {entry['text_bytes'] + entry['data_bytes']} B; loop check {check}",
                   flush=True)  # fmt: skip
+            print(f"{'':>16s}trace against objdump's static count: " + ", ".join(
+                f"{name} {traced} / {counted}" for name, (traced, counted) in static_check.items()), flush=True)
             top = ", ".join(f"{name} {n}" for name, n in list(step_functions.items())[:6])
             print(f"{'':>16s}where the step's instructions go: {top}", flush=True)
     lines = ["| controller | instructions, wmr_policy_act | instructions, wmr_controller_step | time per step at "

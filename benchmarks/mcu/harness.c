@@ -58,6 +58,9 @@ int main(void)
         wmr_controller_step(&state, turned, ref, speeds, volts);
         wmr_mark_end();
     }
+    wmr_mark_begin(); /* straight-line code: mcu_cost.py checks the trace's count against objdump's listing */
+    wmr_controller_reset(&state);
+    wmr_mark_end();
     sink = action[0] + volts[0];
     semihost(0x18, (void *)0x20026); /* SYS_EXIT, ADP_Stopped_ApplicationExit: QEMU exits with status 0 */
     return 0;
