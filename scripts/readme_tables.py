@@ -2,10 +2,13 @@
 
     python scripts/readme_tables.py metrics docs/figures/metrics.json
     python scripts/readme_tables.py bench benchmarks/results/bench_env.json
+    python scripts/readme_tables.py comparison docs/comparison
 """
 
 import argparse
+import csv
 import json
+from pathlib import Path
 
 
 def metrics_table(path: str) -> str:
@@ -53,9 +56,61 @@ def bench_table(path: str) -> str:
     return "\n".join(lines)
 
 
+def comparison_tables(folder: str) -> str:
+    """The README's headline tables from what benchmarks/compare.py wrote: the aggregate scores, then the key
+    scenario groups per policy (means over seeds, [95 % interval]), then each agent's best and worst seed."""
+    aggregates = json.loads((Path(folder) / "aggregate.json").read_text())
+    with open(Path(folder) / "summary.csv") as f:
+        summary = list(csv.DictReader(f))
+    rms, steady = aggregates["rms"], aggregates["steady_state"]
+    lines = ["| policy | seeds | RMS score, IQM | P(RMS better than SMC) | steady-state score, IQM | "
+             "P(steady state better than SMC) |", "|---|---|---|---|---|---|"]  # fmt: skip
+
+    def interval(entry: dict, key: str) -> str:
+        return f"{entry[key]:.2f} [{entry[key + '_ci_low']:.2f}, {entry[key + '_ci_high']:.2f}]"
+
+    def probability(data: dict, policy: str) -> str:
+        entry = data["probability_of_improvement"].get(policy)
+        return "-" if entry is None else f"{entry['probability']:.2f} [{entry['ci_low']:.2f}, {entry['ci_high']:.2f}]"
+
+    for policy, entry in rms["aggregate"].items():
+        lines.append(f"| {policy} | {entry['runs']} | {interval(entry, 'iqm')} | {probability(rms, policy)} | "
+                     f"{interval(steady['aggregate'][policy], 'iqm')} | {probability(steady, policy)} |")  # fmt: skip
+    groups = [("paper scenario (circle, paper start, nominal)", "rms_position_error_m", "paper: RMS"),
+              ("paper scenario (circle, paper start, nominal)", "mean_position_error_last_5s_m", "paper: last 5 s"),
+              ("held-out references, none", "rms_position_error_m", "held-out refs: RMS"),
+              ("held-out references, randomized", "rms_position_error_m", "held-out, randomized robots: RMS"),
+              ("out of distribution, none", "rms_position_error_m", "out of distribution: RMS"),
+              ("steady state (near starts, every reference)", "mean_position_error_last_5s_m",
+               "near starts: last 5 s")]  # fmt: skip
+    policies = list(dict.fromkeys(row["policy"] for row in summary))
+    lines += ["", "| mm | " + " | ".join(policies) + " |", "|---|" + "---|" * len(policies)]
+    for scenario, key, label in groups:
+        cells = []
+        for policy in policies:
+            row = next((r for r in summary if r["policy"] == policy and r["scenario"] == scenario), None)
+            if row is None or not row[key]:
+                cells.append("-")
+                continue
+            mean, low, high = (1000 * float(row[k]) for k in (key, key + "_ci_low", key + "_ci_high"))
+            digits = 1 if "rms" in key else 2
+            cells.append(f"{mean:.{digits}f}" if int(row["episodes"]) == 1 or low == high
+                         else f"{mean:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]")  # fmt: skip
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    lines += ["", "| agent | scenario | best seed (mm) | worst seed (mm) |", "|---|---|---|---|"]
+    for scenario, key, label in groups[:2] + groups[-1:]:
+        for row in summary:
+            if row["scenario"] == scenario and row.get(key + "_best_seed"):
+                lines.append(f"| {row['policy']} | {label} | seed {row[key + '_best_seed']}: "
+                             f"{1000 * float(row[key + '_best']):.2f} | seed {row[key + '_worst_seed']}: "
+                             f"{1000 * float(row[key + '_worst']):.2f} |")  # fmt: skip
+    return "\n".join(lines)
+
+
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("kind", choices=("metrics", "bench"), help="which table")
-    parser.add_argument("path", help="the JSON file baselines/smc.py or benchmarks/bench_env.py wrote")
+    parser.add_argument("kind", choices=("metrics", "bench", "comparison"), help="which table")
+    parser.add_argument("path", help="what baselines/smc.py, benchmarks/bench_env.py or compare.py (a folder) wrote")
     args = parser.parse_args()
-    print(metrics_table(args.path) if args.kind == "metrics" else bench_table(args.path))
+    tables = {"metrics": metrics_table, "bench": bench_table, "comparison": comparison_tables}
+    print(tables[args.kind](args.path))

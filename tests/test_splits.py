@@ -92,3 +92,7 @@ def test_compare_on_ray_equals_the_serial_run(tmp_path):
     assert serial == distributed  # bit for bit: every metric of every episode
     assert (tmp_path / "ray" / "episodes.csv").read_text() == (tmp_path / "serial" / "episodes.csv").read_text()
     assert {r["training_seed"] for r in serial if r["policy"] == "agent"} == {0}
+    first = compare.run(policies, 3, tmp_path / "cached", cells=cells, cache=tmp_path / "cache")
+    assert len(list((tmp_path / "cache").glob("*.pkl"))) == 2 * 3  # one result per (policy, cell)
+    again = compare.run(policies, 3, tmp_path / "cached", cells=cells, cache=tmp_path / "cache")
+    assert first == again == serial  # reused from the cache, and what a fresh run gives
