@@ -1,10 +1,10 @@
-# SAC, rl-zoo3 format (agents/train.py --algo sac reads the same file). Sized for the sweep's 1 M-step budget on one
-# CPU core: 16 robots collect 16 transitions per vector step and the agent takes one gradient step after each, so
-# 62.5k updates in 1 M steps (a trial with two gradient steps learnt, 915 validation return at 700k steps, but cost
-# twice the time); gamma 0.99, the usual horizon for SAC.
+# SAC, rl-zoo3 format (agents/train.py --algo sac reads the same file). 16 robots collect 16 transitions per vector
+# step and the agent takes one gradient step after each. On this 2-core machine, beside the PPO sweep, SAC ran at
+# under 300 steps/s, so its shipped seeds train for 200k steps (12.5k updates), a fifth of the PPO agents' budget:
+# they are compared with the PPO agents' validation curves at the same 200k steps. gamma 0.99.
 WMRTrackRandom-v0: &wmrtrack
   n_envs: 16
-  n_timesteps: !!float 1e6
+  n_timesteps: !!float 2e5
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   learning_rate: !!float 3e-4
