@@ -1,7 +1,7 @@
 # SAC, rl-zoo3 format (agents/train.py --algo sac reads the same file). 16 robots collect 16 transitions per vector
-# step and the agent takes one gradient step after each. On this 2-core machine, beside the PPO sweep, SAC ran at
-# under 300 steps/s, so its shipped seeds train for 200k steps (12.5k updates), a fifth of the PPO agents' budget:
-# they are compared with the PPO agents' validation curves at the same 200k steps. gamma 0.99.
+# step and the agent takes 4 gradient steps after each (one per 4 transitions). On this 2-core machine, beside the
+# PPO sweep, SAC ran at under 300 steps/s, so its shipped seeds train for 200k steps (about 47k updates), a fifth of
+# the PPO agents' budget: they are compared with the PPO agents' validation curves at the same 200k steps.
 WMRTrackRandom-v0: &wmrtrack
   n_envs: 16
   n_timesteps: !!float 2e5
@@ -13,7 +13,7 @@ WMRTrackRandom-v0: &wmrtrack
   gamma: 0.99
   tau: 0.01
   train_freq: 1
-  gradient_steps: 1
+  gradient_steps: 4
   learning_starts: 10000
   policy_kwargs: "dict(net_arch=[128, 128])"
   env_kwargs:
