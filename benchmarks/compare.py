@@ -598,7 +598,15 @@ def training_costs(agent_folders: dict[str, Path]) -> dict[str, dict]:
             manifest = json.loads(manifest_path.read_text())
             seeds[manifest["seed"]] = {"timesteps": manifest["timesteps"], "wall_time_s": manifest["wall_time_s"],
                                        "interrupted": manifest.get("interrupted", False)}  # fmt: skip
-        costs[agent] = {"seeds": seeds, "total_wall_time_s": sum(s["wall_time_s"] for s in seeds.values())}
+        curves = [np.atleast_1d(np.genfromtxt(p, delimiter=",", names=True))
+                  for p in sorted(folder.glob("seed_*/validation.csv"))]  # fmt: skip
+        curve = {}
+        for step in sorted({int(t) for c in curves for t in c["timesteps"]}):
+            at = [c[c["timesteps"] == step] for c in curves if np.any(c["timesteps"] == step)]
+            curve[step] = {"seeds": len(at), "mean_return": float(np.mean([a["mean_return"][0] for a in at])),
+                           "mean_position_error_m": float(np.mean([a["mean_position_error_m"][0] for a in at]))}
+        costs[agent] = {"seeds": seeds, "total_wall_time_s": sum(s["wall_time_s"] for s in seeds.values()),
+                        "validation_curve": curve}  # fmt: skip
     return costs
 
 
