@@ -1,10 +1,10 @@
 # SAC, rl-zoo3 format (agents/train.py --algo sac reads the same file). 16 robots collect 16 transitions per vector
-# step and the agent takes 4 gradient steps after each (one per 4 transitions). On this 2-core machine, beside the
-# PPO sweep, SAC ran at under 300 steps/s, so its shipped seeds train for 200k steps (about 47k updates), a fifth of
-# the PPO agents' budget: they are compared with the PPO agents' validation curves at the same 200k steps.
+# step and the agent takes 4 gradient steps after each (one per 4 transitions). No SAC seeds are shipped yet: beside
+# the PPO sweep on this 2-core machine two SAC trials reached 100k steps in 25 minutes (validation return 92.5 and
+# 86.5, the PPO seeds' 92.8 at the same steps), so the 1 M-step budget of the others is hours per seed here.
 WMRTrackRandom-v0: &wmrtrack
   n_envs: 16
-  n_timesteps: !!float 2e5
+  n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
   normalize: "{'norm_obs': True, 'norm_reward': False}"
   learning_rate: !!float 3e-4
