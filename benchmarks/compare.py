@@ -282,7 +282,8 @@ def groups():
         yield f"random references (test seeds), {preset}", "transient", IN_DISTRIBUTION, preset
     for preset in ("none", "randomized"):
         yield f"out of distribution, {preset}", "transient", OUT_OF_DISTRIBUTION, preset
-    yield "steady state (near starts, every reference)", "steady", tuple(REFERENCES), "none"
+    yield "steady state (near starts), held-out and random references", "steady", HELD_OUT + IN_DISTRIBUTION, "none"
+    yield "steady state (near starts), out of distribution", "steady", OUT_OF_DISTRIBUTION, "none"
 
 
 def _selected(rows: list[dict], policy: str, kind: str, references: tuple, preset: str) -> list[dict]:

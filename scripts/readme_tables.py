@@ -81,8 +81,10 @@ def comparison_tables(folder: str) -> str:
               ("held-out references, none", "rms_position_error_m", "held-out refs: RMS"),
               ("held-out references, randomized", "rms_position_error_m", "held-out, randomized robots: RMS"),
               ("out of distribution, none", "rms_position_error_m", "out of distribution: RMS"),
-              ("steady state (near starts, every reference)", "mean_position_error_last_5s_m",
-               "near starts: last 5 s")]  # fmt: skip
+              ("steady state (near starts), held-out and random references", "mean_position_error_last_5s_m",
+               "near starts: last 5 s"),
+              ("steady state (near starts), out of distribution", "mean_position_error_last_5s_m",
+               "near starts, out of distribution: last 5 s")]  # fmt: skip
     policies = list(dict.fromkeys(row["policy"] for row in summary))
     lines += ["", "| mm | " + " | ".join(policies) + " |", "|---|" + "---|" * len(policies)]
     for scenario, key, label in groups:
@@ -98,7 +100,7 @@ def comparison_tables(folder: str) -> str:
                          else f"{mean:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}]")  # fmt: skip
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
     lines += ["", "| agent | scenario | best seed (mm) | worst seed (mm) |", "|---|---|---|---|"]
-    for scenario, key, label in groups[:2] + groups[-1:]:
+    for scenario, key, label in groups[:2] + groups[-2:]:
         for row in summary:
             if row["scenario"] == scenario and row.get(key + "_best_seed"):
                 lines.append(f"| {row['policy']} | {label} | seed {row[key + '_best_seed']}: "
