@@ -18,9 +18,10 @@ from env seeds below 1000 and validation uses env seeds 20000-20007; the test ep
   paper        the paper's scenario (circle, paper start), nominal and hardware
 Episode k of a cell has env seed ``1000 + k`` for every policy, so each meets the same robot, reference and start.
 A policy is "smc", "smc_tuned", "kanayama", "kanayama_tuned", "mpc", a run folder, or an agent folder holding
-``seed_<k>/`` run folders (each seed is evaluated; the agent's rows pool them). The MPC alone sees the reference
-ahead. ``--workers K`` or ``--ray`` spread the (policy, cell) tasks; every result is bit for bit the serial run's
-(torch runs one thread everywhere). ``--cache DIR`` keeps each (policy, cell) result and reuses it on the next run
+``seed_<k>/`` run folders (each seed is evaluated, and the agent's rows pool them; a run at the folder's top, as
+agents/pretrained/ppo's single-seed 5 M-step agent, is then not compared). The MPC alone sees the reference ahead.
+``--workers K`` or ``--ray`` spread the (policy, cell) tasks; every result is bit for bit the serial run's (torch
+runs one thread everywhere). ``--cache DIR`` keeps each (policy, cell) result and reuses it on the next run
 (keyed by the policy's manifest or tuned gains, the cell and the episodes).
 
 Aggregation over training seeds (wmr_gym.statistics, rliable): per (seed, cell) a normalised score, the SMC's (paper
@@ -117,7 +118,7 @@ def expand_policies(specs: list[str]) -> list[tuple[str, int | None, str]]:
     for spec in specs:
         path = Path(spec)
         seeds = sorted(path.glob("seed_*/model.zip"), key=lambda p: int(p.parent.name.split("_")[1]))
-        if seeds and not (path / "model.zip").exists():
+        if seeds:  # an agent folder: its seeds (a run at its top, such as a single-seed shipped agent, is not one)
             entries += [(path.name, int(p.parent.name.split("_")[1]), str(p.parent)) for p in seeds]
         elif path.name.startswith("seed_") and (path / "model.zip").exists():
             entries.append((path.parent.name, int(path.name.split("_")[1]), spec))
