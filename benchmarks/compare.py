@@ -327,8 +327,11 @@ def summarise(rows: list[dict]) -> list[dict]:
             if not chosen:
                 continue
             seeds = list(dict.fromkeys(r["training_seed"] for r in chosen))
-            if len(seeds) == 1 and all(_same_episode(chosen[0], r) for r in chosen[1:]):
-                chosen = chosen[:1]  # a deterministic scenario: one episode, however many seeds ran it
+            deduplicated = []
+            for seed in seeds:  # a deterministic scenario: one episode per training seed, however many env seeds
+                mine = [r for r in chosen if r["training_seed"] == seed]
+                deduplicated += mine[:1] if all(_same_episode(mine[0], r) for r in mine[1:]) else mine
+            chosen = deduplicated
             entry = {"policy": policy, "scenario": label, "training_seeds": len(seeds), "episodes": len(chosen),
                      "lost": sum(bool(r["terminated"]) for r in chosen),
                      "solver_fallbacks": sum(int(r.get("solver_fallbacks") or 0) for r in chosen)}  # fmt: skip
@@ -445,7 +448,7 @@ def markdown_tables(summary: list[dict], aggregates: dict, observed: dict[str, s
             )
     lines += ["", "Means over every episode of the group (all training seeds pooled), [95 % bootstrap interval: over "
               "the training seeds' means where there are several, else over episodes]; a deterministic scenario is "
-              "one episode.", "", "| agent | scenario | best seed (mm) | worst seed (mm) |",
+              "one episode per training seed.", "", "| agent | scenario | best seed (mm) | worst seed (mm) |",
               "|---|---|---|---|"]  # fmt: skip
     for entry in summary:
         for key, unit in (("rms_position_error_m", "RMS"), ("mean_position_error_last_5s_m", "last 5 s")):
