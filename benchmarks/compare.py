@@ -379,6 +379,7 @@ SCORES = {  # name -> (cells' kind, metric)
     "steady_state": ("steady", "mean_position_error_last_5s_m"),
 }
 PROFILE_TAUS = np.geomspace(0.1, 100.0, 61)
+POI_RESAMPLES = 500
 
 
 def aggregate_scores(rows: list[dict]) -> dict:
@@ -392,7 +393,8 @@ def aggregate_scores(rows: list[dict]) -> dict:
         profiles, profile_cis = performance_profiles(matrices, PROFILE_TAUS)
         result[name] = {
             "metric": metric, "cells": tasks, "aggregate": aggregate(matrices),
-            "probability_of_improvement": probability_of_improvement(matrices, REFERENCE),
+            # 500 resamples: each runs a Mann-Whitney test per cell and policy in Python (minutes at 2000)
+            "probability_of_improvement": probability_of_improvement(matrices, REFERENCE, reps=POI_RESAMPLES),
             "profiles": {"taus": PROFILE_TAUS.tolist(), **{k: v.tolist() for k, v in profiles.items()}},
             "profile_intervals": {k: v.tolist() for k, v in profile_cis.items()},
             "scores": {k: v.tolist() for k, v in matrices.items()},
