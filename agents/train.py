@@ -37,14 +37,12 @@ from typing import Any
 import numpy as np
 import yaml
 
+from wmr_gym.evaluation import VALIDATION_ENV_ID, VALIDATION_EPISODES, VALIDATION_SEED
 from wmr_gym.observation import feature_names
 from wmr_gym.policies import residual_options, run_record
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "agents" / "configs"
-VALIDATION_ENV_ID = "WMRTrackRandom-v0"  # the training distribution; the test set (compare.py) is not tuned on
-VALIDATION_SEED = 20_000  # validation episodes: env seeds 20000..20000+VALIDATION_EPISODES-1
-VALIDATION_EPISODES = 8
 PACKAGES = ("wmr-gym", "gymnasium", "numpy", "pymunk", "stable-baselines3", "torch", "rl-zoo3")
 
 

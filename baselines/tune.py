@@ -24,10 +24,9 @@ from typing import Any
 
 import numpy as np
 
+from wmr_gym.evaluation import VALIDATION_ENV_ID, VALIDATION_EPISODES, VALIDATION_SEED
+
 ROOT = Path(__file__).resolve().parents[1]
-VALIDATION_ENV_ID = "WMRTrackRandom-v0"  # as agents/train.py
-VALIDATION_SEED = 20_000
-VALIDATION_EPISODES = 8
 
 # controller -> (default gains, {gain: (low, high)} searched log-uniformly)
 SEARCH_SPACES: dict[str, tuple[dict[str, float], dict[str, tuple[float, float]]]] = {

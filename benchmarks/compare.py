@@ -51,7 +51,7 @@ from pathlib import Path
 import numpy as np
 
 import wmr_gym  # noqa: F401
-from wmr_gym.evaluation import run_vector_episodes
+from wmr_gym.evaluation import TEST_SEED, run_vector_episodes
 from wmr_gym.metrics import tracking_metrics
 from wmr_gym.params import RobotParams
 from wmr_gym.policies import load_policy
@@ -82,7 +82,7 @@ HEADLINE = (
     "mean_position_error_last_5s_m",
     "chattering_voltage_v",
 )
-BASE_SEED = 1000
+BASE_SEED = TEST_SEED
 
 
 @dataclass(frozen=True)
