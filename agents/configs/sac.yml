@@ -1,7 +1,8 @@
 # SAC, rl-zoo3 format (agents/train.py --algo sac reads the same file). 16 robots collect 16 transitions per vector
-# step and the agent takes 4 gradient steps after each (one per 4 transitions). No SAC seeds are shipped yet: beside
-# the PPO sweep on this 2-core machine two SAC trials reached 100k steps in 25 minutes (validation return 92.5 and
-# 86.5, the PPO seeds' 92.8 at the same steps), so the 1 M-step budget of the others is hours per seed here.
+# step and the agent takes one gradient step after each (one per 16 transitions). With 4 gradient steps two SAC
+# trials beside the PPO sweep reached 100k steps in 25 minutes (validation return 92.5 and 86.5, the PPO seeds' 92.8
+# at the same step), so a 1 M-step seed took hours on this 2-core machine; one step per vector step brings a seed to
+# about 12 minutes of training alone (26k steps in 18 s, two trials at once) at the same environment budget as PPO.
 WMRTrackRandom-v0: &wmrtrack
   n_envs: 16
   n_timesteps: !!float 1e6
@@ -13,7 +14,7 @@ WMRTrackRandom-v0: &wmrtrack
   gamma: 0.99
   tau: 0.01
   train_freq: 1
-  gradient_steps: 4
+  gradient_steps: 1
   learning_starts: 10000
   policy_kwargs: "dict(net_arch=[128, 128])"
   env_kwargs:
