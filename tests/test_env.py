@@ -228,3 +228,18 @@ def test_long_run_of_random_and_extreme_actions_stays_finite_and_in_space():
             obs, _ = env.reset()
             episodes += 1
     assert episodes > 20
+
+
+def test_fine_error_feature_at_hand_worked_values_and_in_the_env():
+    from wmr_gym.observation import extra_feature_values
+
+    # tanh(5 mm / 5 mm) = tanh(1) = 0.7615941559557649; tanh(-1 mm / 5 mm) = -tanh(0.2) = -0.197375320224904
+    fine = extra_feature_values(("fine_error",), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.005, -0.001), 1.0)
+    assert fine == pytest.approx([0.7615941559557649, -0.197375320224904], abs=1e-15)
+    env = gym.make("WMRTrack-v0", start="near", extra_observations=("last_action", "fine_error"))
+    assert env.observation_space.shape == (9,) and env.observation_space.high[-2:].tolist() == [1.0, 1.0]
+    obs, info = env.reset(seed=3)
+    for _ in range(50):  # of the error in double precision (info's), then rounded like the rest of obs
+        expected = np.tanh(info["error"][:2] / 0.005).astype(np.float32)
+        assert np.array_equal(obs[-2:], expected) and np.all(np.abs(obs[-2:]) <= 1.0)
+        obs, _, _, _, info = env.step(np.array([0.2, 0.0], np.float32))

@@ -146,3 +146,40 @@ def test_onnx_runtime_matches_the_sb3_policy(tmp_path):
     onnx_actions = session.run(None, {"obs": observations})[0]
     sb3_actions = np.array([policy.predict(obs)[0] for obs in observations])
     assert np.abs(onnx_actions - sb3_actions).max() < ACT_BOUND
+
+
+@needs_compiler
+def test_the_export_computes_every_extra_feature_as_the_env_does(tmp_path):
+    """A tiny run observing all four extras (fine_error's tanh(e / 5 mm) among them): the C policy map on real
+    observations and the firmware step, which builds the extras itself, against Python. Not residual, so that the
+    action depends on every feature at full weight."""
+    run = tmp_path / "run"
+    config = ROOT / "agents/configs/ppo_fine.yml"
+    subprocess.run([sys.executable, str(ROOT / "agents" / "train.py"), "--config", str(config), "--timesteps", "2048",
+                    "--n-envs", "4", "--eval-freq", "100000", "--no-progress-bar", "--out", str(run)],
+                   check=True, capture_output=True, timeout=600)  # fmt: skip
+    lib = build(str(run), tmp_path / "c")
+    policy = load_policy(str(run))
+    assert policy.observation_features[-2:] == ("fine_x_e", "fine_y_e")
+    observations = episode_observations(policy, 2000)
+    assert np.abs(c_act_batch(lib, observations) - policy.predict(observations)[0]).max() < ACT_BOUND
+    env = gym.make("WMRTrack-v0", start="near", **policy.env_kwargs)  # near starts: the fine features unsaturated
+    policy.bind(env)
+    obs, info = env.reset(seed=1)
+    state = State()
+    lib.wmr_controller_reset(ctypes.byref(state))
+    voltages = np.zeros(2, np.float32)
+    worst = 0.0
+    for _ in range(500):
+        pose = np.ascontiguousarray(info["pose"], np.float32)
+        ref = np.ascontiguousarray(np.r_[info["reference_pose"], obs[3:5]], np.float32)
+        speeds = np.ascontiguousarray(info["wheel_speeds"], np.float32)
+        lib.wmr_controller_step(ctypes.byref(state), pose.ctypes.data_as(FLOATS), ref.ctypes.data_as(FLOATS),
+                                speeds.ctypes.data_as(FLOATS), voltages.ctypes.data_as(FLOATS))  # fmt: skip
+        obs, _, _, _, info = env.step(policy.predict(obs)[0])
+        worst = max(worst, float(np.abs(voltages - info["voltages"]).max()))
+    assert worst < 1e-3  # V
+
+
+def c_act_batch(lib: ctypes.CDLL, observations: np.ndarray) -> np.ndarray:
+    return np.array([c_act(lib, obs) for obs in observations])

@@ -52,7 +52,7 @@ def test_robot_i_reproduces_the_single_env_with_seed_plus_i(env_id):
 
 
 def test_equivalence_with_the_extra_observations_the_agents_train_on():
-    extras = ("wheel_speeds", "last_action", "error_integral")
+    extras = ("wheel_speeds", "last_action", "error_integral", "fine_error")
     assert lockstep("WMRTrackRandom-v0", n=3, steps=700, extra_observations=extras) == 0.0
 
 

@@ -33,13 +33,14 @@ import numpy as np
 from wmr_gym.controllers import KanayamaController, SlidingModeController
 from wmr_gym.observation import (
     ERROR_INTEGRAL_LIMIT_METRE_SECONDS,
+    FINE_ERROR_SCALE_M,
     POSITION_BOUND_LOST_DISTANCES,
     WHEEL_SPEED_BOUND,
 )
 from wmr_gym.params import TWO_PI, RobotParams
 from wmr_gym.policies import ClassicalPolicy, SB3Policy, load_policy
 
-EXTRA_CODE = {"wheel_speeds": 0, "last_action": 1, "error_integral": 2}
+EXTRA_CODE = {"wheel_speeds": 0, "last_action": 1, "error_integral": 2, "fine_error": 3}
 
 SIN_COS_C = """/* Single-precision sine and cosine with one shared range reduction (Cody-Waite, three parts of pi/4), by
    Cephes' minimax polynomials: within 1e-7 of the exact values (checked against libm's sin and cos over
@@ -215,7 +216,7 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
         "KI": p.pi_ki_v_per_rev, "SUPPLY": p.supply_voltage_v, "INV_TWO_PI": 1.0 / TWO_PI, "PI_F": np.pi,
         "TWO_PI_F": TWO_PI, "POSITION_BOUND": POSITION_BOUND_LOST_DISTANCES * lost_distance_m,
         "INV_MAX_WHEEL_SPEED": 1.0 / p.max_wheel_speed_rad_per_s, "WHEEL_SPEED_BOUND": WHEEL_SPEED_BOUND,
-        "INTEGRAL_LIMIT": ERROR_INTEGRAL_LIMIT_METRE_SECONDS,
+        "INTEGRAL_LIMIT": ERROR_INTEGRAL_LIMIT_METRE_SECONDS, "INV_FINE_SCALE": 1.0 / FINE_ERROR_SCALE_M,
         "SMC_C1": smc.c1, "SMC_ETA1": smc.eta1, "SMC_ETA2": smc.eta2,
         "SMC_INV_DELTA1": 1.0 / smc.delta1 if smc.delta1 else 0.0,
         "SMC_INV_DELTA2": 1.0 / smc.delta2 if smc.delta2 else 0.0,
@@ -418,9 +419,12 @@ void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[5], 
         }} else if (EXTRAS[i] == 1) {{
             obs[k++] = s->last_action[0];
             obs[k++] = s->last_action[1];
-        }} else {{
+        }} else if (EXTRAS[i] == 2) {{
             obs[k++] = s->error_integral[0];
             obs[k++] = s->error_integral[1];
+        }} else {{ /* fine_error: tanh(x_e / 5 mm), tanh(y_e / 5 mm) */
+            obs[k++] = tanhf(obs[0] * INV_FINE_SCALE);
+            obs[k++] = tanhf(obs[1] * INV_FINE_SCALE);
         }}
     }}
     wmr_policy_act(obs, action);

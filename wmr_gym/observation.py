@@ -25,6 +25,9 @@ HEADING_SCALE_RAD = 0.5  # the heading cost's scale
 POSITION_BOUND_LOST_DISTANCES = 2.0  # x_e and y_e are clipped to this many lost distances
 WHEEL_SPEED_BOUND = 1.5  # measured wheel speeds over the no-load top speed are clipped to +-1.5
 ERROR_INTEGRAL_LIMIT_METRE_SECONDS = 1.0  # the integrals of x_e and y_e (m s) are clipped to +-1 m s
+# the fine_error feature's scale: tanh(x_e / 5 mm) resolves millimetres, where the running normalisation of x_e
+# (sigma of about 6-10 cm over training) leaves 1 mm at 0.01-0.016 sigma
+FINE_ERROR_SCALE_M = 0.005
 DOMAIN_C1 = 0.6  # c1 of Table 2, for the in-domain flag (15) in info
 
 
@@ -55,6 +58,10 @@ EXTRA_OBSERVATIONS = {
     "error_integral": (
         Feature("integral_x_e", "m s", "+-1", ERROR_INTEGRAL_LIMIT_METRE_SECONDS),
         Feature("integral_y_e", "m s", "+-1", ERROR_INTEGRAL_LIMIT_METRE_SECONDS),
+    ),
+    "fine_error": (
+        Feature("fine_x_e", "1: tanh(x_e / 5 mm)", "+-1", 1.0),
+        Feature("fine_y_e", "1: tanh(y_e / 5 mm)", "+-1", 1.0),
     ),
 }
 
@@ -152,18 +159,27 @@ def integrate_error(integral_x: Any, integral_y: Any, x_e: Any, y_e: Any, dt_s: 
 
 
 def extra_feature_values(
-    extras: tuple[str, ...], wheel_speeds, last_action, error_integral, max_wheel_speed: float, ops: Any = ScalarOps
+    extras: tuple[str, ...],
+    wheel_speeds,
+    last_action,
+    error_integral,
+    position_error,
+    max_wheel_speed: float,
+    ops: Any = ScalarOps,
 ) -> list:
     """The optional features in the order of ``extras``, as a flat list of values (floats for one robot, (N,)
-    arrays for a batch). Each argument is a (right, left) or (v, w) or (x, y) pair of such values."""
+    arrays for a batch). Each argument is a (right, left) or (v, w) or (x, y) pair of such values;
+    ``position_error`` is the observed (x_e, y_e), after clipping."""
     values: list = []
     for name in extras:
         if name == "wheel_speeds":  # measured, over the no-load top speed
             values += [ops.clip(w / max_wheel_speed, -WHEEL_SPEED_BOUND, WHEEL_SPEED_BOUND) for w in wheel_speeds]
         elif name == "last_action":
             values += list(last_action)
-        else:  # error_integral
+        elif name == "error_integral":
             values += list(error_integral)
+        else:  # fine_error
+            values += [ops.tanh(e / FINE_ERROR_SCALE_M) for e in position_error]
     return values
 
 
@@ -181,6 +197,7 @@ __all__ = [
     "DOMAIN_C1",
     "ERROR_INTEGRAL_LIMIT_METRE_SECONDS",
     "EXTRA_OBSERVATIONS",
+    "FINE_ERROR_SCALE_M",
     "INFO_KEYS",
     "INFO_NAMES",
     "MAX_ACTION_CHANGE",

@@ -86,8 +86,10 @@ class WMRTrackEnv(gym.Env):
     | 4   | w_r         | rad/s | +-max_angular_speed_rad_per_s |
 
     `extra_observations` appends, in the order given: `"wheel_speeds"` (measured right, left over the no-load top
-    speed, +-1.5), `"last_action"` (+-1), `"error_integral"` (integrals of x_e and y_e, m s, +-1). With
-    `pose_source="odometry"` the error is the one the robot believes (its odometry's); `info` keeps the truth.
+    speed, +-1.5), `"last_action"` (+-1), `"error_integral"` (integrals of x_e and y_e, m s, +-1), `"fine_error"`
+    (tanh(x_e / 5 mm), tanh(y_e / 5 mm): millimetres resolved where the running normalisation of x_e and y_e does
+    not). With `pose_source="odometry"` the error is the one the robot believes (its odometry's); `info` keeps
+    the truth.
 
     ## Rewards
     `reward = 1 - (w_p c_p + w_h tanh(|theta_e| / 0.5 rad) + w_u |a_t - a_(t-1)| / (2 sqrt 2))` with the position
@@ -330,7 +332,7 @@ class WMRTrackEnv(gym.Env):
                 self._error_integral = integrate_error(*self._error_integral, values[0], values[1],
                                                        self.params.control_dt_s)  # fmt: skip
             values += extra_feature_values(self.extra_observations, self._measured_speeds, self._last_action,
-                                           self._error_integral, self._max_wheel_speed)  # fmt: skip
+                                           self._error_integral, values[:2], self._max_wheel_speed)  # fmt: skip
         obs = np.array(values, dtype=np.float32)
         info = {
             "pose": np.array(pose),

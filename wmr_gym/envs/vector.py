@@ -385,7 +385,7 @@ class WMRTrackVectorEnv(VectorEnv):
                 self._error_integral[rows] = np.where(keep[..., None], updated, self._error_integral[rows])
             columns += extra_feature_values(
                 self.extra_observations, self._measured[rows].T, self._last_action[rows].T,
-                self._error_integral[rows].T, self.params.max_wheel_speed_rad_per_s, ArrayOps,
+                self._error_integral[rows].T, position.T, self.params.max_wheel_speed_rad_per_s, ArrayOps,
             )  # fmt: skip
         obs = np.empty((n, len(columns)), dtype=np.float32)
         for j, column in enumerate(columns):
