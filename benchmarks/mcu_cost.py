@@ -2,6 +2,7 @@
 
     python benchmarks/mcu_cost.py                 # SMC, Kanayama, the shipped PPO and residual PPO
     python benchmarks/mcu_cost.py --policies smc agents/runs/my_run
+    python benchmarks/mcu_cost.py --policies smc smc:fixed           # ":fixed": the fixed-point export
 
 For each controller: ``python -m wmr_gym.export``, then ``arm-none-eabi-gcc -mcpu=cortex-m3 -mthumb -O2`` (soft
 float: the Arduino Due's SAM3X8E has no FPU) with newlib's libm and a bare-metal harness
@@ -37,7 +38,8 @@ CLOCK_HZ = 84e6  # the Arduino Due
 PERIOD_S = 0.01
 CPI = (1.0, 1.5)
 PACKAGES = {"arm-none-eabi-gcc": "gcc-arm-none-eabi", "qemu-system-arm": "qemu-system-arm"}
-DEFAULT = ["smc", "kanayama"] + [
+FIXED = ":fixed"  # a spec's suffix for python -m wmr_gym.export --fixed-point
+DEFAULT = ["smc", "smc" + FIXED, "kanayama", "kanayama" + FIXED] + [
     str(ROOT / "agents" / "pretrained" / name)
     for name in ("ppo", "residual_ppo", "ppo_small", "residual_ppo_small")
     if (ROOT / "agents" / "pretrained" / name / "model.zip").exists()
@@ -53,7 +55,9 @@ def ensure_tools() -> None:
 
 
 def build(spec: str, folder: Path) -> Path:
-    subprocess.run(["python", "-m", "wmr_gym.export", spec, "--out", str(folder)], check=True, capture_output=True)
+    fixed = spec.endswith(FIXED)
+    command = ["python", "-m", "wmr_gym.export", spec.removesuffix(FIXED), "--out", str(folder)]
+    subprocess.run(command + (["--fixed-point"] if fixed else []), check=True, capture_output=True)
     elf = folder / "controller.elf"
     subprocess.run(["arm-none-eabi-gcc", "-mcpu=cortex-m3", "-mthumb", "-O2", "-std=c99", "-Wall", "-Werror",
                     "-ffreestanding", "-nostartfiles", "-T", str(MCU / "link.ld"), "-I", str(folder), "-o", str(elf),
@@ -153,7 +157,8 @@ def main() -> None:
     results = []
     with tempfile.TemporaryDirectory() as tmp:
         for spec in args.policies:
-            folder = Path(tmp) / Path(spec).name
+            name = Path(spec.removesuffix(FIXED)).name + (" (fixed point)" if spec.endswith(FIXED) else "")
+            folder = Path(tmp) / name.replace(" ", "_").replace("(", "").replace(")", "")
             elf = build(spec, folder)
             counts, breakdowns = instruction_counts(elf, folder)
             check, act, steps, reset = counts[0], counts[1], counts[2:-1], counts[-1]
@@ -161,7 +166,7 @@ def main() -> None:
             static_check = {"loop": (check, static[0]), "wmr_controller_reset": (reset, static[-1])}
             step = max(steps)  # the dearest of the eight headings: the table's figure
             step_functions = breakdowns[2 + steps.index(step)]
-            entry = {"controller": Path(spec).name, **sizes(elf), "loop_check_instructions": check,
+            entry = {"controller": name, **sizes(elf), "loop_check_instructions": check,
                      "policy_act_instructions": act, "controller_step_instructions": step,
                      "controller_step_instructions_mean": sum(steps) / len(steps),
                      "controller_step_instructions_all": steps,
@@ -171,7 +176,7 @@ def main() -> None:
                 entry[f"step_us_cpi_{cpi:g}"] = 1e6 * step * cpi / CLOCK_HZ
                 entry[f"period_fraction_cpi_{cpi:g}"] = step * cpi / CLOCK_HZ / PERIOD_S
             results.append(entry)
-            print(f"{entry['controller']:>14s}: policy {act:8d}, step {step:8d} instructions "  # fmt: skip
+            print(f"{entry['controller']:>20s}: policy {act:8d}, step {step:8d} instructions "  # fmt: skip
                   f"({100 * entry['period_fraction_cpi_1']:.2f} to {100 * entry['period_fraction_cpi_1.5']:.2f} % "
                   f"of the period); flash {entry['text_bytes'] + entry['data_bytes']} B; loop check {check}",
                   flush=True)  # fmt: skip

@@ -29,8 +29,8 @@ class State(ctypes.Structure):  # wmr_state of wmr_policy.h
                 ("error_integral", ctypes.c_float * 2), ("started", ctypes.c_int)]  # fmt: skip
 
 
-def build(spec: str, folder: Path) -> ctypes.CDLL:
-    export(spec, folder)
+def build(spec: str, folder: Path, fixed_point: bool = False) -> ctypes.CDLL:
+    export(spec, folder, fixed_point=fixed_point)
     library = folder / "libwmr.so"
     flags = ["-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", "-O2", "-shared", "-fPIC"]
     subprocess.run([COMPILER, *flags, "-o", str(library), str(folder / "wmr_policy.c"), "-lm"], check=True,
@@ -61,20 +61,33 @@ def episode_observations(policy, count: int) -> np.ndarray:
     return np.array(observations[:count], dtype=np.float32)
 
 
+FIXED_POINT = [("smc", True), ("kanayama", True), ("smc_tuned", True)]  # wmr_gym.export_fixed
+ALL = [(spec, False) for spec in POLICIES] + FIXED_POINT
+
+
+def variant_id(case) -> str:
+    spec, fixed = case if isinstance(case, tuple) else (case, False)
+    return Path(spec).name + ("-fixed" if fixed else "")
+
+
 @needs_compiler
-@pytest.mark.parametrize("spec", POLICIES, ids=lambda s: Path(s).name)
-def test_the_c_policy_matches_python_on_10000_observations(spec, tmp_path):
-    lib = build(spec, tmp_path)
+@pytest.mark.parametrize("case", ALL, ids=variant_id)
+def test_the_c_policy_matches_python_on_10000_observations(case, tmp_path):
+    spec, fixed = case
+    lib = build(spec, tmp_path, fixed)
     policy = load_policy(spec)
     observations = episode_observations(policy, 10_000)
     worst = max(float(np.abs(c_act(lib, obs) - policy.predict(obs)[0]).max()) for obs in observations)
-    assert worst < ACT_BOUND  # measured: 2e-7 (SMC) to 4e-7 (PPO)
+    # measured: float 2e-7 (SMC) to 4e-7 (PPO); fixed point 2e-7 (Kanayama) to 3e-6 (tuned SMC)
+    assert worst < ACT_BOUND
 
 
 @needs_compiler
-@pytest.mark.parametrize("spec", ["smc", str(ROOT / "agents/pretrained/residual_ppo")], ids=lambda s: Path(s).name)
-def test_a_20_s_episode_driven_by_the_c_stays_within_1_mm_of_python(spec, tmp_path):
-    lib = build(spec, tmp_path)
+@pytest.mark.parametrize("case", [("smc", False), (str(ROOT / "agents/pretrained/residual_ppo"), False),
+                                  ("smc", True)], ids=variant_id)  # fmt: skip
+def test_a_20_s_episode_driven_by_the_c_stays_within_1_mm_of_python(case, tmp_path):
+    spec, fixed = case
+    lib = build(spec, tmp_path, fixed)
     policy = load_policy(spec)
     runs = {}
     for driver in ("python", "c"):
@@ -87,15 +100,18 @@ def test_a_20_s_episode_driven_by_the_c_stays_within_1_mm_of_python(spec, tmp_pa
             obs, _, _, _, info = env.step(action)
             poses.append(info["pose"])
         runs[driver] = np.array(poses)
-    assert np.abs(runs["c"][:, :2] - runs["python"][:, :2]).max() < 1e-3  # measured: 5e-9 m
+    assert np.abs(runs["c"][:, :2] - runs["python"][:, :2]).max() < 1e-3  # measured: 6e-9 m float, 3e-8 m fixed point
 
 
 @needs_compiler
-@pytest.mark.parametrize("spec", ["smc", str(ROOT / "agents/pretrained/residual_ppo")], ids=lambda s: Path(s).name)
-def test_the_firmware_step_gives_the_envs_voltages(spec, tmp_path):
+@pytest.mark.parametrize("case", [("smc", False), (str(ROOT / "agents/pretrained/residual_ppo"), False)]
+                         + FIXED_POINT, ids=variant_id)  # fmt: skip
+def test_the_firmware_step_gives_the_envs_voltages(case, tmp_path):
     """wmr_controller_step from the pose, the reference sample and the measured wheel speeds: the error transform,
-    the observation with its extra features, the policy, the limiter and the PI loops, as the env runs them."""
-    lib = build(spec, tmp_path)
+    the observation with its extra features, the policy, the limiter and the PI loops, as the env runs them. The
+    robot turns through more than a whole turn, so the fixed point's binary angles wrap."""
+    spec, fixed = case
+    lib = build(spec, tmp_path, fixed)
     policy = load_policy(spec)
     env = gym.make("WMRTrack-v0", **policy.env_kwargs)
     policy.bind(env)
@@ -112,7 +128,9 @@ def test_the_firmware_step_gives_the_envs_voltages(spec, tmp_path):
                                 speeds.ctypes.data_as(FLOATS), voltages.ctypes.data_as(FLOATS))  # fmt: skip
         obs, _, _, _, info = env.step(policy.predict(obs)[0])
         worst = max(worst, float(np.abs(voltages - info["voltages"]).max()))
-    assert worst < 1e-3  # V, over 20 s of float32 PI integration (measured: 8e-5)
+    assert abs(info["pose"][2]) > 2 * np.pi
+    # V, over 20 s of PI integration (measured: float 8e-5; fixed point 7e-6 Kanayama to 2.5e-4 tuned SMC)
+    assert worst < 1e-3
 
 
 def test_the_export_is_self_contained_c99(tmp_path):
@@ -128,6 +146,20 @@ def test_the_export_is_self_contained_c99(tmp_path):
 def test_the_mpc_is_refused_with_a_reason(tmp_path):
     with pytest.raises(ValueError, match="cannot export"):
         export("mpc", tmp_path)
+
+
+def test_the_fixed_point_export_refuses_networks_and_gains_beyond_its_range(tmp_path):
+    from wmr_gym.controllers import SlidingModeController
+    from wmr_gym.export_fixed import generate_fixed_c
+    from wmr_gym.policies import ClassicalPolicy
+
+    with pytest.raises(ValueError, match="--fixed-point exports the classical laws"):
+        export(str(ROOT / "agents/pretrained/ppo"), tmp_path, fixed_point=True)
+    narrow = ClassicalPolicy("smc", SlidingModeController(delta2=0.001))  # 1 / delta2 = 1000, beyond Q24's 128
+    with pytest.raises(ValueError, match="INV_DELTA2 = 1000.0 does not fit"):
+        generate_fixed_c(narrow)
+    source = generate_fixed_c(load_policy("smc"))[1]
+    assert "<math.h>" not in source and "/ den" in source  # no libm; one (64-bit integer) division
 
 
 def test_the_command_line(tmp_path):

@@ -2,6 +2,7 @@
 
     python -m wmr_gym.export smc --out build/smc                       # the paper's SMC
     python -m wmr_gym.export agents/pretrained/residual_ppo --out build/rppo --onnx
+    python -m wmr_gym.export smc --fixed-point --out build/smc_q        # integer arithmetic (wmr_gym.export_fixed)
 
 Writes ``wmr_policy.h`` and ``wmr_policy.c`` into the folder: float32 arithmetic, no dynamic allocation, no library
 beyond libm; they compile with ``-std=c99 -Wall -Werror``. Two entry points:
@@ -187,6 +188,15 @@ def _mlp_layers(policy: SB3Policy) -> tuple[list[tuple[np.ndarray, np.ndarray]],
     return layers, (activations.pop() if activations else "Tanh"), squash
 
 
+def classical_kind(policy: ClassicalPolicy) -> str:
+    """"smc" or "kanayama": the law of a classical policy, whatever its name ("smc_tuned" is an SMC)."""
+    if isinstance(policy.controller, SlidingModeController):
+        return "smc"
+    if isinstance(policy.controller, KanayamaController):
+        return "kanayama"
+    raise ValueError(f"cannot export the {policy.name} controller: the SMC, Kanayama or a trained SB3 run")
+
+
 def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: float = 1.0) -> tuple[str, str]:
     """(header, source) of the C export of ``policy`` (a ClassicalPolicy for "smc"/"kanayama", or an SB3Policy)."""
     p = params or RobotParams()
@@ -194,7 +204,7 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
     kind = "smc"
     mlp = ""
     if isinstance(policy, ClassicalPolicy):
-        kind = policy.name
+        kind = classical_kind(policy)
     elif isinstance(policy, SB3Policy):
         kind = "mlp"
         extras = tuple(policy.env_kwargs.get("extra_observations", ()))
@@ -477,10 +487,16 @@ def export_onnx(policy: SB3Policy, path: Path) -> Path:
     return path
 
 
-def export(spec: str, out: Path, onnx: bool = False) -> list[Path]:
-    """Write the C export of ``spec`` (anything load_policy takes) into ``out``; returns the files written."""
+def export(spec: str, out: Path, onnx: bool = False, fixed_point: bool = False) -> list[Path]:
+    """Write the C export of ``spec`` (anything load_policy takes) into ``out``; returns the files written.
+    ``fixed_point``: the classical laws in integer arithmetic (wmr_gym.export_fixed)."""
     policy = load_policy(spec)
-    header, source = generate_c(policy)
+    if fixed_point:
+        from wmr_gym.export_fixed import generate_fixed_c
+
+        header, source = generate_fixed_c(policy)
+    else:
+        header, source = generate_c(policy)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "wmr_policy.h").write_text(header)
@@ -498,8 +514,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("policy", help='"smc", "kanayama" or a run folder (anything load_policy takes)')
     parser.add_argument("--out", type=Path, required=True, help="folder for wmr_policy.h and wmr_policy.c")
     parser.add_argument("--onnx", action="store_true", help="also write policy.onnx (a trained run only)")
+    parser.add_argument("--fixed-point", action="store_true",
+                        help="integer arithmetic instead of float32 (the SMC and Kanayama; for CPUs without an FPU)")
     args = parser.parse_args(argv)
-    for path in export(args.policy, args.out, args.onnx):
+    for path in export(args.policy, args.out, args.onnx, args.fixed_point):
         print(f"wrote {path}")
 
 
