@@ -70,6 +70,27 @@ def variant_id(case) -> str:
     return Path(spec).name + ("-fixed" if fixed else "")
 
 
+def firmware_voltage_error(lib: ctypes.CDLL, policy, env, steps: int, **reset) -> tuple[float, dict]:
+    """Drive ``env`` with the Python policy and feed the C firmware step the same pose, reference sample and
+    (ideal-encoder) wheel speeds each period: the largest difference of its voltages from the env's, and the last
+    info."""
+    policy.bind(env)
+    obs, info = env.reset(**reset)
+    state = State()
+    lib.wmr_controller_reset(ctypes.byref(state))
+    voltages = np.zeros(2, np.float32)
+    worst = 0.0
+    for _ in range(steps):
+        pose = np.ascontiguousarray(info["pose"], np.float32)
+        ref = np.ascontiguousarray(np.r_[info["reference_pose"], obs[3:5]], np.float32)
+        speeds = np.ascontiguousarray(info["wheel_speeds"], np.float32)
+        lib.wmr_controller_step(ctypes.byref(state), pose.ctypes.data_as(FLOATS), ref.ctypes.data_as(FLOATS),
+                                speeds.ctypes.data_as(FLOATS), voltages.ctypes.data_as(FLOATS))  # fmt: skip
+        obs, _, _, _, info = env.step(policy.predict(obs)[0])
+        worst = max(worst, float(np.abs(voltages - info["voltages"]).max()))
+    return worst, info
+
+
 @needs_compiler
 @pytest.mark.parametrize("case", ALL, ids=variant_id)
 def test_the_c_policy_matches_python_on_10000_observations(case, tmp_path):
@@ -114,20 +135,7 @@ def test_the_firmware_step_gives_the_envs_voltages(case, tmp_path):
     lib = build(spec, tmp_path, fixed)
     policy = load_policy(spec)
     env = gym.make("WMRTrack-v0", **policy.env_kwargs)
-    policy.bind(env)
-    obs, info = env.reset(seed=0, options={"start": "paper"})
-    state = State()
-    lib.wmr_controller_reset(ctypes.byref(state))
-    voltages = np.zeros(2, np.float32)
-    worst = 0.0
-    for _ in range(2000):
-        pose = np.ascontiguousarray(info["pose"], np.float32)
-        ref = np.ascontiguousarray(np.r_[info["reference_pose"], obs[3:5]], np.float32)
-        speeds = np.ascontiguousarray(info["wheel_speeds"], np.float32)  # ideal encoders: the PI loops' input
-        lib.wmr_controller_step(ctypes.byref(state), pose.ctypes.data_as(FLOATS), ref.ctypes.data_as(FLOATS),
-                                speeds.ctypes.data_as(FLOATS), voltages.ctypes.data_as(FLOATS))  # fmt: skip
-        obs, _, _, _, info = env.step(policy.predict(obs)[0])
-        worst = max(worst, float(np.abs(voltages - info["voltages"]).max()))
+    worst, info = firmware_voltage_error(lib, policy, env, 2000, seed=0, options={"start": "paper"})
     assert abs(info["pose"][2]) > 2 * np.pi
     # V, over 20 s of PI integration (measured: float 8e-5; fixed point 7e-6 Kanayama to 2.5e-4 tuned SMC)
     assert worst < 1e-3
@@ -196,20 +204,7 @@ def test_the_export_computes_every_extra_feature_as_the_env_does(tmp_path):
     observations = episode_observations(policy, 2000)
     assert np.abs(c_act_batch(lib, observations) - policy.predict(observations)[0]).max() < ACT_BOUND
     env = gym.make("WMRTrack-v0", start="near", **policy.env_kwargs)  # near starts: the fine features unsaturated
-    policy.bind(env)
-    obs, info = env.reset(seed=1)
-    state = State()
-    lib.wmr_controller_reset(ctypes.byref(state))
-    voltages = np.zeros(2, np.float32)
-    worst = 0.0
-    for _ in range(500):
-        pose = np.ascontiguousarray(info["pose"], np.float32)
-        ref = np.ascontiguousarray(np.r_[info["reference_pose"], obs[3:5]], np.float32)
-        speeds = np.ascontiguousarray(info["wheel_speeds"], np.float32)
-        lib.wmr_controller_step(ctypes.byref(state), pose.ctypes.data_as(FLOATS), ref.ctypes.data_as(FLOATS),
-                                speeds.ctypes.data_as(FLOATS), voltages.ctypes.data_as(FLOATS))  # fmt: skip
-        obs, _, _, _, info = env.step(policy.predict(obs)[0])
-        worst = max(worst, float(np.abs(voltages - info["voltages"]).max()))
+    worst, _ = firmware_voltage_error(lib, policy, env, 500, seed=1)
     assert worst < 1e-3  # V
 
 

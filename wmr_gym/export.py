@@ -148,6 +148,29 @@ static void kanayama_act(const float *obs, float *action)
 """
 
 
+API_DECLARATIONS = """/* The policy: one observation in the env's layout (WMR_OBS_DIM floats) to the action in
+   [-1, 1]^2. */
+void wmr_policy_act(const float *obs, float *action);
+/* One control period: pose estimate (x, y, theta), reference (x_r, y_r, theta_r, v_r, w_r), measured wheel
+   speeds (right, left; rad/s) to the motor voltages (right, left; V). */
+void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[5], const float wheel_speeds[2],
+                         float voltages[2]);
+void wmr_controller_reset(wmr_state *s);
+"""  # the header's functions, the same for the float and the fixed-point export
+
+
+def reset_c(integral: str, zero: str) -> str:
+    """wmr_controller_reset in C, for a wmr_state whose PI integrals are the field ``integral`` (zero: its 0)."""
+    return f"""void wmr_controller_reset(wmr_state *s)
+{{
+    s->{integral}[0] = s->{integral}[1] = {zero};
+    s->last_action[0] = s->last_action[1] = 0.0f;
+    s->error_integral[0] = s->error_integral[1] = 0.0f;
+    s->started = 0;
+}}
+"""
+
+
 def _f(x: float) -> str:
     """A float32 C literal that round-trips the value's float32 rounding."""
     value = float(np.float32(x))
@@ -324,14 +347,7 @@ typedef struct {{
     int started;            /* 0 until the first step of an episode */
 }} wmr_state;
 
-/* The policy: one observation in the env's layout (WMR_OBS_DIM floats) to the action in [-1, 1]^2. */
-void wmr_policy_act(const float *obs, float *action);
-/* One control period: pose estimate (x, y, theta), reference (x_r, y_r, theta_r, v_r, w_r), measured wheel
-   speeds (right, left; rad/s) to the motor voltages (right, left; V). */
-void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[5], const float wheel_speeds[2],
-                         float voltages[2]);
-void wmr_controller_reset(wmr_state *s);
-
+{API_DECLARATIONS}
 #endif
 """
     source = f"""/* wmr_policy.c: exported by python -m wmr_gym.export. No dynamic allocation; libm only. */
@@ -393,14 +409,7 @@ static float pi_step(float setpoint, float measured, float *integral)
     return clampf(unclipped, -SUPPLY, SUPPLY);
 }}
 
-void wmr_controller_reset(wmr_state *s)
-{{
-    s->pi_integral[0] = s->pi_integral[1] = 0.0f;
-    s->last_action[0] = s->last_action[1] = 0.0f;
-    s->error_integral[0] = s->error_integral[1] = 0.0f;
-    s->started = 0;
-}}
-
+{reset_c("pi_integral", "0.0f")}
 void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[5], const float wheel_speeds[2],
                          float voltages[2])
 {{

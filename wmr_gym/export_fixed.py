@@ -57,7 +57,7 @@ def generate_fixed_c(policy: Any, params: RobotParams | None = None, lost_distan
             "--fixed-point exports the classical laws (the SMC and Kanayama, paper or tuned gains), not "
             f"{getattr(policy, 'name', policy)!r}: a trained network is exported in float32"
         )
-    from wmr_gym.export import classical_kind
+    from wmr_gym.export import API_DECLARATIONS, classical_kind, reset_c
 
     p = params or RobotParams()
     kind = classical_kind(policy)
@@ -103,14 +103,7 @@ typedef struct {{
     int started;
 }} wmr_state;
 
-/* The policy: one observation in the env's layout (x_e, y_e, theta_e, v_r, w_r) to the action in [-1, 1]^2. */
-void wmr_policy_act(const float *obs, float *action);
-/* One control period: pose estimate (x, y, theta), reference (x_r, y_r, theta_r, v_r, w_r), measured wheel
-   speeds (right, left; rad/s) to the motor voltages (right, left; V). */
-void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[5], const float wheel_speeds[2],
-                         float voltages[2]);
-void wmr_controller_reset(wmr_state *s);
-
+{API_DECLARATIONS}
 #endif
 """
     source = f"""/* wmr_policy.c: exported by python -m wmr_gym.export --fixed-point. Integer arithmetic, no libm: what
@@ -249,14 +242,7 @@ static int32_t pi_step_q(int32_t setpoint, int32_t measured, int32_t *integral_q
     return clamp_q(unclipped, -SUPPLY_Q, SUPPLY_Q);
 }}
 
-void wmr_controller_reset(wmr_state *s)
-{{
-    s->pi_integral_q28[0] = s->pi_integral_q28[1] = 0;
-    s->last_action[0] = s->last_action[1] = 0.0f;
-    s->error_integral[0] = s->error_integral[1] = 0.0f;
-    s->started = 0;
-}}
-
+{reset_c("pi_integral_q28", "0")}
 void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[5], const float wheel_speeds[2],
                          float voltages[2])
 {{
