@@ -62,7 +62,7 @@ def episode_observations(policy, count: int) -> np.ndarray:
 
 
 FIXED_POINT = [("smc", True), ("kanayama", True), ("smc_tuned", True)]  # wmr_gym.export_fixed
-ALL = [(spec, False) for spec in POLICIES] + FIXED_POINT
+ALL = [(spec, False) for spec in POLICIES] + [("kanayama_tuned", False)] + FIXED_POINT  # tuned: the law by its type
 
 
 def variant_id(case) -> str:
