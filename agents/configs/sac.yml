@@ -7,6 +7,10 @@
 #   but 25 minutes per 100k steps beside the PPO sweep, so hours per 1 M-step seed on this 2-core machine;
 # - 1 gradient step per vector step (about 1,000 steps/s): 78 and 118 at 300k steps, where PPO had 545-634;
 #   stopped.
+# - this file (2 gradient steps, gamma 0.995, fine_error): 73.8 at 100k steps; at 156k its training episodes still
+#   ended lost after 4.1 s on average (return 75.8) at 282 steps/s beside two PPO trials; stopped. No SAC seed is
+#   shipped: a gradient step costs about 12 ms here, so SAC at PPO's 1 M-step budget needs 25-30 minutes of a core
+#   per seed at this update ratio and more at the ratios SAC is usually run with.
 WMRTrackRandom-v0: &wmrtrack
   n_envs: 16
   n_timesteps: !!float 1e6
