@@ -210,3 +210,34 @@ def test_the_export_computes_every_extra_feature_as_the_env_does(tmp_path):
 
 def c_act_batch(lib: ctypes.CDLL, observations: np.ndarray) -> np.ndarray:
     return np.array([c_act(lib, obs) for obs in observations])
+
+
+@needs_compiler
+def test_a_sac_actor_with_gsde_exports_with_its_clipped_mean(tmp_path):
+    """SAC with gSDE (the shipped config) keeps its actor's mean within +-2 (a Hardtanh) before the tanh. The mean
+    layer's bias is shifted here so that the clip acts on most observations; the C must still match SB3."""
+    import torch
+
+    from wmr_gym.export import generate_c
+
+    run = tmp_path / "sac"
+    subprocess.run([sys.executable, str(ROOT / "agents" / "train.py"), "--algo", "sac", "--timesteps", "1024",
+                    "--n-envs", "4", "--eval-freq", "100000", "--no-progress-bar", "--out", str(run),
+                    "--hyperparameter", "learning_starts=256"],
+                   check=True, capture_output=True, timeout=600)  # fmt: skip
+    policy = load_policy(str(run))
+    mu = policy.model.policy.actor.mu
+    assert isinstance(mu[1], torch.nn.Hardtanh) and mu[1].max_val == 2.0
+    with torch.no_grad():
+        mu[0].bias.add_(torch.tensor([2.5, -2.5]))
+    header, source = generate_c(policy)
+    (tmp_path / "wmr_policy.h").write_text(header)
+    (tmp_path / "wmr_policy.c").write_text(source)
+    library = tmp_path / "libwmr.so"
+    subprocess.run([COMPILER, "-std=c99", "-Wall", "-Werror", "-O2", "-shared", "-fPIC", "-o", str(library),
+                    str(tmp_path / "wmr_policy.c"), "-lm"], check=True, capture_output=True)  # fmt: skip
+    lib = ctypes.CDLL(str(library))
+    observations = episode_observations(policy, 1000)
+    expected = policy.predict(observations)[0]
+    assert np.mean(np.abs(expected) > np.tanh(2.0) - 1e-6) > 0.5  # the clip acts on most of them
+    assert np.abs(c_act_batch(lib, observations) - expected).max() < ACT_BOUND

@@ -185,8 +185,9 @@ def _array(name: str, values: np.ndarray) -> str:
     return f"static const float {name}[{len(flat)}] = {{\n    {body}\n}};\n"
 
 
-def _mlp_layers(policy: SB3Policy) -> tuple[list[tuple[np.ndarray, np.ndarray]], str, str]:
-    """The actor as [(W, b), ...] (W of shape (out, in)), its hidden activation and how its output is squashed."""
+def _mlp_layers(policy: SB3Policy) -> tuple[list[tuple[np.ndarray, np.ndarray]], str, str, float | None]:
+    """The actor as [(W, b), ...] (W of shape (out, in)), its hidden activation, how its output is squashed, and
+    the clip of the output before the squash (SAC with gSDE keeps its mean within +-clip_mean), or None."""
     import torch
 
     model = policy.model.policy
@@ -194,21 +195,25 @@ def _mlp_layers(policy: SB3Policy) -> tuple[list[tuple[np.ndarray, np.ndarray]],
         modules = [*model.mlp_extractor.policy_net, model.action_net]
         squash = "clip"
     elif hasattr(model, "actor") and hasattr(model.actor, "latent_pi"):  # SAC: action = tanh(mu(latent_pi(obs)))
-        modules = [*model.actor.latent_pi, model.actor.mu]
+        mu = model.actor.mu  # with gSDE: Sequential(Linear, Hardtanh(-clip_mean, clip_mean))
+        modules = [*model.actor.latent_pi, *(mu if isinstance(mu, torch.nn.Sequential) else [mu])]
         squash = "tanh"
     else:
         raise ValueError(f"cannot export a {type(model).__name__}: only SB3's PPO (ActorCriticPolicy) and SAC actors")
-    layers, activations = [], set()
-    for module in modules:
+    layers, activations, output_clip = [], set(), None
+    for k, module in enumerate(modules):
         if isinstance(module, torch.nn.Linear):
             layers.append((module.weight.detach().cpu().numpy(), module.bias.detach().cpu().numpy()))
         elif isinstance(module, (torch.nn.Tanh, torch.nn.ReLU)):
             activations.add(type(module).__name__)
+        elif isinstance(module, torch.nn.Hardtanh) and k == len(modules) - 1 and module.min_val == -module.max_val:
+            output_clip = float(module.max_val)
         else:
-            raise ValueError(f"cannot export a layer of type {type(module).__name__}: Linear, Tanh and ReLU only")
+            raise ValueError(f"cannot export a layer of type {type(module).__name__}: Linear, Tanh and ReLU only "
+                             "(and a symmetric Hardtanh on the output)")  # fmt: skip
     if len(activations) > 1:
         raise ValueError(f"cannot export mixed activations {sorted(activations)}")
-    return layers, (activations.pop() if activations else "Tanh"), squash
+    return layers, (activations.pop() if activations else "Tanh"), squash, output_clip
 
 
 def classical_kind(policy: ClassicalPolicy) -> str:
@@ -260,7 +265,7 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
     extra_list = ", ".join(str(EXTRA_CODE[name]) for name in extras) or "-1"
     body_policy = ""
     if kind == "mlp":
-        layers, activation, squash = _mlp_layers(policy)
+        layers, activation, squash, output_clip = _mlp_layers(policy)
         normalizer = policy.normalizer
         if normalizer is not None:
             mean = normalizer.obs_rms.mean
@@ -283,10 +288,12 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
             last = k == len(layers) - 1
             calls.append(f"    dense(W{k}, B{k}, {src}, {dst}, {sizes[k]}, {sizes[k + 1]}, {0 if last else 1});")
         out = "b" if len(layers) % 2 == 1 else "a"
+        clipped = [f"{out}[{i}]" if output_clip is None else
+                   f"clampf({out}[{i}], {_f(-output_clip)}, {_f(output_clip)})" for i in (0, 1)]  # fmt: skip
         squash_code = (
             f"    action[0] = clampf({out}[0], -1.0f, 1.0f);\n    action[1] = clampf({out}[1], -1.0f, 1.0f);"
             if squash == "clip"
-            else f"    action[0] = tanhf({out}[0]);\n    action[1] = tanhf({out}[1]);"
+            else f"    action[0] = tanhf({clipped[0]});\n    action[1] = tanhf({clipped[1]});"
         )
         residual = policy.residual
         compose = ""
@@ -462,7 +469,7 @@ def export_onnx(policy: SB3Policy, path: Path) -> Path:
     """The run's actor with its observation normalisation (and the clip/tanh of its output) as ONNX."""
     import torch
 
-    layers, activation, squash = _mlp_layers(policy)
+    layers, activation, squash, output_clip = _mlp_layers(policy)
     normalizer = policy.normalizer
     dim = layers[0][0].shape[1]
     mean = normalizer.obs_rms.mean if normalizer is not None else np.zeros(dim)
@@ -487,7 +494,9 @@ def export_onnx(policy: SB3Policy, path: Path) -> Path:
                 x = linear(x)
                 if k < len(self.linears) - 1:
                     x = self.act(x)
-            return torch.clamp(x, -1.0, 1.0) if squash == "clip" else torch.tanh(x)
+            if squash == "clip":
+                return torch.clamp(x, -1.0, 1.0)
+            return torch.tanh(x if output_clip is None else torch.clamp(x, -output_clip, output_clip))
 
     actor = Actor().eval()
     path = Path(path)
