@@ -4,16 +4,16 @@
 # budget of 1 M environment steps and the same inputs; exploration by gSDE (state-dependent noise, smooth in time)
 # with the entropy coefficient starting at 0.1. What was tried (validation return, WMRTrackRandom-v0 seeds
 # 20000-20007; benchmarks/results/sac_attempts/):
-# - 4 gradient steps per vector step, without fine_error, gamma 0.99: 92.5 and 86.5 at 100k steps (PPO 85-110),
+# - 4 gradient steps per vector step, without fine_error, gamma 0.99: 92.5 and 86.5 at 100k steps (PPO's ten seeds 64-119),
 #   but 25 minutes per 100k steps beside the PPO sweep, so hours per 1 M-step seed on this 2-core machine;
-# - 1 gradient step per vector step (about 1,000 steps/s): 78 and 118 at 300k steps, where PPO had 545-634;
+# - 1 gradient step per vector step (about 1,000 steps/s): 78 and 118 at 300k steps, where PPO's seeds had 534-863;
 #   stopped.
 # - 2 gradient steps, gamma 0.995, fine_error: 73.8 at 100k steps; at 156k its training episodes still ended lost
 #   after 4.1 s on average (return 75.8) at 282 steps/s beside two PPO trials; stopped (a gradient step costs about
 #   12 ms here: 25-30 minutes of a core per 1 M-step seed at this ratio);
 # - 1 gradient step, gamma 0.995, fine_error: 70.1 at 100k; stopped;
-# - the same with gSDE and ent_coef auto_0.1 (this file): 402.6 at 100k and 409.8 at 200k (PPO 85-110 and 317-489;
-#   PPO with fine_error 78-110 and 396-589), training episodes 10.4 s long at 214k where the others were lost
+# - the same with gSDE and ent_coef auto_0.1 (this file): 402.6 at 100k and 409.8 at 200k (PPO 64-119 and 317-600;
+#   PPO with fine_error 79-108 and 396-590), training episodes 10.4 s long at 214k where the others were lost
 #   after 4 s.
 WMRTrackRandom-v0: &wmrtrack
   n_envs: 16
