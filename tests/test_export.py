@@ -31,6 +31,11 @@ class State(ctypes.Structure):  # wmr_state of wmr_policy.h
 
 def build(spec: str, folder: Path, fixed_point: bool = False) -> ctypes.CDLL:
     export(spec, folder, fixed_point=fixed_point)
+    return compile_library(folder)
+
+
+def compile_library(folder: Path) -> ctypes.CDLL:
+    """The folder's wmr_policy.c as a shared library, compiled as strictly as the docs promise."""
     library = folder / "libwmr.so"
     flags = ["-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", "-O2", "-shared", "-fPIC"]
     subprocess.run([COMPILER, *flags, "-o", str(library), str(folder / "wmr_policy.c"), "-lm"], check=True,
@@ -43,6 +48,10 @@ def c_act(lib: ctypes.CDLL, obs: np.ndarray) -> np.ndarray:
     action = np.zeros(2, np.float32)
     lib.wmr_policy_act(obs.ctypes.data_as(FLOATS), action.ctypes.data_as(FLOATS))
     return action
+
+
+def c_act_batch(lib: ctypes.CDLL, observations: np.ndarray) -> np.ndarray:
+    return np.array([c_act(lib, obs) for obs in observations])
 
 
 def episode_observations(policy, count: int) -> np.ndarray:
@@ -65,8 +74,8 @@ FIXED_POINT = [("smc", True), ("kanayama", True), ("smc_tuned", True)]  # wmr_gy
 ALL = [(spec, False) for spec in POLICIES] + [("kanayama_tuned", False)] + FIXED_POINT  # tuned: the law by its type
 
 
-def variant_id(case) -> str:
-    spec, fixed = case if isinstance(case, tuple) else (case, False)
+def variant_id(case: tuple[str, bool]) -> str:
+    spec, fixed = case
     return Path(spec).name + ("-fixed" if fixed else "")
 
 
@@ -83,7 +92,7 @@ def firmware_voltage_error(lib: ctypes.CDLL, policy, env, steps: int, **reset) -
     for _ in range(steps):
         pose = np.ascontiguousarray(info["pose"], np.float32)
         ref = np.ascontiguousarray(np.r_[info["reference_pose"], obs[3:5]], np.float32)
-        speeds = np.ascontiguousarray(info["wheel_speeds"], np.float32)
+        speeds = np.ascontiguousarray(info["wheel_speeds"], np.float32)  # ideal encoders: the PI loops' input
         lib.wmr_controller_step(ctypes.byref(state), pose.ctypes.data_as(FLOATS), ref.ctypes.data_as(FLOATS),
                                 speeds.ctypes.data_as(FLOATS), voltages.ctypes.data_as(FLOATS))  # fmt: skip
         obs, _, _, _, info = env.step(policy.predict(obs)[0])
@@ -208,10 +217,6 @@ def test_the_export_computes_every_extra_feature_as_the_env_does(tmp_path):
     assert worst < 1e-3  # V
 
 
-def c_act_batch(lib: ctypes.CDLL, observations: np.ndarray) -> np.ndarray:
-    return np.array([c_act(lib, obs) for obs in observations])
-
-
 @needs_compiler
 def test_a_sac_actor_with_gsde_exports_with_its_clipped_mean(tmp_path):
     """SAC with gSDE (the shipped config) keeps its actor's mean within +-2 (a Hardtanh) before the tanh. The mean
@@ -233,10 +238,7 @@ def test_a_sac_actor_with_gsde_exports_with_its_clipped_mean(tmp_path):
     header, source = generate_c(policy)
     (tmp_path / "wmr_policy.h").write_text(header)
     (tmp_path / "wmr_policy.c").write_text(source)
-    library = tmp_path / "libwmr.so"
-    subprocess.run([COMPILER, "-std=c99", "-Wall", "-Werror", "-O2", "-shared", "-fPIC", "-o", str(library),
-                    str(tmp_path / "wmr_policy.c"), "-lm"], check=True, capture_output=True)  # fmt: skip
-    lib = ctypes.CDLL(str(library))
+    lib = compile_library(tmp_path)
     observations = episode_observations(policy, 1000)
     expected = policy.predict(observations)[0]
     assert np.mean(np.abs(expected) > np.tanh(2.0) - 1e-6) > 0.5  # the clip acts on most of them

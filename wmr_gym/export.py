@@ -216,6 +216,29 @@ def _mlp_layers(policy: SB3Policy) -> tuple[list[tuple[np.ndarray, np.ndarray]],
     return layers, (activations.pop() if activations else "Tanh"), squash, output_clip
 
 
+def command_and_pi_constants(p: RobotParams, lost_distance_m: float) -> dict[str, float]:
+    """The constants of the observation's bound, the command limiter and the PI loops (29) that both the float and
+    the fixed-point export define (by these names)."""
+    return {
+        "SETPOINT_LIMIT": p.wheel_setpoint_limit_rad_per_s, "MAX_V": p.max_linear_speed_m_per_s,
+        "MAX_W": p.max_angular_speed_rad_per_s, "INV_MAX_V": 1.0 / p.max_linear_speed_m_per_s,
+        "INV_MAX_W": 1.0 / p.max_angular_speed_rad_per_s, "KP": p.pi_kp_v_per_rev_s, "KI": p.pi_ki_v_per_rev,
+        "SUPPLY": p.supply_voltage_v, "INV_TWO_PI": 1.0 / TWO_PI,
+        "POSITION_BOUND": POSITION_BOUND_LOST_DISTANCES * lost_distance_m,
+    }  # fmt: skip
+
+
+def law_constants(controller: SlidingModeController | KanayamaController) -> dict[str, float]:
+    """The gains the C of a law reads: the SMC's c1, eta1, eta2, 1/delta (0 for the sign function) and minimum
+    denominator, or Kanayama's kx, ky, ktheta."""
+    if isinstance(controller, SlidingModeController):
+        return {"C1": controller.c1, "ETA1": controller.eta1, "ETA2": controller.eta2,
+                "INV_DELTA1": 1.0 / controller.delta1 if controller.delta1 else 0.0,
+                "INV_DELTA2": 1.0 / controller.delta2 if controller.delta2 else 0.0,
+                "MIN_DEN": controller.min_denominator}  # fmt: skip
+    return {"KX": controller.kx, "KY": controller.ky, "KTHETA": controller.ktheta}
+
+
 def classical_kind(policy: ClassicalPolicy) -> str:
     """"smc" or "kanayama": the law of a classical policy, whatever its name ("smc_tuned" is an SMC)."""
     if isinstance(policy.controller, SlidingModeController):
@@ -248,18 +271,11 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
     ]
     constants = {
         "WHEEL_RADIUS": p.wheel_radius_m, "WHEEL_SEPARATION": p.wheel_separation_m,
-        "SETPOINT_LIMIT": p.wheel_setpoint_limit_rad_per_s, "MAX_V": p.max_linear_speed_m_per_s,
-        "MAX_W": p.max_angular_speed_rad_per_s, "INV_MAX_V": 1.0 / p.max_linear_speed_m_per_s,
-        "INV_MAX_W": 1.0 / p.max_angular_speed_rad_per_s, "DT": p.control_dt_s, "KP": p.pi_kp_v_per_rev_s,
-        "KI": p.pi_ki_v_per_rev, "SUPPLY": p.supply_voltage_v, "INV_TWO_PI": 1.0 / TWO_PI, "PI_F": np.pi,
-        "TWO_PI_F": TWO_PI, "POSITION_BOUND": POSITION_BOUND_LOST_DISTANCES * lost_distance_m,
+        **command_and_pi_constants(p, lost_distance_m), "DT": p.control_dt_s, "PI_F": np.pi, "TWO_PI_F": TWO_PI,
         "INV_MAX_WHEEL_SPEED": 1.0 / p.max_wheel_speed_rad_per_s, "WHEEL_SPEED_BOUND": WHEEL_SPEED_BOUND,
         "INTEGRAL_LIMIT": ERROR_INTEGRAL_LIMIT_METRE_SECONDS, "INV_FINE_SCALE": 1.0 / FINE_ERROR_SCALE_M,
-        "SMC_C1": smc.c1, "SMC_ETA1": smc.eta1, "SMC_ETA2": smc.eta2,
-        "SMC_INV_DELTA1": 1.0 / smc.delta1 if smc.delta1 else 0.0,
-        "SMC_INV_DELTA2": 1.0 / smc.delta2 if smc.delta2 else 0.0,
-        "SMC_MIN_DEN": smc.min_denominator,
-        "KAN_KX": kanayama.kx, "KAN_KY": kanayama.ky, "KAN_KTHETA": kanayama.ktheta,
+        **{f"SMC_{name}": value for name, value in law_constants(smc).items()},
+        **{f"KAN_{name}": value for name, value in law_constants(kanayama).items()},
     }  # fmt: skip
     consts = "\n".join(f"#define {name} {_f(value)}" for name, value in constants.items())
     extra_list = ", ".join(str(EXTRA_CODE[name]) for name in extras) or "-1"

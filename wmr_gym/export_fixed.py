@@ -28,12 +28,9 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from wmr_gym.observation import POSITION_BOUND_LOST_DISTANCES
+from wmr_gym.export import API_DECLARATIONS, classical_kind, command_and_pi_constants, law_constants, reset_c
 from wmr_gym.params import RobotParams
 from wmr_gym.policies import ClassicalPolicy
-
-Q24 = 1 << 24
-Q_LIMIT = 128.0  # the Q24 range
 
 
 def _q(value: float, name: str, frac: int = 24) -> str:
@@ -57,26 +54,13 @@ def generate_fixed_c(policy: Any, params: RobotParams | None = None, lost_distan
             "--fixed-point exports the classical laws (the SMC and Kanayama, paper or tuned gains), not "
             f"{getattr(policy, 'name', policy)!r}: a trained network is exported in float32"
         )
-    from wmr_gym.export import API_DECLARATIONS, classical_kind, reset_c
-
     p = params or RobotParams()
     kind = classical_kind(policy)
-    c = policy.controller
     constants = {
-        "MAX_V": p.max_linear_speed_m_per_s, "MAX_W": p.max_angular_speed_rad_per_s,
-        "INV_MAX_V": 1.0 / p.max_linear_speed_m_per_s, "INV_MAX_W": 1.0 / p.max_angular_speed_rad_per_s,
-        "SETPOINT_LIMIT": p.wheel_setpoint_limit_rad_per_s,
+        **command_and_pi_constants(p, lost_distance_m),
         "HALF_TRACK_OVER_R": p.wheel_separation_m / (2.0 * p.wheel_radius_m), "INV_R": 1.0 / p.wheel_radius_m,
-        "KP": p.pi_kp_v_per_rev_s, "KI": p.pi_ki_v_per_rev, "SUPPLY": p.supply_voltage_v,
-        "INV_TWO_PI": 1.0 / (2.0 * math.pi), "POSITION_BOUND": POSITION_BOUND_LOST_DISTANCES * lost_distance_m,
-    }  # fmt: skip
-    if kind == "smc":
-        inv1 = 1.0 / c.delta1 if c.delta1 else 0.0
-        inv2 = 1.0 / c.delta2 if c.delta2 else 0.0
-        constants.update({"C1": c.c1, "ETA1": c.eta1, "ETA2": c.eta2, "INV_DELTA1": inv1, "INV_DELTA2": inv2,
-                          "MIN_DEN": c.min_denominator})  # fmt: skip
-    else:
-        constants.update({"KX": c.kx, "KY": c.ky, "KTHETA": c.ktheta})
+        **law_constants(policy.controller),
+    }
     defines = "\n".join(f"#define {name}_Q {_q(value, name)}" for name, value in constants.items())
     dt_q32 = round(p.control_dt_s * 2**32)
     S = [round(k * 2**30) for k in SIN_COEFFICIENTS]  # noqa: N806 (the template's names)
