@@ -86,6 +86,17 @@ def package_versions() -> dict[str, str | None]:
     return versions
 
 
+def base_gains(residual: dict[str, Any] | None) -> dict[str, float] | None:
+    """The gains of the SMC a residual agent corrects (recorded, so that a later retuning cannot change a trained
+    agent's base); None for a plain agent."""
+    if residual is None:
+        return None
+    from wmr_gym.wrappers import base_law
+
+    smc = base_law(residual.get("controller", "smc"))
+    return {name: float(getattr(smc, name)) for name in ("c1", "eta1", "eta2", "delta1", "delta2", "min_denominator")}
+
+
 def make_envs(
     env_id: str, n_envs: int, seed: int, env_kwargs: dict, residual: Any, normalize: Any, gamma: float = 0.99
 ):
@@ -235,6 +246,7 @@ def train(args: argparse.Namespace) -> dict[str, Any]:
         "name": name,
         "algo": algo_name,
         "residual": residual,
+        "residual_base_gains": base_gains(residual),
         "env_id": args.env,
         "env_kwargs": env_kwargs,
         "observation": ["x_e", "y_e", "theta_e", "v_r", "w_r", *env_kwargs.get("extra_observations", [])],

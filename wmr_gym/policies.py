@@ -26,20 +26,12 @@ import numpy as np
 
 from wmr_gym.controllers import CONTROLLERS, PLANNERS, MPCController, SlidingModeController, TrackingController
 from wmr_gym.controllers.base import env_command_limits
+from wmr_gym.controllers.tuned import TUNED_GAINS, tuned_controller
 from wmr_gym.observation import feature_names
 from wmr_gym.params import RobotParams
 
-TUNED_GAINS = Path(__file__).resolve().parent / "controllers" / "tuned_gains.json"  # written by baselines/tune.py
 TUNED = {f"{name}_tuned": name for name in ("smc", "kanayama")}
 POLICY_NAMES = (*CONTROLLERS, *TUNED, *PLANNERS)
-
-
-def tuned_controller(name: str) -> TrackingController:
-    """The controller ``name`` ("smc" or "kanayama") with the gains baselines/tune.py found on the validation set."""
-    shipped = json.loads(TUNED_GAINS.read_text()) if TUNED_GAINS.exists() else {}
-    if name not in shipped:
-        raise ValueError(f"no tuned gains for {name!r} in {TUNED_GAINS}: run python baselines/tune.py --write")
-    return CONTROLLERS[name](**shipped[name]["gains"])
 
 
 def _nominal_limits() -> tuple[float, float]:
@@ -218,9 +210,19 @@ class SB3Policy:
         self.residual = manifest.get("residual")
         self.base = None
         if self.residual:
-            self.base = SlidingModeController().with_limits(*_nominal_limits())
+            from wmr_gym.wrappers import base_law
+
+            recorded = manifest.get("residual_base_gains")  # agents/train.py records the gains it trained on
+            try:
+                law = base_law(self.residual.get("controller", "smc"))
+                if recorded is not None:
+                    law = type(law)(**recorded)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"{run_dir / 'manifest.json'}: bad residual base: {exc}") from exc
+            self.base = law.with_limits(*_nominal_limits())
         inputs = ", ".join(manifest.get("observation", []))
-        self.observed = f"{inputs}" + (" (residual on the SMC)" if self.base else "")
+        base_name = "the tuned SMC" if (self.residual or {}).get("controller") == "smc_tuned" else "the SMC"
+        self.observed = f"{inputs}" + (f" (residual on {base_name})" if self.base else "")
 
     @staticmethod
     def _check_files(run_dir: Path, manifest: dict[str, Any]) -> None:

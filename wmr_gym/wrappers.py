@@ -18,6 +18,11 @@ import gymnasium as gym
 import numpy as np
 
 from wmr_gym.controllers import SlidingModeController, TrackingController
+from wmr_gym.controllers.base import env_command_limits
+from wmr_gym.controllers.tuned import tuned_controller
+
+# the controllers a residual agent can correct, by the name its config and manifest record
+BASE_CONTROLLERS = ("smc", "smc_tuned")
 
 
 def compose(
@@ -50,6 +55,23 @@ def _check_scale(scale: Any) -> float | tuple[float, float]:
     if values.shape not in ((1,), (2,)) or not np.all(np.isfinite(values)) or np.any(values <= 0):
         raise ValueError(f"scale must be a number > 0 or a (v, w) pair of them, got {scale!r}")
     return float(values[0]) if values.shape == (1,) else (float(values[0]), float(values[1]))
+
+
+def base_law(name: str = "smc") -> TrackingController:
+    """One of ``BASE_CONTROLLERS`` by name: "smc" (the paper's gains) or "smc_tuned" (baselines/tune.py's)."""
+    if name == "smc":
+        return SlidingModeController()
+    if name == "smc_tuned":
+        return tuned_controller("smc")
+    raise ValueError(f"controller must be a TrackingController or one of {list(BASE_CONTROLLERS)}, got {name!r}")
+
+
+def base_controller(controller: TrackingController | str | None, env: Any) -> TrackingController:
+    """The residual's base for ``env``: a TrackingController as given, or ``base_law(controller)`` with ``env``'s
+    command limits."""
+    if isinstance(controller, TrackingController):
+        return controller
+    return base_law("smc" if controller is None else controller).with_limits(*env_command_limits(env))
 
 
 def _check_fade(fade_m: float | None, fade_start_m: float) -> tuple[float | None, float]:
@@ -89,7 +111,8 @@ class ResidualControl(_Residual, gym.Wrapper):
 
     Args:
         env: a WMRTrack env.
-        controller: the base controller (a ``TrackingController``); default: the paper's SMC for this env.
+        controller: the base controller: a ``TrackingController``, or a name of ``BASE_CONTROLLERS`` ("smc", the
+            paper's gains, the default; "smc_tuned", the gains of baselines/tune.py), built for this env.
         scale: the largest correction, in normalised action units (0.3: 30 % of the full command range); a (v, w)
             pair scales the two components separately.
         fade_m: if given, the correction fades linearly to zero as the position error falls below this distance (m),
@@ -101,13 +124,13 @@ class ResidualControl(_Residual, gym.Wrapper):
     def __init__(
         self,
         env: gym.Env,
-        controller: TrackingController | None = None,
+        controller: TrackingController | str | None = None,
         scale: Any = 0.3,
         fade_m: float | None = None,
         fade_start_m: float = 0.0,
     ) -> None:
         gym.Wrapper.__init__(self, env)
-        self.controller = controller or SlidingModeController.for_env(env)
+        self.controller = base_controller(controller, env)
         self.scale = _check_scale(scale)
         self.fade_m, self.fade_start_m = _check_fade(fade_m, fade_start_m)
         self._obs: np.ndarray | None = None
@@ -124,13 +147,13 @@ class ResidualControlVector(_Residual, gym.vector.VectorWrapper):
     def __init__(
         self,
         env: gym.vector.VectorEnv,
-        controller: TrackingController | None = None,
+        controller: TrackingController | str | None = None,
         scale: Any = 0.3,
         fade_m: float | None = None,
         fade_start_m: float = 0.0,
     ) -> None:
         gym.vector.VectorWrapper.__init__(self, env)
-        self.controller = controller or SlidingModeController.for_env(env.unwrapped)
+        self.controller = base_controller(controller, env.unwrapped)
         self.scale = _check_scale(scale)
         self.fade_m, self.fade_start_m = _check_fade(fade_m, fade_start_m)
         self._obs: np.ndarray | None = None
