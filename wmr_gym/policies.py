@@ -24,9 +24,9 @@ from typing import Any
 
 import numpy as np
 
-from wmr_gym.controllers import CONTROLLERS, PLANNERS, MPCController, SlidingModeController, TrackingController
+from wmr_gym.controllers import CONTROLLERS, PLANNERS, MPCController, TrackingController
 from wmr_gym.controllers.base import env_command_limits
-from wmr_gym.controllers.tuned import TUNED_GAINS, tuned_controller
+from wmr_gym.controllers.tuned import TUNED_GAINS, tuned_controller  # noqa: F401  (TUNED_GAINS: re-exported)
 from wmr_gym.observation import feature_names
 from wmr_gym.params import RobotParams
 
