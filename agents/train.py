@@ -88,13 +88,16 @@ def package_versions() -> dict[str, str | None]:
 
 def base_gains(residual: dict[str, Any] | None) -> dict[str, float] | None:
     """The gains of the SMC a residual agent corrects (recorded, so that a later retuning cannot change a trained
-    agent's base); None for a plain agent."""
+    agent's base); {} for the feedforward, which has none; None for a plain agent."""
     if residual is None:
         return None
+    from wmr_gym.controllers import SlidingModeController
     from wmr_gym.wrappers import base_law
 
-    smc = base_law(residual.get("controller", "smc"))
-    return {name: float(getattr(smc, name)) for name in ("c1", "eta1", "eta2", "delta1", "delta2", "min_denominator")}
+    law = base_law(residual.get("controller", "smc"))
+    if not isinstance(law, SlidingModeController):
+        return {}  # the feedforward has no gains
+    return {name: float(getattr(law, name)) for name in ("c1", "eta1", "eta2", "delta1", "delta2", "min_denominator")}
 
 
 def make_envs(

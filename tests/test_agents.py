@@ -60,6 +60,57 @@ def test_residual_with_zero_correction_is_the_smc():
     assert np.array_equal(obs, plain_obs)
 
 
+def test_residual_on_the_tuned_smc_is_the_tuned_smc_with_zero_correction():
+    """controller="smc_tuned": the base is the SMC with baselines/tune.py's gains, single and vector env alike."""
+    from wmr_gym.controllers.tuned import tuned_controller
+    from wmr_gym.wrappers import ResidualControl, ResidualControlVector
+
+    env = ResidualControl(gym.make("WMRTrackRandom-v0"), controller="smc_tuned", fade_m=0.05, fade_start_m=0.01)
+    plain = gym.make("WMRTrackRandom-v0")
+    tuned = tuned_controller("smc").with_limits(plain.unwrapped.max_linear_speed_m_per_s,
+                                                plain.unwrapped.max_angular_speed_rad_per_s)  # fmt: skip
+    assert tuned.eta2 != 0.1  # the tuned gains differ from the paper's, so this checks which base is used
+    vector = ResidualControlVector(gym.make_vec("WMRTrackRandom-v0", num_envs=2), controller="smc_tuned")
+    obs, _ = env.reset(seed=5)
+    plain_obs, _ = plain.reset(seed=5)
+    vector_obs, _ = vector.reset(seed=[5, 6])
+    for _ in range(300):
+        obs, *_, info = env.step(np.zeros(2, np.float32))
+        action = tuned.predict(plain_obs)[0]
+        assert np.array_equal(info["base_action"], action)
+        plain_obs, *_ = plain.step(action)
+        vector_obs, *_ = vector.step(np.zeros((2, 2), np.float32))
+    assert np.array_equal(obs, plain_obs) and np.array_equal(vector_obs[0], plain_obs)
+    with pytest.raises(ValueError, match="controller must be a TrackingController or one of"):
+        ResidualControl(gym.make("WMRTrack-v0"), controller="pid")
+
+
+def test_a_residual_run_records_and_reloads_its_base(tmp_path):
+    """The manifest of a residual run on the tuned SMC records the base's gains; load_policy rebuilds that base
+    from them (not from whatever tuned_gains.json holds later), and refuses a manifest naming an unknown base."""
+    config = tmp_path / "residual_tuned.yml"
+    config.write_text((ROOT / "agents" / "configs" / "residual_ppo_tuned.yml").read_text())
+    subprocess.run(
+        [sys.executable, str(ROOT / "agents" / "train.py"), "--residual", "--config", str(config), "--timesteps",
+         "512", "--n-envs", "2", "--eval-freq", "100000", "--no-progress-bar", "--out", str(tmp_path / "run")],
+        check=True, capture_output=True, timeout=600,
+    )  # fmt: skip
+    manifest_path = tmp_path / "run" / "manifest.json"
+    manifest = json.loads(manifest_path.read_text())
+    assert manifest["residual"]["controller"] == "smc_tuned" and manifest["residual"]["fade_start_m"] == 0.01
+    shipped = json.loads((ROOT / "wmr_gym" / "controllers" / "tuned_gains.json").read_text())["smc"]["gains"]
+    assert {k: manifest["residual_base_gains"][k] for k in shipped} == shipped
+    policy = load_policy(tmp_path / "run")
+    assert policy.base.eta2 == shipped["eta2"] and "tuned SMC" in policy.observed
+    manifest["residual_base_gains"]["eta2"] = 0.3  # the recorded gains, not the file's, make the base
+    manifest_path.write_text(json.dumps(manifest))
+    assert load_policy(tmp_path / "run").base.eta2 == 0.3
+    manifest["residual"]["controller"] = "kanayama"
+    manifest_path.write_text(json.dumps(manifest))
+    with pytest.raises(ValueError, match="bad residual base.*controller must be"):
+        load_policy(tmp_path / "run")
+
+
 def test_residual_fade_is_linear_in_the_position_error():
     from wmr_gym.wrappers import compose
 
@@ -173,3 +224,79 @@ def test_an_rl_zoo3_run_folder_loads_and_enjoys(tmp_path):
              "wmr_gym", "-f", str(tmp_path), "--no-render", "-n", "100"]  # fmt: skip
     done = subprocess.run(enjoy, capture_output=True, text=True, timeout=600, cwd=tmp_path)
     assert done.returncode == 0, done.stderr
+
+
+def test_the_travel_frame_exchanges_front_and_back_where_v_r_is_negative():
+    """Hand-worked: every entry of the agents' 13-feature observation, for v_r < 0 and v_r >= 0."""
+    from wmr_gym.observation import feature_names, travel_frame_action, travel_frame_observation
+
+    features = feature_names(("wheel_speeds", "last_action", "error_integral", "fine_error"))
+    # x_e, y_e, theta_e, v_r, w_r, wheel R, wheel L, last v, last w, int x_e, int y_e, fine x_e, fine y_e
+    backwards = np.array([0.1, -0.2, 0.3, -0.25, 0.5, -0.6, -0.7, -0.8, 0.9, 0.01, -0.02, 0.4, -0.5], np.float32)
+    expected = np.array([-0.1, 0.2, 0.3, 0.25, 0.5, 0.7, 0.6, 0.8, 0.9, -0.01, 0.02, -0.4, 0.5], np.float32)
+    forwards = backwards.copy()
+    forwards[3] = 0.25
+    batch = travel_frame_observation(np.stack([backwards, forwards]), features)
+    assert np.array_equal(batch[0], expected) and np.array_equal(batch[1], forwards)
+    actions = travel_frame_action(np.array([[0.3, -0.4], [0.3, -0.4]], np.float32), np.stack([backwards, forwards]))
+    assert np.array_equal(actions, np.array([[-0.3, -0.4], [0.3, -0.4]], np.float32))
+
+
+def test_a_forward_law_in_the_travel_frame_drives_backwards():
+    """The physics has the symmetry the travel frame assumes: Kanayama's forward law (v_r > 0 only, here with
+    v_r in place of |v_r|), applied to the travel-frame observation and its action mapped back, tracks the reversed
+    paper circle; applied in the env's own frame, it does not."""
+    from wmr_gym.controllers import KanayamaController
+    from wmr_gym.observation import travel_frame_action, travel_frame_observation
+
+    class Forward(KanayamaController):
+        def command(self, error, v_r, w_r):
+            e, v_r = np.asarray(error, dtype=np.float64), np.asarray(v_r, dtype=np.float64)
+            v = v_r * np.cos(e[..., 2]) + self.kx * e[..., 0]
+            w = np.asarray(w_r) + v_r * (self.ky * e[..., 1] + self.ktheta * np.sin(e[..., 2]))
+            return np.stack([v, w], axis=-1)
+
+    final = {}
+    for frame in ("travel", "env"):
+        env = gym.make("WMRTrackReverse-v0")
+        law = Forward.for_env(env)
+        obs, info = env.reset(seed=0, options={"start": "paper"})
+        for _ in range(1500):
+            if frame == "travel":
+                seen = travel_frame_observation(obs, env.unwrapped.observation_features)
+                action = travel_frame_action(law.predict(seen)[0], obs)
+            else:
+                action = law.predict(obs)[0]
+            obs, _, terminated, _, info = env.step(action)
+            if terminated:
+                break
+        final[frame] = info["position_error"]
+    assert final["travel"] < 0.01 and final["env"] > 0.1
+
+
+def test_the_feedforward_base_and_the_travel_frame_agree_single_and_vector():
+    """FeedforwardController by hand; the residual wrappers with the feedforward base in the travel frame give the
+    single and the vector env the same observations, final observations included, on reversed references."""
+    from wmr_gym.controllers import FeedforwardController
+    from wmr_gym.wrappers import ResidualControl, ResidualControlVector
+
+    command = FeedforwardController().command(np.array([[0.1, 0.2, np.pi / 3]]), np.array([-0.3]), np.array([0.7]))
+    assert command == pytest.approx(np.array([[-0.15, 0.7]]))
+    extras = ("wheel_speeds", "last_action", "error_integral", "fine_error")
+    kwargs = {"controller": "feedforward", "scale": 1.0, "travel_frame": True}
+    make = {"reference": "random_reverse", "extra_observations": extras, "max_episode_steps": 60}
+    same_step = gym.vector.AutoresetMode.SAME_STEP
+    vector = ResidualControlVector(gym.make_vec("WMRTrackRandom-v0", num_envs=2, autoreset_mode=same_step, **make),
+                                   **kwargs)  # fmt: skip
+    single = ResidualControl(gym.make("WMRTrackRandom-v0", **make), **kwargs)
+    obs, _ = vector.reset(seed=3)
+    one, _ = single.reset(seed=3)
+    assert np.array_equal(obs[0], one) and obs[0, 3] > 0  # driving backwards, seen as forwards
+    rng = np.random.default_rng(1)
+    for step in range(60):
+        actions = rng.uniform(-0.2, 0.2, (2, 2)).astype(np.float32)
+        obs, _, _, truncated, info = vector.step(actions)
+        one, *_ = single.step(actions[0])
+        if step < 59:
+            assert np.array_equal(obs[0], one)
+    assert truncated.all() and np.array_equal(info["final_obs"][0], one) and one[3] > 0

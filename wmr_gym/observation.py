@@ -183,6 +183,36 @@ def extra_feature_values(
     return values
 
 
+# The travel frame: driving backwards (v_r < 0) along a reference is driving forwards with the robot's front and
+# back exchanged, its heading turned by pi. There x_e, y_e and v_r change sign, theta_e and w_r do not, the right
+# wheel is the left one turning the other way, and the command v changes sign (w does not). Each entry of the
+# observation: (the feature whose value it takes there, the sign).
+TRAVEL_FRAME = {
+    "x_e": ("x_e", -1.0), "y_e": ("y_e", -1.0), "theta_e": ("theta_e", 1.0), "v_r": ("v_r", -1.0),
+    "w_r": ("w_r", 1.0), "wheel_speed_right": ("wheel_speed_left", -1.0),
+    "wheel_speed_left": ("wheel_speed_right", -1.0), "last_action_v": ("last_action_v", -1.0),
+    "last_action_w": ("last_action_w", 1.0), "integral_x_e": ("integral_x_e", -1.0),
+    "integral_y_e": ("integral_y_e", -1.0), "fine_x_e": ("fine_x_e", -1.0), "fine_y_e": ("fine_y_e", -1.0),
+}  # fmt: skip
+
+
+def travel_frame_observation(observation: Any, features: tuple[str, ...]) -> np.ndarray:
+    """The observation(s) (..., len(features)) in the travel frame: unchanged where v_r >= 0, the robot's front and
+    back exchanged where v_r < 0 (``TRAVEL_FRAME``). Exact (sign changes and a permutation), float32."""
+    obs = np.asarray(observation, dtype=np.float32)
+    index = {name: k for k, name in enumerate(features)}
+    source = [index[TRAVEL_FRAME[name][0]] for name in features]
+    sign = np.array([TRAVEL_FRAME[name][1] for name in features], dtype=np.float32)
+    return np.where(obs[..., 3:4] < 0.0, obs[..., source] * sign, obs)
+
+
+def travel_frame_action(action: Any, observation: Any) -> np.ndarray:
+    """An action (..., 2) chosen in the travel frame, as the env takes it: v's sign changed where v_r < 0."""
+    act = np.asarray(action, dtype=np.float32)
+    v_r = np.asarray(observation, dtype=np.float32)[..., 3]
+    return np.stack([np.where(v_r < 0.0, -act[..., 0], act[..., 0]), act[..., 1]], axis=-1)
+
+
 def in_domain(x_e: Any, y_e: Any, v_r: Any, ops: Any = ScalarOps, c1: float = DOMAIN_C1) -> Any:
     """(15) elementwise: x_e > -c1 (1 + y_e^2) for v_r >= 0, mirrored (x_e < c1 (1 + y_e^2)) for v_r < 0.
 
@@ -193,6 +223,9 @@ def in_domain(x_e: Any, y_e: Any, v_r: Any, ops: Any = ScalarOps, c1: float = DO
 
 
 __all__ = [
+    "TRAVEL_FRAME",
+    "travel_frame_action",
+    "travel_frame_observation",
     "DEFAULT_REWARD_WEIGHTS",
     "DOMAIN_C1",
     "ERROR_INTEGRAL_LIMIT_METRE_SECONDS",

@@ -27,7 +27,7 @@ import numpy as np
 from wmr_gym.controllers import CONTROLLERS, PLANNERS, MPCController, TrackingController
 from wmr_gym.controllers.base import env_command_limits
 from wmr_gym.controllers.tuned import TUNED_GAINS, tuned_controller  # noqa: F401  (TUNED_GAINS: re-exported)
-from wmr_gym.observation import feature_names
+from wmr_gym.observation import feature_names, travel_frame_action, travel_frame_observation
 from wmr_gym.params import RobotParams
 
 TUNED = {f"{name}_tuned": name for name in ("smc", "kanayama")}
@@ -221,8 +221,10 @@ class SB3Policy:
                 raise ValueError(f"{run_dir / 'manifest.json'}: bad residual base: {exc}") from exc
             self.base = law.with_limits(*_nominal_limits())
         inputs = ", ".join(manifest.get("observation", []))
-        base_name = "the tuned SMC" if (self.residual or {}).get("controller") == "smc_tuned" else "the SMC"
-        self.observed = f"{inputs}" + (f" (residual on {base_name})" if self.base else "")
+        base = (self.residual or {}).get("controller", "smc")
+        base_name = {"smc": "the SMC", "smc_tuned": "the tuned SMC", "feedforward": "the feedforward"}.get(base, base)
+        frame = ", in the travel frame" if (self.residual or {}).get("travel_frame") else ""
+        self.observed = f"{inputs}" + (f" (residual on {base_name}{frame})" if self.base else "")
 
     @staticmethod
     def _check_files(run_dir: Path, manifest: dict[str, Any]) -> None:
@@ -281,8 +283,12 @@ class SB3Policy:
                              f"({', '.join(self.observation_features)}), got shape {obs.shape}")  # fmt: skip
         if not np.all(np.isfinite(obs)):
             raise ValueError("observation must be finite (no NaN or inf entries)")
-        normalised = self.normalizer.normalize_obs(obs) if self.normalizer is not None else obs
+        travel_frame = bool(self.residual and self.residual.get("travel_frame"))
+        seen = travel_frame_observation(obs, self.observation_features) if travel_frame else obs
+        normalised = self.normalizer.normalize_obs(seen) if self.normalizer is not None else seen
         action = self._network_action(normalised, deterministic)
+        if travel_frame:
+            action = travel_frame_action(action, obs)
         if self.base is not None:
             from wmr_gym.wrappers import compose
 

@@ -17,12 +17,14 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from wmr_gym.controllers import SlidingModeController, TrackingController
+from wmr_gym.controllers import FeedforwardController, SlidingModeController, TrackingController
 from wmr_gym.controllers.base import env_command_limits
 from wmr_gym.controllers.tuned import tuned_controller
+from wmr_gym.observation import travel_frame_action, travel_frame_observation
+from wmr_gym.validation import boolean
 
 # the controllers a residual agent can correct, by the name its config and manifest record
-BASE_CONTROLLERS = ("smc", "smc_tuned")
+BASE_CONTROLLERS = ("smc", "smc_tuned", "feedforward")
 
 
 def compose(
@@ -58,11 +60,14 @@ def _check_scale(scale: Any) -> float | tuple[float, float]:
 
 
 def base_law(name: str = "smc") -> TrackingController:
-    """One of ``BASE_CONTROLLERS`` by name: "smc" (the paper's gains) or "smc_tuned" (baselines/tune.py's)."""
+    """One of ``BASE_CONTROLLERS`` by name: "smc" (the paper's gains), "smc_tuned" (baselines/tune.py's) or
+    "feedforward" (the reference's velocities alone, no feedback: ``FeedforwardController``)."""
     if name == "smc":
         return SlidingModeController()
     if name == "smc_tuned":
         return tuned_controller("smc")
+    if name == "feedforward":
+        return FeedforwardController()
     raise ValueError(f"controller must be a TrackingController or one of {list(BASE_CONTROLLERS)}, got {name!r}")
 
 
@@ -93,17 +98,30 @@ class _Residual:
     fade_start_m: float
     env: Any
 
+    travel_frame: bool
+    _features: tuple[str, ...]
+
+    def _agent_view(self, obs: np.ndarray) -> np.ndarray:
+        return travel_frame_observation(obs, self._features) if self.travel_frame else obs
+
     def reset(self, **kwargs: Any):
         obs, info = self.env.reset(**kwargs)
         self._obs = obs
-        return obs, info
+        return self._agent_view(obs), info
 
     def _residual_step(self, action: Any):
         base, _ = self.controller.predict(self._obs)
+        if self.travel_frame:
+            action = travel_frame_action(action, self._obs)
         applied = compose(base, action, self.scale, self._obs, self.fade_m, self.fade_start_m)
         obs, reward, terminated, truncated, info = self.env.step(applied)
         self._obs = obs
-        return base, (obs, reward, terminated, truncated, info)
+        if self.travel_frame and "final_obs" in info:  # the vector env's SAME_STEP autoreset: None or a robot's
+            final = info["final_obs"].copy()
+            for i, robot_obs in enumerate(final):
+                final[i] = None if robot_obs is None else self._agent_view(robot_obs)
+            info["final_obs"] = final
+        return base, (self._agent_view(obs), reward, terminated, truncated, info)
 
 
 class ResidualControl(_Residual, gym.Wrapper):
@@ -119,6 +137,9 @@ class ResidualControl(_Residual, gym.Wrapper):
             so that near the reference the controller's own steady state is kept.
         fade_start_m: where the fade reaches zero (m, below ``fade_m``; 0 by default): below it the controller acts
             alone.
+        travel_frame: the agent observes and acts in the travel frame (``wmr_gym.observation.TRAVEL_FRAME``):
+            where v_r < 0 the robot's front and back are exchanged, so driving backwards looks to it like driving
+            forwards. The base controller sees the env's own observation.
     """
 
     def __init__(
@@ -128,11 +149,14 @@ class ResidualControl(_Residual, gym.Wrapper):
         scale: Any = 0.3,
         fade_m: float | None = None,
         fade_start_m: float = 0.0,
+        travel_frame: bool = False,
     ) -> None:
         gym.Wrapper.__init__(self, env)
         self.controller = base_controller(controller, env)
         self.scale = _check_scale(scale)
         self.fade_m, self.fade_start_m = _check_fade(fade_m, fade_start_m)
+        self.travel_frame = boolean("travel_frame", travel_frame)
+        self._features = tuple(env.unwrapped.observation_features)
         self._obs: np.ndarray | None = None
 
     def step(self, action: Any):
@@ -151,11 +175,14 @@ class ResidualControlVector(_Residual, gym.vector.VectorWrapper):
         scale: Any = 0.3,
         fade_m: float | None = None,
         fade_start_m: float = 0.0,
+        travel_frame: bool = False,
     ) -> None:
         gym.vector.VectorWrapper.__init__(self, env)
         self.controller = base_controller(controller, env.unwrapped)
         self.scale = _check_scale(scale)
         self.fade_m, self.fade_start_m = _check_fade(fade_m, fade_start_m)
+        self.travel_frame = boolean("travel_frame", travel_frame)
+        self._features = tuple(env.unwrapped.observation_features)
         self._obs: np.ndarray | None = None
 
     def step(self, actions: Any):
