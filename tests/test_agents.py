@@ -105,6 +105,13 @@ def test_a_residual_run_records_and_reloads_its_base(tmp_path):
     manifest["residual_base_gains"]["eta2"] = 0.3  # the recorded gains, not the file's, make the base
     manifest_path.write_text(json.dumps(manifest))
     assert load_policy(tmp_path / "run").base.eta2 == 0.3
+    manifest["residual"].update(controller="feedforward", travel_frame=True)
+    manifest["residual_base_gains"] = {}
+    manifest_path.write_text(json.dumps(manifest))
+    from wmr_gym.export import export
+
+    with pytest.raises(ValueError, match="controller='feedforward', travel_frame=True"):
+        export(str(tmp_path / "run"), tmp_path / "c")
     manifest["residual"]["controller"] = "kanayama"
     manifest_path.write_text(json.dumps(manifest))
     with pytest.raises(ValueError, match="bad residual base.*controller must be"):

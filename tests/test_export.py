@@ -71,7 +71,8 @@ def episode_observations(policy, count: int) -> np.ndarray:
 
 
 FIXED_POINT = [("smc", True), ("kanayama", True), ("smc_tuned", True)]  # wmr_gym.export_fixed
-ALL = [(spec, False) for spec in POLICIES] + [("kanayama_tuned", False)] + FIXED_POINT  # tuned: the law by its type
+RESIDUAL_ON_TUNED = str(ROOT / "agents/pretrained/residual_ppo_tuned/seed_0")  # the C composes it with the tuned SMC
+ALL = [(spec, False) for spec in POLICIES] + [("kanayama_tuned", False), (RESIDUAL_ON_TUNED, False)] + FIXED_POINT
 
 
 def variant_id(case: tuple[str, bool]) -> str:
@@ -134,8 +135,8 @@ def test_a_20_s_episode_driven_by_the_c_stays_within_1_mm_of_python(case, tmp_pa
 
 
 @needs_compiler
-@pytest.mark.parametrize("case", [("smc", False), (str(ROOT / "agents/pretrained/residual_ppo"), False)]
-                         + FIXED_POINT, ids=variant_id)  # fmt: skip
+@pytest.mark.parametrize("case", [("smc", False), (str(ROOT / "agents/pretrained/residual_ppo"), False),
+                                  (RESIDUAL_ON_TUNED, False)] + FIXED_POINT, ids=variant_id)  # fmt: skip
 def test_the_firmware_step_gives_the_envs_voltages(case, tmp_path):
     """wmr_controller_step from the pose, the reference sample and the measured wheel speeds: the error transform,
     the observation with its extra features, the policy, the limiter and the PI loops, as the env runs them. The
