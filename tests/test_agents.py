@@ -281,8 +281,8 @@ def test_a_forward_law_in_the_travel_frame_drives_backwards():
     assert final["travel"] < 0.01 and final["env"] > 0.1
 
 
-def test_the_feedforward_base_and_the_travel_frame_agree_single_and_vector():
-    """FeedforwardController by hand; the residual wrappers with the feedforward base in the travel frame give the
+def test_the_feedforward_base_and_the_frames_agree_single_and_vector():
+    """FeedforwardController by hand; the residual wrappers with the feedforward base in both frames give the
     single and the vector env the same observations, final observations included, on reversed references."""
     from wmr_gym.controllers import FeedforwardController
     from wmr_gym.wrappers import ResidualControl, ResidualControlVector
@@ -290,7 +290,7 @@ def test_the_feedforward_base_and_the_travel_frame_agree_single_and_vector():
     command = FeedforwardController().command(np.array([[0.1, 0.2, np.pi / 3]]), np.array([-0.3]), np.array([0.7]))
     assert command == pytest.approx(np.array([[-0.15, 0.7]]))
     extras = ("wheel_speeds", "last_action", "error_integral", "fine_error")
-    kwargs = {"controller": "feedforward", "scale": 1.0, "travel_frame": True}
+    kwargs = {"controller": "feedforward", "scale": 1.0, "travel_frame": True, "speed_frame": True}
     make = {"reference": "random_reverse", "extra_observations": extras, "max_episode_steps": 60}
     same_step = gym.vector.AutoresetMode.SAME_STEP
     vector = ResidualControlVector(gym.make_vec("WMRTrackRandom-v0", num_envs=2, autoreset_mode=same_step, **make),
@@ -298,7 +298,7 @@ def test_the_feedforward_base_and_the_travel_frame_agree_single_and_vector():
     single = ResidualControl(gym.make("WMRTrackRandom-v0", **make), **kwargs)
     obs, _ = vector.reset(seed=3)
     one, _ = single.reset(seed=3)
-    assert np.array_equal(obs[0], one) and obs[0, 3] > 0  # driving backwards, seen as forwards
+    assert np.array_equal(obs[0], one) and obs[0, 3] == pytest.approx(0.2)  # backwards at any speed: forwards at 0.2
     rng = np.random.default_rng(1)
     for step in range(60):
         actions = rng.uniform(-0.2, 0.2, (2, 2)).astype(np.float32)
@@ -306,4 +306,19 @@ def test_the_feedforward_base_and_the_travel_frame_agree_single_and_vector():
         one, *_ = single.step(actions[0])
         if step < 59:
             assert np.array_equal(obs[0], one)
-    assert truncated.all() and np.array_equal(info["final_obs"][0], one) and one[3] > 0
+    assert truncated.all() and np.array_equal(info["final_obs"][0], one) and one[3] == pytest.approx(0.2)
+    assert not np.isfinite(vector.single_observation_space.high).any() and single.observation_space.shape == (13,)
+
+
+def test_the_speed_frame_rescales_speeds_and_integrals_by_hand():
+    """k = |v_r| / 0.2 m/s (at least 0.25): speeds divided by k, integrals multiplied, errors kept; actions times k."""
+    from wmr_gym.observation import feature_names, speed_frame_action, speed_frame_observation
+
+    features = feature_names(("wheel_speeds", "last_action", "error_integral", "fine_error"))
+    obs = np.array([0.1, -0.2, 0.3, -0.3, 0.6, -0.6, -0.9, -0.75, 0.3, 0.02, -0.04, 0.4, -0.5], np.float32)  # k 1.5
+    expected = np.array([0.1, -0.2, 0.3, -0.2, 0.4, -0.4, -0.6, -0.5, 0.2, 0.03, -0.06, 0.4, -0.5], np.float32)
+    assert speed_frame_observation(obs, features) == pytest.approx(expected, rel=1e-6)
+    assert speed_frame_action(np.array([0.2, -0.4], np.float32), obs) == pytest.approx([0.3, -0.6], rel=1e-6)
+    stopped = obs.copy()
+    stopped[3] = 0.0  # a reference that stops: k is held at its floor, 0.05 / 0.2
+    assert speed_frame_observation(stopped, features)[4] == pytest.approx(0.6 / 0.25)

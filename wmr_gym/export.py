@@ -259,10 +259,12 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
     elif isinstance(policy, SB3Policy):
         kind = "mlp"
         residual = policy.residual or {}
-        if residual and (residual.get("controller", "smc") not in ("smc", "smc_tuned") or residual.get("travel_frame")):
+        frames = residual.get("travel_frame") or residual.get("speed_frame")
+        if residual and (residual.get("controller", "smc") not in ("smc", "smc_tuned") or frames):
             raise ValueError(f"cannot export {policy.name}: the C export composes a residual with the SMC in the env's "
                              f"own frame; this run's residual has controller={residual.get('controller')!r}, "
-                             f"travel_frame={bool(residual.get('travel_frame'))}")  # fmt: skip
+                             f"travel_frame={bool(residual.get('travel_frame'))}, "
+                             f"speed_frame={bool(residual.get('speed_frame'))}")  # fmt: skip
         extras = tuple(policy.env_kwargs.get("extra_observations", ()))
     else:
         raise ValueError(f"cannot export {policy!r}: the SMC, Kanayama or a trained SB3 run")

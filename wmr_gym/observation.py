@@ -213,6 +213,37 @@ def travel_frame_action(action: Any, observation: Any) -> np.ndarray:
     return np.stack([np.where(v_r < 0.0, -act[..., 0], act[..., 0]), act[..., 1]], axis=-1)
 
 
+# The speed frame: the kinematics (7)-(8) look the same at any speed with time rescaled, t' = k t, k = |v_r| / V0:
+# the path and the errors are unchanged, every speed is divided by k, a time integral multiplied by it. An agent in
+# this frame always sees the reference at V0 (the training draws' mean speed) with its curvature, and its action is
+# multiplied by k on the way back. The motors do not rescale (their time constants and limits are the robot's), so
+# the symmetry is of the kinematics only. Each entry: the power of k it is multiplied by.
+SPEED_FRAME_NOMINAL_M_PER_S = 0.2
+SPEED_FRAME_FLOOR_M_PER_S = 0.05  # k stays above 0.25: a reference that stops or turns on the spot keeps a frame
+SPEED_FRAME = {
+    "x_e": 0, "y_e": 0, "theta_e": 0, "v_r": -1, "w_r": -1, "wheel_speed_right": -1, "wheel_speed_left": -1,
+    "last_action_v": -1, "last_action_w": -1, "integral_x_e": 1, "integral_y_e": 1, "fine_x_e": 0, "fine_y_e": 0,
+}  # fmt: skip
+
+
+def speed_frame_factor(observation: Any) -> np.ndarray:
+    """k = max(|v_r|, 5 cm/s) / 0.2 m/s of observation(s) (..., n), shape (..., 1), float32."""
+    v_r = np.abs(np.asarray(observation, dtype=np.float32)[..., 3:4])
+    return np.maximum(v_r, np.float32(SPEED_FRAME_FLOOR_M_PER_S)) / np.float32(SPEED_FRAME_NOMINAL_M_PER_S)
+
+
+def speed_frame_observation(observation: Any, features: tuple[str, ...]) -> np.ndarray:
+    """The observation(s) in the speed frame: each entry times k to the power ``SPEED_FRAME`` gives it."""
+    obs = np.asarray(observation, dtype=np.float32)
+    power = np.array([SPEED_FRAME[name] for name in features], dtype=np.float32)
+    return (obs * speed_frame_factor(obs) ** power).astype(np.float32)
+
+
+def speed_frame_action(action: Any, observation: Any) -> np.ndarray:
+    """An action (..., 2) chosen in the speed frame, as the env takes it: times k (both components)."""
+    return (np.asarray(action, dtype=np.float32) * speed_frame_factor(observation)).astype(np.float32)
+
+
 def in_domain(x_e: Any, y_e: Any, v_r: Any, ops: Any = ScalarOps, c1: float = DOMAIN_C1) -> Any:
     """(15) elementwise: x_e > -c1 (1 + y_e^2) for v_r >= 0, mirrored (x_e < c1 (1 + y_e^2)) for v_r < 0.
 
@@ -223,6 +254,10 @@ def in_domain(x_e: Any, y_e: Any, v_r: Any, ops: Any = ScalarOps, c1: float = DO
 
 
 __all__ = [
+    "SPEED_FRAME",
+    "speed_frame_action",
+    "speed_frame_factor",
+    "speed_frame_observation",
     "TRAVEL_FRAME",
     "travel_frame_action",
     "travel_frame_observation",

@@ -27,7 +27,7 @@ import numpy as np
 from wmr_gym.controllers import CONTROLLERS, PLANNERS, MPCController, TrackingController
 from wmr_gym.controllers.base import env_command_limits
 from wmr_gym.controllers.tuned import TUNED_GAINS, tuned_controller  # noqa: F401  (TUNED_GAINS: re-exported)
-from wmr_gym.observation import feature_names, travel_frame_action, travel_frame_observation
+from wmr_gym.observation import feature_names
 from wmr_gym.params import RobotParams
 
 TUNED = {f"{name}_tuned": name for name in ("smc", "kanayama")}
@@ -223,7 +223,8 @@ class SB3Policy:
         inputs = ", ".join(manifest.get("observation", []))
         base = (self.residual or {}).get("controller", "smc")
         base_name = {"smc": "the SMC", "smc_tuned": "the tuned SMC", "feedforward": "the feedforward"}.get(base, base)
-        frame = ", in the travel frame" if (self.residual or {}).get("travel_frame") else ""
+        residual = self.residual or {}
+        frame = "".join(f", in the {name} frame" for name in ("travel", "speed") if residual.get(f"{name}_frame"))
         self.observed = f"{inputs}" + (f" (residual on {base_name}{frame})" if self.base else "")
 
     @staticmethod
@@ -283,14 +284,19 @@ class SB3Policy:
                              f"({', '.join(self.observation_features)}), got shape {obs.shape}")  # fmt: skip
         if not np.all(np.isfinite(obs)):
             raise ValueError("observation must be finite (no NaN or inf entries)")
-        travel_frame = bool(self.residual and self.residual.get("travel_frame"))
-        seen = travel_frame_observation(obs, self.observation_features) if travel_frame else obs
+        frames = (bool((self.residual or {}).get("travel_frame")), bool((self.residual or {}).get("speed_frame")))
+        if any(frames):
+            from wmr_gym.wrappers import agent_observation
+
+            seen = agent_observation(obs, self.observation_features, *frames)
+        else:
+            seen = obs
         normalised = self.normalizer.normalize_obs(seen) if self.normalizer is not None else seen
         action = self._network_action(normalised, deterministic)
-        if travel_frame:
-            action = travel_frame_action(action, obs)
         if self.base is not None:
-            from wmr_gym.wrappers import compose
+            from wmr_gym.wrappers import compose, env_action
+
+            action = env_action(action, obs, *frames)
 
             fade_m, fade_start_m = self.residual.get("fade_m"), self.residual.get("fade_start_m", 0.0)
             action = compose(self.base.predict(obs)[0], action, self.residual["scale"], obs, fade_m, fade_start_m)

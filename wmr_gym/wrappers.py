@@ -20,7 +20,12 @@ import numpy as np
 from wmr_gym.controllers import FeedforwardController, SlidingModeController, TrackingController
 from wmr_gym.controllers.base import env_command_limits
 from wmr_gym.controllers.tuned import tuned_controller
-from wmr_gym.observation import travel_frame_action, travel_frame_observation
+from wmr_gym.observation import (
+    speed_frame_action,
+    speed_frame_observation,
+    travel_frame_action,
+    travel_frame_observation,
+)
 from wmr_gym.validation import boolean
 
 # the controllers a residual agent can correct, by the name its config and manifest record
@@ -57,6 +62,21 @@ def _check_scale(scale: Any) -> float | tuple[float, float]:
     if values.shape not in ((1,), (2,)) or not np.all(np.isfinite(values)) or np.any(values <= 0):
         raise ValueError(f"scale must be a number > 0 or a (v, w) pair of them, got {scale!r}")
     return float(values[0]) if values.shape == (1,) else (float(values[0]), float(values[1]))
+
+
+def agent_observation(obs: Any, features: tuple[str, ...], travel_frame: bool, speed_frame: bool) -> np.ndarray:
+    """What a residual agent observes of the env's observation(s): in the travel frame, the speed frame, both
+    (they commute) or neither."""
+    if travel_frame:
+        obs = travel_frame_observation(obs, features)
+    return speed_frame_observation(obs, features) if speed_frame else obs
+
+
+def env_action(action: Any, obs: Any, travel_frame: bool, speed_frame: bool) -> np.ndarray:
+    """A residual agent's action, chosen in its frames, in the env's: ``obs`` is the env's own observation."""
+    if speed_frame:
+        action = speed_frame_action(action, obs)
+    return travel_frame_action(action, obs) if travel_frame else action
 
 
 def base_law(name: str = "smc") -> TrackingController:
@@ -99,10 +119,23 @@ class _Residual:
     env: Any
 
     travel_frame: bool
+    speed_frame: bool
     _features: tuple[str, ...]
 
     def _agent_view(self, obs: np.ndarray) -> np.ndarray:
-        return travel_frame_observation(obs, self._features) if self.travel_frame else obs
+        return agent_observation(obs, self._features, self.travel_frame, self.speed_frame)
+
+    def _setup_frames(self, travel_frame: Any, speed_frame: Any) -> None:
+        self.travel_frame = boolean("travel_frame", travel_frame)
+        self.speed_frame = boolean("speed_frame", speed_frame)
+        self._features = tuple(self.env.unwrapped.observation_features)
+        if self.speed_frame:
+            unbounded = gym.spaces.Box(-np.inf, np.inf, (len(self._features),), np.float32)
+            if isinstance(self, gym.vector.VectorWrapper):
+                self.single_observation_space = unbounded
+                self.observation_space = gym.vector.utils.batch_space(unbounded, self.num_envs)
+            else:
+                self.observation_space = unbounded
 
     def reset(self, **kwargs: Any):
         obs, info = self.env.reset(**kwargs)
@@ -111,12 +144,11 @@ class _Residual:
 
     def _residual_step(self, action: Any):
         base, _ = self.controller.predict(self._obs)
-        if self.travel_frame:
-            action = travel_frame_action(action, self._obs)
+        action = env_action(action, self._obs, self.travel_frame, self.speed_frame)
         applied = compose(base, action, self.scale, self._obs, self.fade_m, self.fade_start_m)
         obs, reward, terminated, truncated, info = self.env.step(applied)
         self._obs = obs
-        if self.travel_frame and "final_obs" in info:  # the vector env's SAME_STEP autoreset: None or a robot's
+        if (self.travel_frame or self.speed_frame) and "final_obs" in info:  # SAME_STEP autoreset: None or a robot's
             final = info["final_obs"].copy()
             for i, robot_obs in enumerate(final):
                 final[i] = None if robot_obs is None else self._agent_view(robot_obs)
@@ -140,6 +172,10 @@ class ResidualControl(_Residual, gym.Wrapper):
         travel_frame: the agent observes and acts in the travel frame (``wmr_gym.observation.TRAVEL_FRAME``):
             where v_r < 0 the robot's front and back are exchanged, so driving backwards looks to it like driving
             forwards. The base controller sees the env's own observation.
+        speed_frame: the agent observes and acts in the speed frame (``wmr_gym.observation.SPEED_FRAME``): speeds
+            divided and time integrals multiplied by k = |v_r| / 0.2 m/s, its action multiplied by k, so every
+            reference looks to it like one at 0.2 m/s with the same curvature. Its observation space is then
+            unbounded (the rescaled entries leave the env's bounds).
     """
 
     def __init__(
@@ -150,13 +186,13 @@ class ResidualControl(_Residual, gym.Wrapper):
         fade_m: float | None = None,
         fade_start_m: float = 0.0,
         travel_frame: bool = False,
+        speed_frame: bool = False,
     ) -> None:
         gym.Wrapper.__init__(self, env)
         self.controller = base_controller(controller, env)
         self.scale = _check_scale(scale)
         self.fade_m, self.fade_start_m = _check_fade(fade_m, fade_start_m)
-        self.travel_frame = boolean("travel_frame", travel_frame)
-        self._features = tuple(env.unwrapped.observation_features)
+        self._setup_frames(travel_frame, speed_frame)
         self._obs: np.ndarray | None = None
 
     def step(self, action: Any):
@@ -176,13 +212,13 @@ class ResidualControlVector(_Residual, gym.vector.VectorWrapper):
         fade_m: float | None = None,
         fade_start_m: float = 0.0,
         travel_frame: bool = False,
+        speed_frame: bool = False,
     ) -> None:
         gym.vector.VectorWrapper.__init__(self, env)
         self.controller = base_controller(controller, env.unwrapped)
         self.scale = _check_scale(scale)
         self.fade_m, self.fade_start_m = _check_fade(fade_m, fade_start_m)
-        self.travel_frame = boolean("travel_frame", travel_frame)
-        self._features = tuple(env.unwrapped.observation_features)
+        self._setup_frames(travel_frame, speed_frame)
         self._obs: np.ndarray | None = None
 
     def step(self, actions: Any):
