@@ -374,6 +374,17 @@ def score_matrices(rows: list[dict], kind: str, metric: str) -> tuple[dict[str, 
     return matrices, ["/".join(c) for c in cells]
 
 
+def seed_means(rows: list[dict], kind: str, metric: str) -> dict[str, np.ndarray]:
+    """Per policy, a (training seeds, 1) matrix: each seed's mean of ``metric`` over every episode of the cells of
+    ``kind`` (the whole steady-state test set, in and out of distribution, for kind "steady")."""
+    out = {}
+    for policy in dict.fromkeys(r["policy"] for r in rows):
+        seeds = list(dict.fromkeys(r["training_seed"] for r in rows if r["policy"] == policy))
+        out[policy] = np.array([[np.mean([r[metric] for r in rows if r["policy"] == policy and r["kind"] == kind
+                                          and r["training_seed"] == s])] for s in seeds])  # fmt: skip
+    return out
+
+
 SCORES = {  # name -> (cells' kind, metric)
     "rms": ("transient", "rms_position_error_m"),
     "steady_state": ("steady", "mean_position_error_last_5s_m"),
@@ -399,6 +410,14 @@ def aggregate_scores(rows: list[dict]) -> dict:
             "profile_intervals": {k: v.tolist() for k, v in profile_cis.items()},
             "scores": {k: v.tolist() for k, v in matrices.items()},
         }  # fmt: skip
+    # the RL targets in millimetres: each seed's mean last-5 s error over the whole steady-state test set, then the
+    # IQM (and mean) over seeds; rliable's bootstrap over seeds (one task)
+    steady_mm = seed_means(rows, "steady", "mean_position_error_last_5s_m")
+    result["steady_state_error"] = {
+        "metric": "mean_position_error_last_5s_m: each training seed's mean over every near-start episode (m)",
+        "aggregate": aggregate(steady_mm),
+        "per_seed": {k: v[:, 0].tolist() for k, v in steady_mm.items()},
+    }
     return result
 
 
@@ -433,6 +452,18 @@ def markdown_tables(summary: list[dict], aggregates: dict, observed: dict[str, s
                 f"{entry['mean_ci_high']:.2f}] | {entry['optimality_gap']:.2f} [{entry['optimality_gap_ci_low']:.2f}, "
                 f"{entry['optimality_gap_ci_high']:.2f}] | {poi_text} |"
             )
+        lines.append("")
+    if "steady_state_error" in aggregates:
+        lines += ["**Last-5 s error from near starts, the whole test set** (each training seed's mean over every "
+                  "near-start episode, in and out of distribution; IQM and mean over seeds, 95 % bootstrap intervals)",
+                  "", "| policy | seeds | IQM (mm) | mean (mm) | per seed (mm) |", "|---|---|---|---|---|"]  # fmt: skip
+        data = aggregates["steady_state_error"]
+        for policy, entry in data["aggregate"].items():
+            per_seed = ", ".join(f"{1000 * v:.2f}" for v in data["per_seed"][policy])
+            mm = {key: 1000 * value for key, value in entry.items() if key not in ("runs", "tasks")}
+            lines.append(f"| {policy} | {entry['runs']} | {mm['iqm']:.2f} [{mm['iqm_ci_low']:.2f}, "
+                         f"{mm['iqm_ci_high']:.2f}] | {mm['mean']:.2f} [{mm['mean_ci_low']:.2f}, "
+                         f"{mm['mean_ci_high']:.2f}] | {per_seed} |")  # fmt: skip
         lines.append("")
     lines += [
         "| scenario | policy | seeds | RMS error (mm) | IAE (mm s) | settling to 2 cm (s) | mean error, last 5 s (mm) "

@@ -76,6 +76,13 @@ def comparison_tables(folder: str) -> str:
     for policy, entry in rms["aggregate"].items():
         lines.append(f"| {policy} | {entry['runs']} | {interval(entry, 'iqm')} | {probability(rms, policy)} | "
                      f"{interval(steady['aggregate'][policy], 'iqm')} | {probability(steady, policy)} |")  # fmt: skip
+    if "steady_state_error" in aggregates:
+        data = aggregates["steady_state_error"]
+        lines += ["", "| policy | seeds | last 5 s from near starts, whole test set: IQM over seeds (mm) | mean (mm) |",
+                  "|---|---|---|---|"]  # fmt: skip
+        for policy, entry in data["aggregate"].items():
+            scaled = {key: 1000 * value for key, value in entry.items() if key != "runs" and key != "tasks"}
+            lines.append(f"| {policy} | {entry['runs']} | {interval(scaled, 'iqm')} | {interval(scaled, 'mean')} |")
     groups = [("paper scenario (circle, paper start, nominal)", "rms_position_error_m", "paper: RMS"),
               ("paper scenario (circle, paper start, nominal)", "mean_position_error_last_5s_m", "paper: last 5 s"),
               ("held-out references, none", "rms_position_error_m", "held-out refs: RMS"),

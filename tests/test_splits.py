@@ -96,3 +96,26 @@ def test_compare_on_ray_equals_the_serial_run(tmp_path):
     assert len(list((tmp_path / "cache").glob("*.pkl"))) == 2 * 3  # one result per (policy, cell)
     again = compare.run(policies, 3, tmp_path / "cached", cells=cells, cache=tmp_path / "cache")
     assert first == again == serial  # reused from the cache, and what a fresh run gives
+
+
+def test_the_millimetre_target_is_each_seeds_mean_then_the_iqm_over_seeds():
+    """compare.seed_means pools a seed's near-start episodes (every cell) into one mean; the aggregate's IQM over
+    five seeds is then the mean of the middle three (rliable trims a quarter from each end), by hand."""
+    pytest.importorskip("rliable")
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import compare
+
+    from wmr_gym.statistics import aggregate
+
+    metric = "mean_position_error_last_5s_m"
+    rows = [{"policy": "smc", "training_seed": None, "kind": "steady", metric: 0.002}]
+    per_seed = [0.001, 0.004, 0.002, 0.5, 0.003]  # one seed lost
+    for seed, value in enumerate(per_seed):
+        rows += [{"policy": "agent", "training_seed": seed, "kind": "steady", metric: value - 0.0005},
+                 {"policy": "agent", "training_seed": seed, "kind": "steady", metric: value + 0.0005},
+                 {"policy": "agent", "training_seed": seed, "kind": "transient", metric: 9.0}]  # fmt: skip
+    means = compare.seed_means(rows, "steady", metric)
+    assert means["agent"][:, 0] == pytest.approx(per_seed) and means["smc"].shape == (1, 1)
+    result = aggregate(means)["agent"]
+    assert result["iqm"] == pytest.approx((0.002 + 0.003 + 0.004) / 3)
+    assert result["mean"] == pytest.approx(sum(per_seed) / 5)
