@@ -143,8 +143,10 @@ def test_residual_fade_arguments_are_checked():
     from wmr_gym.wrappers import ResidualControl
 
     for kwargs, name in (({"fade_m": -1.0}, "fade_m"), ({"fade_m": 0.05, "fade_start_m": 0.05}, "fade_start_m"),
-                         ({"fade_start_m": 0.01}, "fade_start_m"), ({"scale": 0.0}, "scale")):  # fmt: skip
-        with pytest.raises(ValueError, match=name):
+                         ({"fade_start_m": 0.01}, "fade_start_m"), ({"scale": 0.0}, "scale"),
+                         ({"travel_frame": "yes"}, "travel_frame"), ({"speed_frame": 2}, "speed_frame"),
+                         ({"controller": "kanayama"}, "controller")):  # fmt: skip
+        with pytest.raises((ValueError, TypeError), match=name):
             ResidualControl(gym.make("WMRTrack-v0"), **kwargs)
 
 
