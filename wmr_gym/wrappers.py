@@ -4,10 +4,12 @@
     venv = ResidualControlVector(gym.make_vec("WMRTrackRandom-v0", num_envs=16))
 
 The applied (normalised) action is ``clip(base(obs) + scale * a, -1, 1)`` (optionally faded near the
-reference, ``fade_m`` and ``fade_start_m``), where ``base`` is the controller's
-``predict`` on the env's own observation and ``a`` in [-1, 1]^2 the agent's. With ``a = 0`` the env behaves exactly
-as under the controller, so the agent starts from the paper's law and learns what to change. Observations,
-rewards and episodes are the env's. ``info["base_action"]`` (single env) reports the controller's part.
+reference, ``fade_m`` and ``fade_start_m``), where ``base`` is the controller's ``predict`` on the env's own
+observation (the paper's SMC, the tuned SMC or the kinematic feedforward) and ``a`` in [-1, 1]^2 the agent's,
+optionally chosen in the travel and speed frames (``travel_frame``, ``speed_frame``). With ``a = 0`` the env
+behaves exactly as under the controller, so the agent starts from its law and learns what to change. Rewards and
+episodes are the env's, observations too unless a frame is asked for. ``info["base_action"]`` (single env) reports
+the controller's part.
 """
 
 from __future__ import annotations
@@ -162,7 +164,8 @@ class ResidualControl(_Residual, gym.Wrapper):
     Args:
         env: a WMRTrack env.
         controller: the base controller: a ``TrackingController``, or a name of ``BASE_CONTROLLERS`` ("smc", the
-            paper's gains, the default; "smc_tuned", the gains of baselines/tune.py), built for this env.
+            paper's gains, the default; "smc_tuned", the gains of baselines/tune.py; "feedforward", the reference's
+            velocities alone), built for this env.
         scale: the largest correction, in normalised action units (0.3: 30 % of the full command range); a (v, w)
             pair scales the two components separately.
         fade_m: if given, the correction fades linearly to zero as the position error falls below this distance (m),
