@@ -13,7 +13,8 @@ on the same seed-matched episodes. Needs the ``stats`` extra (rliable, with arch
 from __future__ import annotations
 
 import warnings
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -28,10 +29,19 @@ def normalised_score(reference_error_m: np.ndarray, error_m: np.ndarray, floor_m
     return reference / error
 
 
-def _random_state(seed: int) -> np.random.RandomState:
+@contextmanager
+def _seeded(seed: int) -> Iterator[np.random.RandomState]:
+    """A RandomState for rliable's ``random_state``, with NumPy's global generator seeded alongside and restored
+    afterwards: rliable 1.2's StratifiedBootstrap draws its resampling indices from ``np.random.choice`` (the global
+    generator), not from the RandomState it is given, so without this the intervals change from call to call."""
     # rliable 1.2 hands arch 7 a legacy RandomState as random_state, which arch deprecates (a FutureWarning per call)
     warnings.filterwarnings("ignore", message="random_state is deprecated", category=FutureWarning)
-    return np.random.RandomState(seed)
+    saved = np.random.get_state()  # noqa: NPY002 (rliable reads the legacy global generator)
+    np.random.seed(seed)  # noqa: NPY002
+    try:
+        yield np.random.RandomState(seed)
+    finally:
+        np.random.set_state(saved)  # noqa: NPY002
 
 
 def aggregate(
@@ -47,9 +57,10 @@ def aggregate(
         )
 
     _check(scores)
-    points, intervals = library.get_interval_estimates(
-        dict(scores), three, reps=reps, confidence_interval_size=confidence, random_state=_random_state(seed)
-    )
+    with _seeded(seed) as random_state:
+        points, intervals = library.get_interval_estimates(
+            dict(scores), three, reps=reps, confidence_interval_size=confidence, random_state=random_state
+        )
     out = {}
     for name in scores:
         entry = {"runs": int(scores[name].shape[0]), "tasks": int(scores[name].shape[1])}
@@ -69,10 +80,11 @@ def probability_of_improvement(
 
     _check(scores)
     pairs = {name: (scores[name], scores[baseline]) for name in scores if name != baseline}
-    points, intervals = library.get_interval_estimates(
-        pairs, metrics.probability_of_improvement, reps=reps, confidence_interval_size=confidence,
-        random_state=_random_state(seed),
-    )  # fmt: skip
+    with _seeded(seed) as random_state:
+        points, intervals = library.get_interval_estimates(
+            pairs, metrics.probability_of_improvement, reps=reps, confidence_interval_size=confidence,
+            random_state=random_state,
+        )  # fmt: skip
     return {name: {"probability": float(np.ravel(points[name])[0]), "ci_low": float(np.ravel(intervals[name])[0]),
                    "ci_high": float(np.ravel(intervals[name])[1])} for name in pairs}  # fmt: skip
 
@@ -86,10 +98,11 @@ def performance_profiles(
 
     taus = np.asarray(taus, dtype=np.float64)
     _check(scores)
-    return library.get_interval_estimates(
-        dict(scores), lambda m: np.array([np.mean(m > tau) for tau in taus]), reps=reps,
-        random_state=_random_state(seed),
-    )  # fmt: skip
+    with _seeded(seed) as random_state:
+        return library.get_interval_estimates(
+            dict(scores), lambda m: np.array([np.mean(m > tau) for tau in taus]), reps=reps,
+            random_state=random_state,
+        )  # fmt: skip
 
 
 def _check(scores: Mapping[str, np.ndarray]) -> None:
