@@ -29,6 +29,7 @@ from wmr_gym.controllers.base import env_command_limits
 from wmr_gym.controllers.tuned import TUNED_GAINS, tuned_controller  # noqa: F401  (TUNED_GAINS: re-exported)
 from wmr_gym.observation import feature_names
 from wmr_gym.params import RobotParams
+from wmr_gym.wrappers import agent_observation, base_law, compose, env_action
 
 TUNED = {f"{name}_tuned": name for name in ("smc", "kanayama")}
 POLICY_NAMES = (*CONTROLLERS, *TUNED, *PLANNERS)
@@ -210,8 +211,6 @@ class SB3Policy:
         self.residual = manifest.get("residual")
         self.base = None
         if self.residual:
-            from wmr_gym.wrappers import base_law
-
             recorded = manifest.get("residual_base_gains")  # agents/train.py records the gains it trained on
             try:
                 law = base_law(self.residual.get("controller", "smc"))
@@ -221,10 +220,12 @@ class SB3Policy:
                 raise ValueError(f"{run_dir / 'manifest.json'}: bad residual base: {exc}") from exc
             self.base = law.with_limits(*_nominal_limits())
         inputs = ", ".join(manifest.get("observation", []))
-        base = (self.residual or {}).get("controller", "smc")
-        base_name = {"smc": "the SMC", "smc_tuned": "the tuned SMC", "feedforward": "the feedforward"}.get(base, base)
         residual = self.residual or {}
-        frame = "".join(f", in the {name} frame" for name in ("travel", "speed") if residual.get(f"{name}_frame"))
+        self._frames = (bool(residual.get("travel_frame")), bool(residual.get("speed_frame")))  # the agent's frames
+        base = residual.get("controller", "smc")
+        base_name = {"smc": "the SMC", "smc_tuned": "the tuned SMC", "feedforward": "the feedforward"}.get(base, base)
+        frames = zip(("travel", "speed"), self._frames, strict=True)
+        frame = "".join(f", in the {name} frame" for name, on in frames if on)
         self.observed = f"{inputs}" + (f" (residual on {base_name}{frame})" if self.base else "")
 
     @staticmethod
@@ -284,20 +285,11 @@ class SB3Policy:
                              f"({', '.join(self.observation_features)}), got shape {obs.shape}")  # fmt: skip
         if not np.all(np.isfinite(obs)):
             raise ValueError("observation must be finite (no NaN or inf entries)")
-        frames = (bool((self.residual or {}).get("travel_frame")), bool((self.residual or {}).get("speed_frame")))
-        if any(frames):
-            from wmr_gym.wrappers import agent_observation
-
-            seen = agent_observation(obs, self.observation_features, *frames)
-        else:
-            seen = obs
+        seen = agent_observation(obs, self.observation_features, *self._frames)
         normalised = self.normalizer.normalize_obs(seen) if self.normalizer is not None else seen
         action = self._network_action(normalised, deterministic)
         if self.base is not None:
-            from wmr_gym.wrappers import compose, env_action
-
-            action = env_action(action, obs, *frames)
-
+            action = env_action(action, obs, *self._frames)
             fade_m, fade_start_m = self.residual.get("fade_m"), self.residual.get("fade_start_m", 0.0)
             action = compose(self.base.predict(obs)[0], action, self.residual["scale"], obs, fade_m, fade_start_m)
         return np.asarray(action, dtype=np.float32), state
