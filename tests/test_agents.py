@@ -87,7 +87,8 @@ def test_residual_on_the_tuned_smc_is_the_tuned_smc_with_zero_correction():
 
 def test_a_residual_run_records_and_reloads_its_base(tmp_path):
     """The manifest of a residual run on the tuned SMC records the base's gains; load_policy rebuilds that base
-    from them (not from whatever tuned_gains.json holds later), and refuses a manifest naming an unknown base."""
+    from them (not from whatever tuned_gains.json holds later), and refuses a manifest naming an unknown base. The C
+    export composes the base the manifest names (here the feedforward, in the travel frame)."""
     config = tmp_path / "residual_tuned.yml"
     config.write_text((ROOT / "agents" / "configs" / "residual_ppo_tuned.yml").read_text())
     subprocess.run(
@@ -110,8 +111,8 @@ def test_a_residual_run_records_and_reloads_its_base(tmp_path):
     manifest_path.write_text(json.dumps(manifest))
     from wmr_gym.export import export
 
-    with pytest.raises(ValueError, match="controller='feedforward', travel_frame=True"):
-        export(str(tmp_path / "run"), tmp_path / "c")
+    source = (export(str(tmp_path / "run"), tmp_path / "c")[1]).read_text()  # the C composes it as recorded
+    assert "feedforward_act(obs, base);" in source and "agent_view(obs, view);" in source and "smc_act" not in source
     manifest["residual"]["controller"] = "kanayama"
     manifest_path.write_text(json.dumps(manifest))
     with pytest.raises(ValueError, match="bad residual base.*controller must be"):

@@ -22,6 +22,10 @@ needs_compiler = pytest.mark.skipif(COMPILER is None, reason="no C compiler (cc 
 POLICIES = ["smc", "kanayama", str(ROOT / "agents/pretrained/ppo"), str(ROOT / "agents/pretrained/residual_ppo")]
 FLOATS = ctypes.POINTER(ctypes.c_float)
 ACT_BOUND = 1e-5  # float32 against float64 arithmetic: |C - Python| per action component
+# In the speed frame v_r / k is nearly constant (0.2 m/s to within an ULP), so VecNormalize divides it by a std of
+# about 1e-4: one ULP of it (the C's 1 / k against the wrapper's powf(k, -1), 0.05 % of speeds) moves the network's
+# input by 1.5e-4 and the action by up to 1.3e-5 (measured)
+ACT_BOUND_SPEED_FRAME = 5e-5
 
 
 class State(ctypes.Structure):  # wmr_state of wmr_policy.h
@@ -54,9 +58,10 @@ def c_act_batch(lib: ctypes.CDLL, observations: np.ndarray) -> np.ndarray:
     return np.array([c_act(lib, obs) for obs in observations])
 
 
-def episode_observations(policy, count: int) -> np.ndarray:
-    """``count`` observations from real episodes of the training env, driven by the policy itself."""
-    env = gym.make("WMRTrackRandom-v0", **policy.env_kwargs)
+def episode_observations(policy, count: int, **env_kwargs) -> np.ndarray:
+    """``count`` observations from real episodes of the training env (with ``env_kwargs``), driven by the policy
+    itself."""
+    env = gym.make("WMRTrackRandom-v0", **env_kwargs, **policy.env_kwargs)
     policy.bind(env)
     observations, seed = [], 0
     while len(observations) < count:
@@ -72,12 +77,19 @@ def episode_observations(policy, count: int) -> np.ndarray:
 
 FIXED_POINT = [("smc", True), ("kanayama", True), ("smc_tuned", True)]  # wmr_gym.export_fixed
 RESIDUAL_ON_TUNED = str(ROOT / "agents/pretrained/residual_ppo_tuned/seed_0")  # the C composes it with the tuned SMC
-ALL = [(spec, False) for spec in POLICIES] + [("kanayama_tuned", False), (RESIDUAL_ON_TUNED, False)] + FIXED_POINT
+# residuals chosen in the agent's frames: on the tuned SMC and on the feedforward in the travel and speed frames, on
+# the feedforward in the travel frame alone
+IN_FRAMES = [str(ROOT / "agents/pretrained" / name / "seed_0")
+             for name in ("residual_ppo_tuned_frames", "ppo_feedforward_speed", "ppo_feedforward")]  # fmt: skip
+ALL = [(spec, False) for spec in POLICIES + IN_FRAMES] + [("kanayama_tuned", False), (RESIDUAL_ON_TUNED, False)]
+ALL += FIXED_POINT
 
 
 def variant_id(case: tuple[str, bool]) -> str:
     spec, fixed = case
-    return Path(spec).name + ("-fixed" if fixed else "")
+    path = Path(spec)
+    name = f"{path.parent.name}-{path.name}" if path.name.startswith("seed_") else path.name
+    return name + ("-fixed" if fixed else "")
 
 
 def firmware_voltage_error(lib: ctypes.CDLL, policy, env, steps: int, **reset) -> tuple[float, dict]:
@@ -108,9 +120,12 @@ def test_the_c_policy_matches_python_on_10000_observations(case, tmp_path):
     lib = build(spec, tmp_path, fixed)
     policy = load_policy(spec)
     observations = episode_observations(policy, 10_000)
+    if spec in IN_FRAMES:  # half of them driving backwards and faster, where the frames act
+        observations[5_000:7_500] = episode_observations(policy, 2_500, reference="random_reverse")
+        observations[7_500:] = episode_observations(policy, 2_500, reference="random_fast")
     worst = max(float(np.abs(c_act(lib, obs) - policy.predict(obs)[0]).max()) for obs in observations)
     # measured: float 2e-7 (SMC) to 4e-7 (PPO); fixed point 2e-7 (Kanayama) to 3e-6 (tuned SMC)
-    assert worst < ACT_BOUND
+    assert worst < (ACT_BOUND_SPEED_FRAME if (policy.residual or {}).get("speed_frame") else ACT_BOUND)
 
 
 @needs_compiler
@@ -136,15 +151,17 @@ def test_a_20_s_episode_driven_by_the_c_stays_within_1_mm_of_python(case, tmp_pa
 
 @needs_compiler
 @pytest.mark.parametrize("case", [("smc", False), (str(ROOT / "agents/pretrained/residual_ppo"), False),
-                                  (RESIDUAL_ON_TUNED, False)] + FIXED_POINT, ids=variant_id)  # fmt: skip
+                                  (RESIDUAL_ON_TUNED, False), (IN_FRAMES[0], False), (IN_FRAMES[1], False)]
+                         + FIXED_POINT, ids=variant_id)  # fmt: skip
 def test_the_firmware_step_gives_the_envs_voltages(case, tmp_path):
     """wmr_controller_step from the pose, the reference sample and the measured wheel speeds: the error transform,
     the observation with its extra features, the policy, the limiter and the PI loops, as the env runs them. The
-    robot turns through more than a whole turn, so the fixed point's binary angles wrap."""
+    robot turns through more than a whole turn, so the fixed point's binary angles wrap. The agents in the frames
+    drive the reversed circle, so their travel frame acts."""
     spec, fixed = case
     lib = build(spec, tmp_path, fixed)
     policy = load_policy(spec)
-    env = gym.make("WMRTrack-v0", **policy.env_kwargs)
+    env = gym.make("WMRTrackReverse-v0" if spec in IN_FRAMES else "WMRTrack-v0", **policy.env_kwargs)
     worst, info = firmware_voltage_error(lib, policy, env, 2000, seed=0, options={"start": "paper"})
     assert abs(info["pose"][2]) > 2 * np.pi
     # V, over 20 s of PI integration (measured: float 8e-5; fixed point 7e-6 Kanayama to 2.5e-4 tuned SMC)

@@ -18,7 +18,8 @@ beyond libm; they compile with ``-std=c99 -Wall -Werror``. Two entry points:
 
 It covers the SMC (21)/(27) with its gains, the Kanayama law, the limiter, (10) and (29), and for a trained SB3 run
 (PPO, or SAC) its MLP with the weights as const arrays, the VecNormalize statistics folded into the first layer's
-input scaling, the residual composition with the SMC, and the extra observation features. With ``--onnx`` the
+input scaling, the residual composition with its base (the SMC with its gains, or the kinematic feedforward) in the
+agent's travel and speed frames where it was trained in them, and the extra observation features. With ``--onnx`` the
 run's policy network, with its observation normalisation, is also written as ``policy.onnx`` (torch.onnx; check it
 with onnxruntime, the ``export`` extra).
 """
@@ -36,11 +37,17 @@ from wmr_gym.observation import (
     ERROR_INTEGRAL_LIMIT_METRE_SECONDS,
     FINE_ERROR_SCALE_M,
     POSITION_BOUND_LOST_DISTANCES,
+    SPEED_FRAME,
+    SPEED_FRAME_FLOOR_M_PER_S,
+    SPEED_FRAME_NOMINAL_M_PER_S,
+    TRAVEL_FRAME,
     WHEEL_SPEED_BOUND,
 )
 from wmr_gym.params import TWO_PI, RobotParams
 from wmr_gym.policies import ClassicalPolicy, SB3Policy, load_policy
 
+MEAN_SPLIT_THRESHOLD = 1e-6  # normalised input units: see generate_c
+EXPORTED_BASES = ("smc", "smc_tuned", "feedforward")  # a residual's bases the C has (the SMC with its own gains)
 EXTRA_CODE = {"wheel_speeds": 0, "last_action": 1, "error_integral": 2, "fine_error": 3}
 
 SIN_COS_C = """/* Single-precision sine and cosine with one shared range reduction (Cody-Waite, three parts of pi/4), by
@@ -144,6 +151,68 @@ static void kanayama_act(const float *obs, float *action)
     action[0] = clampf(v * INV_MAX_V, -1.0f, 1.0f);
     action[1] = clampf(w * INV_MAX_W, -1.0f, 1.0f);
 }
+
+"""
+
+
+FEEDFORWARD_C = """/* the kinematic feedforward (wmr_gym.controllers.FeedforwardController): v_r cos(theta_e), w_r */
+static void feedforward_act(const float *obs, float *action)
+{
+    float sin_te, cos_te;
+    sin_cos(obs[2], &sin_te, &cos_te);
+    action[0] = clampf(obs[3] * cos_te * INV_MAX_V, -1.0f, 1.0f);
+    action[1] = clampf(obs[4] * INV_MAX_W, -1.0f, 1.0f);
+}
+
+"""
+
+
+def frames_c(features: tuple[str, ...], travel_frame: bool, speed_frame: bool) -> str:
+    """C of ``agent_view`` (the observation as the agent sees it, ``wmr_gym.wrappers.agent_observation``) and
+    ``env_action`` (its action in the env's frame, ``wmr_gym.wrappers.env_action``) for the given frames."""
+    index = {name: k for k, name in enumerate(features)}
+    view = ["    int i;", "    for (i = 0; i < WMR_OBS_DIM; ++i) view[i] = obs[i];"]
+    action = []
+    if travel_frame:  # (TRAVEL_FRAME) the front and back exchanged where v_r < 0
+        moves = []
+        for k, name in enumerate(features):
+            source, sign = TRAVEL_FRAME[name]
+            moves.append(f"view[{k}] = {'-' if sign < 0 else ''}obs[{index[source]}];")
+        view.append("    if (lessf(obs[3], 0.0f)) {")
+        view += [f"        {move}" for move in moves]
+        view.append("    }")
+        action.append("    if (lessf(obs[3], 0.0f)) action[0] = -action[0];")
+    if speed_frame:  # (SPEED_FRAME) speeds over k, time integrals times k, the action times k
+        # 1 / k, where the wrapper's k ** -1 (libm's powf) is 1 ULP off it for 0.05 % of k: v_r / k, nearly
+        # constant, enters the network times 1 / its std (about 1e4), so there the action moves by about 1e-5
+        view.insert(0, "    float k = speed_factor(obs), inv_k = 1.0f / k;")
+        for k, name in enumerate(features):
+            if SPEED_FRAME[name]:
+                view.append(f"    view[{k}] *= {'k' if SPEED_FRAME[name] > 0 else 'inv_k'};")
+        action.insert(0, "    float k = speed_factor(obs);\n    action[0] *= k;\n    action[1] *= k;")
+    floor, nominal = _f(SPEED_FRAME_FLOOR_M_PER_S), _f(SPEED_FRAME_NOMINAL_M_PER_S)
+    speed_factor = f"""/* the speed frame's k = max(|v_r|, floor) / nominal speed (m/s) */
+static float speed_factor(const float *obs)
+{{
+    float v = absf(obs[3]);
+    return (lessf(v, {floor}) ? {floor} : v) / {nominal};
+}}
+
+"""
+    newline = "\n"
+    named = " and ".join(name for name, on in (("travel", travel_frame), ("speed", speed_frame)) if on)
+    named += " frames" if travel_frame and speed_frame else " frame"
+    return f"""{speed_factor if speed_frame else ""}/* the observation as the agent sees it, in its {named} */
+static void agent_view(const float *obs, float *view)
+{{
+{newline.join(view)}
+}}
+
+/* the agent's action, chosen in its frames, in the env's: obs is the env's own observation */
+static void env_action(const float *obs, float *action)
+{{
+{newline.join(action)}
+}}
 
 """
 
@@ -259,17 +328,15 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
     elif isinstance(policy, SB3Policy):
         kind = "mlp"
         residual = policy.residual or {}
-        frames = residual.get("travel_frame") or residual.get("speed_frame")
-        if residual and (residual.get("controller", "smc") not in ("smc", "smc_tuned") or frames):
-            raise ValueError(f"cannot export {policy.name}: the C export composes a residual with the SMC in the env's "
-                             f"own frame; this run's residual has controller={residual.get('controller')!r}, "
-                             f"travel_frame={bool(residual.get('travel_frame'))}, "
-                             f"speed_frame={bool(residual.get('speed_frame'))}")  # fmt: skip
+        if residual and residual.get("controller", "smc") not in EXPORTED_BASES:
+            raise ValueError(f"cannot export {policy.name}: its residual's base is {residual.get('controller')!r}; "
+                             f"the C export has {list(EXPORTED_BASES)}")  # fmt: skip
         extras = tuple(policy.env_kwargs.get("extra_observations", ()))
     else:
         raise ValueError(f"cannot export {policy!r}: the SMC, Kanayama or a trained SB3 run")
     # the laws' gains: the exported controller's own, or (for a residual run) the SMC it corrects
-    smc = policy.controller if kind == "smc" else getattr(policy, "base", None) or SlidingModeController()
+    smc = policy.controller if kind == "smc" else getattr(policy, "base", None)
+    smc = smc if isinstance(smc, SlidingModeController) else SlidingModeController()  # (unused by a feedforward base)
     kanayama = policy.controller if kind == "kanayama" else KanayamaController()
     obs_dim = 5 + 2 * len(extras)
     defines = [
@@ -297,6 +364,14 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
         else:
             mean, inv_std, clip_obs = np.zeros(obs_dim), np.ones(obs_dim), 1e30
         mlp += _array("OBS_MEAN", mean) + _array("OBS_INV_STD", inv_std)
+        # An input of (nearly) constant value (v_r / k in the speed frame) has a tiny variance, and the float32
+        # rounding of its mean, times its 1/std, would move the network's input (VecNormalize computes it in
+        # float64): where that exceeds 1e-6, the mean's rounding error is kept as a second float and subtracted
+        # after it (the first difference is then exact: Sterbenz).
+        mean_low = (np.asarray(mean, np.float64) - np.asarray(mean, np.float32).astype(np.float64)).astype(np.float32)
+        split_mean = bool(np.max(np.abs(mean_low * inv_std)) > MEAN_SPLIT_THRESHOLD)
+        if split_mean:
+            mlp += _array("OBS_MEAN_LOW", mean_low)
         mlp += f"#define OBS_CLIP {_f(clip_obs)}\n"
         sizes = [layers[0][0].shape[1]] + [w.shape[0] for w, _ in layers]
         if sizes[0] != obs_dim:
@@ -319,8 +394,13 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
             else f"    action[0] = tanhf({clipped[0]});\n    action[1] = tanhf({clipped[1]});"
         )
         residual = policy.residual
-        compose = ""
+        compose, view_input = "", "obs"
         if residual:
+            base = "feedforward_act" if residual.get("controller") == "feedforward" else "smc_act"
+            frames = (bool(residual.get("travel_frame")), bool(residual.get("speed_frame")))
+            if any(frames):
+                mlp += frames_c(policy.observation_features, *frames)
+                view_input = "view"
             scale = residual["scale"]
             sv, sw = (scale, scale) if np.isscalar(scale) else scale
             fade_m, fade_start = residual.get("fade_m"), residual.get("fade_start_m", 0.0) or 0.0
@@ -328,14 +408,19 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
             if fade_m is not None:
                 gain = (f"clampf((sqrtf(obs[0] * obs[0] + obs[1] * obs[1]) - {_f(fade_start)}) * "
                         f"{_f(1.0 / (fade_m - fade_start))}, 0.0f, 1.0f)")  # fmt: skip
-            compose = f"""    {{ /* residual on the SMC: clip(SMC(obs) + scale * a * fade, -1, 1) */
+            in_env_frame = "        env_action(obs, action);\n" if any(frames) else ""
+            compose = f"""    {{ /* residual: clip(base(obs) + scale * a * fade, -1, 1), a in the env's frame */
         float base[2];
         float gain = {gain};
-        smc_act(obs, base);
+{in_env_frame}        {base}(obs, base);
         action[0] = clampf(base[0] + action[0] * {_f(sv)} * gain, -1.0f, 1.0f);
         action[1] = clampf(base[1] + action[1] * {_f(sw)} * gain, -1.0f, 1.0f);
     }}
 """
+        difference = f"({view_input}[i] - OBS_MEAN[i])"
+        difference = f"({difference} - OBS_MEAN_LOW[i])" if split_mean else difference
+        view_declaration = ", view[WMR_OBS_DIM]" if view_input == "view" else ""
+        view_call = "    agent_view(obs, view);\n" if view_input == "view" else ""
         body_policy = f"""{mlp}
 static void dense(const float *w, const float *bias, const float *in, float *out, int n_in, int n_out, int hidden)
 {{
@@ -349,9 +434,11 @@ static void dense(const float *w, const float *bias, const float *in, float *out
 
 void wmr_policy_act(const float *obs, float *action)
 {{
-    float a[{widest}], b[{widest}];
+    float a[{widest}], b[{widest}]{view_declaration};
     int i;
-    for (i = 0; i < WMR_OBS_DIM; ++i) a[i] = clampf((obs[i] - OBS_MEAN[i]) * OBS_INV_STD[i], -OBS_CLIP, OBS_CLIP);
+{view_call}\
+    for (i = 0; i < WMR_OBS_DIM; ++i)
+        a[i] = clampf({difference} * OBS_INV_STD[i], -OBS_CLIP, OBS_CLIP);
 {chr(10).join(calls)}
 {squash_code}
 {compose}}}
@@ -361,8 +448,10 @@ void wmr_policy_act(const float *obs, float *action)
     else:
         body_policy = "void wmr_policy_act(const float *obs, float *action) { kanayama_act(obs, action); }\n"
 
-    uses_smc = kind == "smc" or (kind == "mlp" and bool(policy.residual))
+    base_name = (policy.residual or {}).get("controller", "smc") if kind == "mlp" and policy.residual else None
+    uses_smc = kind == "smc" or base_name in ("smc", "smc_tuned")
     laws = SIN_COS_C + (ARCTAN_C + SMC_C if uses_smc else "") + (KANAYAMA_C if kind == "kanayama" else "")
+    laws += FEEDFORWARD_C if base_name == "feedforward" else ""
     header = f"""/* wmr_policy.h: the {kind} controller of wmr-gym (python -m wmr_gym.export). C99, float32. */
 #ifndef WMR_POLICY_H
 #define WMR_POLICY_H
