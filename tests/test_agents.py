@@ -163,6 +163,17 @@ def test_shipped_agent_tracks_the_paper_circle(name):
     assert (path / "COMMAND").read_text().strip().startswith("python agents/train.py")
 
 
+@pytest.mark.parametrize("env_id", ["WMRTrack-v0", "WMRTrackReverse-v0"])
+def test_the_residual_on_the_tuned_smc_in_its_frames_holds_millimetres_forwards_and_backwards(env_id):
+    """The shipped residual agent in the travel and speed frames (seed 0) never trained driving backwards: on the
+    paper's circle and on it reversed, from the paper's start, it keeps the last 5 s within 2 mm (measured: 0.28 and
+    0.41 mm; the tuned SMC alone 0.31 mm forwards)."""
+    policy = load_policy(PRETRAINED / "residual_ppo_tuned_frames" / "seed_0")
+    (record,) = run_vector_episodes(env_id, policy, 0, 1, start="paper", **policy.env_kwargs)
+    assert not record.terminated and record.time[-1] == pytest.approx(20.0)
+    assert record.position_error[record.time > 15.0].mean() < 0.002
+
+
 def test_evaluate_takes_any_policy_and_fits_the_env_to_it():
     from wmr_gym.evaluation import evaluate
 
