@@ -157,8 +157,10 @@ def main() -> None:
     results = []
     with tempfile.TemporaryDirectory() as tmp:
         for spec in args.policies:
-            name = Path(spec.removesuffix(FIXED)).name + (" (fixed point)" if spec.endswith(FIXED) else "")
-            folder = Path(tmp) / name.replace(" ", "_").replace("(", "").replace(")", "")
+            path = Path(spec.removesuffix(FIXED))
+            name = f"{path.parent.name}/{path.name}" if path.name.startswith("seed_") else path.name  # a seed's run
+            name += " (fixed point)" if spec.endswith(FIXED) else ""
+            folder = Path(tmp) / name.replace(" ", "_").replace("/", "_").replace("(", "").replace(")", "")
             elf = build(spec, folder)
             counts, breakdowns = instruction_counts(elf, folder)
             check, act, steps, reset = counts[0], counts[1], counts[2:-1], counts[-1]
