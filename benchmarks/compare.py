@@ -385,6 +385,19 @@ def seed_means(rows: list[dict], kind: str, metric: str) -> dict[str, np.ndarray
     return out
 
 
+def rms_by_preset(rows: list[dict]) -> dict:
+    """The RMS score on the transient cells of each disturbance preset alone (the targets "better under the hardware
+    and randomized presets"): per preset, its cells and the IQM and mean over seeds and cells (rliable)."""
+    from wmr_gym.statistics import aggregate
+
+    out = {}
+    for preset in dict.fromkeys(r["disturbance"] for r in rows if r["kind"] == "transient"):
+        matrices, tasks = score_matrices([r for r in rows if r["disturbance"] == preset], "transient",
+                                         "rms_position_error_m")  # fmt: skip
+        out[preset] = {"cells": tasks, "aggregate": aggregate(matrices)}
+    return out
+
+
 SCORES = {  # name -> (cells' kind, metric)
     "rms": ("transient", "rms_position_error_m"),
     "steady_state": ("steady", "mean_position_error_last_5s_m"),
@@ -410,6 +423,7 @@ def aggregate_scores(rows: list[dict]) -> dict:
             "profile_intervals": {k: v.tolist() for k, v in profile_cis.items()},
             "scores": {k: v.tolist() for k, v in matrices.items()},
         }  # fmt: skip
+    result["rms_by_preset"] = rms_by_preset(rows)
     # the RL targets in millimetres: each seed's mean last-5 s error over the whole steady-state test set, then the
     # IQM (and mean) over seeds; rliable's bootstrap over seeds (one task)
     steady_mm = seed_means(rows, "steady", "mean_position_error_last_5s_m")
@@ -452,6 +466,17 @@ def markdown_tables(summary: list[dict], aggregates: dict, observed: dict[str, s
                 f"{entry['mean_ci_high']:.2f}] | {entry['optimality_gap']:.2f} [{entry['optimality_gap_ci_low']:.2f}, "
                 f"{entry['optimality_gap_ci_high']:.2f}] | {poi_text} |"
             )
+        lines.append("")
+    if "rms_by_preset" in aggregates:
+        presets = aggregates["rms_by_preset"]
+        lines += ["**Normalised RMS score by disturbance preset** (the transient cells of each preset alone: "
+                  + ", ".join(f"{name} {len(data['cells'])}" for name, data in presets.items())
+                  + " cells; IQM over training seeds and cells, 95 % stratified-bootstrap intervals)", "",
+                  "| policy | seeds | " + " | ".join(presets) + " |", "|---|---|" + "---|" * len(presets)]  # fmt: skip
+        for policy in next(iter(presets.values()))["aggregate"]:
+            entries = [data["aggregate"][policy] for data in presets.values()]
+            lines.append(f"| {policy} | {entries[0]['runs']} | " + " | ".join(
+                f"{e['iqm']:.2f} [{e['iqm_ci_low']:.2f}, {e['iqm_ci_high']:.2f}]" for e in entries) + " |")  # fmt: skip
         lines.append("")
     if "steady_state_error" in aggregates:
         lines += ["**Last-5 s error from near starts, the whole test set** (each training seed's mean over every "

@@ -76,6 +76,14 @@ def comparison_tables(folder: str) -> str:
     for policy, entry in rms["aggregate"].items():
         lines.append(f"| {policy} | {entry['runs']} | {interval(entry, 'iqm')} | {probability(rms, policy)} | "
                      f"{interval(steady['aggregate'][policy], 'iqm')} | {probability(steady, policy)} |")  # fmt: skip
+    if "rms_by_preset" in aggregates:
+        presets = aggregates["rms_by_preset"]
+        lines += ["", "| policy | seeds | " + " | ".join(f"RMS score IQM, {name}" for name in presets) + " |",
+                  "|---|---|" + "---|" * len(presets)]  # fmt: skip
+        for policy in rms["aggregate"]:
+            entries = [data["aggregate"][policy] for data in presets.values()]
+            scores = " | ".join(interval(e, "iqm") for e in entries)
+            lines.append(f"| {policy} | {entries[0]['runs']} | {scores} |")
     if "steady_state_error" in aggregates:
         data = aggregates["steady_state_error"]
         lines += ["", "| policy | seeds | last 5 s from near starts, whole test set: IQM over seeds (mm) | mean (mm) |",

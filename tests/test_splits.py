@@ -119,3 +119,27 @@ def test_the_millimetre_target_is_each_seeds_mean_then_the_iqm_over_seeds():
     result = aggregate(means)["agent"]
     assert result["iqm"] == pytest.approx((0.002 + 0.003 + 0.004) / 3)
     assert result["mean"] == pytest.approx(sum(per_seed) / 5)
+
+
+def test_the_preset_scores_take_each_presets_transient_cells_alone():
+    """compare.rms_by_preset: per disturbance preset, the SMC's RMS error over the policy's on that preset's
+    transient cells only; a policy twice as good under "hardware" and equal under "none" scores 2 and 1 there."""
+    pytest.importorskip("rliable")
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import compare
+
+    metric = "rms_position_error_m"
+    rows = []
+    for preset, agent_error in (("none", 0.1), ("hardware", 0.05)):
+        for reference in ("circle", "line"):
+            cell = {"kind": "transient", "reference": reference, "disturbance": preset, "start": "random"}
+            rows.append({**cell, "policy": "smc", "training_seed": None, metric: 0.1})
+            rows += [{**cell, "policy": "agent", "training_seed": seed, metric: agent_error} for seed in range(4)]
+    rows.append({"kind": "paper", "reference": "circle", "disturbance": "hardware", "start": "paper",
+                 "policy": "agent", "training_seed": 0, metric: 9.0})  # not a transient cell: left out
+    result = compare.rms_by_preset(rows)
+    assert list(result) == ["none", "hardware"] and result["hardware"]["cells"] == ["circle/hardware/random",
+                                                                                    "line/hardware/random"]
+    assert result["none"]["aggregate"]["agent"]["iqm"] == pytest.approx(1.0)
+    assert result["hardware"]["aggregate"]["agent"]["iqm"] == pytest.approx(2.0)
+    assert result["hardware"]["aggregate"]["smc"]["iqm"] == pytest.approx(1.0)
