@@ -197,21 +197,29 @@ def test_training_prints_each_evaluation_and_stops_cleanly_on_ctrl_c(tmp_path):
     import time
 
     out = tmp_path / "interrupted"
+    # SIGINT's default action in the child, so that Python installs its KeyboardInterrupt handler even where the
+    # suite runs in a shell's background job (which ignores SIGINT, and a child inherits that)
     process = subprocess.Popen(
         [sys.executable, "-u", str(ROOT / "agents" / "train.py"), "--timesteps", "1000000", "--n-envs", "4",
          "--eval-freq", "1024", "--no-progress-bar", "--out", str(out)],
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )  # fmt: skip
-    lines = []
-    deadline = time.monotonic() + 300
-    while time.monotonic() < deadline:
-        line = process.stdout.readline()
-        lines.append(line)
-        if "eval return" in line:
-            break
-    assert "mean position error" in lines[-1] and "steps/s" in lines[-1], lines  # visible in a file or a pipe
-    process.send_signal(signal.SIGINT)
-    stdout, stderr = process.communicate(timeout=300)
+    try:
+        lines = []
+        deadline = time.monotonic() + 300
+        while time.monotonic() < deadline:
+            line = process.stdout.readline()
+            lines.append(line)
+            if "eval return" in line:
+                break
+        assert "mean position error" in lines[-1] and "steps/s" in lines[-1], lines  # visible in a file or a pipe
+        process.send_signal(signal.SIGINT)
+        stdout, stderr = process.communicate(timeout=300)
+    finally:  # a failed run must not go on training beside the rest of the suite
+        if process.poll() is None:
+            process.kill()
+            process.wait()
     assert process.returncode == 0, stderr
     assert "Traceback" not in stderr and "interrupted at" in stdout
     manifest = json.loads((out / "manifest.json").read_text())

@@ -125,7 +125,8 @@ def test_the_c_policy_matches_python_on_10000_observations(case, tmp_path):
         observations[7_500:] = episode_observations(policy, 2_500, reference="random_fast")
     worst = max(float(np.abs(c_act(lib, obs) - policy.predict(obs)[0]).max()) for obs in observations)
     # measured: float 2e-7 (SMC) to 4e-7 (PPO); fixed point 2e-7 (Kanayama) to 3e-6 (tuned SMC)
-    assert worst < (ACT_BOUND_SPEED_FRAME if (policy.residual or {}).get("speed_frame") else ACT_BOUND)
+    in_speed_frame = (getattr(policy, "residual", None) or {}).get("speed_frame")
+    assert worst < (ACT_BOUND_SPEED_FRAME if in_speed_frame else ACT_BOUND)
 
 
 @needs_compiler
