@@ -322,14 +322,16 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
     p = params or RobotParams()
     extras: tuple[str, ...] = ()
     kind = "smc"
+    base_name = None  # a residual run's base: one of EXPORTED_BASES
     mlp = ""
     if isinstance(policy, ClassicalPolicy):
         kind = classical_kind(policy)
     elif isinstance(policy, SB3Policy):
         kind = "mlp"
         residual = policy.residual or {}
-        if residual and residual.get("controller", "smc") not in EXPORTED_BASES:
-            raise ValueError(f"cannot export {policy.name}: its residual's base is {residual.get('controller')!r}; "
+        base_name = residual.get("controller", "smc") if residual else None
+        if residual and base_name not in EXPORTED_BASES:
+            raise ValueError(f"cannot export {policy.name}: its residual's base is {base_name!r}; "
                              f"the C export has {list(EXPORTED_BASES)}")  # fmt: skip
         extras = tuple(policy.env_kwargs.get("extra_observations", ()))
     else:
@@ -396,7 +398,7 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
         residual = policy.residual
         compose, view_input = "", "obs"
         if residual:
-            base = "feedforward_act" if residual.get("controller") == "feedforward" else "smc_act"
+            base = "feedforward_act" if base_name == "feedforward" else "smc_act"
             frames = (bool(residual.get("travel_frame")), bool(residual.get("speed_frame")))
             if any(frames):
                 mlp += frames_c(policy.observation_features, *frames)
@@ -448,7 +450,6 @@ void wmr_policy_act(const float *obs, float *action)
     else:
         body_policy = "void wmr_policy_act(const float *obs, float *action) { kanayama_act(obs, action); }\n"
 
-    base_name = (policy.residual or {}).get("controller", "smc") if kind == "mlp" and policy.residual else None
     uses_smc = kind == "smc" or base_name in ("smc", "smc_tuned")
     laws = SIN_COS_C + (ARCTAN_C + SMC_C if uses_smc else "") + (KANAYAMA_C if kind == "kanayama" else "")
     laws += FEEDFORWARD_C if base_name == "feedforward" else ""
