@@ -1,0 +1,135 @@
+"""Golden files that pin the generated C of every shipped policy and the comparison's numbers across refactors.
+
+    python tests/golden.py      # re-record tests/data/golden.json (only when a change is meant to alter the
+                                # generated C or the comparison's numbers, and say so in the commit)
+
+``test_golden.py`` recomputes these and compares. The C is text, so its hash is platform-independent up to
+NumPy's float formatting (``repr``); the comparison rows are pinned on the platform they were recorded on (as the
+trajectory pins are) and to 1e-9 elsewhere.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+GOLDEN = Path(__file__).parent / "data" / "golden.json"
+PRETRAINED = ROOT / "agents" / "pretrained"
+CLASSICAL_LAWS = ("smc", "smc_tuned", "kanayama", "kanayama_tuned")
+# the comparison pin: one cell of each kind, two seed-matched episodes, 2 s each
+PIN_SECONDS = 2.0
+PIN_EPISODES = 2
+
+
+def shipped_runs() -> list[Path]:
+    """Every run folder under agents/pretrained/ (seed folders and the legacy single runs), sorted."""
+    return sorted(p.parent for p in PRETRAINED.glob("**/model.zip") if "best" not in p.parts
+                  and "checkpoints" not in p.parts)  # fmt: skip
+
+
+def _sha(text: str) -> str:
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def c_digests(specs: list[str]) -> dict[str, str]:
+    """spec -> sha256 of its generated header and source, float32 and (where it exists) fixed point."""
+    from wmr_gym.export import generate_c
+    from wmr_gym.export_fixed import generate_fixed_c
+    from wmr_gym.policies import load_policy
+
+    digests = {}
+    for spec in specs:
+        policy = load_policy(spec)
+        key = str(Path(spec).relative_to(ROOT)) if Path(spec).is_absolute() else spec
+        header, source = generate_c(policy)
+        digests[f"float/{key}"] = _sha(header + "\0" + source)
+        if spec in CLASSICAL_LAWS:
+            header, source = generate_fixed_c(policy)
+            digests[f"fixed/{key}"] = _sha(header + "\0" + source)
+    return digests
+
+
+def _compare():
+    import sys
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import compare
+
+    return compare
+
+
+def pin_cells():
+    """One cell of each kind of the test set (the paper's, a transient and a steady-state one), shortened."""
+    Cell = _compare().Cell  # noqa: N806
+
+    return [
+        Cell("paper", "circle", "hardware", "paper", PIN_SECONDS),
+        Cell("transient", "random_reverse", "randomized", "random", PIN_SECONDS),
+        Cell("steady", "figure8", "none", "near", PIN_SECONDS),
+    ]
+
+
+def comparison_rows(specs: list[str]) -> list[dict]:
+    """The comparison's metric rows of each spec on ``pin_cells`` (what compare.py aggregates)."""
+    run_cell = _compare().run_cell
+
+    rows = []
+    for spec in specs:
+        name = str(Path(spec).relative_to(ROOT)) if Path(spec).is_absolute() else spec
+        for cell in pin_cells():
+            cell_rows, _ = run_cell(name, None, spec, cell, PIN_EPISODES)
+            rows += cell_rows
+    return rows
+
+
+def comparison_specs() -> list[str]:
+    """The classical laws and seed 0 of every agent folder (the MPC is left out: CasADi's solve is pinned by its
+    own tests)."""
+    agents = sorted({p.parent for p in PRETRAINED.glob("*/seed_0/model.zip")})
+    return [*CLASSICAL_LAWS, *(str(p) for p in agents)]
+
+
+def record() -> dict:
+    runs = [str(p) for p in shipped_runs()]
+    rows = comparison_rows(comparison_specs())
+    return {"c": c_digests([*CLASSICAL_LAWS, *runs]), "comparison_rows": rows}
+
+
+def rows_equal(recorded: list[dict], now: list[dict], atol: float = 0.0) -> list[str]:
+    """The differences between two lists of rows (empty if equal): keys, and numbers beyond ``atol``."""
+    problems = []
+    if len(recorded) != len(now):
+        return [f"{len(now)} rows, recorded {len(recorded)}"]
+    for k, (a, b) in enumerate(zip(recorded, now, strict=True)):
+        if set(a) != set(b):
+            problems.append(f"row {k}: keys {sorted(set(a) ^ set(b))}")
+            continue
+        for key, value in a.items():
+            other = b[key]
+            if isinstance(value, float) and isinstance(other, float):
+                same = (math.isnan(value) and math.isnan(other)) or abs(value - other) <= atol
+            else:
+                same = value == other
+            if not same:
+                problems.append(f"row {k} ({a.get('policy')}, {a.get('reference')}): {key} {other!r} != {value!r}")
+    return problems
+
+
+if __name__ == "__main__":
+    import sys
+
+    import torch
+
+    import wmr_gym  # noqa: F401
+
+    torch.set_num_threads(1)
+    data = record()
+    sys.path.insert(0, str(ROOT))
+    from tests.trajectory_pins import platform_fingerprint
+
+    data["platform"] = platform_fingerprint()
+    GOLDEN.write_text(json.dumps(data, indent=1, default=float) + "\n")
+    print(f"wrote {GOLDEN}: {len(data['c'])} C digests, {len(data['comparison_rows'])} comparison rows")
