@@ -102,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
     import ray
     import yaml
 
-    from wmr_gym.policies import residual_options
+    from wmr_gym.rl.policies import residual_options
 
     trials, skipped = [], []
     for config in args.config:

@@ -6,7 +6,7 @@
     python agents/train.py --timesteps 4096 --out /tmp/run   # a tiny run (what the tests do)
 
 Hyperparameters come from a YAML file in rl-zoo3's format (``agents/configs/<algo>.yml``, the env id's section).
-The training env is the native vector env through ``wmr_gym.sb3`` (VecMonitor, then VecNormalize, whose
+The training env is the native vector env through ``wmr_gym.rl.sb3`` (VecMonitor, then VecNormalize, whose
 statistics are saved). The evaluation env is the validation set: random references and random starts like the
 training env's, from env seeds 20000..20007 (disjoint from the training seeds and from the test seeds of
 benchmarks/compare.py, 1000 and up), the same eight episodes at every evaluation. The checkpoint rule is fixed in
@@ -37,9 +37,9 @@ from typing import Any
 import numpy as np
 import yaml
 
-from wmr_gym.evaluation import VALIDATION_ENV_ID, VALIDATION_EPISODES, VALIDATION_SEED
-from wmr_gym.observation import feature_names
-from wmr_gym.policies import residual_options, run_record
+from wmr_gym.envs.observation import feature_names
+from wmr_gym.experiments.rollouts import VALIDATION_ENV_ID, VALIDATION_EPISODES, VALIDATION_SEED
+from wmr_gym.rl.policies import residual_options, run_record
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "agents" / "configs"
@@ -92,7 +92,7 @@ def base_gains(residual: dict[str, Any] | None) -> dict[str, float] | None:
     if residual is None:
         return None
     from wmr_gym.controllers import SlidingModeController
-    from wmr_gym.wrappers import base_law
+    from wmr_gym.rl.residual import base_law
 
     law = base_law(residual.get("controller", "smc"))
     if not isinstance(law, SlidingModeController):
@@ -105,7 +105,7 @@ def make_envs(
 ):
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
-    from wmr_gym.sb3 import make_sb3_vec_env
+    from wmr_gym.rl.sb3 import make_sb3_vec_env
 
     train = VecMonitor(make_sb3_vec_env(env_id, n_envs=n_envs, seed=seed, residual=residual, **env_kwargs))
     evaluation = VecMonitor(

@@ -23,12 +23,12 @@ import numpy as np
 
 import wmr_gym  # noqa: F401  (registers the ids)
 from wmr_gym.controllers import CONTROLLERS, PLANNERS
-from wmr_gym.disturbances import PRESETS
 from wmr_gym.envs.track import PAPER_INITIAL_ERROR, STARTS
-from wmr_gym.evaluation import EpisodeRecord, run_episode, simulate_ideal
-from wmr_gym.metrics import tracking_metrics
-from wmr_gym.params import RobotParams
-from wmr_gym.references import REFERENCES
+from wmr_gym.experiments.metrics import tracking_metrics
+from wmr_gym.experiments.rollouts import EpisodeRecord, run_episode, simulate_ideal
+from wmr_gym.model.disturbances import PRESETS
+from wmr_gym.model.params import RobotParams
+from wmr_gym.model.references import REFERENCES
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -106,7 +106,7 @@ def run(args: argparse.Namespace) -> dict:
     )  # wrapped: a long id's title is not cut off
     plot_all(record, ideal, args.out, title)
     if args.video is not None:
-        from wmr_gym.render import save_video
+        from wmr_gym.envs.render import save_video
 
         kept = len(frames[:: args.video_every])
         print(f"encoding {kept} frames to {args.video} (about {kept // 25 + 1} s) ...", flush=True)

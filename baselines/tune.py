@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from wmr_gym.evaluation import VALIDATION_ENV_ID, VALIDATION_EPISODES, VALIDATION_SEED
+from wmr_gym.experiments.rollouts import VALIDATION_ENV_ID, VALIDATION_EPISODES, VALIDATION_SEED
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -45,9 +45,9 @@ def validation_score(controller: str, gains: dict[str, float]) -> dict[str, floa
     """The mean return, RMS position error and last-5 s error of the validation episodes under these gains."""
     import wmr_gym  # noqa: F401  (registers the ids)
     from wmr_gym.controllers import CONTROLLERS
-    from wmr_gym.evaluation import run_vector_episodes
-    from wmr_gym.metrics import tracking_metrics
-    from wmr_gym.policies import ClassicalPolicy
+    from wmr_gym.experiments.metrics import tracking_metrics
+    from wmr_gym.experiments.rollouts import run_vector_episodes
+    from wmr_gym.rl.policies import ClassicalPolicy
 
     policy = ClassicalPolicy(controller, CONTROLLERS[controller](**gains))
     records = run_vector_episodes(VALIDATION_ENV_ID, policy, VALIDATION_SEED, VALIDATION_EPISODES, start="random")

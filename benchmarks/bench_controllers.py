@@ -20,14 +20,14 @@ import gymnasium as gym
 import numpy as np
 
 import wmr_gym  # noqa: F401
-from wmr_gym.policies import MPCPolicy, load_policy
+from wmr_gym.rl.policies import MPCPolicy, load_policy
 
 ROOT = Path(__file__).resolve().parents[1]
 CONTROL_PERIOD_S = 0.01
 
 
 def time_controller(name: str, policy) -> dict:
-    """One paper-scenario episode driven by ``policy`` (of wmr_gym.policies); the time of each predict call."""
+    """One paper-scenario episode driven by ``policy`` (of wmr_gym.rl.policies); the time of each predict call."""
     env = gym.make("WMRTrack-v0", start="paper", **policy.env_kwargs)
     policy.bind(env)
     obs, info = env.reset(seed=0)

@@ -72,7 +72,7 @@ def ppo_rate(adapter: str, n_envs: int = 16, timesteps: int = 16384) -> float:
     from stable_baselines3 import PPO
     from stable_baselines3.common.env_util import make_vec_env
 
-    from wmr_gym.sb3 import make_sb3_vec_env
+    from wmr_gym.rl.sb3 import make_sb3_vec_env
 
     if adapter == "native":
         venv = make_sb3_vec_env("WMRTrack-v0", n_envs=n_envs, seed=0)
@@ -160,7 +160,7 @@ def main() -> None:
         "wmrtrack_v0_median_steps_per_s": statistics.median(wmr),
         "pendulum_v1_median_steps_per_s": statistics.median(pendulum),
         "rounds": {"wmrtrack_v0": wmr, "pendulum_v1": pendulum},
-        "physics_dt_s": wmr_gym.params.RobotParams().physics_dt_s,
+        "physics_dt_s": wmr_gym.model.params.RobotParams().physics_dt_s,
         "machine": {"python": platform.python_version(), "processor": platform.processor() or platform.machine()},
         "date": time.strftime("%Y-%m-%d %H:%M:%S"),
     }

@@ -24,12 +24,13 @@ agents/pretrained/ppo's single-seed 5 M-step agent, is then not compared). The M
 runs one thread everywhere). ``--cache DIR`` keeps each (policy, cell) result and reuses it on the next run
 (keyed by the policy's manifest or tuned gains, the cell and the episodes).
 
-Aggregation over training seeds (wmr_gym.statistics, rliable): per (seed, cell) a normalised score, the SMC's (paper
+Aggregation over training seeds (wmr_gym.experiments.statistics, rliable): per (seed, cell) a normalised score, the
+SMC's (paper
 gains) mean error over the cell's episodes divided by the policy's (errors floored at 0.1 mm), so that the SMC
 scores 1 and a score of 2 is half its error; the RMS score on the transient cells and the steady-state score on the
 near-start cells; IQM, mean and optimality gap with 95 % stratified-bootstrap intervals, the probability of
 improvement over the SMC, performance profiles. Writes, under ``--out`` (default out/comparison):
-  episodes.csv     one row per episode (policy, training_seed, cell, the metrics of wmr_gym.metrics)
+  episodes.csv     one row per episode (policy, training_seed, cell, the metrics of wmr_gym.experiments.metrics)
   summary.csv      per policy and scenario group: mean, 95 % interval (over training seeds where there are
                    several, else over episodes), best and worst seed
   aggregate.json   the rliable statistics; table.md, the markdown tables of the README
@@ -51,10 +52,10 @@ from pathlib import Path
 import numpy as np
 
 import wmr_gym  # noqa: F401
-from wmr_gym.evaluation import TEST_SEED, run_vector_episodes
-from wmr_gym.metrics import tracking_metrics
-from wmr_gym.params import RobotParams
-from wmr_gym.policies import load_policy
+from wmr_gym.experiments.metrics import tracking_metrics
+from wmr_gym.experiments.rollouts import TEST_SEED, run_vector_episodes
+from wmr_gym.model.params import RobotParams
+from wmr_gym.rl.policies import load_policy
 
 ROOT = Path(__file__).resolve().parents[1]
 PRETRAINED = ROOT / "agents" / "pretrained"
@@ -176,7 +177,7 @@ def fingerprint(spec: str) -> str:
     gains file for the tuned controllers, or the name."""
     import hashlib
 
-    from wmr_gym.policies import TUNED, TUNED_GAINS
+    from wmr_gym.rl.policies import TUNED, TUNED_GAINS
 
     path = Path(spec) / "manifest.json"
     if path.exists():
@@ -354,7 +355,7 @@ def summarise(rows: list[dict]) -> list[dict]:
 
 def score_matrices(rows: list[dict], kind: str, metric: str) -> tuple[dict[str, np.ndarray], list[str]]:
     """Per policy, the (training seeds, cells) matrix of normalised scores against REFERENCE on ``kind``'s cells."""
-    from wmr_gym.statistics import normalised_score
+    from wmr_gym.experiments.statistics import normalised_score
 
     cells = list(dict.fromkeys((r["reference"], r["disturbance"], r["start"]) for r in rows if r["kind"] == kind))
 
@@ -388,7 +389,7 @@ def seed_means(rows: list[dict], kind: str, metric: str) -> dict[str, np.ndarray
 def rms_by_preset(rows: list[dict]) -> dict:
     """The RMS score on the transient cells of each disturbance preset alone (the targets "better under the hardware
     and randomized presets"): per preset, its cells and the IQM and mean over seeds and cells (rliable)."""
-    from wmr_gym.statistics import aggregate
+    from wmr_gym.experiments.statistics import aggregate
 
     out = {}
     for preset in dict.fromkeys(r["disturbance"] for r in rows if r["kind"] == "transient"):
@@ -407,7 +408,7 @@ POI_RESAMPLES = 500
 
 
 def aggregate_scores(rows: list[dict]) -> dict:
-    from wmr_gym.statistics import aggregate, performance_profiles, probability_of_improvement
+    from wmr_gym.experiments.statistics import aggregate, performance_profiles, probability_of_improvement
 
     if not any(r["policy"] == REFERENCE for r in rows):
         return {}

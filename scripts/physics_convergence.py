@@ -14,7 +14,7 @@ import numpy as np
 import wmr_gym  # noqa: F401
 import wmr_gym.physics
 from wmr_gym.controllers import SlidingModeController
-from wmr_gym.evaluation import run_episode
+from wmr_gym.experiments.rollouts import run_episode
 
 FINE_DT_S = 0.0005
 

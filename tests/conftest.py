@@ -8,7 +8,7 @@ import pytest  # noqa: E402
 
 import wmr_gym  # noqa: E402, F401
 from wmr_gym.controllers import SlidingModeController  # noqa: E402
-from wmr_gym.evaluation import run_episode  # noqa: E402
+from wmr_gym.experiments.rollouts import run_episode  # noqa: E402
 
 
 def paper_run(controller_cls=SlidingModeController, env_id="WMRTrack-v0", **env_kwargs):

@@ -37,8 +37,8 @@ def _sha(text: str) -> str:
 def c_digests(specs: list[str]) -> dict[str, str]:
     """spec -> sha256 of its generated header and source, float32 and (where it exists) fixed point."""
     from wmr_gym.export import generate_c
-    from wmr_gym.export_fixed import generate_fixed_c
-    from wmr_gym.policies import load_policy
+    from wmr_gym.export.c_fixed import generate_fixed_c
+    from wmr_gym.rl.policies import load_policy
 
     digests = {}
     for spec in specs:

@@ -3,9 +3,9 @@ import math
 import numpy as np
 import pytest
 
-from wmr_gym.actuators import limit_wheel_setpoints, pi_step
-from wmr_gym.ops import ArrayOps
-from wmr_gym.params import RobotParams
+from wmr_gym.model.actuators import limit_wheel_setpoints, pi_step
+from wmr_gym.model.ops import ArrayOps
+from wmr_gym.model.params import RobotParams
 from wmr_gym.physics import RobotPhysics
 
 P = RobotParams()

@@ -7,8 +7,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from wmr_gym.evaluation import run_vector_episodes
-from wmr_gym.policies import load_policy
+from wmr_gym.experiments.rollouts import run_vector_episodes
+from wmr_gym.rl.policies import load_policy
 
 ROOT = Path(__file__).resolve().parents[1]
 PRETRAINED = ROOT / "agents" / "pretrained"
@@ -47,7 +47,7 @@ def test_residual_with_zero_correction_is_the_smc():
     import gymnasium as gym
 
     from wmr_gym.controllers import SlidingModeController
-    from wmr_gym.wrappers import ResidualControl
+    from wmr_gym.rl.residual import ResidualControl
 
     env = ResidualControl(gym.make("WMRTrack-v0"), scale=0.3)
     plain = gym.make("WMRTrack-v0")
@@ -63,7 +63,7 @@ def test_residual_with_zero_correction_is_the_smc():
 def test_residual_on_the_tuned_smc_is_the_tuned_smc_with_zero_correction():
     """controller="smc_tuned": the base is the SMC with baselines/tune.py's gains, single and vector env alike."""
     from wmr_gym.controllers.tuned import tuned_controller
-    from wmr_gym.wrappers import ResidualControl, ResidualControlVector
+    from wmr_gym.rl.residual import ResidualControl, ResidualControlVector
 
     env = ResidualControl(gym.make("WMRTrackRandom-v0"), controller="smc_tuned", fade_m=0.05, fade_start_m=0.01)
     plain = gym.make("WMRTrackRandom-v0")
@@ -120,7 +120,7 @@ def test_a_residual_run_records_and_reloads_its_base(tmp_path):
 
 
 def test_residual_fade_is_linear_in_the_position_error():
-    from wmr_gym.wrappers import compose
+    from wmr_gym.rl.residual import compose
 
     base = np.array([[0.1, -0.2]] * 4, dtype=np.float32)
     residual = np.ones((4, 2), dtype=np.float32)
@@ -141,7 +141,7 @@ def test_residual_fade_is_linear_in_the_position_error():
 def test_residual_fade_arguments_are_checked():
     import gymnasium as gym
 
-    from wmr_gym.wrappers import ResidualControl
+    from wmr_gym.rl.residual import ResidualControl
 
     for kwargs, name in (({"fade_m": -1.0}, "fade_m"), ({"fade_m": 0.05, "fade_start_m": 0.05}, "fade_start_m"),
                          ({"fade_start_m": 0.01}, "fade_start_m"), ({"scale": 0.0}, "scale"),
@@ -175,7 +175,7 @@ def test_the_residual_on_the_tuned_smc_in_its_frames_holds_millimetres_forwards_
 
 
 def test_evaluate_takes_any_policy_and_fits_the_env_to_it():
-    from wmr_gym.evaluation import evaluate
+    from wmr_gym.experiments.rollouts import evaluate
 
     ppo = evaluate(PRETRAINED_PPO, "WMRTrack-v0", seeds=[0], start="paper", max_steps=300)
     smc = evaluate("smc", "WMRTrack-v0", seeds=[0, 1], start="paper", max_steps=300)
@@ -183,8 +183,8 @@ def test_evaluate_takes_any_policy_and_fits_the_env_to_it():
     assert smc[0]["rms_position_error_m"] == smc[1]["rms_position_error_m"]  # the paper's start: deterministic
     assert 0.0 < ppo[0]["rms_position_error_m"] < 0.5 and not ppo[0]["terminated"]  # 3 s: the transient
     # the same episode run by hand, with the env made to the agent's needs, gives the same number
-    from wmr_gym.evaluation import run_episode
-    from wmr_gym.metrics import tracking_metrics
+    from wmr_gym.experiments.metrics import tracking_metrics
+    from wmr_gym.experiments.rollouts import run_episode
 
     policy = load_policy(PRETRAINED_PPO)
     env = gym.make("WMRTrack-v0", max_episode_steps=300, **policy.env_kwargs)
@@ -245,7 +245,7 @@ def test_an_rl_zoo3_run_folder_loads_and_enjoys(tmp_path):
     policy = load_policy(folder)  # the model, its VecNormalize statistics and the env_kwargs of config.yml
     assert policy.env_kwargs == {"extra_observations": ["wheel_speeds", "last_action", "error_integral"]}
     assert policy.normalizer is not None and policy.observed.startswith("x_e")
-    from wmr_gym.evaluation import evaluate
+    from wmr_gym.experiments.rollouts import evaluate
 
     (result,) = evaluate(folder, "WMRTrack-v0", seeds=[0], max_steps=50)  # the env made to fit it
     assert result["rms_position_error_m"] > 0
@@ -257,7 +257,7 @@ def test_an_rl_zoo3_run_folder_loads_and_enjoys(tmp_path):
 
 def test_the_travel_frame_exchanges_front_and_back_where_v_r_is_negative():
     """Hand-worked: every entry of the agents' 13-feature observation, for v_r < 0 and v_r >= 0."""
-    from wmr_gym.observation import feature_names, travel_frame_action, travel_frame_observation
+    from wmr_gym.envs.observation import feature_names, travel_frame_action, travel_frame_observation
 
     features = feature_names(("wheel_speeds", "last_action", "error_integral", "fine_error"))
     # x_e, y_e, theta_e, v_r, w_r, wheel R, wheel L, last v, last w, int x_e, int y_e, fine x_e, fine y_e
@@ -276,7 +276,7 @@ def test_a_forward_law_in_the_travel_frame_drives_backwards():
     v_r in place of |v_r|), applied to the travel-frame observation and its action mapped back, tracks the reversed
     paper circle; applied in the env's own frame, it does not."""
     from wmr_gym.controllers import KanayamaController
-    from wmr_gym.observation import travel_frame_action, travel_frame_observation
+    from wmr_gym.envs.observation import travel_frame_action, travel_frame_observation
 
     class Forward(KanayamaController):
         def command(self, error, v_r, w_r):
@@ -307,7 +307,7 @@ def test_the_feedforward_base_and_the_frames_agree_single_and_vector():
     """FeedforwardController by hand; the residual wrappers with the feedforward base in both frames give the
     single and the vector env the same observations, final observations included, on reversed references."""
     from wmr_gym.controllers import FeedforwardController
-    from wmr_gym.wrappers import ResidualControl, ResidualControlVector
+    from wmr_gym.rl.residual import ResidualControl, ResidualControlVector
 
     command = FeedforwardController().command(np.array([[0.1, 0.2, np.pi / 3]]), np.array([-0.3]), np.array([0.7]))
     assert command == pytest.approx(np.array([[-0.15, 0.7]]))
@@ -334,7 +334,7 @@ def test_the_feedforward_base_and_the_frames_agree_single_and_vector():
 
 def test_the_speed_frame_rescales_speeds_and_integrals_by_hand():
     """k = |v_r| / 0.2 m/s (at least 0.25): speeds divided by k, integrals multiplied, errors kept; actions times k."""
-    from wmr_gym.observation import feature_names, speed_frame_action, speed_frame_observation
+    from wmr_gym.envs.observation import feature_names, speed_frame_action, speed_frame_observation
 
     features = feature_names(("wheel_speeds", "last_action", "error_integral", "fine_error"))
     obs = np.array([0.1, -0.2, 0.3, -0.3, 0.6, -0.6, -0.9, -0.75, 0.3, 0.02, -0.04, 0.4, -0.5], np.float32)  # k 1.5

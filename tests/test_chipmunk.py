@@ -5,7 +5,7 @@ from __future__ import annotations
 import pymunk
 import pytest
 
-from wmr_gym import chipmunk
+from wmr_gym.physics import _chipmunk as chipmunk
 
 
 @pytest.fixture

@@ -7,8 +7,8 @@ from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 
 from wmr_gym.controllers import KanayamaController, SlidingModeController, saturation
-from wmr_gym.evaluation import run_episode
-from wmr_gym.kinematics import error_dynamics
+from wmr_gym.experiments.rollouts import run_episode
+from wmr_gym.model.kinematics import error_dynamics
 
 from .conftest import paper_run
 
@@ -145,7 +145,7 @@ def test_the_tuned_gains_reproduce_their_validation_score():
     import json
     from pathlib import Path
 
-    from wmr_gym.policies import TUNED_GAINS, load_policy
+    from wmr_gym.rl.policies import TUNED_GAINS, load_policy
 
     shipped = json.loads(TUNED_GAINS.read_text())
     spec = importlib.util.spec_from_file_location("tune", Path(__file__).resolve().parents[1] / "baselines" / "tune.py")

@@ -5,8 +5,8 @@ import numpy as np
 import pytest
 
 from wmr_gym.controllers import SlidingModeController
-from wmr_gym.disturbances import HARDWARE, RANDOMIZED_RANGES, DisturbanceModel, Disturbances
-from wmr_gym.params import RobotParams
+from wmr_gym.model.disturbances import HARDWARE, RANDOMIZED_RANGES, DisturbanceModel, Disturbances
+from wmr_gym.model.params import RobotParams
 from wmr_gym.physics import RobotPhysics
 
 from .conftest import paper_run

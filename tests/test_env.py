@@ -9,8 +9,8 @@ import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-from wmr_gym.kinematics import error_dynamics, error_state, wrap_angle
-from wmr_gym.observation import DEFAULT_REWARD_WEIGHTS, INFO_NAMES, tracking_reward
+from wmr_gym.envs.observation import DEFAULT_REWARD_WEIGHTS, INFO_NAMES, tracking_reward
+from wmr_gym.model.kinematics import error_dynamics, error_state, wrap_angle
 
 
 def test_gymnasium_and_sb3_env_checkers_pass_without_warnings():
@@ -231,7 +231,7 @@ def test_long_run_of_random_and_extreme_actions_stays_finite_and_in_space():
 
 
 def test_fine_error_feature_at_hand_worked_values_and_in_the_env():
-    from wmr_gym.observation import extra_feature_values
+    from wmr_gym.envs.observation import extra_feature_values
 
     # tanh(5 mm / 5 mm) = tanh(1) = 0.7615941559557649; tanh(-1 mm / 5 mm) = -tanh(0.2) = -0.197375320224904
     fine = extra_feature_values(("fine_error",), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.005, -0.001), 1.0)

@@ -14,7 +14,7 @@ import pytest
 
 import wmr_gym  # noqa: F401
 from wmr_gym.export import export
-from wmr_gym.policies import load_policy
+from wmr_gym.rl.policies import load_policy
 
 ROOT = Path(__file__).resolve().parents[1]
 COMPILER = shutil.which("cc") or shutil.which("gcc")
@@ -75,7 +75,7 @@ def episode_observations(policy, count: int, **env_kwargs) -> np.ndarray:
     return np.array(observations[:count], dtype=np.float32)
 
 
-FIXED_POINT = [("smc", True), ("kanayama", True), ("smc_tuned", True)]  # wmr_gym.export_fixed
+FIXED_POINT = [("smc", True), ("kanayama", True), ("smc_tuned", True)]  # wmr_gym.export.c_fixed
 RESIDUAL_ON_TUNED = str(ROOT / "agents/pretrained/residual_ppo_tuned/seed_0")  # the C composes it with the tuned SMC
 # residuals chosen in the agent's frames: on the tuned SMC and on the feedforward in the travel and speed frames, on
 # the feedforward in the travel frame alone
@@ -186,8 +186,8 @@ def test_the_mpc_is_refused_with_a_reason(tmp_path):
 
 def test_the_fixed_point_export_refuses_networks_and_gains_beyond_its_range(tmp_path):
     from wmr_gym.controllers import SlidingModeController
-    from wmr_gym.export_fixed import generate_fixed_c
-    from wmr_gym.policies import ClassicalPolicy
+    from wmr_gym.export.c_fixed import generate_fixed_c
+    from wmr_gym.rl.policies import ClassicalPolicy
 
     with pytest.raises(ValueError, match="--fixed-point exports the classical laws"):
         export(str(ROOT / "agents/pretrained/ppo"), tmp_path, fixed_point=True)

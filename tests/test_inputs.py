@@ -16,9 +16,9 @@ from hypothesis import strategies as st
 
 import wmr_gym  # noqa: F401
 from wmr_gym.controllers import KanayamaController, SlidingModeController
-from wmr_gym.disturbances import DISTURBANCE_NAMES
-from wmr_gym.params import PARAM_NAMES
-from wmr_gym.references import ConstantVelocityReference, PathReference, RandomReference
+from wmr_gym.model.disturbances import DISTURBANCE_NAMES
+from wmr_gym.model.params import PARAM_NAMES
+from wmr_gym.model.references import ConstantVelocityReference, PathReference, RandomReference
 
 REFUSALS = (ValueError, TypeError)
 # derandomized: CI runs the same examples every time (a search that varies per run would make CI flaky); the

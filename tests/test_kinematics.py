@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from wmr_gym.kinematics import (
+from wmr_gym.model.kinematics import (
     body_to_wheels,
     error_dynamics,
     error_state,

@@ -3,7 +3,7 @@ import types
 import numpy as np
 import pytest
 
-from wmr_gym.metrics import settling_time, total_variation, tracking_metrics
+from wmr_gym.experiments.metrics import settling_time, total_variation, tracking_metrics
 
 
 def hand_record():

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import wmr_gym  # noqa: F401
-from wmr_gym.evaluation import run_episode
-from wmr_gym.metrics import tracking_metrics
-from wmr_gym.policies import load_policy
+from wmr_gym.experiments.metrics import tracking_metrics
+from wmr_gym.experiments.rollouts import run_episode
+from wmr_gym.rl.policies import load_policy
 
 pytest.importorskip("casadi", reason="the MPC needs the mpc extra (CasADi)")
 

@@ -3,7 +3,7 @@ import math
 import gymnasium as gym
 import pytest
 
-from wmr_gym.params import RobotParams
+from wmr_gym.model.params import RobotParams
 
 
 def test_derived_limits_follow_the_motor_model_in_rev_per_second():

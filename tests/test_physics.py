@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from wmr_gym.controllers import KanayamaController, SlidingModeController
-from wmr_gym.kinematics import integrate_unicycle, wheels_to_body
+from wmr_gym.model.kinematics import integrate_unicycle, wheels_to_body
 
 from .conftest import paper_run
 
@@ -32,7 +32,7 @@ def test_right_wheel_faster_turns_left_as_8_says():
 
 def test_with_the_sides_swapped_every_controller_fails(monkeypatch):
     """The convention matters: mirror the wheels (right wheel at +R/2) and no controller can track."""
-    import wmr_gym.physics as physics
+    import wmr_gym.physics.robot as physics
 
     original = physics.TractionModel.from_plant
 
@@ -113,7 +113,7 @@ def max_gap(record, reference) -> float:
 
 
 def test_default_physics_rate_is_within_5_mm_of_2_khz(monkeypatch):
-    import wmr_gym.physics as physics
+    import wmr_gym.physics.robot as physics
 
     fine = paper_run(physics_dt_s=0.0005)
     gap = max_gap(paper_run(), fine)
@@ -128,7 +128,7 @@ def test_default_physics_rate_is_within_5_mm_of_2_khz(monkeypatch):
 def test_traction_moves_the_robot_in_the_same_substep():
     """Chipmunk moves bodies before it integrates forces; the traction is an impulse so that it does not lag.
     From rest, one substep under voltage moves the robot by h times its new velocity (semi-implicit Euler)."""
-    from wmr_gym.params import RobotParams
+    from wmr_gym.model.params import RobotParams
     from wmr_gym.physics import RobotPhysics
 
     physics = RobotPhysics(RobotParams())

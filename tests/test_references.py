@@ -4,8 +4,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from wmr_gym.params import RobotParams
-from wmr_gym.references import REFERENCES, ConstantVelocityReference, PathReference, make_reference, sinusoid_path
+from wmr_gym.model.params import RobotParams
+from wmr_gym.model.references import REFERENCES, ConstantVelocityReference, PathReference, make_reference, sinusoid_path
 
 
 def wrapped(x):
@@ -77,7 +77,7 @@ def test_infeasible_references_are_refused_naming_the_limit():
 
 
 def test_random_reference_grows_in_bounded_memory_with_the_same_values():
-    from wmr_gym.references import RandomReference
+    from wmr_gym.model.references import RandomReference
 
     grown, fresh = RandomReference(), RandomReference()
     for ref in (grown, fresh):
@@ -91,8 +91,8 @@ def test_random_reference_grows_in_bounded_memory_with_the_same_values():
 
 
 def test_random_reference_feasibility_is_checked_on_its_worst_case():
-    from wmr_gym.params import RobotParams
-    from wmr_gym.references import RandomReference
+    from wmr_gym.model.params import RobotParams
+    from wmr_gym.model.references import RandomReference
 
     RandomReference().check_feasible(RobotParams())  # the default fits
     with pytest.raises(ValueError, match="w_max_rad_per_s"):

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
+from wmr_gym.envs.render import COLORS
 from wmr_gym.registration import ENV_IDS
-from wmr_gym.render import COLORS
 
 from .test_baseline import ROOT
 

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import wmr_gym  # noqa: F401
-from wmr_gym.references import make_reference
+from wmr_gym.model.references import make_reference
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -105,7 +105,7 @@ def test_the_millimetre_target_is_each_seeds_mean_then_the_iqm_over_seeds():
     sys.path.insert(0, str(ROOT / "benchmarks"))
     import compare
 
-    from wmr_gym.statistics import aggregate
+    from wmr_gym.experiments.statistics import aggregate
 
     metric = "mean_position_error_last_5s_m"
     rows = [{"policy": "smc", "training_seed": None, "kind": "steady", metric: 0.002}]

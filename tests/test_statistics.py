@@ -1,4 +1,4 @@
-"""The aggregation over training seeds (wmr_gym.statistics, rliable) against hand-worked values."""
+"""The aggregation over training seeds (wmr_gym.experiments.statistics, rliable) against hand-worked values."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import pytest
 
 pytest.importorskip("rliable", reason="the aggregation needs the stats extra (rliable)")
 
-from wmr_gym.statistics import (  # noqa: E402
+from wmr_gym.experiments.statistics import (  # noqa: E402
     aggregate,
     normalised_score,
     performance_profiles,

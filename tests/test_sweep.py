@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from wmr_gym.policies import load_policy
+from wmr_gym.rl.policies import load_policy
 
 pytest.importorskip("ray", reason="the sweep needs the dist extra (Ray)")
 

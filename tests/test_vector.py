@@ -139,7 +139,7 @@ def test_sb3_adapter_trains_ppo_under_vecmonitor_vecnormalize_and_evalcallback(t
     from stable_baselines3.common.callbacks import EvalCallback
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
-    from wmr_gym.sb3 import make_sb3_vec_env
+    from wmr_gym.rl.sb3 import make_sb3_vec_env
 
     venv = VecNormalize(VecMonitor(make_sb3_vec_env("WMRTrackRandom-v0", n_envs=4, seed=0, max_episode_steps=100)))
     eval_env = VecNormalize(
@@ -158,7 +158,7 @@ def test_sb3_adapter_trains_ppo_under_vecmonitor_vecnormalize_and_evalcallback(t
 
 
 def test_sb3_adapter_follows_the_terminal_observation_convention():
-    from wmr_gym.sb3 import make_sb3_vec_env
+    from wmr_gym.rl.sb3 import make_sb3_vec_env
 
     venv = make_sb3_vec_env("WMRTrack-v0", n_envs=2, seed=0, max_episode_steps=30)
     single = gym.make("WMRTrack-v0", max_episode_steps=30)

@@ -2,7 +2,7 @@
 # - the kinematic feedforward (v_r cos theta_e, w_r; wmr_gym.controllers.FeedforwardController) is added to the
 #   agent's action, with the agent's full authority over both components (scale 1): the network learns the feedback,
 #   not the reference's own speed;
-# - the travel frame (wmr_gym.observation.TRAVEL_FRAME): where v_r < 0 the agent observes and acts with the robot's
+# - the travel frame (wmr_gym.envs.observation.TRAVEL_FRAME): where v_r < 0 the agent observes and acts with the robot's
 #   front and back exchanged, so driving backwards is driving forwards to it. Training references never drive
 #   backwards (v_r in [0.1, 0.3] m/s), so this prior is what carries the agent to the reversed test references,
 #   as the paper's surface (27) carries the SMC there.
@@ -23,7 +23,7 @@ WMRTrackRandom-v0: &wmrtrack
   max_grad_norm: 0.5
   policy_kwargs: "dict(log_std_init=-1.0, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
   env_wrapper:
-    - wmr_gym.wrappers.ResidualControl:
+    - wmr_gym.rl.residual.ResidualControl:
         controller: feedforward
         scale: [1.0, 1.0]
         travel_frame: true

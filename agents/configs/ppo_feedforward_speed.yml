@@ -1,4 +1,4 @@
-# agents/configs/ppo_feedforward.yml with a third structural prior, the speed frame (wmr_gym.observation.SPEED_FRAME):
+# agents/configs/ppo_feedforward.yml with a third structural prior, the speed frame (wmr_gym.envs.observation.SPEED_FRAME):
 # speeds divided and time integrals multiplied by k = |v_r| / 0.2 m/s, the action multiplied by k, so that every
 # reference looks to the agent like one at 0.2 m/s with its curvature (the kinematics are the same at any speed with
 # time rescaled; the motors are not). Training draws |v_r| in [0.1, 0.3] m/s; the faster test references (0.32-0.36)
@@ -7,7 +7,7 @@
 # - the kinematic feedforward (v_r cos theta_e, w_r; wmr_gym.controllers.FeedforwardController) is added to the
 #   agent's action, with the agent's full authority over both components (scale 1): the network learns the feedback,
 #   not the reference's own speed;
-# - the travel frame (wmr_gym.observation.TRAVEL_FRAME): where v_r < 0 the agent observes and acts with the robot's
+# - the travel frame (wmr_gym.envs.observation.TRAVEL_FRAME): where v_r < 0 the agent observes and acts with the robot's
 #   front and back exchanged, so driving backwards is driving forwards to it. Training references never drive
 #   backwards (v_r in [0.1, 0.3] m/s), so this prior is what carries the agent to the reversed test references,
 #   as the paper's surface (27) carries the SMC there.
@@ -28,7 +28,7 @@ WMRTrackRandom-v0: &wmrtrack
   max_grad_norm: 0.5
   policy_kwargs: "dict(log_std_init=-1.0, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
   env_wrapper:
-    - wmr_gym.wrappers.ResidualControl:
+    - wmr_gym.rl.residual.ResidualControl:
         controller: feedforward
         scale: [1.0, 1.0]
         travel_frame: true

@@ -19,7 +19,7 @@ WMRTrackRandom-v0: &wmrtrack
   max_grad_norm: 0.5
   policy_kwargs: "dict(log_std_init=-1.0, net_arch=dict(pi=[16, 16], vf=[64, 64]))"
   env_wrapper:
-    - wmr_gym.wrappers.ResidualControl:
+    - wmr_gym.rl.residual.ResidualControl:
         scale: [0.5, 0.05]
         fade_m: 0.05
   env_kwargs:

@@ -25,7 +25,7 @@ WMRTrackRandom-v0: &wmrtrack
   max_grad_norm: 0.5
   policy_kwargs: "dict(log_std_init=-2.0, net_arch=dict(pi=[64, 64], vf=[64, 64]))"
   env_wrapper:
-    - wmr_gym.wrappers.ResidualControl:
+    - wmr_gym.rl.residual.ResidualControl:
         controller: smc_tuned
         scale: [1.0, 1.0]
         travel_frame: true

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from wmr_gym.validation import check_observation, real
+from wmr_gym.model.checks import check_observation, real
 
 
 def env_command_limits(env: Any) -> tuple[float, float]:

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from wmr_gym.validation import check_observation, real, whole
+from wmr_gym.model.checks import check_observation, real, whole
 
 LINE_SEARCH_HALVINGS = 8  # the smallest step tried is 1/256 of Gauss-Newton's
 BOUND_MARGIN = 1e-6  # the planned set-points stay this fraction inside the limit: the float32 action keeps them in

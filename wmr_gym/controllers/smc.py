@@ -6,7 +6,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from wmr_gym.controllers.base import TrackingController
-from wmr_gym.validation import real
+from wmr_gym.model.checks import real
 
 
 def saturation(x: ArrayLike, width: float) -> NDArray[np.float64]:

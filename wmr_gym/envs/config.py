@@ -7,12 +7,12 @@ from typing import Any
 
 import numpy as np
 
-from wmr_gym.disturbances import DISTURBANCE_NAMES, DisturbanceModel, Disturbances
-from wmr_gym.episode import check_start
-from wmr_gym.observation import DEFAULT_REWARD_WEIGHTS, check_extra_observations, feature_names, observation_high
-from wmr_gym.params import PARAM_NAMES, RobotParams
-from wmr_gym.references import Reference, make_reference
-from wmr_gym.validation import real
+from wmr_gym.envs.observation import DEFAULT_REWARD_WEIGHTS, check_extra_observations, feature_names, observation_high
+from wmr_gym.envs.scenario import check_start
+from wmr_gym.model.checks import real
+from wmr_gym.model.disturbances import DISTURBANCE_NAMES, DisturbanceModel, Disturbances
+from wmr_gym.model.params import PARAM_NAMES, RobotParams
+from wmr_gym.model.references import Reference, make_reference
 
 
 @dataclass(frozen=True)

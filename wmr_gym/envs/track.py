@@ -10,12 +10,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from wmr_gym.actuators import limit_wheel_setpoints, pi_step
-from wmr_gym.disturbances import Disturbances
 from wmr_gym.envs.config import TrackConfig
-from wmr_gym.episode import PAPER_INITIAL_ERROR, STARTS, EpisodeSource, check_start
-from wmr_gym.kinematics import error_in_robot_frame, error_state_scalar
-from wmr_gym.observation import (
+from wmr_gym.envs.observation import (
     DEFAULT_REWARD_WEIGHTS,
     EXTRA_OBSERVATIONS,
     POSITION_BOUND_LOST_DISTANCES,
@@ -25,12 +21,16 @@ from wmr_gym.observation import (
     integrate_error,
     tracking_reward,
 )
-from wmr_gym.params import RobotParams
+from wmr_gym.envs.scenario import PAPER_INITIAL_ERROR, STARTS, EpisodeSource, check_start
+from wmr_gym.model.actuators import limit_wheel_setpoints, pi_step
+from wmr_gym.model.checks import options_dict, whole
+from wmr_gym.model.disturbances import Disturbances
+from wmr_gym.model.kinematics import error_in_robot_frame, error_state_scalar
+from wmr_gym.model.params import RobotParams
+from wmr_gym.model.references import Reference
+from wmr_gym.model.sensors import Odometry, encoder_angle, gyro_rate
 from wmr_gym.physics import RobotPhysics
-from wmr_gym.references import Reference
 from wmr_gym.registration import MAX_EPISODE_STEPS
-from wmr_gym.sensors import Odometry, encoder_angle, gyro_rate
-from wmr_gym.validation import options_dict, whole
 
 RESET_OPTIONS = ("start",)  # the keys reset(options=...) takes
 
@@ -71,7 +71,7 @@ class WMRTrackEnv(gym.Env):
 
     Actions outside [-1, 1] are clipped; non-finite actions or actions of another shape raise ValueError.
     `env.unwrapped.action_to_command(action)` and `command_to_action(v, w)` convert both ways. The command then
-    passes the steering-priority limiter (`wmr_gym.actuators.limit_wheel_setpoints`): when both wheels cannot
+    passes the steering-priority limiter (`wmr_gym.model.actuators.limit_wheel_setpoints`): when both wheels cannot
     deliver v and w, the speed gives way and the turn rate is kept.
 
     ## Observation Space
@@ -116,12 +116,12 @@ class WMRTrackEnv(gym.Env):
     import wmr_gym
     env = gym.make("WMRTrack-v0", start="paper", friction=0.05)   # a slippery floor
     ```
-    `reference` (name or `wmr_gym.references.Reference`), `start`, `lost_distance_m`, `reward_weights`,
-    `disturbance` (`"none"`, `"hardware"`, `"randomized"`; see `wmr_gym.disturbances`), `extra_observations`
+    `reference` (name or `wmr_gym.model.references.Reference`), `start`, `lost_distance_m`, `reward_weights`,
+    `disturbance` (`"none"`, `"hardware"`, `"randomized"`; see `wmr_gym.model.disturbances`), `extra_observations`
     (any of `"wheel_speeds"`, `"last_action"`, `"error_integral"`: appended to the observation, in that order of
     the tuple, for agents that need more than the error state), `render_mode`, any field of
-    `wmr_gym.params.RobotParams` (e.g. `mass_kg`, `friction`, `supply_voltage_v`, `physics_dt_s`) and any field
-    of `wmr_gym.disturbances.Disturbances` (e.g. `motor_gain_scale`, `pose_source`). Unknown names and invalid
+    `wmr_gym.model.params.RobotParams` (e.g. `mass_kg`, `friction`, `supply_voltage_v`, `physics_dt_s`) and any field
+    of `wmr_gym.model.disturbances.Disturbances` (e.g. `motor_gain_scale`, `pose_source`). Unknown names and invalid
     values raise ValueError.
 
     ## Version History
@@ -349,7 +349,7 @@ class WMRTrackEnv(gym.Env):
             "reward_position": position_cost,
             "reward_heading": heading_cost,
             "reward_action_rate": rate_cost,
-        }  # the keys and units of wmr_gym.observation.INFO_KEYS, in its order
+        }  # the keys and units of wmr_gym.envs.observation.INFO_KEYS, in its order
         if self._uses_odometry:
             info["pose_estimate"] = np.array(self.odometry.pose)
             info["error_estimate"] = np.array((ox, oy, ot))
@@ -380,7 +380,7 @@ class WMRTrackEnv(gym.Env):
         if self._needs_reset:
             raise gym.error.ResetNeeded("call reset() before render(): the env has no episode yet")
         if self._renderer is None:
-            from wmr_gym.render import Renderer  # pygame only when a frame is asked for
+            from wmr_gym.envs.render import Renderer  # pygame only when a frame is asked for
 
             self._renderer = Renderer(self.render_mode, self.metadata["render_fps"], self.params)
         time_s = self._steps * self.params.control_dt_s

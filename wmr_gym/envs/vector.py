@@ -12,12 +12,8 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from wmr_gym.actuators import limit_wheel_setpoints, pi_step
 from wmr_gym.envs.config import TrackConfig
-from wmr_gym.envs.track import preview_rows
-from wmr_gym.episode import EpisodeSource, check_start
-from wmr_gym.kinematics import error_in_robot_frame, error_state
-from wmr_gym.observation import (
+from wmr_gym.envs.observation import (
     INFO_NAMES,
     POSITION_BOUND_LOST_DISTANCES,
     action_rate,
@@ -26,14 +22,18 @@ from wmr_gym.observation import (
     integrate_error,
     tracking_reward,
 )
-from wmr_gym.ops import ArrayOps, stack_columns
+from wmr_gym.envs.scenario import EpisodeSource, check_start
+from wmr_gym.envs.track import preview_rows
+from wmr_gym.model.actuators import limit_wheel_setpoints, pi_step
+from wmr_gym.model.checks import REAL_TYPES, options_dict, whole
+from wmr_gym.model.kinematics import error_in_robot_frame, error_state
+from wmr_gym.model.ops import ArrayOps, stack_columns
+from wmr_gym.model.sensors import encoder_angle, gyro_rate, odometry_step
 from wmr_gym.physics import BatchRobotPhysics, Plant
 from wmr_gym.registration import MAX_EPISODE_STEPS
-from wmr_gym.sensors import encoder_angle, gyro_rate, odometry_step
-from wmr_gym.validation import REAL_TYPES, options_dict, whole
 
 VECTOR_RESET_OPTIONS = ("start", "reset_mask")  # the keys reset(options=...) takes
-INFO_KEYS = INFO_NAMES  # the single env's info keys (wmr_gym.observation.INFO_KEYS gives their units)
+INFO_KEYS = INFO_NAMES  # the single env's info keys (wmr_gym.envs.observation.INFO_KEYS gives their units)
 MASK_KEYS = tuple(f"_{key}" for key in INFO_KEYS)
 
 
@@ -405,7 +405,7 @@ class WMRTrackVectorEnv(VectorEnv):
             "reward_position": position_cost,
             "reward_heading": heading_cost,
             "reward_action_rate": np.asarray(rate_cost, dtype=np.float64).copy(),
-        }  # the keys of wmr_gym.observation.INFO_KEYS, in its order
+        }  # the keys of wmr_gym.envs.observation.INFO_KEYS, in its order
         everyone = np.ones(n, dtype=bool)
         info.update(dict.fromkeys(MASK_KEYS, everyone))
         if self._uses_odometry.any():

@@ -15,9 +15,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # benchmarks/, for
 
 from compare import REFERENCES, _one_thread  # noqa: E402
 
-from wmr_gym.evaluation import run_vector_episodes  # noqa: E402
-from wmr_gym.metrics import tracking_metrics  # noqa: E402
-from wmr_gym.policies import load_policy  # noqa: E402
+from wmr_gym.experiments.metrics import tracking_metrics  # noqa: E402
+from wmr_gym.experiments.rollouts import run_vector_episodes  # noqa: E402
+from wmr_gym.rl.policies import load_policy  # noqa: E402
 
 PILOT_SEED, EPISODES = 90_000, 12
 # (reference, disturbance preset, start, seconds)

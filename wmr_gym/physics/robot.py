@@ -33,11 +33,11 @@ import numpy as np
 import pymunk
 import pymunk.batch
 
-from wmr_gym import chipmunk
-from wmr_gym.actuators import motor_step_coefficients
-from wmr_gym.disturbances import Disturbances
-from wmr_gym.ops import ArrayOps, ScalarOps, stack_columns
-from wmr_gym.params import RobotParams
+from wmr_gym.model.actuators import motor_step_coefficients
+from wmr_gym.model.disturbances import Disturbances
+from wmr_gym.model.ops import ArrayOps, ScalarOps, stack_columns
+from wmr_gym.model.params import RobotParams
+from wmr_gym.physics import _chipmunk as chipmunk
 
 _cos, _sin = math.cos, math.sin
 _get_angle, _get_position, _get_velocity = chipmunk.body_angle, chipmunk.body_position, chipmunk.body_velocity

@@ -1,50 +1,34 @@
-"""Export a controller of the comparison to self-contained C99 for a microcontroller, and a trained policy to ONNX.
-
-    python -m wmr_gym.export smc --out build/smc                       # the paper's SMC
-    python -m wmr_gym.export agents/pretrained/residual_ppo --out build/rppo --onnx
-    python -m wmr_gym.export smc --fixed-point --out build/smc_q        # integer arithmetic (wmr_gym.export_fixed)
-
-Writes ``wmr_policy.h`` and ``wmr_policy.c`` into the folder: float32 arithmetic, no dynamic allocation, no library
-beyond libm; they compile with ``-std=c99 -Wall -Werror``. Two entry points:
-
-* ``void wmr_policy_act(const float *obs, float *action)``: the policy's map from one observation, in the env's
-  layout (``WMR_OBS_DIM`` floats), to the action in [-1, 1]^2.
-* ``void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[5], const float wheel_speeds[2],
-  float voltages[2])``: one 10 ms control period on the robot, from the pose estimate (x, y, theta), the
-  reference sample (x_r, y_r, theta_r, v_r, w_r) and the measured wheel speeds (right, left; rad/s) to the two
-  motor voltages: the error transform (10), the observation (with the extra features the agent was trained with),
-  the policy, the command limiter and the PI loops (29). Its state (PI integrals, last action, error integral) is
-  the caller's ``wmr_state``; ``wmr_controller_reset(&s)`` starts an episode.
-
-It covers the SMC (21)/(27) with its gains, the Kanayama law, the limiter, (10) and (29), and for a trained SB3 run
-(PPO, or SAC) its MLP with the weights as const arrays, the VecNormalize statistics folded into the first layer's
-input scaling, the residual composition with its base (the SMC with its gains, or the kinematic feedforward) in the
-agent's travel and speed frames where it was trained in them, and the extra observation features. With ``--onnx`` the
-run's policy network, with its observation normalisation, is also written as ``policy.onnx`` (torch.onnx; check it
-with onnxruntime, the ``export`` extra).
-"""
+"""The float32 C export of a policy (``generate_c``): the classical laws, and a trained run's MLP with its
+normalisation, residual base, frames and extra features; see ``wmr_gym.export`` for the interface."""
 
 from __future__ import annotations
 
-import argparse
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from wmr_gym.controllers import KanayamaController, SlidingModeController
-from wmr_gym.observation import (
+from wmr_gym.envs.observation import (
     ERROR_INTEGRAL_LIMIT_METRE_SECONDS,
     FINE_ERROR_SCALE_M,
-    POSITION_BOUND_LOST_DISTANCES,
     SPEED_FRAME,
     SPEED_FRAME_FLOOR_M_PER_S,
     SPEED_FRAME_NOMINAL_M_PER_S,
     TRAVEL_FRAME,
     WHEEL_SPEED_BOUND,
 )
-from wmr_gym.params import TWO_PI, RobotParams
-from wmr_gym.policies import ClassicalPolicy, SB3Policy, load_policy
+from wmr_gym.export.common import (
+    API_DECLARATIONS,
+    classical_kind,
+    command_and_pi_constants,
+    float_array,
+    float_literal,
+    law_constants,
+    mlp_layers,
+    reset_c,
+)
+from wmr_gym.model.params import TWO_PI, RobotParams
+from wmr_gym.rl.policies import ClassicalPolicy, SB3Policy
 
 MEAN_SPLIT_THRESHOLD = 1e-6  # normalised input units: see generate_c
 EXPORTED_BASES = ("smc", "smc_tuned", "feedforward")  # a residual's bases the C has (the SMC with its own gains)
@@ -168,8 +152,8 @@ static void feedforward_act(const float *obs, float *action)
 
 
 def frames_c(features: tuple[str, ...], travel_frame: bool, speed_frame: bool) -> str:
-    """C of ``agent_view`` (the observation as the agent sees it, ``wmr_gym.wrappers.agent_observation``) and
-    ``env_action`` (its action in the env's frame, ``wmr_gym.wrappers.env_action``) for the given frames."""
+    """C of ``agent_view`` (the observation as the agent sees it, ``wmr_gym.rl.residual.agent_observation``) and
+    ``env_action`` (its action in the env's frame, ``wmr_gym.rl.residual.env_action``) for the given frames."""
     index = {name: k for k, name in enumerate(features)}
     view = ["    int i;", "    for (i = 0; i < WMR_OBS_DIM; ++i) view[i] = obs[i];"]
     action = []
@@ -190,7 +174,7 @@ def frames_c(features: tuple[str, ...], travel_frame: bool, speed_frame: bool) -
             if SPEED_FRAME[name]:
                 view.append(f"    view[{k}] *= {'k' if SPEED_FRAME[name] > 0 else 'inv_k'};")
         action.insert(0, "    float k = speed_factor(obs);\n    action[0] *= k;\n    action[1] *= k;")
-    floor, nominal = _f(SPEED_FRAME_FLOOR_M_PER_S), _f(SPEED_FRAME_NOMINAL_M_PER_S)
+    floor, nominal = float_literal(SPEED_FRAME_FLOOR_M_PER_S), float_literal(SPEED_FRAME_NOMINAL_M_PER_S)
     speed_factor = f"""/* the speed frame's k = max(|v_r|, floor) / nominal speed (m/s) */
 static float speed_factor(const float *obs)
 {{
@@ -215,106 +199,6 @@ static void env_action(const float *obs, float *action)
 }}
 
 """
-
-
-API_DECLARATIONS = """/* The policy: one observation in the env's layout (WMR_OBS_DIM floats) to the action in
-   [-1, 1]^2. */
-void wmr_policy_act(const float *obs, float *action);
-/* One control period: pose estimate (x, y, theta), reference (x_r, y_r, theta_r, v_r, w_r), measured wheel
-   speeds (right, left; rad/s) to the motor voltages (right, left; V). */
-void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[5], const float wheel_speeds[2],
-                         float voltages[2]);
-void wmr_controller_reset(wmr_state *s);
-"""  # the header's functions, the same for the float and the fixed-point export
-
-
-def reset_c(integral: str, zero: str) -> str:
-    """wmr_controller_reset in C, for a wmr_state whose PI integrals are the field ``integral`` (zero: its 0)."""
-    return f"""void wmr_controller_reset(wmr_state *s)
-{{
-    s->{integral}[0] = s->{integral}[1] = {zero};
-    s->last_action[0] = s->last_action[1] = 0.0f;
-    s->error_integral[0] = s->error_integral[1] = 0.0f;
-    s->started = 0;
-}}
-"""
-
-
-def _f(x: float) -> str:
-    """A float32 C literal that round-trips the value's float32 rounding."""
-    value = float(np.float32(x))
-    if value == 0.0:
-        return "0.0f"
-    return f"{value:.9g}f" if ("e" in f"{value:.9g}" or "." in f"{value:.9g}") else f"{value:.9g}.0f"
-
-
-def _array(name: str, values: np.ndarray) -> str:
-    flat = np.asarray(values, dtype=np.float32).ravel()
-    body = ",\n    ".join(", ".join(_f(v) for v in flat[i : i + 6]) for i in range(0, len(flat), 6))
-    return f"static const float {name}[{len(flat)}] = {{\n    {body}\n}};\n"
-
-
-def _mlp_layers(policy: SB3Policy) -> tuple[list[tuple[np.ndarray, np.ndarray]], str, str, float | None]:
-    """The actor as [(W, b), ...] (W of shape (out, in)), its hidden activation, how its output is squashed, and
-    the clip of the output before the squash (SAC with gSDE keeps its mean within +-clip_mean), or None."""
-    import torch
-
-    model = policy.model.policy
-    if hasattr(model, "mlp_extractor"):  # PPO / A2C ActorCriticPolicy: action = clip(action_net(pi(obs)))
-        modules = [*model.mlp_extractor.policy_net, model.action_net]
-        squash = "clip"
-    elif hasattr(model, "actor") and hasattr(model.actor, "latent_pi"):  # SAC: action = tanh(mu(latent_pi(obs)))
-        mu = model.actor.mu  # with gSDE: Sequential(Linear, Hardtanh(-clip_mean, clip_mean))
-        modules = [*model.actor.latent_pi, *(mu if isinstance(mu, torch.nn.Sequential) else [mu])]
-        squash = "tanh"
-    else:
-        raise ValueError(f"cannot export a {type(model).__name__}: only SB3's PPO (ActorCriticPolicy) and SAC actors")
-    layers, activations, output_clip = [], set(), None
-    for k, module in enumerate(modules):
-        if isinstance(module, torch.nn.Linear):
-            layers.append((module.weight.detach().cpu().numpy(), module.bias.detach().cpu().numpy()))
-        elif isinstance(module, (torch.nn.Tanh, torch.nn.ReLU)):
-            activations.add(type(module).__name__)
-        elif isinstance(module, torch.nn.Hardtanh) and k == len(modules) - 1 and module.min_val == -module.max_val:
-            output_clip = float(module.max_val)
-        else:
-            raise ValueError(f"cannot export a layer of type {type(module).__name__}: Linear, Tanh and ReLU only "
-                             "(and a symmetric Hardtanh on the output)")  # fmt: skip
-    if len(activations) > 1:
-        raise ValueError(f"cannot export mixed activations {sorted(activations)}")
-    return layers, (activations.pop() if activations else "Tanh"), squash, output_clip
-
-
-def command_and_pi_constants(p: RobotParams, lost_distance_m: float) -> dict[str, float]:
-    """The constants of the observation's bound, the command limiter and the PI loops (29) that both the float and
-    the fixed-point export define (by these names)."""
-    return {
-        "SETPOINT_LIMIT": p.wheel_setpoint_limit_rad_per_s, "MAX_V": p.max_linear_speed_m_per_s,
-        "MAX_W": p.max_angular_speed_rad_per_s, "INV_MAX_V": 1.0 / p.max_linear_speed_m_per_s,
-        "INV_MAX_W": 1.0 / p.max_angular_speed_rad_per_s, "KP": p.pi_kp_v_per_rev_s, "KI": p.pi_ki_v_per_rev,
-        "SUPPLY": p.supply_voltage_v, "INV_TWO_PI": 1.0 / TWO_PI,
-        "POSITION_BOUND": POSITION_BOUND_LOST_DISTANCES * lost_distance_m,
-    }  # fmt: skip
-
-
-def law_constants(controller: SlidingModeController | KanayamaController) -> dict[str, float]:
-    """The gains the C of a law reads: the SMC's c1, eta1, eta2, 1/delta (0 for the sign function) and minimum
-    denominator, or Kanayama's kx, ky, ktheta."""
-    if isinstance(controller, SlidingModeController):
-        return {"C1": controller.c1, "ETA1": controller.eta1, "ETA2": controller.eta2,
-                "INV_DELTA1": 1.0 / controller.delta1 if controller.delta1 else 0.0,
-                "INV_DELTA2": 1.0 / controller.delta2 if controller.delta2 else 0.0,
-                "MIN_DEN": controller.min_denominator}  # fmt: skip
-    return {"KX": controller.kx, "KY": controller.ky, "KTHETA": controller.ktheta}
-
-
-def classical_kind(policy: ClassicalPolicy) -> str:
-    """"smc" or "kanayama": the law of a classical policy, whatever its name ("smc_tuned" is an SMC)."""
-    if isinstance(policy.controller, SlidingModeController):
-        return "smc"
-    if isinstance(policy.controller, KanayamaController):
-        return "kanayama"
-    raise ValueError(f"cannot export the {policy.name} controller: the SMC, Kanayama or a trained SB3 run")
 
 
 def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: float = 1.0) -> tuple[str, str]:
@@ -353,11 +237,11 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
         **{f"SMC_{name}": value for name, value in law_constants(smc).items()},
         **{f"KAN_{name}": value for name, value in law_constants(kanayama).items()},
     }  # fmt: skip
-    consts = "\n".join(f"#define {name} {_f(value)}" for name, value in constants.items())
+    consts = "\n".join(f"#define {name} {float_literal(value)}" for name, value in constants.items())
     extra_list = ", ".join(str(EXTRA_CODE[name]) for name in extras) or "-1"
     body_policy = ""
     if kind == "mlp":
-        layers, activation, squash, output_clip = _mlp_layers(policy)
+        layers, activation, squash, output_clip = mlp_layers(policy)
         normalizer = policy.normalizer
         if normalizer is not None:
             mean = normalizer.obs_rms.mean
@@ -365,7 +249,7 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
             clip_obs = float(normalizer.clip_obs)
         else:
             mean, inv_std, clip_obs = np.zeros(obs_dim), np.ones(obs_dim), 1e30
-        mlp += _array("OBS_MEAN", mean) + _array("OBS_INV_STD", inv_std)
+        mlp += float_array("OBS_MEAN", mean) + float_array("OBS_INV_STD", inv_std)
         # An input of (nearly) constant value (v_r / k in the speed frame) has a tiny variance, and the float32
         # rounding of its mean, times its 1/std, would move the network's input (VecNormalize computes it in
         # float64): where that exceeds 1e-6, the mean's rounding error is kept as a second float and subtracted
@@ -373,13 +257,13 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
         mean_low = (np.asarray(mean, np.float64) - np.asarray(mean, np.float32).astype(np.float64)).astype(np.float32)
         split_mean = bool(np.max(np.abs(mean_low * inv_std)) > MEAN_SPLIT_THRESHOLD)
         if split_mean:
-            mlp += _array("OBS_MEAN_LOW", mean_low)
-        mlp += f"#define OBS_CLIP {_f(clip_obs)}\n"
+            mlp += float_array("OBS_MEAN_LOW", mean_low)
+        mlp += f"#define OBS_CLIP {float_literal(clip_obs)}\n"
         sizes = [layers[0][0].shape[1]] + [w.shape[0] for w, _ in layers]
         if sizes[0] != obs_dim:
             raise ValueError(f"the network takes {sizes[0]} inputs, the observation has {obs_dim}")
         for k, (w, b) in enumerate(layers):
-            mlp += _array(f"W{k}", w) + _array(f"B{k}", b)
+            mlp += float_array(f"W{k}", w) + float_array(f"B{k}", b)
         widest = max(sizes)
         act = "tanhf(x)" if activation == "Tanh" else "(lessf(0.0f, x) ? x : 0.0f)"
         calls = []
@@ -388,8 +272,8 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
             last = k == len(layers) - 1
             calls.append(f"    dense(W{k}, B{k}, {src}, {dst}, {sizes[k]}, {sizes[k + 1]}, {0 if last else 1});")
         out = "b" if len(layers) % 2 == 1 else "a"
-        clipped = [f"{out}[{i}]" if output_clip is None else
-                   f"clampf({out}[{i}], {_f(-output_clip)}, {_f(output_clip)})" for i in (0, 1)]  # fmt: skip
+        bound = None if output_clip is None else (float_literal(-output_clip), float_literal(output_clip))
+        clipped = [f"{out}[{i}]" if bound is None else f"clampf({out}[{i}], {bound[0]}, {bound[1]})" for i in (0, 1)]
         squash_code = (
             f"    action[0] = clampf({out}[0], -1.0f, 1.0f);\n    action[1] = clampf({out}[1], -1.0f, 1.0f);"
             if squash == "clip"
@@ -408,15 +292,15 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
             fade_m, fade_start = residual.get("fade_m"), residual.get("fade_start_m", 0.0) or 0.0
             gain = "1.0f"
             if fade_m is not None:
-                gain = (f"clampf((sqrtf(obs[0] * obs[0] + obs[1] * obs[1]) - {_f(fade_start)}) * "
-                        f"{_f(1.0 / (fade_m - fade_start))}, 0.0f, 1.0f)")  # fmt: skip
+                gain = (f"clampf((sqrtf(obs[0] * obs[0] + obs[1] * obs[1]) - {float_literal(fade_start)}) * "
+                        f"{float_literal(1.0 / (fade_m - fade_start))}, 0.0f, 1.0f)")  # fmt: skip
             in_env_frame = "        env_action(obs, action);\n" if any(frames) else ""
             compose = f"""    {{ /* residual: clip(base(obs) + scale * a * fade, -1, 1), a in the env's frame */
         float base[2];
         float gain = {gain};
 {in_env_frame}        {base}(obs, base);
-        action[0] = clampf(base[0] + action[0] * {_f(sv)} * gain, -1.0f, 1.0f);
-        action[1] = clampf(base[1] + action[1] * {_f(sw)} * gain, -1.0f, 1.0f);
+        action[0] = clampf(base[0] + action[0] * {float_literal(sv)} * gain, -1.0f, 1.0f);
+        action[1] = clampf(base[1] + action[1] * {float_literal(sw)} * gain, -1.0f, 1.0f);
     }}
 """
         difference = f"({view_input}[i] - OBS_MEAN[i])"
@@ -578,79 +462,3 @@ void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[5], 
     return header, source
 
 
-def export_onnx(policy: SB3Policy, path: Path) -> Path:
-    """The run's actor with its observation normalisation (and the clip/tanh of its output) as ONNX."""
-    import torch
-
-    layers, activation, squash, output_clip = _mlp_layers(policy)
-    normalizer = policy.normalizer
-    dim = layers[0][0].shape[1]
-    mean = normalizer.obs_rms.mean if normalizer is not None else np.zeros(dim)
-    inv_std = 1.0 / np.sqrt(normalizer.obs_rms.var + normalizer.epsilon) if normalizer is not None else np.ones(dim)
-    clip_obs = float(normalizer.clip_obs) if normalizer is not None else 1e30
-
-    class Actor(torch.nn.Module):
-        def __init__(self) -> None:
-            super().__init__()
-            self.register_buffer("mean", torch.tensor(mean, dtype=torch.float32))
-            self.register_buffer("inv_std", torch.tensor(inv_std, dtype=torch.float32))
-            self.linears = torch.nn.ModuleList()
-            for w, b in layers:
-                linear = torch.nn.Linear(w.shape[1], w.shape[0])
-                linear.weight.data, linear.bias.data = torch.tensor(w), torch.tensor(b)
-                self.linears.append(linear)
-            self.act = torch.nn.Tanh() if activation == "Tanh" else torch.nn.ReLU()
-
-        def forward(self, obs: torch.Tensor) -> torch.Tensor:
-            x = torch.clamp((obs - self.mean) * self.inv_std, -clip_obs, clip_obs)
-            for k, linear in enumerate(self.linears):
-                x = linear(x)
-                if k < len(self.linears) - 1:
-                    x = self.act(x)
-            if squash == "clip":
-                return torch.clamp(x, -1.0, 1.0)
-            return torch.tanh(x if output_clip is None else torch.clamp(x, -output_clip, output_clip))
-
-    actor = Actor().eval()
-    path = Path(path)
-    torch.onnx.export(actor, (torch.zeros(1, dim),), str(path), input_names=["obs"], output_names=["action"],
-                      dynamic_axes={"obs": {0: "batch"}, "action": {0: "batch"}}, dynamo=False)  # fmt: skip
-    return path
-
-
-def export(spec: str, out: Path, onnx: bool = False, fixed_point: bool = False) -> list[Path]:
-    """Write the C export of ``spec`` (anything load_policy takes) into ``out``; returns the files written.
-    ``fixed_point``: the classical laws in integer arithmetic (wmr_gym.export_fixed)."""
-    policy = load_policy(spec)
-    if fixed_point:
-        from wmr_gym.export_fixed import generate_fixed_c
-
-        header, source = generate_fixed_c(policy)
-    else:
-        header, source = generate_c(policy)
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "wmr_policy.h").write_text(header)
-    (out / "wmr_policy.c").write_text(source)
-    written = [out / "wmr_policy.h", out / "wmr_policy.c"]
-    if onnx:
-        if not isinstance(policy, SB3Policy):
-            raise ValueError("--onnx exports a trained run's network; the classical laws have none")
-        written.append(export_onnx(policy, out / "policy.onnx"))
-    return written
-
-
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("policy", help='"smc", "kanayama" or a run folder (anything load_policy takes)')
-    parser.add_argument("--out", type=Path, required=True, help="folder for wmr_policy.h and wmr_policy.c")
-    parser.add_argument("--onnx", action="store_true", help="also write policy.onnx (a trained run only)")
-    parser.add_argument("--fixed-point", action="store_true",
-                        help="integer arithmetic instead of float32 (the SMC and Kanayama; for CPUs without an FPU)")
-    args = parser.parse_args(argv)
-    for path in export(args.policy, args.out, args.onnx, args.fixed_point):
-        print(f"wrote {path}")
-
-
-if __name__ == "__main__":
-    main()

@@ -1,0 +1,62 @@
+"""The package's layers: every module imports only from its own layer or those below (lazy imports included)."""
+
+from __future__ import annotations
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parents[1] / "wmr_gym"
+# bottom to top; a module may import from its own layer and the ones before it
+LAYERS = ("model", "physics", "envs", "controllers", "rl", "experiments", "export")
+TOP_LEVEL = {"registration": "envs"}  # wmr_gym/registration.py: the ids, part of the env layer
+
+
+def layer_of(module: str) -> str | None:
+    """The layer of a dotted module name of the package, None for the package itself and the old-path aliases."""
+    parts = module.split(".")
+    if parts[0] != "wmr_gym" or len(parts) == 1:
+        return None
+    return parts[1] if parts[1] in LAYERS else TOP_LEVEL.get(parts[1])
+
+
+def imports_of(path: Path) -> list[str]:
+    tree = ast.parse(path.read_text())
+    found = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            found += [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            found += [f"{node.module}.{alias.name}" for alias in node.names]
+    return [name for name in found if name.startswith("wmr_gym")]
+
+
+def upward_imports() -> list[str]:
+    problems = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        module = ".".join(path.relative_to(PACKAGE.parent).with_suffix("").parts).removesuffix(".__init__")
+        own = layer_of(module)
+        if own is None:
+            continue
+        for name in imports_of(path):
+            target = layer_of(name) or layer_of(name.rsplit(".", 1)[0])
+            if target is not None and LAYERS.index(target) > LAYERS.index(own):
+                problems.append(f"{module} ({own}) imports {name} ({target})")
+    return problems
+
+
+def test_no_module_imports_upward():
+    assert upward_imports() == []
+
+
+def test_every_module_sits_in_a_layer():
+    loose = [p.stem for p in PACKAGE.glob("*.py") if p.stem not in ("__init__", "_moved", *TOP_LEVEL)
+             and "alias(__name__" not in p.read_text()]  # fmt: skip
+    assert loose == [], f"modules outside the layers' folders: {loose}"
+
+
+def test_importing_the_package_loads_no_alias_and_only_the_registration():
+    code = "import sys, wmr_gym; print(' '.join(sorted(m for m in sys.modules if m.startswith('wmr_gym'))))"
+    loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert loaded == ["wmr_gym", "wmr_gym.registration"]

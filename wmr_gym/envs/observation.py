@@ -1,0 +1,282 @@
+"""What an env step returns, defined once for the single env (Python floats) and the vector env (arrays).
+
+* The observation's features, in a table (name, unit, bound): the error state (10) in the robot's frame, the
+  reference velocities, and the optional ``EXTRA_OBSERVATIONS``.
+* The reward of the Rewards section (``tracking_reward``) and its costs.
+* The info dictionary's keys (``INFO_KEYS``, with units) and its in-domain flag (15).
+
+The functions are elementwise: Python floats with ``ScalarOps``, NumPy arrays with ``ArrayOps``, with the same
+IEEE arithmetic either way, so the single and the vector env agree bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from wmr_gym.model.ops import ScalarOps
+
+DEFAULT_REWARD_WEIGHTS = (0.8, 0.1, 0.1)  # position, heading, action rate
+MAX_ACTION_CHANGE = 2.0 * math.sqrt(2.0)  # |a_t - a_(t-1)| between opposite corners of the action box
+POSITION_SCALES_M = (0.02, 0.5)  # the position cost's fine and coarse scales
+HEADING_SCALE_RAD = 0.5  # the heading cost's scale
+POSITION_BOUND_LOST_DISTANCES = 2.0  # x_e and y_e are clipped to this many lost distances
+WHEEL_SPEED_BOUND = 1.5  # measured wheel speeds over the no-load top speed are clipped to +-1.5
+ERROR_INTEGRAL_LIMIT_METRE_SECONDS = 1.0  # the integrals of x_e and y_e (m s) are clipped to +-1 m s
+# the fine_error feature's scale: tanh(x_e / 5 mm) resolves millimetres, where the running normalisation of x_e
+# (sigma of about 6-10 cm over training) leaves 1 mm at 0.01-0.016 sigma
+FINE_ERROR_SCALE_M = 0.005
+DOMAIN_C1 = 0.6  # c1 of Table 2, for the in-domain flag (15) in info
+
+
+class Feature(NamedTuple):
+    """One entry of the observation: its name, unit and the bound it is clipped to (or lies within), as text and,
+    where it does not depend on the env's configuration, as the number of the observation space."""
+
+    name: str
+    unit: str
+    bound: str
+    limit: float | None = None
+
+
+OBSERVATION_FEATURES = (
+    Feature("x_e", "m", "+-2 lost_distance_m"),
+    Feature("y_e", "m", "+-2 lost_distance_m"),
+    Feature("theta_e", "rad", "[-pi, pi]"),
+    Feature("v_r", "m/s", "+-max_linear_speed_m_per_s"),
+    Feature("w_r", "rad/s", "+-max_angular_speed_rad_per_s"),
+)
+# the optional features -> their entries, in order, and their bounds
+EXTRA_OBSERVATIONS = {
+    "wheel_speeds": (
+        Feature("wheel_speed_right", "1 (over the no-load top speed)", "+-1.5", WHEEL_SPEED_BOUND),
+        Feature("wheel_speed_left", "1 (over the no-load top speed)", "+-1.5", WHEEL_SPEED_BOUND),
+    ),
+    "last_action": (Feature("last_action_v", "1", "+-1", 1.0), Feature("last_action_w", "1", "+-1", 1.0)),
+    "error_integral": (
+        Feature("integral_x_e", "m s", "+-1", ERROR_INTEGRAL_LIMIT_METRE_SECONDS),
+        Feature("integral_y_e", "m s", "+-1", ERROR_INTEGRAL_LIMIT_METRE_SECONDS),
+    ),
+    "fine_error": (
+        Feature("fine_x_e", "1: tanh(x_e / 5 mm)", "+-1", 1.0),
+        Feature("fine_y_e", "1: tanh(y_e / 5 mm)", "+-1", 1.0),
+    ),
+}
+
+
+class InfoKey(NamedTuple):
+    """One key of the step's info: its name, unit and shape for one robot (the vector env adds a leading N)."""
+
+    name: str
+    unit: str
+    shape: tuple[int, ...]
+
+
+INFO_KEYS = (
+    InfoKey("pose", "m, m, rad: the axle midpoint (x, y, theta), the truth", (3,)),
+    InfoKey("reference_pose", "m, m, rad: (x_r, y_r, theta_r)", (3,)),
+    InfoKey("error", "m, m, rad: the true error state (10)", (3,)),
+    InfoKey("position_error", "m: the distance to the reference", ()),
+    InfoKey("command", "m/s, rad/s: (v, w) after the limiter", (2,)),
+    InfoKey("wheel_setpoints", "rad/s: (right, left)", (2,)),
+    InfoKey("wheel_speeds", "rad/s: (right, left), the truth", (2,)),
+    InfoKey("voltages", "V: (right, left), the PI loops' outputs", (2,)),
+    InfoKey("lateral_slip", "m/s: the axle's sideways speed", ()),
+    InfoKey("in_domain", "bool: inside the domain (15) (c1 = 0.6)", ()),
+    InfoKey("time", "s since reset", ()),
+    InfoKey("reward_position", "1: the position cost in [0, 1]", ()),
+    InfoKey("reward_heading", "1: the heading cost in [0, 1]", ()),
+    InfoKey("reward_action_rate", "1: the action-rate cost in [0, 1]", ()),
+)
+INFO_NAMES = tuple(key.name for key in INFO_KEYS)
+ODOMETRY_INFO_KEYS = (
+    InfoKey("pose_estimate", "m, m, rad: the odometry's pose", (3,)),
+    InfoKey("error_estimate", "m, m, rad: the error the robot believes (observed)", (3,)),
+)  # with pose_source="odometry"
+ODOMETRY_INFO_NAMES = tuple(key.name for key in ODOMETRY_INFO_KEYS)
+
+
+def observation_high(
+    lost_distance_m: float, max_linear_speed_m_per_s: float, max_angular_speed_rad_per_s: float, extras: tuple[str, ...]
+) -> np.ndarray:
+    """The observation space's upper bound (float32, the lower is its negative), features in the env's order."""
+    bound = POSITION_BOUND_LOST_DISTANCES * lost_distance_m
+    high = [bound, bound, math.pi, max_linear_speed_m_per_s, max_angular_speed_rad_per_s]
+    for name in extras:
+        high += [feature.limit for feature in EXTRA_OBSERVATIONS[name]]
+    return np.array(high, dtype=np.float32)
+
+
+def check_extra_observations(extras: Any) -> tuple[str, ...]:
+    """The names as a tuple; ValueError unless they are distinct names of EXTRA_OBSERVATIONS."""
+    if isinstance(extras, str):
+        raise ValueError(f"extra_observations must be a sequence of names, not one string: got {extras!r}")
+    try:
+        names = tuple(extras)
+    except TypeError as exc:
+        raise ValueError(f"extra_observations must be a sequence of names from {sorted(EXTRA_OBSERVATIONS)}, "
+                         f"got {extras!r}") from exc  # fmt: skip
+    unknown = [name for name in names if not isinstance(name, str) or name not in EXTRA_OBSERVATIONS]
+    if unknown or len(set(names)) != len(names):
+        raise ValueError(
+            f"extra_observations must be distinct names from {sorted(EXTRA_OBSERVATIONS)}, got {extras!r}"
+        )
+    return names
+
+
+def feature_names(extras: tuple[str, ...]) -> tuple[str, ...]:
+    """The name of every entry of the observation, in order (recorded with trained agents)."""
+    return tuple(f.name for f in OBSERVATION_FEATURES) + tuple(f.name for n in extras for f in EXTRA_OBSERVATIONS[n])
+
+
+def tracking_reward(distance_m: Any, heading_error_rad: Any, action_rate: Any, weights, ops: Any = ScalarOps):
+    """The reward of the Rewards section and its position and heading costs; elementwise (ScalarOps or ArrayOps).
+
+    ``action_rate`` is |a_t - a_(t-1)| / (2 sqrt 2), in [0, 1]. The position cost has two scales: a fine one
+    (2 cm), steep where the last centimetres are won, and a coarse one (0.5 m) that still slopes when the robot is
+    far off. With the fine one alone the cost saturates beyond 10 cm, and an agent far from the reference learns
+    to reduce the heading error it can still change (drive parallel to the reference) instead of closing the gap.
+    """
+    fine, coarse = POSITION_SCALES_M
+    position_cost = 0.5 * ops.tanh(distance_m / fine) + 0.5 * ops.tanh(distance_m / coarse)
+    heading_cost = ops.tanh(ops.abs(heading_error_rad) / HEADING_SCALE_RAD)
+    w_position, w_heading, w_rate = weights
+    reward = 1.0 - (w_position * position_cost + w_heading * heading_cost + w_rate * action_rate)
+    return reward, position_cost, heading_cost
+
+
+def action_rate(change_v: Any, change_w: Any, ops: Any = ScalarOps) -> Any:
+    """|a_t - a_(t-1)| / (2 sqrt 2), in [0, 1], from the change of each action component. Elementwise."""
+    return ops.sqrt(change_v * change_v + change_w * change_w) / MAX_ACTION_CHANGE
+
+
+def integrate_error(integral_x: Any, integral_y: Any, x_e: Any, y_e: Any, dt_s: float, ops: Any = ScalarOps):
+    """One control period of the error integral (the ``error_integral`` feature), clipped to +-1 m s."""
+    limit = ERROR_INTEGRAL_LIMIT_METRE_SECONDS
+    return ops.clip(integral_x + dt_s * x_e, -limit, limit), ops.clip(integral_y + dt_s * y_e, -limit, limit)
+
+
+def extra_feature_values(
+    extras: tuple[str, ...],
+    wheel_speeds,
+    last_action,
+    error_integral,
+    position_error,
+    max_wheel_speed: float,
+    ops: Any = ScalarOps,
+) -> list:
+    """The optional features in the order of ``extras``, as a flat list of values (floats for one robot, (N,)
+    arrays for a batch). Each argument is a (right, left) or (v, w) or (x, y) pair of such values;
+    ``position_error`` is the observed (x_e, y_e), after clipping."""
+    values: list = []
+    for name in extras:
+        if name == "wheel_speeds":  # measured, over the no-load top speed
+            values += [ops.clip(w / max_wheel_speed, -WHEEL_SPEED_BOUND, WHEEL_SPEED_BOUND) for w in wheel_speeds]
+        elif name == "last_action":
+            values += list(last_action)
+        elif name == "error_integral":
+            values += list(error_integral)
+        else:  # fine_error
+            values += [ops.tanh(e / FINE_ERROR_SCALE_M) for e in position_error]
+    return values
+
+
+# The travel frame: driving backwards (v_r < 0) along a reference is driving forwards with the robot's front and
+# back exchanged, its heading turned by pi. There x_e, y_e and v_r change sign, theta_e and w_r do not, the right
+# wheel is the left one turning the other way, and the command v changes sign (w does not). Each entry of the
+# observation: (the feature whose value it takes there, the sign).
+TRAVEL_FRAME = {
+    "x_e": ("x_e", -1.0), "y_e": ("y_e", -1.0), "theta_e": ("theta_e", 1.0), "v_r": ("v_r", -1.0),
+    "w_r": ("w_r", 1.0), "wheel_speed_right": ("wheel_speed_left", -1.0),
+    "wheel_speed_left": ("wheel_speed_right", -1.0), "last_action_v": ("last_action_v", -1.0),
+    "last_action_w": ("last_action_w", 1.0), "integral_x_e": ("integral_x_e", -1.0),
+    "integral_y_e": ("integral_y_e", -1.0), "fine_x_e": ("fine_x_e", -1.0), "fine_y_e": ("fine_y_e", -1.0),
+}  # fmt: skip
+
+
+def travel_frame_observation(observation: Any, features: tuple[str, ...]) -> np.ndarray:
+    """The observation(s) (..., len(features)) in the travel frame: unchanged where v_r >= 0, the robot's front and
+    back exchanged where v_r < 0 (``TRAVEL_FRAME``). Exact (sign changes and a permutation), float32."""
+    obs = np.asarray(observation, dtype=np.float32)
+    index = {name: k for k, name in enumerate(features)}
+    source = [index[TRAVEL_FRAME[name][0]] for name in features]
+    sign = np.array([TRAVEL_FRAME[name][1] for name in features], dtype=np.float32)
+    return np.where(obs[..., 3:4] < 0.0, obs[..., source] * sign, obs)
+
+
+def travel_frame_action(action: Any, observation: Any) -> np.ndarray:
+    """An action (..., 2) chosen in the travel frame, as the env takes it: v's sign changed where v_r < 0."""
+    act = np.asarray(action, dtype=np.float32)
+    v_r = np.asarray(observation, dtype=np.float32)[..., 3]
+    return np.stack([np.where(v_r < 0.0, -act[..., 0], act[..., 0]), act[..., 1]], axis=-1)
+
+
+# The speed frame: the kinematics (7)-(8) look the same at any speed with time rescaled, t' = k t, k = |v_r| / V0:
+# the path and the errors are unchanged, every speed is divided by k, a time integral multiplied by it. An agent in
+# this frame always sees the reference at V0 (the training draws' mean speed) with its curvature, and its action is
+# multiplied by k on the way back. The motors do not rescale (their time constants and limits are the robot's), so
+# the symmetry is of the kinematics only. Each entry: the power of k it is multiplied by.
+SPEED_FRAME_NOMINAL_M_PER_S = 0.2
+SPEED_FRAME_FLOOR_M_PER_S = 0.05  # k stays above 0.25: a reference that stops or turns on the spot keeps a frame
+SPEED_FRAME = {
+    "x_e": 0, "y_e": 0, "theta_e": 0, "v_r": -1, "w_r": -1, "wheel_speed_right": -1, "wheel_speed_left": -1,
+    "last_action_v": -1, "last_action_w": -1, "integral_x_e": 1, "integral_y_e": 1, "fine_x_e": 0, "fine_y_e": 0,
+}  # fmt: skip
+
+
+def speed_frame_factor(observation: Any) -> np.ndarray:
+    """k = max(|v_r|, 5 cm/s) / 0.2 m/s of observation(s) (..., n), shape (..., 1), float32."""
+    v_r = np.abs(np.asarray(observation, dtype=np.float32)[..., 3:4])
+    return np.maximum(v_r, np.float32(SPEED_FRAME_FLOOR_M_PER_S)) / np.float32(SPEED_FRAME_NOMINAL_M_PER_S)
+
+
+def speed_frame_observation(observation: Any, features: tuple[str, ...]) -> np.ndarray:
+    """The observation(s) in the speed frame: each entry times k to the power ``SPEED_FRAME`` gives it."""
+    obs = np.asarray(observation, dtype=np.float32)
+    power = np.array([SPEED_FRAME[name] for name in features], dtype=np.float32)
+    return (obs * speed_frame_factor(obs) ** power).astype(np.float32)
+
+
+def speed_frame_action(action: Any, observation: Any) -> np.ndarray:
+    """An action (..., 2) chosen in the speed frame, as the env takes it: times k (both components)."""
+    return (np.asarray(action, dtype=np.float32) * speed_frame_factor(observation)).astype(np.float32)
+
+
+def in_domain(x_e: Any, y_e: Any, v_r: Any, ops: Any = ScalarOps, c1: float = DOMAIN_C1) -> Any:
+    """(15) elementwise: x_e > -c1 (1 + y_e^2) for v_r >= 0, mirrored (x_e < c1 (1 + y_e^2)) for v_r < 0.
+
+    Equal to ``wmr_gym.model.kinematics.in_domain``; written with y_e * y_e so that floats and arrays agree bit for bit.
+    """
+    bound = c1 * (1.0 + y_e * y_e)
+    return ops.where(v_r >= 0.0, x_e > -bound, x_e < bound)
+
+
+__all__ = [
+    "SPEED_FRAME",
+    "speed_frame_action",
+    "speed_frame_factor",
+    "speed_frame_observation",
+    "TRAVEL_FRAME",
+    "travel_frame_action",
+    "travel_frame_observation",
+    "DEFAULT_REWARD_WEIGHTS",
+    "DOMAIN_C1",
+    "ERROR_INTEGRAL_LIMIT_METRE_SECONDS",
+    "EXTRA_OBSERVATIONS",
+    "FINE_ERROR_SCALE_M",
+    "INFO_KEYS",
+    "INFO_NAMES",
+    "MAX_ACTION_CHANGE",
+    "OBSERVATION_FEATURES",
+    "ODOMETRY_INFO_NAMES",
+    "action_rate",
+    "check_extra_observations",
+    "extra_feature_values",
+    "feature_names",
+    "in_domain",
+    "integrate_error",
+    "observation_high",
+    "tracking_reward",
+]

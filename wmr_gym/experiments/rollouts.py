@@ -1,0 +1,234 @@
+"""Running episodes and recording them: in a WMRTrack env, and on the ideal kinematic model (7)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wmr_gym.controllers.base import TrackingController
+from wmr_gym.envs.observation import INFO_NAMES, ODOMETRY_INFO_NAMES
+from wmr_gym.model.kinematics import error_state, integrate_unicycle, pose_from_error
+from wmr_gym.model.references import Reference
+from wmr_gym.registration import MAX_EPISODE_STEPS
+
+# The data splits, in one place (docs/usage.md, "Experiments"): training draws random references from env seeds
+# below TEST_SEED; validation (agents/train.py's evaluations, baselines/tune.py's trials) and the test set
+# (benchmarks/compare.py) use disjoint env seeds.
+VALIDATION_ENV_ID = "WMRTrackRandom-v0"  # the training distribution
+VALIDATION_SEED = 20_000  # validation episodes: env seeds 20000..20000+VALIDATION_EPISODES-1
+VALIDATION_EPISODES = 8
+TEST_SEED = 1000  # test episode k of a cell: env seed 1000 + k
+
+
+@dataclass
+class EpisodeRecord:
+    """Time series of one episode. Sample 0 is the reset state; arrays have N+1 rows for N steps.
+
+    Fields (units): time (s), pose and reference_pose (m, m, rad), error (x_e, y_e, theta_e), position_error (m),
+    command (applied v in m/s, w in rad/s), wheel_setpoints and wheel_speeds (right, left; rad/s), voltages
+    (right, left; V), lateral_slip (m/s), in_domain, reward (NaN at sample 0), measured_velocity (v, w of the
+    chassis, m/s and rad/s), dt (s), supply_voltage_v (V); ``extra`` holds pose_estimate and error_estimate
+    when the robot navigates by odometry.
+    """
+
+    time: np.ndarray
+    pose: np.ndarray
+    reference_pose: np.ndarray
+    error: np.ndarray
+    position_error: np.ndarray
+    command: np.ndarray
+    wheel_setpoints: np.ndarray
+    wheel_speeds: np.ndarray
+    voltages: np.ndarray
+    lateral_slip: np.ndarray
+    in_domain: np.ndarray
+    reward: np.ndarray
+    measured_velocity: np.ndarray
+    dt: float
+    supply_voltage_v: float
+    terminated: bool = False
+    extra: dict = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return len(self.time)
+
+
+# the info keys an EpisodeRecord keeps as its fields (the reward's costs are left out), and the optional ones
+RECORDED_INFO = tuple(key for key in INFO_NAMES if key in EpisodeRecord.__dataclass_fields__)
+OPTIONAL_INFO = ODOMETRY_INFO_NAMES  # with pose_source="odometry"
+
+
+def run_episode(
+    env: Any,
+    policy: Any,
+    seed: int | None = None,
+    options: dict | None = None,
+    max_steps: int | None = None,
+    deterministic: bool = True,
+) -> EpisodeRecord:
+    """Run ``policy`` (anything with SB3's ``predict``) in a WMRTrack env until it ends; record every step.
+
+    A policy with ``bind(env)`` (those of ``wmr_gym.rl.policies``) is bound to ``env`` first."""
+    if hasattr(policy, "bind"):
+        policy.bind(env)
+    obs, info = env.reset(seed=seed, options=options)
+    base = env.unwrapped
+    rows = [info]
+    rewards = [np.nan]
+    velocities = [base.physics.body_velocity()]
+    terminated = truncated = False
+    steps = 0
+    while not (terminated or truncated) and (max_steps is None or steps < max_steps):
+        action, _ = policy.predict(obs, deterministic=deterministic)
+        obs, reward, terminated, truncated, info = env.step(action)
+        rows.append(info)
+        rewards.append(reward)
+        velocities.append(base.physics.body_velocity())
+        steps += 1
+    arrays = {key: np.array([row[key] for row in rows]) for key in RECORDED_INFO}
+    extra = {key: np.array([row[key] for row in rows]) for key in OPTIONAL_INFO if key in rows[0]}
+    vel = np.array(velocities)
+    return EpisodeRecord(
+        reward=np.array(rewards),
+        measured_velocity=vel[:, [0, 2]],
+        dt=base.params.control_dt_s,
+        supply_voltage_v=base.params.supply_voltage_v,
+        terminated=bool(terminated),
+        extra=extra,
+        **arrays,
+    )
+
+
+def simulate_ideal(
+    controller: TrackingController,
+    reference: Reference,
+    initial_error: tuple[float, float, float],
+    seconds: float,
+    dt_s: float = 0.01,
+) -> EpisodeRecord:
+    """The paper's simulation without motors: (7) with perfect actuators, the command applied exactly and held
+    over each control period (integrated as an exact arc), no limits."""
+    n = int(round(seconds / dt_s))
+    ref = reference.tabulate(np.arange(n + 1) * dt_s)
+    poses = np.empty((n + 1, 3))
+    poses[0] = pose_from_error(ref[0, :3], initial_error)
+    commands = np.zeros((n + 1, 2))
+    for k in range(n):
+        e = error_state(poses[k], ref[k, :3])
+        commands[k + 1] = controller.command(e, ref[k, 3], ref[k, 4])
+        poses[k + 1] = integrate_unicycle(poses[k], commands[k + 1], dt_s)
+    errors = error_state(poses, ref[:, :3])
+    in_domain = getattr(controller, "in_domain", None)
+    return EpisodeRecord(
+        time=np.arange(n + 1) * dt_s,
+        pose=poses,
+        reference_pose=ref[:, :3],
+        error=errors,
+        position_error=np.hypot(errors[:, 0], errors[:, 1]),
+        command=commands,
+        wheel_setpoints=np.zeros((n + 1, 2)),
+        wheel_speeds=np.zeros((n + 1, 2)),
+        voltages=np.zeros((n + 1, 2)),
+        lateral_slip=np.zeros(n + 1),
+        in_domain=in_domain(errors, ref[:, 3]) if in_domain else np.ones(n + 1, dtype=bool),
+        reward=np.full(n + 1, np.nan),
+        measured_velocity=commands.copy(),
+        dt=dt_s,
+        supply_voltage_v=np.inf,
+    )
+
+
+def run_vector_episodes(
+    env_id: str,
+    policy: Any,
+    seed: int,
+    num_episodes: int,
+    start: str = "random",
+    max_steps: int = MAX_EPISODE_STEPS,
+    **env_kwargs: Any,
+) -> list[EpisodeRecord]:
+    """``num_episodes`` seed-matched episodes at once in the native vector env: robot i has seed ``seed + i``,
+    as ``gym.make(env_id).reset(seed=seed + i)``. Each robot's record stops when its episode ends."""
+    import gymnasium as gym
+
+    venv = gym.make_vec(env_id, num_envs=num_episodes, max_episode_steps=max_steps, **env_kwargs)
+    if hasattr(policy, "bind"):
+        policy.bind(venv)
+    obs, info = venv.reset(seed=seed, options={"start": start})
+    keys = RECORDED_INFO
+    history = {key: [info[key].copy()] for key in keys}
+    rewards = [np.full(num_episodes, np.nan)]
+    alive = np.ones(num_episodes, dtype=bool)
+    length = np.full(num_episodes, max_steps + 1)
+    terminated_any = np.zeros(num_episodes, dtype=bool)
+    for step in range(max_steps):
+        actions, _ = policy.predict(obs, deterministic=True)
+        obs, reward, terminated, truncated, info = venv.step(actions)
+        for key in keys:
+            history[key].append(info[key].copy())
+        rewards.append(reward.copy())
+        ended = alive & (terminated | truncated)
+        length[ended] = step + 2
+        terminated_any |= alive & terminated
+        alive &= ~ended
+        if not alive.any():
+            break
+    venv.close()
+    stacked = {key: np.stack(values) for key, values in history.items()}
+    reward_array = np.stack(rewards)
+    params = venv.unwrapped.params
+    records = []
+    for i in range(num_episodes):
+        n = min(length[i], len(reward_array))
+        records.append(
+            EpisodeRecord(
+                **{key: stacked[key][:n, i] for key in keys},
+                reward=reward_array[:n, i],
+                measured_velocity=np.full((n, 2), np.nan),
+                dt=params.control_dt_s,
+                supply_voltage_v=params.supply_voltage_v,
+                terminated=bool(terminated_any[i]),
+            )
+        )
+    return records
+
+
+def evaluate(
+    policy: Any,
+    env_id: str = "WMRTrack-v0",
+    seeds: Any = (0,),
+    start: str = "random",
+    max_steps: int | None = None,
+    **env_kwargs: Any,
+) -> list[dict]:
+    """Evaluate any policy on any registered id: one episode per seed, the metrics of each.
+
+    ``policy`` is a name (``"smc"``, ``"kanayama"``, ``"mpc"``), a run folder of agents/train.py, a policy of
+    ``wmr_gym.rl.policies`` or any object with SB3's ``predict``. The env is made to fit it: the observation features
+    a trained agent needs (its ``env_kwargs``) are added, and the policy is bound to the env (its robot's limits,
+    the MPC's preview). Each dict holds the seed, whether the robot was lost, and ``wmr_gym.experiments.metrics.
+    tracking_metrics`` of the episode (``rms_position_error_m``, ``mean_position_error_last_5s_m``, ...)::
+
+        from wmr_gym.experiments.rollouts import evaluate
+        results = evaluate("agents/pretrained/ppo", "WMRTrackFigure8-v0", seeds=range(5), start="paper")
+    """
+    import gymnasium as gym
+
+    from wmr_gym.experiments.metrics import tracking_metrics
+    from wmr_gym.rl.policies import load_policy
+
+    if isinstance(policy, (str, Path)):
+        policy = load_policy(policy)
+    kwargs = {**dict(getattr(policy, "env_kwargs", None) or {}), **env_kwargs}
+    if max_steps is not None:
+        kwargs["max_episode_steps"] = max_steps
+    env = gym.make(env_id, **kwargs)
+    results = []
+    for seed in seeds:
+        record = run_episode(env, policy, seed=int(seed), options={"start": start})
+        results.append({"seed": int(seed), "terminated": record.terminated, **tracking_metrics(record)})
+    env.close()
+    return results

@@ -1,0 +1,67 @@
+"""Export a controller of the comparison to self-contained C99 for a microcontroller, and a trained policy to ONNX.
+
+    python -m wmr_gym.export smc --out build/smc                       # the paper's SMC
+    python -m wmr_gym.export agents/pretrained/residual_ppo --out build/rppo --onnx
+    python -m wmr_gym.export smc --fixed-point --out build/smc_q        # integer arithmetic (wmr_gym.export.c_fixed)
+
+Writes ``wmr_policy.h`` and ``wmr_policy.c`` into the folder: float32 arithmetic, no dynamic allocation, no library
+beyond libm; they compile with ``-std=c99 -Wall -Werror``. Two entry points:
+
+* ``void wmr_policy_act(const float *obs, float *action)``: the policy's map from one observation, in the env's
+  layout (``WMR_OBS_DIM`` floats), to the action in [-1, 1]^2.
+* ``void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[5], const float wheel_speeds[2],
+  float voltages[2])``: one 10 ms control period on the robot, from the pose estimate (x, y, theta), the
+  reference sample (x_r, y_r, theta_r, v_r, w_r) and the measured wheel speeds (right, left; rad/s) to the two
+  motor voltages: the error transform (10), the observation (with the extra features the agent was trained with),
+  the policy, the command limiter and the PI loops (29). Its state (PI integrals, last action, error integral) is
+  the caller's ``wmr_state``; ``wmr_controller_reset(&s)`` starts an episode.
+
+It covers the SMC (21)/(27) with its gains, the Kanayama law, the limiter, (10) and (29), and for a trained SB3 run
+(PPO, or SAC) its MLP with the weights as const arrays, the VecNormalize statistics folded into the first layer's
+input scaling, the residual composition with its base (the SMC with its gains, or the kinematic feedforward) in the
+agent's travel and speed frames where it was trained in them, and the extra observation features. With ``--onnx`` the
+run's policy network, with its observation normalisation, is also written as ``policy.onnx`` (torch.onnx; check it
+with onnxruntime, the ``export`` extra).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from wmr_gym.export.c_fixed import generate_fixed_c
+from wmr_gym.export.c_float import generate_c
+from wmr_gym.export.onnx import export_onnx
+from wmr_gym.rl.policies import SB3Policy, load_policy
+
+
+def export(spec: str, out: Path, onnx: bool = False, fixed_point: bool = False) -> list[Path]:
+    """Write the C export of ``spec`` (anything load_policy takes) into ``out``; returns the files written.
+    ``fixed_point``: the classical laws in integer arithmetic (wmr_gym.export.c_fixed)."""
+    policy = load_policy(spec)
+    if fixed_point:
+        header, source = generate_fixed_c(policy)
+    else:
+        header, source = generate_c(policy)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "wmr_policy.h").write_text(header)
+    (out / "wmr_policy.c").write_text(source)
+    written = [out / "wmr_policy.h", out / "wmr_policy.c"]
+    if onnx:
+        if not isinstance(policy, SB3Policy):
+            raise ValueError("--onnx exports a trained run's network; the classical laws have none")
+        written.append(export_onnx(policy, out / "policy.onnx"))
+    return written
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("policy", help='"smc", "kanayama" or a run folder (anything load_policy takes)')
+    parser.add_argument("--out", type=Path, required=True, help="folder for wmr_policy.h and wmr_policy.c")
+    parser.add_argument("--onnx", action="store_true", help="also write policy.onnx (a trained run only)")
+    parser.add_argument("--fixed-point", action="store_true",
+                        help="integer arithmetic instead of float32 (the SMC and Kanayama; for CPUs without an FPU)")
+    args = parser.parse_args(argv)
+    for path in export(args.policy, args.out, args.onnx, args.fixed_point):
+        print(f"wrote {path}")

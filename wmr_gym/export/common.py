@@ -1,0 +1,110 @@
+"""What the float32 and the fixed-point C exports share: the header's API, the reset function, C literals, the
+constants of the limiter and the PI loops (29), the laws' gains, and the actor's layers read off an SB3 policy."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from wmr_gym.controllers import KanayamaController, SlidingModeController
+from wmr_gym.envs.observation import POSITION_BOUND_LOST_DISTANCES
+from wmr_gym.model.params import TWO_PI, RobotParams
+from wmr_gym.rl.policies import ClassicalPolicy, SB3Policy
+
+API_DECLARATIONS = """/* The policy: one observation in the env's layout (WMR_OBS_DIM floats) to the action in
+   [-1, 1]^2. */
+void wmr_policy_act(const float *obs, float *action);
+/* One control period: pose estimate (x, y, theta), reference (x_r, y_r, theta_r, v_r, w_r), measured wheel
+   speeds (right, left; rad/s) to the motor voltages (right, left; V). */
+void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[5], const float wheel_speeds[2],
+                         float voltages[2]);
+void wmr_controller_reset(wmr_state *s);
+"""  # the header's functions, the same for the float and the fixed-point export
+
+
+def reset_c(integral: str, zero: str) -> str:
+    """wmr_controller_reset in C, for a wmr_state whose PI integrals are the field ``integral`` (zero: its 0)."""
+    return f"""void wmr_controller_reset(wmr_state *s)
+{{
+    s->{integral}[0] = s->{integral}[1] = {zero};
+    s->last_action[0] = s->last_action[1] = 0.0f;
+    s->error_integral[0] = s->error_integral[1] = 0.0f;
+    s->started = 0;
+}}
+"""
+
+
+def float_literal(x: float) -> str:
+    """A float32 C literal that round-trips the value's float32 rounding."""
+    value = float(np.float32(x))
+    if value == 0.0:
+        return "0.0f"
+    return f"{value:.9g}f" if ("e" in f"{value:.9g}" or "." in f"{value:.9g}") else f"{value:.9g}.0f"
+
+
+def float_array(name: str, values: np.ndarray) -> str:
+    flat = np.asarray(values, dtype=np.float32).ravel()
+    body = ",\n    ".join(", ".join(float_literal(v) for v in flat[i : i + 6]) for i in range(0, len(flat), 6))
+    return f"static const float {name}[{len(flat)}] = {{\n    {body}\n}};\n"
+
+
+def command_and_pi_constants(p: RobotParams, lost_distance_m: float) -> dict[str, float]:
+    """The constants of the observation's bound, the command limiter and the PI loops (29) that both the float and
+    the fixed-point export define (by these names)."""
+    return {
+        "SETPOINT_LIMIT": p.wheel_setpoint_limit_rad_per_s, "MAX_V": p.max_linear_speed_m_per_s,
+        "MAX_W": p.max_angular_speed_rad_per_s, "INV_MAX_V": 1.0 / p.max_linear_speed_m_per_s,
+        "INV_MAX_W": 1.0 / p.max_angular_speed_rad_per_s, "KP": p.pi_kp_v_per_rev_s, "KI": p.pi_ki_v_per_rev,
+        "SUPPLY": p.supply_voltage_v, "INV_TWO_PI": 1.0 / TWO_PI,
+        "POSITION_BOUND": POSITION_BOUND_LOST_DISTANCES * lost_distance_m,
+    }  # fmt: skip
+
+
+def law_constants(controller: SlidingModeController | KanayamaController) -> dict[str, float]:
+    """The gains the C of a law reads: the SMC's c1, eta1, eta2, 1/delta (0 for the sign function) and minimum
+    denominator, or Kanayama's kx, ky, ktheta."""
+    if isinstance(controller, SlidingModeController):
+        return {"C1": controller.c1, "ETA1": controller.eta1, "ETA2": controller.eta2,
+                "INV_DELTA1": 1.0 / controller.delta1 if controller.delta1 else 0.0,
+                "INV_DELTA2": 1.0 / controller.delta2 if controller.delta2 else 0.0,
+                "MIN_DEN": controller.min_denominator}  # fmt: skip
+    return {"KX": controller.kx, "KY": controller.ky, "KTHETA": controller.ktheta}
+
+
+def classical_kind(policy: ClassicalPolicy) -> str:
+    """"smc" or "kanayama": the law of a classical policy, whatever its name ("smc_tuned" is an SMC)."""
+    if isinstance(policy.controller, SlidingModeController):
+        return "smc"
+    if isinstance(policy.controller, KanayamaController):
+        return "kanayama"
+    raise ValueError(f"cannot export the {policy.name} controller: the SMC, Kanayama or a trained SB3 run")
+
+
+def mlp_layers(policy: SB3Policy) -> tuple[list[tuple[np.ndarray, np.ndarray]], str, str, float | None]:
+    """The actor as [(W, b), ...] (W of shape (out, in)), its hidden activation, how its output is squashed, and
+    the clip of the output before the squash (SAC with gSDE keeps its mean within +-clip_mean), or None."""
+    import torch
+
+    model = policy.model.policy
+    if hasattr(model, "mlp_extractor"):  # PPO / A2C ActorCriticPolicy: action = clip(action_net(pi(obs)))
+        modules = [*model.mlp_extractor.policy_net, model.action_net]
+        squash = "clip"
+    elif hasattr(model, "actor") and hasattr(model.actor, "latent_pi"):  # SAC: action = tanh(mu(latent_pi(obs)))
+        mu = model.actor.mu  # with gSDE: Sequential(Linear, Hardtanh(-clip_mean, clip_mean))
+        modules = [*model.actor.latent_pi, *(mu if isinstance(mu, torch.nn.Sequential) else [mu])]
+        squash = "tanh"
+    else:
+        raise ValueError(f"cannot export a {type(model).__name__}: only SB3's PPO (ActorCriticPolicy) and SAC actors")
+    layers, activations, output_clip = [], set(), None
+    for k, module in enumerate(modules):
+        if isinstance(module, torch.nn.Linear):
+            layers.append((module.weight.detach().cpu().numpy(), module.bias.detach().cpu().numpy()))
+        elif isinstance(module, (torch.nn.Tanh, torch.nn.ReLU)):
+            activations.add(type(module).__name__)
+        elif isinstance(module, torch.nn.Hardtanh) and k == len(modules) - 1 and module.min_val == -module.max_val:
+            output_clip = float(module.max_val)
+        else:
+            raise ValueError(f"cannot export a layer of type {type(module).__name__}: Linear, Tanh and ReLU only "
+                             "(and a symmetric Hardtanh on the output)")  # fmt: skip
+    if len(activations) > 1:
+        raise ValueError(f"cannot export mixed activations {sorted(activations)}")
+    return layers, (activations.pop() if activations else "Tanh"), squash, output_clip

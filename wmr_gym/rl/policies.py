@@ -1,0 +1,326 @@
+"""Loading any policy of the comparison by name: the classical controllers, or a trained SB3 run.
+
+    policy = load_policy("smc")                               # or "kanayama", "mpc"
+    policy = load_policy("smc_tuned")                         # the gains of baselines/tune.py (validation set)
+    policy = load_policy("agents/pretrained/residual_ppo")    # model.zip + vecnormalize.pkl + manifest.json
+    policy = load_policy("smc", env=env)                      # bound to that env's robot (its command limits)
+
+Every policy has ``predict(obs) -> (actions, None)`` on raw (unnormalised) WMRTrack observations, single or
+batched, ``env_kwargs`` (what the env must add to its observation for it), ``observed`` (a description of its
+inputs, for the comparison tables) and ``bind(env)``: it takes the env's command limits (and, for the MPC, its
+reference preview). ``wmr_gym.experiments.rollouts`` binds a policy to each env it runs it in; unbound, a policy assumes
+the nominal robot (``RobotParams()``). The MPC cannot act unbound.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import pickle
+import uuid
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wmr_gym.controllers import CONTROLLERS, PLANNERS, MPCController, TrackingController
+from wmr_gym.controllers.base import env_command_limits
+from wmr_gym.controllers.tuned import TUNED_GAINS, tuned_controller  # noqa: F401  (TUNED_GAINS: re-exported)
+from wmr_gym.envs.observation import feature_names
+from wmr_gym.model.params import RobotParams
+from wmr_gym.rl.residual import agent_observation, base_law, compose, env_action
+
+TUNED = {f"{name}_tuned": name for name in ("smc", "kanayama")}
+POLICY_NAMES = (*CONTROLLERS, *TUNED, *PLANNERS)
+
+
+def _nominal_limits() -> tuple[float, float]:
+    params = RobotParams()
+    return params.max_linear_speed_m_per_s, params.max_angular_speed_rad_per_s
+
+
+class ClassicalPolicy:
+    """A TrackingController, normalising its actions with the command limits of the env it is bound to."""
+
+    def __init__(self, name: str, controller: TrackingController) -> None:
+        self.name = name
+        self.controller = controller.with_limits(*_nominal_limits())
+        self.env_kwargs: dict[str, Any] = {}
+        self.observed = "error state (10) + reference velocities"
+
+    def bind(self, env: Any) -> ClassicalPolicy:
+        """Use ``env``'s command limits (what action +-1 stands for on its robot); returns self."""
+        self.controller.with_limits(*env_command_limits(env))
+        return self
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        return self.controller.predict(observation, state, episode_start, deterministic)
+
+
+class MPCPolicy:
+    """The MPC of ``wmr_gym.controllers.mpc``, built for each env it is bound to (it reads the env's preview)."""
+
+    def __init__(self, name: str = "mpc", **options: Any) -> None:
+        self.name = name
+        self.options = options
+        self.controller: MPCController | None = None
+        self.env_kwargs: dict[str, Any] = {}
+        self.observed = "error state (10) + reference velocities + the reference over its 1.5 s horizon"
+
+    def bind(self, env: Any) -> MPCPolicy:
+        """A fresh MPC for ``env`` (its robot, limits and reference preview); returns self."""
+        self.controller = MPCController.for_env(env, **self.options)
+        return self
+
+    @property
+    def stats(self) -> dict[str, Any]:
+        """The bound controller's solver statistics (solves, fallbacks, solve times)."""
+        return {} if self.controller is None else self.controller.stats
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        if self.controller is None:
+            raise ValueError("the MPC policy is not bound to an env: call policy.bind(env) or load_policy('mpc', env)")
+        return self.controller.predict(observation, state, episode_start, deterministic)
+
+
+RUN_FILES = ("model.zip", "vecnormalize.pkl")
+
+
+def residual_options(run: dict[str, Any]) -> dict[str, Any] | None:
+    """The ResidualControl arguments (scale, fade_m) of an rl-zoo3 ``env_wrapper`` entry, if there is one."""
+    for entry in run.get("env_wrapper") or []:
+        if isinstance(entry, dict) and any(name.endswith("ResidualControl") for name in entry):
+            kwargs = dict(next(iter(entry.values())) or {})
+            scale = kwargs.get("scale", 0.3)
+            kwargs["scale"] = tuple(float(x) for x in scale) if isinstance(scale, (list, tuple)) else float(scale)
+            return kwargs
+    return None
+
+
+def is_zoo_run(path: Path) -> bool:
+    """Whether ``path`` is a run folder of rl-zoo3 (``logs/<algo>/<env_id>_<n>``: <env_id>.zip, <env_id>/)."""
+    env_id = Path(path).name.rsplit("_", 1)[0]
+    return (Path(path) / f"{env_id}.zip").exists() and (Path(path) / env_id / "config.yml").exists()
+
+
+def _zoo_yaml(path: Path) -> Any:
+    """rl-zoo3's YAML files, which tag their mappings as OrderedDicts: read them without running any other code."""
+    import yaml
+
+    class Loader(yaml.SafeLoader):
+        pass
+
+    def ordered_dict(loader, node):
+        return dict(loader.construct_sequence(node.value[0], deep=True)) if node.value else {}
+
+    Loader.add_constructor("tag:yaml.org,2002:python/object/apply:collections.OrderedDict", ordered_dict)
+    try:
+        return yaml.load(Path(path).read_text(), Loader=Loader)  # noqa: S506 - a SafeLoader with one more tag
+    except (OSError, yaml.YAMLError) as exc:
+        raise ValueError(f"cannot read the rl-zoo3 file {path}: {exc}") from exc
+
+
+def zoo_manifest(run_dir: Path) -> dict[str, Any]:
+    """A manifest for an rl-zoo3 run folder, from its config.yml (hyperparameters, env_kwargs, env_wrapper) and
+    args.yml (algo, env, env_kwargs given on the command line, which override the config's)."""
+    run_dir = Path(run_dir)
+    env_id = run_dir.name.rsplit("_", 1)[0]
+    config = _zoo_yaml(run_dir / env_id / "config.yml") or {}
+    args = _zoo_yaml(run_dir / env_id / "args.yml") if (run_dir / env_id / "args.yml").exists() else {}
+    env_kwargs = {**dict(config.get("env_kwargs") or {}), **dict(args.get("env_kwargs") or {})}
+    algo = args.get("algo") or run_dir.parent.name
+    return {
+        "name": f"{algo}_{run_dir.name}",
+        "algo": algo,
+        "env_id": env_id,
+        "env_kwargs": env_kwargs,
+        "residual": residual_options(config),
+        "observation": ["x_e", "y_e", "theta_e", "v_r", "w_r", *env_kwargs.get("extra_observations", [])],
+        "normalized": bool(config.get("normalize")) and str(config.get("normalize")) != "False",
+        "model_file": f"{env_id}.zip",
+        "statistics_file": f"{env_id}/vecnormalize.pkl",
+    }
+
+
+def file_sha256(path: Path) -> str:
+    """The SHA-256 of a file, hex: what a run's manifest records of its model and statistics."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def run_record(out: Path, observation_features: tuple[str, ...]) -> dict[str, Any]:
+    """What a run folder records about itself for ``load_policy`` to check: a run id, the observation layout and
+    the checksum of each of its files (agents/train.py adds it to manifest.json)."""
+    out = Path(out)
+    return {
+        "run_id": uuid.uuid4().hex,
+        "observation_features": list(observation_features),
+        "normalized": (out / "vecnormalize.pkl").exists(),
+        "files": {name: file_sha256(out / name) for name in RUN_FILES if (out / name).exists()},
+    }
+
+
+class SB3Policy:
+    """A trained SB3 model with its VecNormalize observation statistics, optionally residual on the SMC.
+
+    The run folder must be intact: its manifest's checksums must match model.zip and vecnormalize.pkl (a missing
+    or swapped statistics file is refused, since the policy would then act on differently scaled inputs), and the
+    env it is bound to must produce the observation layout it was trained on.
+    """
+
+    def __init__(self, run_dir: Path) -> None:
+        from stable_baselines3 import PPO, SAC
+
+        run_dir = Path(run_dir)
+        if (run_dir / "manifest.json").exists():  # agents/train.py
+            manifest = _read_manifest(run_dir / "manifest.json")
+        else:  # rl-zoo3
+            manifest = zoo_manifest(run_dir)
+        model_path = run_dir / manifest.get("model_file", "model.zip")
+        normalizer = run_dir / manifest.get("statistics_file", "vecnormalize.pkl")
+        algorithms = {"ppo": PPO, "sac": SAC}
+        if manifest.get("algo") not in algorithms:
+            raise ValueError(f"{run_dir / 'manifest.json'}: 'algo' must be one of {sorted(algorithms)}, "
+                             f"got {manifest.get('algo')!r}")  # fmt: skip
+        if "model_file" in manifest:  # rl-zoo3 records no checksums: only the statistics' presence is checked
+            if manifest["normalized"] and not normalizer.exists():
+                raise ValueError(f"{run_dir} was trained with VecNormalize but {normalizer} is missing")
+        else:
+            self._check_files(run_dir, manifest)
+        try:
+            self.model = algorithms[manifest["algo"]].load(model_path, device="cpu")
+            self.model.policy.set_training_mode(False)  # once, instead of at every predict
+        except Exception as exc:  # a truncated or foreign zip: SB3 and zipfile raise many kinds
+            raise ValueError(f"cannot load {model_path} as a {manifest['algo']} model: {exc}") from exc
+        self.normalizer = None
+        if normalizer.exists():
+            try:
+                with open(normalizer, "rb") as f:
+                    self.normalizer = pickle.load(f)  # a VecNormalize without its venv: obs_rms, clip_obs, epsilon
+            except Exception as exc:
+                raise ValueError(f"cannot read the normalisation statistics {normalizer}: {exc}") from exc
+        self.name = manifest.get("name", run_dir.name)
+        self.manifest = manifest
+        self.env_kwargs = dict(manifest.get("env_kwargs") or {})
+        extras = tuple(self.env_kwargs.get("extra_observations", ()))
+        self.observation_features = tuple(manifest.get("observation_features") or feature_names(extras))
+        expected = self.model.observation_space.shape
+        if expected != (len(self.observation_features),):
+            raise ValueError(f"{run_dir}: the model takes observations of shape {expected}, but the manifest "
+                             f"describes {len(self.observation_features)} features")  # fmt: skip
+        self.residual = manifest.get("residual")
+        self.base = None
+        if self.residual:
+            recorded = manifest.get("residual_base_gains")  # agents/train.py records the gains it trained on
+            try:
+                law = base_law(self.residual.get("controller", "smc"))
+                if recorded is not None:
+                    law = type(law)(**recorded)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"{run_dir / 'manifest.json'}: bad residual base: {exc}") from exc
+            self.base = law.with_limits(*_nominal_limits())
+        inputs = ", ".join(manifest.get("observation", []))
+        residual = self.residual or {}
+        self._frames = (bool(residual.get("travel_frame")), bool(residual.get("speed_frame")))  # the agent's frames
+        base = residual.get("controller", "smc")
+        base_name = {"smc": "the SMC", "smc_tuned": "the tuned SMC", "feedforward": "the feedforward"}.get(base, base)
+        frames = zip(("travel", "speed"), self._frames, strict=True)
+        frame = "".join(f", in the {name} frame" for name, on in frames if on)
+        self.observed = f"{inputs}" + (f" (residual on {base_name}{frame})" if self.base else "")
+
+    @staticmethod
+    def _check_files(run_dir: Path, manifest: dict[str, Any]) -> None:
+        recorded = manifest.get("files")
+        if manifest.get("normalized") and not (run_dir / "vecnormalize.pkl").exists():
+            raise ValueError(f"{run_dir} was trained with VecNormalize but its vecnormalize.pkl is missing")
+        if recorded is None:
+            warnings.warn(f"{run_dir}/manifest.json records no checksums: its files cannot be checked", stacklevel=3)
+            return
+        for name in RUN_FILES:
+            path = run_dir / name
+            if name in recorded and not path.exists():
+                raise ValueError(f"{path} is missing (the manifest records it)")
+            if path.exists() and name not in recorded:
+                raise ValueError(f"{path} is not part of this run (the manifest records no such file)")
+            if path.exists() and file_sha256(path) != recorded[name]:
+                raise ValueError(f"{path} is not the file this run saved (its checksum differs from the manifest's): "
+                                 "copied from another run, or changed since")  # fmt: skip
+
+    def bind(self, env: Any) -> SB3Policy:
+        """Use ``env``'s command limits for the SMC a residual agent corrects, after checking that ``env`` makes
+        the observations this agent was trained on; returns self."""
+        target = getattr(env, "unwrapped", env)
+        features = getattr(target, "observation_features", None)
+        if features is None and hasattr(env, "get_attr"):
+            features = env.get_attr("observation_features")[0]
+        if features is not None and tuple(features) != self.observation_features:
+            raise ValueError(
+                f"the env's observation is {list(features)}, but {self.name} was trained on "
+                f"{list(self.observation_features)}: make the env with **policy.env_kwargs"
+            )
+        if self.base is not None:
+            self.base.with_limits(*env_command_limits(env))
+        return self
+
+    def _network_action(self, normalised: np.ndarray, deterministic: bool) -> np.ndarray:
+        """SB3's BasePolicy.predict, step for step and so bit for bit, without its per-call mode switch and checks
+        (half the cost of an evaluation step with a batch of robots)."""
+        import torch
+
+        policy = self.model.policy
+        batch = np.asarray(normalised).reshape((-1, *policy.observation_space.shape))
+        with torch.no_grad():
+            actions = policy._predict(torch.as_tensor(batch), deterministic=deterministic)
+        actions = actions.cpu().numpy().reshape((-1, *policy.action_space.shape))
+        if policy.squash_output:
+            actions = policy.unscale_action(actions)
+        else:
+            actions = np.clip(actions, policy.action_space.low, policy.action_space.high)
+        return actions[0] if np.ndim(normalised) == 1 else actions
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        obs = np.asarray(observation, dtype=np.float32)
+        if obs.ndim == 0 or obs.shape[-1] != len(self.observation_features):
+            raise ValueError(f"{self.name} takes observations of {len(self.observation_features)} features "
+                             f"({', '.join(self.observation_features)}), got shape {obs.shape}")  # fmt: skip
+        if not np.all(np.isfinite(obs)):
+            raise ValueError("observation must be finite (no NaN or inf entries)")
+        seen = agent_observation(obs, self.observation_features, *self._frames)
+        normalised = self.normalizer.normalize_obs(seen) if self.normalizer is not None else seen
+        action = self._network_action(normalised, deterministic)
+        if self.base is not None:
+            action = env_action(action, obs, *self._frames)
+            fade_m, fade_start_m = self.residual.get("fade_m"), self.residual.get("fade_start_m", 0.0)
+            action = compose(self.base.predict(obs)[0], action, self.residual["scale"], obs, fade_m, fade_start_m)
+        return np.asarray(action, dtype=np.float32), state
+
+
+def _read_manifest(path: Path) -> dict[str, Any]:
+    try:
+        manifest = json.loads(Path(path).read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"cannot read the run's manifest {path}: {exc}") from exc
+    if not isinstance(manifest, dict):
+        raise ValueError(f"{path} must hold a JSON object, got {type(manifest).__name__}")
+    return manifest
+
+
+def load_policy(spec: str | Path, env: Any = None) -> ClassicalPolicy | MPCPolicy | SB3Policy:
+    """``"smc"``, ``"kanayama"``, their tuned gains ``"smc_tuned"`` and ``"kanayama_tuned"``, ``"mpc"``, or a run
+    folder written by agents/train.py or by rl-zoo3; bound to ``env`` if given."""
+    if str(spec) in CONTROLLERS:
+        policy = ClassicalPolicy(str(spec), CONTROLLERS[str(spec)]())
+    elif str(spec) in TUNED:
+        policy = ClassicalPolicy(str(spec), tuned_controller(TUNED[str(spec)]))
+    elif str(spec) in PLANNERS:
+        policy = MPCPolicy(str(spec))
+    elif (Path(spec) / "manifest.json").exists() and (Path(spec) / "model.zip").exists():
+        policy = SB3Policy(Path(spec))
+    elif is_zoo_run(Path(spec)):
+        policy = SB3Policy(Path(spec))
+    else:
+        raise ValueError(
+            f"policy must be one of {list(POLICY_NAMES)}, a run folder of agents/train.py (model.zip and "
+            f"manifest.json) or of rl-zoo3 (logs/<algo>/<env_id>_<n>), got {spec!r}"
+        )
+    return policy if env is None else policy.bind(env)

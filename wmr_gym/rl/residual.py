@@ -1,0 +1,228 @@
+"""Residual control: the agent's action is a correction added to a classical controller's.
+
+    env = ResidualControl(gym.make("WMRTrackRandom-v0"), scale=0.3)          # the paper's SMC underneath
+    venv = ResidualControlVector(gym.make_vec("WMRTrackRandom-v0", num_envs=16))
+
+The applied (normalised) action is ``clip(base(obs) + scale * a, -1, 1)`` (optionally faded near the
+reference, ``fade_m`` and ``fade_start_m``), where ``base`` is the controller's ``predict`` on the env's own
+observation (the paper's SMC, the tuned SMC or the kinematic feedforward) and ``a`` in [-1, 1]^2 the agent's,
+optionally chosen in the travel and speed frames (``travel_frame``, ``speed_frame``). With ``a = 0`` the env
+behaves exactly as under the controller, so the agent starts from its law and learns what to change. Rewards and
+episodes are the env's, observations too unless a frame is asked for. ``info["base_action"]`` (single env) reports
+the controller's part.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from wmr_gym.controllers import FeedforwardController, SlidingModeController, TrackingController
+from wmr_gym.controllers.base import env_command_limits
+from wmr_gym.controllers.tuned import tuned_controller
+from wmr_gym.envs.observation import (
+    speed_frame_action,
+    speed_frame_observation,
+    travel_frame_action,
+    travel_frame_observation,
+)
+from wmr_gym.model.checks import boolean
+
+# the controllers a residual agent can correct, by the name its config and manifest record
+BASE_CONTROLLERS = ("smc", "smc_tuned", "feedforward")
+
+
+def compose(
+    base_action: np.ndarray,
+    residual: np.ndarray,
+    scale: Any,
+    observation: Any = None,
+    fade_m: float | None = None,
+    fade_start_m: float = 0.0,
+) -> np.ndarray:
+    """The applied action: the controller's plus the scaled residual, clipped to the action space.
+
+    With ``fade_m``, the residual is further multiplied by ``clip((d - fade_start_m) / (fade_m - fade_start_m), 0, 1)``,
+    d the position error of the observation (single or batched): near the reference the correction fades out
+    (linearly from fade_m down to fade_start_m, and is zero below that) and the controller's own steady state is
+    kept.
+    """
+    residual = np.asarray(residual, dtype=np.float32) * np.asarray(scale, dtype=np.float32)
+    if fade_m is not None:
+        obs = np.asarray(observation, dtype=np.float32)
+        distance = np.hypot(obs[..., 0], obs[..., 1])
+        gain = np.clip((distance - fade_start_m) / (fade_m - fade_start_m), 0.0, 1.0)
+        residual = residual * gain[..., None]
+    return np.clip(base_action + residual, -1.0, 1.0).astype(np.float32)
+
+
+def _check_scale(scale: Any) -> float | tuple[float, float]:
+    """One scale for both action components, or a (v, w) pair."""
+    values = np.atleast_1d(np.asarray(scale, dtype=np.float64))
+    if values.shape not in ((1,), (2,)) or not np.all(np.isfinite(values)) or np.any(values <= 0):
+        raise ValueError(f"scale must be a number > 0 or a (v, w) pair of them, got {scale!r}")
+    return float(values[0]) if values.shape == (1,) else (float(values[0]), float(values[1]))
+
+
+def agent_observation(obs: Any, features: tuple[str, ...], travel_frame: bool, speed_frame: bool) -> np.ndarray:
+    """What a residual agent observes of the env's observation(s): in the travel frame, the speed frame, both
+    (they commute) or neither."""
+    if travel_frame:
+        obs = travel_frame_observation(obs, features)
+    return speed_frame_observation(obs, features) if speed_frame else obs
+
+
+def env_action(action: Any, obs: Any, travel_frame: bool, speed_frame: bool) -> np.ndarray:
+    """A residual agent's action, chosen in its frames, in the env's: ``obs`` is the env's own observation."""
+    if speed_frame:
+        action = speed_frame_action(action, obs)
+    return travel_frame_action(action, obs) if travel_frame else action
+
+
+def base_law(name: str = "smc") -> TrackingController:
+    """One of ``BASE_CONTROLLERS`` by name: "smc" (the paper's gains), "smc_tuned" (baselines/tune.py's) or
+    "feedforward" (the reference's velocities alone, no feedback: ``FeedforwardController``)."""
+    if name == "smc":
+        return SlidingModeController()
+    if name == "smc_tuned":
+        return tuned_controller("smc")
+    if name == "feedforward":
+        return FeedforwardController()
+    raise ValueError(f"controller must be a TrackingController or one of {list(BASE_CONTROLLERS)}, got {name!r}")
+
+
+def base_controller(controller: TrackingController | str | None, env: Any) -> TrackingController:
+    """The residual's base for ``env``: a TrackingController as given, or ``base_law(controller)`` with ``env``'s
+    command limits."""
+    if isinstance(controller, TrackingController):
+        return controller
+    return base_law("smc" if controller is None else controller).with_limits(*env_command_limits(env))
+
+
+def _check_fade(fade_m: float | None, fade_start_m: float) -> tuple[float | None, float]:
+    if fade_m is not None and not (np.isfinite(fade_m) and fade_m > 0):
+        raise ValueError(f"fade_m must be None or a finite distance > 0 in m, got {fade_m!r}")
+    if not (np.isfinite(fade_start_m) and 0.0 <= fade_start_m < (fade_m if fade_m is not None else np.inf)):
+        raise ValueError(f"fade_start_m must be a distance in [0, fade_m) in m, got {fade_start_m!r}")
+    if fade_start_m and fade_m is None:
+        raise ValueError("fade_start_m needs fade_m")
+    return (None if fade_m is None else float(fade_m)), float(fade_start_m)
+
+
+class _Residual:
+    """What both wrappers share: remember the last observation, add the controller's action to the agent's."""
+
+    controller: TrackingController
+    scale: float | tuple[float, float]
+    fade_m: float | None
+    fade_start_m: float
+    env: Any
+
+    travel_frame: bool
+    speed_frame: bool
+    _features: tuple[str, ...]
+
+    def _agent_view(self, obs: np.ndarray) -> np.ndarray:
+        return agent_observation(obs, self._features, self.travel_frame, self.speed_frame)
+
+    def _setup_frames(self, travel_frame: Any, speed_frame: Any) -> None:
+        self.travel_frame = boolean("travel_frame", travel_frame)
+        self.speed_frame = boolean("speed_frame", speed_frame)
+        self._features = tuple(self.env.unwrapped.observation_features)
+        if self.speed_frame:
+            unbounded = gym.spaces.Box(-np.inf, np.inf, (len(self._features),), np.float32)
+            if isinstance(self, gym.vector.VectorWrapper):
+                self.single_observation_space = unbounded
+                self.observation_space = gym.vector.utils.batch_space(unbounded, self.num_envs)
+            else:
+                self.observation_space = unbounded
+
+    def reset(self, **kwargs: Any):
+        obs, info = self.env.reset(**kwargs)
+        self._obs = obs
+        return self._agent_view(obs), info
+
+    def _residual_step(self, action: Any):
+        base, _ = self.controller.predict(self._obs)
+        action = env_action(action, self._obs, self.travel_frame, self.speed_frame)
+        applied = compose(base, action, self.scale, self._obs, self.fade_m, self.fade_start_m)
+        obs, reward, terminated, truncated, info = self.env.step(applied)
+        self._obs = obs
+        if (self.travel_frame or self.speed_frame) and "final_obs" in info:  # SAME_STEP autoreset: None or a robot's
+            final = info["final_obs"].copy()
+            for i, robot_obs in enumerate(final):
+                final[i] = None if robot_obs is None else self._agent_view(robot_obs)
+            info["final_obs"] = final
+        return base, (self._agent_view(obs), reward, terminated, truncated, info)
+
+
+class ResidualControl(_Residual, gym.Wrapper):
+    """Residual RL on a single WMRTrack env (see the module docstring).
+
+    Args:
+        env: a WMRTrack env.
+        controller: the base controller: a ``TrackingController``, or a name of ``BASE_CONTROLLERS`` ("smc", the
+            paper's gains, the default; "smc_tuned", the gains of baselines/tune.py; "feedforward", the reference's
+            velocities alone), built for this env.
+        scale: the largest correction, in normalised action units (0.3: 30 % of the full command range); a (v, w)
+            pair scales the two components separately.
+        fade_m: if given, the correction fades linearly to zero as the position error falls below this distance (m),
+            so that near the reference the controller's own steady state is kept.
+        fade_start_m: where the fade reaches zero (m, below ``fade_m``; 0 by default): below it the controller acts
+            alone.
+        travel_frame: the agent observes and acts in the travel frame (``wmr_gym.envs.observation.TRAVEL_FRAME``):
+            where v_r < 0 the robot's front and back are exchanged, so driving backwards looks to it like driving
+            forwards. The base controller sees the env's own observation.
+        speed_frame: the agent observes and acts in the speed frame (``wmr_gym.envs.observation.SPEED_FRAME``): speeds
+            divided and time integrals multiplied by k = |v_r| / 0.2 m/s, its action multiplied by k, so every
+            reference looks to it like one at 0.2 m/s with the same curvature. Its observation space is then
+            unbounded (the rescaled entries leave the env's bounds).
+    """
+
+    def __init__(
+        self,
+        env: gym.Env,
+        controller: TrackingController | str | None = None,
+        scale: Any = 0.3,
+        fade_m: float | None = None,
+        fade_start_m: float = 0.0,
+        travel_frame: bool = False,
+        speed_frame: bool = False,
+    ) -> None:
+        gym.Wrapper.__init__(self, env)
+        self.controller = base_controller(controller, env)
+        self.scale = _check_scale(scale)
+        self.fade_m, self.fade_start_m = _check_fade(fade_m, fade_start_m)
+        self._setup_frames(travel_frame, speed_frame)
+        self._obs: np.ndarray | None = None
+
+    def step(self, action: Any):
+        base, result = self._residual_step(action)
+        result[4]["base_action"] = base
+        return result
+
+
+class ResidualControlVector(_Residual, gym.vector.VectorWrapper):
+    """Residual RL on the native vector env: one batched controller call per step."""
+
+    def __init__(
+        self,
+        env: gym.vector.VectorEnv,
+        controller: TrackingController | str | None = None,
+        scale: Any = 0.3,
+        fade_m: float | None = None,
+        fade_start_m: float = 0.0,
+        travel_frame: bool = False,
+        speed_frame: bool = False,
+    ) -> None:
+        gym.vector.VectorWrapper.__init__(self, env)
+        self.controller = base_controller(controller, env.unwrapped)
+        self.scale = _check_scale(scale)
+        self.fade_m, self.fade_start_m = _check_fade(fade_m, fade_start_m)
+        self._setup_frames(travel_frame, speed_frame)
+        self._obs: np.ndarray | None = None
+
+    def step(self, actions: Any):
+        return self._residual_step(actions)[1]
