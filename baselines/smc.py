@@ -22,7 +22,8 @@ import gymnasium as gym
 import numpy as np
 
 import wmr_gym  # noqa: F401  (registers the ids)
-from wmr_gym.controllers import CONTROLLERS, PLANNERS
+from wmr_gym.controllers import env_command_limits
+from wmr_gym.controllers.registry import REGISTRY, controller_entry
 from wmr_gym.envs.track import PAPER_INITIAL_ERROR, STARTS
 from wmr_gym.experiments.metrics import tracking_metrics
 from wmr_gym.experiments.rollouts import EpisodeRecord, run_episode, simulate_ideal
@@ -33,7 +34,8 @@ from wmr_gym.model.references import REFERENCES
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--controller", choices=sorted({**CONTROLLERS, **PLANNERS}), default="smc")
+    parser.add_argument("--controller", choices=list(REGISTRY), default="smc",
+                        help="a registered controller (default smc: the paper's law and gains)")
     parser.add_argument("--seconds", type=float, default=20.0, help="episode length in s (default 20)")
     parser.add_argument("--start", choices=STARTS, default="paper", help="initial state (default: the paper's)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the env (used by --start random)")
@@ -60,7 +62,8 @@ def run(args: argparse.Namespace) -> dict:
     if args.video is not None:
         env_kwargs["render_mode"] = "rgb_array"
     env = gym.make(args.env_id, **env_kwargs)
-    controller = {**CONTROLLERS, **PLANNERS}[args.controller].for_env(env)
+    entry = controller_entry(args.controller)
+    controller = entry.cls.for_env(env) if entry.planner else entry.build().with_limits(*env_command_limits(env))
     if args.video is not None:
         from gymnasium.wrappers import RenderCollection
 
@@ -70,8 +73,8 @@ def run(args: argparse.Namespace) -> dict:
     reference = env.unwrapped.reference
     initial_error = tuple(record.error[0])
     ideal = None
-    if args.controller in CONTROLLERS:
-        ideal = simulate_ideal(CONTROLLERS[args.controller](), reference, initial_error, args.seconds)
+    if not entry.planner:  # the same law on the ideal kinematic model (7)
+        ideal = simulate_ideal(entry.build(), reference, initial_error, args.seconds)
     env.close()
 
     args.out.mkdir(parents=True, exist_ok=True)

@@ -24,32 +24,22 @@ from typing import Any
 
 import numpy as np
 
+from wmr_gym.controllers.registry import controller_entry, search_spaces
 from wmr_gym.experiments.rollouts import VALIDATION_ENV_ID, VALIDATION_EPISODES, VALIDATION_SEED
 
 ROOT = Path(__file__).resolve().parents[1]
 
-# controller -> (default gains, {gain: (low, high)} searched log-uniformly)
-SEARCH_SPACES: dict[str, tuple[dict[str, float], dict[str, tuple[float, float]]]] = {
-    "smc": (
-        {"c1": 0.6, "eta1": 1.2, "eta2": 0.1, "delta1": 0.05, "delta2": 0.01},  # Table 2
-        {"c1": (0.55, 6.0), "eta1": (0.1, 10.0), "eta2": (0.01, 1.0), "delta1": (0.005, 0.5), "delta2": (0.001, 0.1)},
-    ),
-    "kanayama": (
-        {"kx": 1.0, "ky": 16.0, "ktheta": 8.0},
-        {"kx": (0.1, 10.0), "ky": (1.0, 100.0), "ktheta": (0.5, 50.0)},
-    ),
-}
+SEARCH_SPACES = search_spaces()  # law -> (default gains, {gain: (low, high)}): the registry's
 
 
 def validation_score(controller: str, gains: dict[str, float]) -> dict[str, float]:
     """The mean return, RMS position error and last-5 s error of the validation episodes under these gains."""
     import wmr_gym  # noqa: F401  (registers the ids)
-    from wmr_gym.controllers import CONTROLLERS
     from wmr_gym.experiments.metrics import tracking_metrics
     from wmr_gym.experiments.rollouts import run_vector_episodes
     from wmr_gym.rl.policies import ClassicalPolicy
 
-    policy = ClassicalPolicy(controller, CONTROLLERS[controller](**gains))
+    policy = ClassicalPolicy(controller, controller_entry(controller).build(**gains))
     records = run_vector_episodes(VALIDATION_ENV_ID, policy, VALIDATION_SEED, VALIDATION_EPISODES, start="random")
     metrics = [tracking_metrics(record) for record in records]
     return {

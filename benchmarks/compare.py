@@ -52,6 +52,7 @@ from pathlib import Path
 import numpy as np
 
 import wmr_gym  # noqa: F401
+from wmr_gym.controllers.registry import controller_names
 from wmr_gym.experiments.metrics import tracking_metrics
 from wmr_gym.experiments.rollouts import TEST_SEED, run_vector_episodes
 from wmr_gym.model.params import RobotParams
@@ -59,7 +60,7 @@ from wmr_gym.rl.policies import load_policy
 
 ROOT = Path(__file__).resolve().parents[1]
 PRETRAINED = ROOT / "agents" / "pretrained"
-CLASSICAL = ("smc", "smc_tuned", "kanayama", "kanayama_tuned", "mpc")
+CLASSICAL = controller_names(in_comparison=True)  # the registry's classical side: smc, smc_tuned, kanayama, ...
 REFERENCE = "smc"  # the normalised scores' reference: the paper's gains
 # name -> (env id, keyword arguments)
 REFERENCES: dict[str, tuple[str, dict]] = {
@@ -133,7 +134,7 @@ def expand_policies(specs: list[str]) -> list[tuple[str, int | None, str]]:
 def default_policies() -> list[str]:
     """The classical side and every agent folder under agents/pretrained/ that holds training seeds."""
     agents = sorted(p.parent.parent for p in PRETRAINED.glob("*/seed_*/model.zip"))
-    return [*CLASSICAL, *(str(p) for p in dict.fromkeys(agents))]
+    return [*controller_names(in_comparison=True), *(str(p) for p in dict.fromkeys(agents))]
 
 
 def _one_thread() -> None:
@@ -177,12 +178,13 @@ def fingerprint(spec: str) -> str:
     gains file for the tuned controllers, or the name."""
     import hashlib
 
-    from wmr_gym.rl.policies import TUNED, TUNED_GAINS
+    from wmr_gym.controllers.registry import REGISTRY
+    from wmr_gym.controllers.tuned import TUNED_GAINS
 
     path = Path(spec) / "manifest.json"
     if path.exists():
         content = path.read_bytes()
-    elif spec in TUNED and TUNED_GAINS.exists():
+    elif spec in REGISTRY and REGISTRY[spec].gains == "tuned" and TUNED_GAINS.exists():
         content = TUNED_GAINS.read_bytes()
     else:
         content = spec.encode()

@@ -1,4 +1,4 @@
-"""The classical controllers with the gains baselines/tune.py found on the validation set (``tuned_gains.json``)."""
+"""The gains baselines/tune.py found on the validation set (``tuned_gains.json``), by law."""
 
 from __future__ import annotations
 
@@ -6,21 +6,24 @@ import json
 from pathlib import Path
 
 from wmr_gym.controllers.base import TrackingController
-from wmr_gym.controllers.kanayama import KanayamaController
-from wmr_gym.controllers.smc import SlidingModeController
 
 TUNED_GAINS = Path(__file__).resolve().parent / "tuned_gains.json"  # written by baselines/tune.py
-_LAWS: dict[str, type[TrackingController]] = {"smc": SlidingModeController, "kanayama": KanayamaController}
 
 
-def tuned_controller(name: str) -> TrackingController:
-    """The controller ``name`` ("smc" or "kanayama") with the gains baselines/tune.py found on the validation set."""
-    if name not in _LAWS:
-        raise ValueError(f"tuned gains exist for {sorted(_LAWS)}, got {name!r}")
+def tuned_gains(law: str) -> dict[str, float]:
+    """The tuned gains of ``law`` ("smc" or "kanayama"), by name."""
     shipped = json.loads(TUNED_GAINS.read_text()) if TUNED_GAINS.exists() else {}
-    if name not in shipped:
-        raise ValueError(f"no tuned gains for {name!r} in {TUNED_GAINS}: run python baselines/tune.py --write")
-    return _LAWS[name](**shipped[name]["gains"])
+    if law not in shipped:
+        raise ValueError(f"no tuned gains for {law!r} in {TUNED_GAINS} (it has {sorted(shipped)}): "
+                         "run python baselines/tune.py --write")  # fmt: skip
+    return dict(shipped[law]["gains"])
 
 
-__all__ = ["TUNED_GAINS", "tuned_controller"]
+def tuned_controller(law: str) -> TrackingController:
+    """The controller of ``law`` ("smc" or "kanayama") with its tuned gains: the registry's ``<law>_tuned``."""
+    from wmr_gym.controllers.registry import controller_entry
+
+    return controller_entry(f"{law}_tuned").build()
+
+
+__all__ = ["TUNED_GAINS", "tuned_controller", "tuned_gains"]

@@ -26,12 +26,12 @@ from wmr_gym.export.common import (
     law_constants,
     mlp_layers,
     reset_c,
+    residual_base_law,
 )
 from wmr_gym.model.params import TWO_PI, RobotParams
 from wmr_gym.rl.policies import ClassicalPolicy, SB3Policy
 
 MEAN_SPLIT_THRESHOLD = 1e-6  # normalised input units: see generate_c
-EXPORTED_BASES = ("smc", "smc_tuned", "feedforward")  # a residual's bases the C has (the SMC with its own gains)
 EXTRA_CODE = {"wheel_speeds": 0, "last_action": 1, "error_integral": 2, "fine_error": 3}
 
 SIN_COS_C = """/* Single-precision sine and cosine with one shared range reduction (Cody-Waite, three parts of pi/4), by
@@ -206,17 +206,14 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
     p = params or RobotParams()
     extras: tuple[str, ...] = ()
     kind = "smc"
-    base_name = None  # a residual run's base: one of EXPORTED_BASES
+    base_law = None  # a residual run's base, as the C law that computes it: "smc" (with its gains) or "feedforward"
     mlp = ""
     if isinstance(policy, ClassicalPolicy):
         kind = classical_kind(policy)
     elif isinstance(policy, SB3Policy):
         kind = "mlp"
         residual = policy.residual or {}
-        base_name = residual.get("controller", "smc") if residual else None
-        if residual and base_name not in EXPORTED_BASES:
-            raise ValueError(f"cannot export {policy.name}: its residual's base is {base_name!r}; "
-                             f"the C export has {list(EXPORTED_BASES)}")  # fmt: skip
+        base_law = residual_base_law(policy) if residual else None
         extras = tuple(policy.env_kwargs.get("extra_observations", ()))
     else:
         raise ValueError(f"cannot export {policy!r}: the SMC, Kanayama or a trained SB3 run")
@@ -282,7 +279,7 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
         residual = policy.residual
         compose, view_input = "", "obs"
         if residual:
-            base = "feedforward_act" if base_name == "feedforward" else "smc_act"
+            base = "feedforward_act" if base_law == "feedforward" else "smc_act"
             frames = (bool(residual.get("travel_frame")), bool(residual.get("speed_frame")))
             if any(frames):
                 mlp += frames_c(policy.observation_features, *frames)
@@ -334,9 +331,9 @@ void wmr_policy_act(const float *obs, float *action)
     else:
         body_policy = "void wmr_policy_act(const float *obs, float *action) { kanayama_act(obs, action); }\n"
 
-    uses_smc = kind == "smc" or base_name in ("smc", "smc_tuned")
+    uses_smc = kind == "smc" or base_law == "smc"
     laws = SIN_COS_C + (ARCTAN_C + SMC_C if uses_smc else "") + (KANAYAMA_C if kind == "kanayama" else "")
-    laws += FEEDFORWARD_C if base_name == "feedforward" else ""
+    laws += FEEDFORWARD_C if base_law == "feedforward" else ""
     header = f"""/* wmr_policy.h: the {kind} controller of wmr-gym (python -m wmr_gym.export). C99, float32. */
 #ifndef WMR_POLICY_H
 #define WMR_POLICY_H

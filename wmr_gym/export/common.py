@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from wmr_gym.controllers import KanayamaController, SlidingModeController
+from wmr_gym.controllers.registry import REGISTRY, controller_names
 from wmr_gym.envs.observation import POSITION_BOUND_LOST_DISTANCES
 from wmr_gym.model.params import TWO_PI, RobotParams
 from wmr_gym.rl.policies import ClassicalPolicy, SB3Policy
@@ -71,12 +72,23 @@ def law_constants(controller: SlidingModeController | KanayamaController) -> dic
 
 
 def classical_kind(policy: ClassicalPolicy) -> str:
-    """"smc" or "kanayama": the law of a classical policy, whatever its name ("smc_tuned" is an SMC)."""
-    if isinstance(policy.controller, SlidingModeController):
-        return "smc"
-    if isinstance(policy.controller, KanayamaController):
-        return "kanayama"
-    raise ValueError(f"cannot export the {policy.name} controller: the SMC, Kanayama or a trained SB3 run")
+    """The C law of a classical policy ("smc" for "smc_tuned" too): its registry entry's ``c_law``."""
+    entry = policy.entry
+    if entry is None or entry.c_law is None or entry.c_law == "feedforward":
+        exportable = [name for name in controller_names() if REGISTRY[name].c_law not in (None, "feedforward")]
+        raise ValueError(f"cannot export the {policy.name} controller: the C export has {exportable} and trained "
+                         "SB3 runs")  # fmt: skip
+    return entry.c_law
+
+
+def residual_base_law(policy: SB3Policy) -> str:
+    """The C law that computes a residual run's base: its registry entry's ``c_law``, or a ValueError naming the
+    bases the C export has."""
+    base = (policy.residual or {}).get("controller", "smc")
+    exported = [name for name in controller_names(residual_base=True) if REGISTRY[name].c_law is not None]
+    if base not in exported:
+        raise ValueError(f"cannot export {policy.name}: its residual's base is {base!r}; the C export has {exported}")
+    return REGISTRY[base].c_law
 
 
 def mlp_layers(policy: SB3Policy) -> tuple[list[tuple[np.ndarray, np.ndarray]], str, str, float | None]:

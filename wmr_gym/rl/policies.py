@@ -24,15 +24,18 @@ from typing import Any
 
 import numpy as np
 
-from wmr_gym.controllers import CONTROLLERS, PLANNERS, MPCController, TrackingController
+from wmr_gym.controllers import MPCController, TrackingController
 from wmr_gym.controllers.base import env_command_limits
-from wmr_gym.controllers.tuned import TUNED_GAINS, tuned_controller  # noqa: F401  (TUNED_GAINS: re-exported)
+from wmr_gym.controllers.registry import REGISTRY, ControllerEntry, controller_entry
+from wmr_gym.controllers.tuned import TUNED_GAINS, tuned_controller  # noqa: F401  (re-exported)
 from wmr_gym.envs.observation import feature_names
 from wmr_gym.model.params import RobotParams
 from wmr_gym.rl.residual import agent_observation, base_law, compose, env_action
 
-TUNED = {f"{name}_tuned": name for name in ("smc", "kanayama")}
-POLICY_NAMES = (*CONTROLLERS, *TUNED, *PLANNERS)
+
+def policy_names() -> tuple[str, ...]:
+    """The names load_policy takes: every registered controller (``wmr_gym.controllers.registry``)."""
+    return tuple(REGISTRY)
 
 
 def _nominal_limits() -> tuple[float, float]:
@@ -45,6 +48,7 @@ class ClassicalPolicy:
 
     def __init__(self, name: str, controller: TrackingController) -> None:
         self.name = name
+        self.entry: ControllerEntry | None = REGISTRY.get(name)  # what the export and the tables read of it
         self.controller = controller.with_limits(*_nominal_limits())
         self.env_kwargs: dict[str, Any] = {}
         self.observed = "error state (10) + reference velocities"
@@ -223,7 +227,7 @@ class SB3Policy:
         residual = self.residual or {}
         self._frames = (bool(residual.get("travel_frame")), bool(residual.get("speed_frame")))  # the agent's frames
         base = residual.get("controller", "smc")
-        base_name = {"smc": "the SMC", "smc_tuned": "the tuned SMC", "feedforward": "the feedforward"}.get(base, base)
+        base_name = REGISTRY[base].label if base in REGISTRY else base
         frames = zip(("travel", "speed"), self._frames, strict=True)
         frame = "".join(f", in the {name} frame" for name, on in frames if on)
         self.observed = f"{inputs}" + (f" (residual on {base_name}{frame})" if self.base else "")
@@ -308,19 +312,17 @@ def _read_manifest(path: Path) -> dict[str, Any]:
 def load_policy(spec: str | Path, env: Any = None) -> ClassicalPolicy | MPCPolicy | SB3Policy:
     """``"smc"``, ``"kanayama"``, their tuned gains ``"smc_tuned"`` and ``"kanayama_tuned"``, ``"mpc"``, or a run
     folder written by agents/train.py or by rl-zoo3; bound to ``env`` if given."""
-    if str(spec) in CONTROLLERS:
-        policy = ClassicalPolicy(str(spec), CONTROLLERS[str(spec)]())
-    elif str(spec) in TUNED:
-        policy = ClassicalPolicy(str(spec), tuned_controller(TUNED[str(spec)]))
-    elif str(spec) in PLANNERS:
-        policy = MPCPolicy(str(spec))
+    policy: ClassicalPolicy | MPCPolicy | SB3Policy
+    if isinstance(spec, str) and spec in REGISTRY:
+        entry = controller_entry(spec)
+        policy = MPCPolicy(spec) if entry.planner else ClassicalPolicy(spec, entry.build())
     elif (Path(spec) / "manifest.json").exists() and (Path(spec) / "model.zip").exists():
         policy = SB3Policy(Path(spec))
     elif is_zoo_run(Path(spec)):
         policy = SB3Policy(Path(spec))
     else:
         raise ValueError(
-            f"policy must be one of {list(POLICY_NAMES)}, a run folder of agents/train.py (model.zip and "
+            f"policy must be one of {list(policy_names())}, a run folder of agents/train.py (model.zip and "
             f"manifest.json) or of rl-zoo3 (logs/<algo>/<env_id>_<n>), got {spec!r}"
         )
     return policy if env is None else policy.bind(env)

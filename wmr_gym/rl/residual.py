@@ -19,9 +19,9 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from wmr_gym.controllers import FeedforwardController, SlidingModeController, TrackingController
+from wmr_gym.controllers import TrackingController
 from wmr_gym.controllers.base import env_command_limits
-from wmr_gym.controllers.tuned import tuned_controller
+from wmr_gym.controllers.registry import controller_entry, controller_names
 from wmr_gym.envs.observation import (
     speed_frame_action,
     speed_frame_observation,
@@ -29,9 +29,6 @@ from wmr_gym.envs.observation import (
     travel_frame_observation,
 )
 from wmr_gym.model.checks import boolean
-
-# the controllers a residual agent can correct, by the name its config and manifest record
-BASE_CONTROLLERS = ("smc", "smc_tuned", "feedforward")
 
 
 def compose(
@@ -81,16 +78,19 @@ def env_action(action: Any, obs: Any, travel_frame: bool, speed_frame: bool) -> 
     return travel_frame_action(action, obs) if travel_frame else action
 
 
+def base_controllers() -> tuple[str, ...]:
+    """The controllers a residual agent can correct, by the name its config and manifest record: the registry's
+    entries with ``residual_base`` ("smc", the paper's gains; "smc_tuned", baselines/tune.py's; "feedforward",
+    the reference's velocities alone, no feedback)."""
+    return controller_names(residual_base=True)
+
+
 def base_law(name: str = "smc") -> TrackingController:
-    """One of ``BASE_CONTROLLERS`` by name: "smc" (the paper's gains), "smc_tuned" (baselines/tune.py's) or
-    "feedforward" (the reference's velocities alone, no feedback: ``FeedforwardController``)."""
-    if name == "smc":
-        return SlidingModeController()
-    if name == "smc_tuned":
-        return tuned_controller("smc")
-    if name == "feedforward":
-        return FeedforwardController()
-    raise ValueError(f"controller must be a TrackingController or one of {list(BASE_CONTROLLERS)}, got {name!r}")
+    """One of ``base_controllers()`` by name, with its registered gains."""
+    bases = base_controllers()
+    if not isinstance(name, str) or name not in bases:
+        raise ValueError(f"controller must be a TrackingController or one of {list(bases)}, got {name!r}")
+    return controller_entry(name).build()
 
 
 def base_controller(controller: TrackingController | str | None, env: Any) -> TrackingController:
@@ -163,7 +163,7 @@ class ResidualControl(_Residual, gym.Wrapper):
 
     Args:
         env: a WMRTrack env.
-        controller: the base controller: a ``TrackingController``, or a name of ``BASE_CONTROLLERS`` ("smc", the
+        controller: the base controller: a ``TrackingController``, or a name of ``base_controllers()`` ("smc", the
             paper's gains, the default; "smc_tuned", the gains of baselines/tune.py; "feedforward", the reference's
             velocities alone), built for this env.
         scale: the largest correction, in normalised action units (0.3: 30 % of the full command range); a (v, w)
