@@ -14,10 +14,7 @@ the nominal robot (``RobotParams()``). The MPC cannot act unbound.
 
 from __future__ import annotations
 
-import hashlib
-import json
 import pickle
-import uuid
 import warnings
 from pathlib import Path
 from typing import Any
@@ -30,6 +27,7 @@ from wmr_gym.controllers.registry import REGISTRY, ControllerEntry, controller_e
 from wmr_gym.controllers.tuned import TUNED_GAINS, tuned_controller  # noqa: F401  (re-exported)
 from wmr_gym.envs.observation import feature_names
 from wmr_gym.model.params import RobotParams
+from wmr_gym.rl.manifest import RUN_FILES, RunManifest, file_sha256, run_record  # noqa: F401
 from wmr_gym.rl.residual import agent_observation, base_law, compose, env_action
 
 
@@ -88,9 +86,6 @@ class MPCPolicy:
         return self.controller.predict(observation, state, episode_start, deterministic)
 
 
-RUN_FILES = ("model.zip", "vecnormalize.pkl")
-
-
 def residual_options(run: dict[str, Any]) -> dict[str, Any] | None:
     """The ResidualControl arguments (scale, fade_m) of an rl-zoo3 ``env_wrapper`` entry, if there is one."""
     for entry in run.get("env_wrapper") or []:
@@ -125,43 +120,17 @@ def _zoo_yaml(path: Path) -> Any:
         raise ValueError(f"cannot read the rl-zoo3 file {path}: {exc}") from exc
 
 
-def zoo_manifest(run_dir: Path) -> dict[str, Any]:
-    """A manifest for an rl-zoo3 run folder, from its config.yml (hyperparameters, env_kwargs, env_wrapper) and
+def zoo_manifest(run_dir: Path) -> RunManifest:
+    """The manifest of an rl-zoo3 run folder, from its config.yml (hyperparameters, env_kwargs, env_wrapper) and
     args.yml (algo, env, env_kwargs given on the command line, which override the config's)."""
     run_dir = Path(run_dir)
     env_id = run_dir.name.rsplit("_", 1)[0]
     config = _zoo_yaml(run_dir / env_id / "config.yml") or {}
     args = _zoo_yaml(run_dir / env_id / "args.yml") if (run_dir / env_id / "args.yml").exists() else {}
-    env_kwargs = {**dict(config.get("env_kwargs") or {}), **dict(args.get("env_kwargs") or {})}
-    algo = args.get("algo") or run_dir.parent.name
-    return {
-        "name": f"{algo}_{run_dir.name}",
-        "algo": algo,
-        "env_id": env_id,
-        "env_kwargs": env_kwargs,
-        "residual": residual_options(config),
-        "observation": ["x_e", "y_e", "theta_e", "v_r", "w_r", *env_kwargs.get("extra_observations", [])],
-        "normalized": bool(config.get("normalize")) and str(config.get("normalize")) != "False",
-        "model_file": f"{env_id}.zip",
-        "statistics_file": f"{env_id}/vecnormalize.pkl",
-    }
-
-
-def file_sha256(path: Path) -> str:
-    """The SHA-256 of a file, hex: what a run's manifest records of its model and statistics."""
-    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
-
-
-def run_record(out: Path, observation_features: tuple[str, ...]) -> dict[str, Any]:
-    """What a run folder records about itself for ``load_policy`` to check: a run id, the observation layout and
-    the checksum of each of its files (agents/train.py adds it to manifest.json)."""
-    out = Path(out)
-    return {
-        "run_id": uuid.uuid4().hex,
-        "observation_features": list(observation_features),
-        "normalized": (out / "vecnormalize.pkl").exists(),
-        "files": {name: file_sha256(out / name) for name in RUN_FILES if (out / name).exists()},
-    }
+    try:
+        return RunManifest.from_zoo(run_dir, dict(config), dict(args or {}), residual_options(config))
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{run_dir}: not a run folder load_policy can read: {exc}") from None
 
 
 class SB3Policy:
@@ -177,25 +146,22 @@ class SB3Policy:
 
         run_dir = Path(run_dir)
         if (run_dir / "manifest.json").exists():  # agents/train.py
-            manifest = _read_manifest(run_dir / "manifest.json")
+            manifest = RunManifest.read(run_dir / "manifest.json")
         else:  # rl-zoo3
             manifest = zoo_manifest(run_dir)
-        model_path = run_dir / manifest.get("model_file", "model.zip")
-        normalizer = run_dir / manifest.get("statistics_file", "vecnormalize.pkl")
+        model_path = run_dir / manifest.model_file
+        normalizer = run_dir / manifest.statistics_file
         algorithms = {"ppo": PPO, "sac": SAC}
-        if manifest.get("algo") not in algorithms:
-            raise ValueError(f"{run_dir / 'manifest.json'}: 'algo' must be one of {sorted(algorithms)}, "
-                             f"got {manifest.get('algo')!r}")  # fmt: skip
-        if "model_file" in manifest:  # rl-zoo3 records no checksums: only the statistics' presence is checked
-            if manifest["normalized"] and not normalizer.exists():
+        if manifest.source == "rl-zoo3":  # rl-zoo3 records no checksums: only the statistics' presence is checked
+            if manifest.normalized and not normalizer.exists():
                 raise ValueError(f"{run_dir} was trained with VecNormalize but {normalizer} is missing")
         else:
             self._check_files(run_dir, manifest)
         try:
-            self.model = algorithms[manifest["algo"]].load(model_path, device="cpu")
+            self.model = algorithms[manifest.algo].load(model_path, device="cpu")
             self.model.policy.set_training_mode(False)  # once, instead of at every predict
         except Exception as exc:  # a truncated or foreign zip: SB3 and zipfile raise many kinds
-            raise ValueError(f"cannot load {model_path} as a {manifest['algo']} model: {exc}") from exc
+            raise ValueError(f"cannot load {model_path} as a {manifest.algo} model: {exc}") from exc
         self.normalizer = None
         if normalizer.exists():
             try:
@@ -203,19 +169,19 @@ class SB3Policy:
                     self.normalizer = pickle.load(f)  # a VecNormalize without its venv: obs_rms, clip_obs, epsilon
             except Exception as exc:
                 raise ValueError(f"cannot read the normalisation statistics {normalizer}: {exc}") from exc
-        self.name = manifest.get("name", run_dir.name)
+        self.name = manifest.name
         self.manifest = manifest
-        self.env_kwargs = dict(manifest.get("env_kwargs") or {})
+        self.env_kwargs = dict(manifest.env_kwargs)
         extras = tuple(self.env_kwargs.get("extra_observations", ()))
-        self.observation_features = tuple(manifest.get("observation_features") or feature_names(extras))
+        self.observation_features = manifest.features or feature_names(extras)
         expected = self.model.observation_space.shape
         if expected != (len(self.observation_features),):
             raise ValueError(f"{run_dir}: the model takes observations of shape {expected}, but the manifest "
                              f"describes {len(self.observation_features)} features")  # fmt: skip
-        self.residual = manifest.get("residual")
+        self.residual = manifest.residual
         self.base = None
         if self.residual:
-            recorded = manifest.get("residual_base_gains")  # agents/train.py records the gains it trained on
+            recorded = manifest.residual_base_gains  # agents/train.py records the gains it trained on
             try:
                 law = base_law(self.residual.get("controller", "smc"))
                 if recorded is not None:
@@ -223,7 +189,7 @@ class SB3Policy:
             except (TypeError, ValueError) as exc:
                 raise ValueError(f"{run_dir / 'manifest.json'}: bad residual base: {exc}") from exc
             self.base = law.with_limits(*_nominal_limits())
-        inputs = ", ".join(manifest.get("observation", []))
+        inputs = ", ".join(manifest.observation)
         residual = self.residual or {}
         self._frames = (bool(residual.get("travel_frame")), bool(residual.get("speed_frame")))  # the agent's frames
         base = residual.get("controller", "smc")
@@ -233,9 +199,9 @@ class SB3Policy:
         self.observed = f"{inputs}" + (f" (residual on {base_name}{frame})" if self.base else "")
 
     @staticmethod
-    def _check_files(run_dir: Path, manifest: dict[str, Any]) -> None:
-        recorded = manifest.get("files")
-        if manifest.get("normalized") and not (run_dir / "vecnormalize.pkl").exists():
+    def _check_files(run_dir: Path, manifest: RunManifest) -> None:
+        recorded = manifest.files
+        if manifest.normalized and not (run_dir / "vecnormalize.pkl").exists():
             raise ValueError(f"{run_dir} was trained with VecNormalize but its vecnormalize.pkl is missing")
         if recorded is None:
             warnings.warn(f"{run_dir}/manifest.json records no checksums: its files cannot be checked", stacklevel=3)
@@ -297,16 +263,6 @@ class SB3Policy:
             fade_m, fade_start_m = self.residual.get("fade_m"), self.residual.get("fade_start_m", 0.0)
             action = compose(self.base.predict(obs)[0], action, self.residual["scale"], obs, fade_m, fade_start_m)
         return np.asarray(action, dtype=np.float32), state
-
-
-def _read_manifest(path: Path) -> dict[str, Any]:
-    try:
-        manifest = json.loads(Path(path).read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ValueError(f"cannot read the run's manifest {path}: {exc}") from exc
-    if not isinstance(manifest, dict):
-        raise ValueError(f"{path} must hold a JSON object, got {type(manifest).__name__}")
-    return manifest
 
 
 def load_policy(spec: str | Path, env: Any = None) -> ClassicalPolicy | MPCPolicy | SB3Policy:
