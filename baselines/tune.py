@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from wmr_gym.controllers.registry import controller_entry, search_spaces
-from wmr_gym.experiments.rollouts import VALIDATION_ENV_ID, VALIDATION_EPISODES, VALIDATION_SEED
+from wmr_gym.envs.splits import VALIDATION_ENV_ID, VALIDATION_EPISODES, VALIDATION_SEED
 
 ROOT = Path(__file__).resolve().parents[1]
 

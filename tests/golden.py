@@ -52,18 +52,9 @@ def c_digests(specs: list[str]) -> dict[str, str]:
     return digests
 
 
-def _compare():
-    import sys
-
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    import compare
-
-    return compare
-
-
 def pin_cells():
     """One cell of each kind of the test set (the paper's, a transient and a steady-state one), shortened."""
-    Cell = _compare().Cell  # noqa: N806
+    from wmr_gym.experiments.testset import Cell
 
     return [
         Cell("paper", "circle", "hardware", "paper", PIN_SECONDS),
@@ -74,7 +65,7 @@ def pin_cells():
 
 def comparison_rows(specs: list[str]) -> list[dict]:
     """The comparison's metric rows of each spec on ``pin_cells`` (what compare.py aggregates)."""
-    run_cell = _compare().run_cell
+    from wmr_gym.experiments.runner import run_cell
 
     rows = []
     for spec in specs:

@@ -15,32 +15,28 @@ PRETRAINED = ROOT / "agents" / "pretrained"
 PRETRAINED_PPO = PRETRAINED / "ppo"
 
 
-def test_tiny_pipeline_trains_and_evaluates(tmp_path):
-    """Train a few thousand steps (plain and residual), then evaluate both with the comparison harness."""
-    for name, extra in (("plain", []), ("residual", ["--residual"]), ("sac", ["--algo", "sac"])):
-        subprocess.run(
-            [sys.executable, str(ROOT / "agents" / "train.py"), "--timesteps", "2048", "--n-envs", "4",
-             "--eval-freq", "1024", "--no-progress-bar", "--out", str(tmp_path / name), *extra],
-            check=True, capture_output=True, timeout=600,
-        )  # fmt: skip
-        manifest = json.loads((tmp_path / name / "manifest.json").read_text())
-        assert manifest["timesteps"] >= 2048 and manifest["seed"] == 0
+@pytest.mark.slow
+def test_tiny_pipeline_trains_and_evaluates(tiny_runs, tmp_path):
+    """Tiny runs (plain, residual, SAC) write whole run folders; the comparison harness evaluates two of them."""
+    from wmr_gym.experiments.runner import run
+    from wmr_gym.experiments.testset import scenario_cells
+
+    for name, folder in tiny_runs.items():
+        manifest = json.loads((folder / "manifest.json").read_text())
+        assert manifest["timesteps"] >= 2048 and manifest["seed"] == 0 and manifest["schema_version"] == 2
         assert manifest["packages"]["stable-baselines3"] and "git_commit" in manifest
-        assert (tmp_path / name / "vecnormalize.pkl").exists() and (tmp_path / name / "progress.csv").exists()
+        assert (folder / "vecnormalize.pkl").exists() and (folder / "progress.csv").exists()
         assert (manifest["residual"] is not None) == (name == "residual")
         assert manifest["algo"] == ("sac" if name == "sac" else "ppo")
     out = tmp_path / "compare"
-    subprocess.run(
-        [sys.executable, str(ROOT / "benchmarks" / "compare.py"), "--policies", "smc", str(tmp_path / "plain"),
-         str(tmp_path / "residual"), "--episodes", "2", "--seconds", "1", "--out", str(out)],
-        check=True, capture_output=True, timeout=600,
-    )  # fmt: skip
+    cells = scenario_cells(max_seconds=0.3)
+    rows = run(["smc", str(tiny_runs["plain"]), str(tiny_runs["residual"])], 2, out, cells=cells, bootstrap_reps=50)
     for name in ("episodes.csv", "summary.csv", "aggregate.json", "table.md", "trajectories.png", "errors.png",
                  "boxplots.png", "profiles.png"):  # fmt: skip
         assert (out / name).stat().st_size > 100
-    rows = (out / "episodes.csv").read_text().splitlines()
     # policies x cells (the paper's 2, transient 5 x 3 + 4 x 2 out of distribution, steady state 9) x episodes
-    assert len(rows) == 1 + 3 * (2 + 23 + 9) * 2
+    assert len(cells) == 2 + 23 + 9 and len(rows) == 3 * len(cells) * 2
+    assert len((out / "episodes.csv").read_text().splitlines()) == 1 + len(rows)
 
 
 def test_residual_with_zero_correction_is_the_smc():
@@ -89,13 +85,9 @@ def test_a_residual_run_records_and_reloads_its_base(tmp_path):
     """The manifest of a residual run on the tuned SMC records the base's gains; load_policy rebuilds that base
     from them (not from whatever tuned_gains.json holds later), and refuses a manifest naming an unknown base. The C
     export composes the base the manifest names (here the feedforward, in the travel frame)."""
-    config = tmp_path / "residual_tuned.yml"
-    config.write_text((ROOT / "agents" / "configs" / "residual_ppo_tuned.yml").read_text())
-    subprocess.run(
-        [sys.executable, str(ROOT / "agents" / "train.py"), "--residual", "--config", str(config), "--timesteps",
-         "512", "--n-envs", "2", "--eval-freq", "100000", "--no-progress-bar", "--out", str(tmp_path / "run")],
-        check=True, capture_output=True, timeout=600,
-    )  # fmt: skip
+    from tests.conftest import train_tiny
+
+    train_tiny(tmp_path / "run", "residual_ppo_tuned.yml", timesteps=512, eval_freq=0)
     manifest_path = tmp_path / "run" / "manifest.json"
     manifest = json.loads(manifest_path.read_text())
     assert manifest["residual"]["controller"] == "smc_tuned" and manifest["residual"]["fade_start_m"] == 0.01
@@ -192,6 +184,7 @@ def test_evaluate_takes_any_policy_and_fits_the_env_to_it():
     assert by_hand["rms_position_error_m"] == ppo[0]["rms_position_error_m"]
 
 
+@pytest.mark.slow
 def test_training_prints_each_evaluation_and_stops_cleanly_on_ctrl_c(tmp_path):
     import signal
     import time
@@ -229,13 +222,16 @@ def test_training_prints_each_evaluation_and_stops_cleanly_on_ctrl_c(tmp_path):
     assert action.shape == (2,)
 
 
-def test_residual_sac_without_a_config_is_refused_clearly():
-    done = subprocess.run([sys.executable, str(ROOT / "agents" / "train.py"), "--algo", "sac", "--residual"],
-                          capture_output=True, text=True, timeout=120)  # fmt: skip
-    assert done.returncode != 0 and "Traceback" not in done.stderr
-    assert "residual_sac.yml" in done.stderr and "--config" in done.stderr
+def test_residual_sac_without_a_config_is_refused_clearly(capsys):
+    sys.path.insert(0, str(ROOT / "agents"))
+    import train
+
+    with pytest.raises(SystemExit) as stop:
+        train.parse_args(["--algo", "sac", "--residual"])
+    assert stop.value.code == 2 and "no configuration residual_sac.yml" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_an_rl_zoo3_run_folder_loads_and_enjoys(tmp_path):
     train = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "WMRTrackRandom-v0", "--gym-packages",
              "wmr_gym", "--conf-file", str(ROOT / "agents" / "configs" / "ppo.yml"), "-n", "4096", "-f", str(tmp_path),

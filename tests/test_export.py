@@ -18,7 +18,13 @@ from wmr_gym.rl.policies import load_policy
 
 ROOT = Path(__file__).resolve().parents[1]
 COMPILER = shutil.which("cc") or shutil.which("gcc")
-needs_compiler = pytest.mark.skipif(COMPILER is None, reason="no C compiler (cc or gcc) found")
+
+
+def needs_compiler(test):
+    """Marks a test that compiles C (``cc``), skipped where no compiler is found."""
+    return pytest.mark.cc(pytest.mark.skipif(COMPILER is None, reason="no C compiler (cc or gcc) found")(test))
+
+
 POLICIES = ["smc", "kanayama", str(ROOT / "agents/pretrained/ppo"), str(ROOT / "agents/pretrained/residual_ppo")]
 FLOATS = ctypes.POINTER(ctypes.c_float)
 ACT_BOUND = 1e-5  # float32 against float64 arithmetic: |C - Python| per action component
@@ -58,21 +64,18 @@ def c_act_batch(lib: ctypes.CDLL, observations: np.ndarray) -> np.ndarray:
     return np.array([c_act(lib, obs) for obs in observations])
 
 
-def episode_observations(policy, count: int, **env_kwargs) -> np.ndarray:
+def episode_observations(policy, count: int, robots: int = 32, **env_kwargs) -> np.ndarray:
     """``count`` observations from real episodes of the training env (with ``env_kwargs``), driven by the policy
-    itself."""
-    env = gym.make("WMRTrackRandom-v0", **env_kwargs, **policy.env_kwargs)
+    itself: ``robots`` of them at once in the vector env, one batched predict per step."""
+    env = gym.make_vec("WMRTrackRandom-v0", num_envs=robots, **env_kwargs, **policy.env_kwargs)
     policy.bind(env)
-    observations, seed = [], 0
-    while len(observations) < count:
-        obs, _ = env.reset(seed=seed)
-        seed += 1
-        for _ in range(2000):
-            observations.append(obs)
-            obs, _, terminated, truncated, _ = env.step(policy.predict(obs)[0])
-            if terminated or truncated:
-                break
-    return np.array(observations[:count], dtype=np.float32)
+    obs, _ = env.reset(seed=0)
+    observations = []
+    while len(observations) * robots < count:
+        observations.append(obs)
+        obs, *_ = env.step(policy.predict(obs)[0])
+    env.close()
+    return np.concatenate(observations)[:count].astype(np.float32)
 
 
 FIXED_POINT = [("smc", True), ("kanayama", True), ("smc_tuned", True)]  # wmr_gym.export.c_fixed
@@ -123,7 +126,7 @@ def test_the_c_policy_matches_python_on_10000_observations(case, tmp_path):
     if spec in IN_FRAMES:  # half of them driving backwards and faster, where the frames act
         observations[5_000:7_500] = episode_observations(policy, 2_500, reference="random_reverse")
         observations[7_500:] = episode_observations(policy, 2_500, reference="random_fast")
-    worst = max(float(np.abs(c_act(lib, obs) - policy.predict(obs)[0]).max()) for obs in observations)
+    worst = float(np.abs(c_act_batch(lib, observations) - policy.predict(observations)[0]).max())
     # measured: float 2e-7 (SMC) to 4e-7 (PPO); fixed point 2e-7 (Kanayama) to 3e-6 (tuned SMC)
     in_speed_frame = (getattr(policy, "residual", None) or {}).get("speed_frame")
     assert worst < (ACT_BOUND_SPEED_FRAME if in_speed_frame else ACT_BOUND)
@@ -212,20 +215,20 @@ def test_onnx_runtime_matches_the_sb3_policy(tmp_path):
     observations = episode_observations(policy, 2000)
     session = ort.InferenceSession(str(tmp_path / "policy.onnx"))
     onnx_actions = session.run(None, {"obs": observations})[0]
-    sb3_actions = np.array([policy.predict(obs)[0] for obs in observations])
+    sb3_actions = policy.predict(observations)[0]
     assert np.abs(onnx_actions - sb3_actions).max() < ACT_BOUND
 
 
 @needs_compiler
+@pytest.mark.slow
 def test_the_export_computes_every_extra_feature_as_the_env_does(tmp_path):
     """A tiny run observing all four extras (fine_error's tanh(e / 5 mm) among them): the C policy map on real
     observations and the firmware step, which builds the extras itself, against Python. Not residual, so that the
     action depends on every feature at full weight."""
+    from tests.conftest import train_tiny
+
     run = tmp_path / "run"
-    config = ROOT / "agents/configs/ppo_fine.yml"
-    subprocess.run([sys.executable, str(ROOT / "agents" / "train.py"), "--config", str(config), "--timesteps", "2048",
-                    "--n-envs", "4", "--eval-freq", "100000", "--no-progress-bar", "--out", str(run)],
-                   check=True, capture_output=True, timeout=600)  # fmt: skip
+    train_tiny(run, "ppo_fine.yml", eval_freq=0)
     lib = build(str(run), tmp_path / "c")
     policy = load_policy(str(run))
     assert policy.observation_features[-2:] == ("fine_x_e", "fine_y_e")
@@ -237,19 +240,15 @@ def test_the_export_computes_every_extra_feature_as_the_env_does(tmp_path):
 
 
 @needs_compiler
-def test_a_sac_actor_with_gsde_exports_with_its_clipped_mean(tmp_path):
+@pytest.mark.slow
+def test_a_sac_actor_with_gsde_exports_with_its_clipped_mean(tiny_runs, tmp_path):
     """SAC with gSDE (the shipped config) keeps its actor's mean within +-2 (a Hardtanh) before the tanh. The mean
     layer's bias is shifted here so that the clip acts on most observations; the C must still match SB3."""
     import torch
 
     from wmr_gym.export import generate_c
 
-    run = tmp_path / "sac"
-    subprocess.run([sys.executable, str(ROOT / "agents" / "train.py"), "--algo", "sac", "--timesteps", "1024",
-                    "--n-envs", "4", "--eval-freq", "100000", "--no-progress-bar", "--out", str(run),
-                    "--hyperparameter", "learning_starts=256"],
-                   check=True, capture_output=True, timeout=600)  # fmt: skip
-    policy = load_policy(str(run))
+    policy = load_policy(str(tiny_runs["sac"]))  # the shipped config, 2048 steps
     mu = policy.model.policy.actor.mu
     assert isinstance(mu[1], torch.nn.Hardtanh) and mu[1].max_val == 2.0
     with torch.no_grad():

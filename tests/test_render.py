@@ -68,6 +68,7 @@ def test_no_render_mode_never_imports_pygame():
     subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
 
 
+@pytest.mark.slow
 def test_baseline_records_a_video(tmp_path):
     gif = tmp_path / "run.gif"
     subprocess.run(

@@ -4,8 +4,6 @@ comparison's Ray path against its serial one."""
 from __future__ import annotations
 
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import gymnasium as gym
@@ -13,6 +11,9 @@ import numpy as np
 import pytest
 
 import wmr_gym  # noqa: F401
+from wmr_gym.experiments.report import rms_by_preset, seed_means
+from wmr_gym.experiments.runner import run
+from wmr_gym.experiments.testset import Cell
 from wmr_gym.model.references import make_reference
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -51,20 +52,11 @@ def test_the_out_of_distribution_references_leave_the_training_range():
         env.reset(seed=0)
 
 
-def train_tiny(out: Path) -> None:
-    subprocess.run(
-        [sys.executable, str(ROOT / "agents" / "train.py"), "--timesteps", "2048", "--n-envs", "4",
-         "--eval-freq", "1024", "--no-progress-bar", "--out", str(out)],
-        check=True, capture_output=True, timeout=600,
-    )  # fmt: skip
-
-
-def test_training_writes_its_validation_curve(tmp_path):
-    pytest.importorskip("stable_baselines3")
+@pytest.mark.slow
+def test_training_writes_its_validation_curve(tiny_runs):
     import json
 
-    out = tmp_path / "run"
-    train_tiny(out)
+    out = tiny_runs["plain"]
     curve = np.genfromtxt(out / "validation.csv", delimiter=",", names=True)
     assert list(curve["timesteps"]) == [1024, 2048]
     assert np.all(np.isfinite(curve["mean_return"])) and np.all(curve["mean_position_error_m"] > 0)
@@ -73,37 +65,36 @@ def test_training_writes_its_validation_curve(tmp_path):
     assert manifest["validation"]["seeds"] == list(range(20_000, 20_008))  # disjoint from the test seeds (1000+)
 
 
-def test_compare_on_ray_equals_the_serial_run(tmp_path):
+@pytest.mark.slow
+@pytest.mark.ray
+def test_compare_on_ray_equals_the_serial_run(tiny_runs, tmp_path):
     pytest.importorskip("ray")
     pytest.importorskip("rliable")
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    import compare
 
-    pytest.importorskip("stable_baselines3")
+    import shutil
+
     agent = tmp_path / "agent"
-    train_tiny(agent / "seed_0")
-    cells = [compare.Cell("paper", "circle", "none", "paper", 0.5),
-             compare.Cell("transient", "random_fast", "randomized", "random", 0.5),
-             compare.Cell("steady", "line", "none", "near", 0.5)]  # fmt: skip
+    shutil.copytree(tiny_runs["plain"], agent / "seed_0")
+    cells = [Cell("paper", "circle", "none", "paper", 0.5),
+             Cell("transient", "random_fast", "randomized", "random", 0.5),
+             Cell("steady", "line", "none", "near", 0.5)]  # fmt: skip
     policies = ["smc", str(agent)]
-    serial = compare.run(policies, 3, tmp_path / "serial", cells=cells)
-    distributed = compare.run(policies, 3, tmp_path / "ray", use_ray=True, cells=cells)
+    serial = run(policies, 3, tmp_path / "serial", cells=cells, bootstrap_reps=20)
+    distributed = run(policies, 3, tmp_path / "ray", use_ray=True, cells=cells, bootstrap_reps=20)
     assert len(serial) == 2 * 3 * 3
     assert serial == distributed  # bit for bit: every metric of every episode
     assert (tmp_path / "ray" / "episodes.csv").read_text() == (tmp_path / "serial" / "episodes.csv").read_text()
     assert {r["training_seed"] for r in serial if r["policy"] == "agent"} == {0}
-    first = compare.run(policies, 3, tmp_path / "cached", cells=cells, cache=tmp_path / "cache")
+    first = run(policies, 3, tmp_path / "cached", cells=cells, cache=tmp_path / "cache", bootstrap_reps=20)
     assert len(list((tmp_path / "cache").glob("*.pkl"))) == 2 * 3  # one result per (policy, cell)
-    again = compare.run(policies, 3, tmp_path / "cached", cells=cells, cache=tmp_path / "cache")
+    again = run(policies, 3, tmp_path / "cached", cells=cells, cache=tmp_path / "cache", bootstrap_reps=20)
     assert first == again == serial  # reused from the cache, and what a fresh run gives
 
 
 def test_the_millimetre_target_is_each_seeds_mean_then_the_iqm_over_seeds():
-    """compare.seed_means pools a seed's near-start episodes (every cell) into one mean; the aggregate's IQM over
+    """report.seed_means pools a seed's near-start episodes (every cell) into one mean; the aggregate's IQM over
     five seeds is then the mean of the middle three (rliable trims a quarter from each end), by hand."""
     pytest.importorskip("rliable")
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    import compare
 
     from wmr_gym.experiments.statistics import aggregate
 
@@ -114,7 +105,7 @@ def test_the_millimetre_target_is_each_seeds_mean_then_the_iqm_over_seeds():
         rows += [{"policy": "agent", "training_seed": seed, "kind": "steady", metric: value - 0.0005},
                  {"policy": "agent", "training_seed": seed, "kind": "steady", metric: value + 0.0005},
                  {"policy": "agent", "training_seed": seed, "kind": "transient", metric: 9.0}]  # fmt: skip
-    means = compare.seed_means(rows, "steady", metric)
+    means = seed_means(rows, "steady", metric)
     assert means["agent"][:, 0] == pytest.approx(per_seed) and means["smc"].shape == (1, 1)
     result = aggregate(means)["agent"]
     assert result["iqm"] == pytest.approx((0.002 + 0.003 + 0.004) / 3)
@@ -122,11 +113,9 @@ def test_the_millimetre_target_is_each_seeds_mean_then_the_iqm_over_seeds():
 
 
 def test_the_preset_scores_take_each_presets_transient_cells_alone():
-    """compare.rms_by_preset: per disturbance preset, the SMC's RMS error over the policy's on that preset's
+    """report.rms_by_preset: per disturbance preset, the SMC's RMS error over the policy's on that preset's
     transient cells only; a policy twice as good under "hardware" and equal under "none" scores 2 and 1 there."""
     pytest.importorskip("rliable")
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    import compare
 
     metric = "rms_position_error_m"
     rows = []
@@ -137,7 +126,7 @@ def test_the_preset_scores_take_each_presets_transient_cells_alone():
             rows += [{**cell, "policy": "agent", "training_seed": seed, metric: agent_error} for seed in range(4)]
     rows.append({"kind": "paper", "reference": "circle", "disturbance": "hardware", "start": "paper",
                  "policy": "agent", "training_seed": 0, metric: 9.0})  # not a transient cell: left out
-    result = compare.rms_by_preset(rows)
+    result = rms_by_preset(rows)
     assert list(result) == ["none", "hardware"] and result["hardware"]["cells"] == ["circle/hardware/random",
                                                                                     "line/hardware/random"]
     assert result["none"]["aggregate"]["agent"]["iqm"] == pytest.approx(1.0)

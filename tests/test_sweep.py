@@ -23,6 +23,8 @@ def sweep(out: Path) -> subprocess.CompletedProcess:
     return subprocess.run(command, capture_output=True, text=True, timeout=900)
 
 
+@pytest.mark.slow
+@pytest.mark.ray
 def test_a_tiny_sweep_writes_two_seeds_and_resumes(tmp_path):
     first = sweep(tmp_path)
     assert first.returncode == 0, first.stdout + first.stderr

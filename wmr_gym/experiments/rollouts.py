@@ -10,17 +10,10 @@ import numpy as np
 
 from wmr_gym.controllers.base import TrackingController
 from wmr_gym.envs.observation import INFO_NAMES, ODOMETRY_INFO_NAMES
+from wmr_gym.envs.splits import TEST_SEED, VALIDATION_ENV_ID, VALIDATION_EPISODES, VALIDATION_SEED  # noqa: F401
 from wmr_gym.model.kinematics import error_state, integrate_unicycle, pose_from_error
 from wmr_gym.model.references import Reference
 from wmr_gym.registration import MAX_EPISODE_STEPS
-
-# The data splits, in one place (docs/usage.md, "Experiments"): training draws random references from env seeds
-# below TEST_SEED; validation (agents/train.py's evaluations, baselines/tune.py's trials) and the test set
-# (benchmarks/compare.py) use disjoint env seeds.
-VALIDATION_ENV_ID = "WMRTrackRandom-v0"  # the training distribution
-VALIDATION_SEED = 20_000  # validation episodes: env seeds 20000..20000+VALIDATION_EPISODES-1
-VALIDATION_EPISODES = 8
-TEST_SEED = 1000  # test episode k of a cell: env seed 1000 + k
 
 
 @dataclass

@@ -3,6 +3,7 @@ onnxruntime, the ``export`` extra)."""
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -46,6 +47,8 @@ def export_onnx(policy: SB3Policy, path: Path) -> Path:
 
     actor = Actor().eval()
     path = Path(path)
-    torch.onnx.export(actor, (torch.zeros(1, dim),), str(path), input_names=["obs"], output_names=["action"],
-                      dynamic_axes={"obs": {0: "batch"}, "action": {0: "batch"}}, dynamo=False)  # fmt: skip
+    with warnings.catch_warnings():  # the TorchScript exporter (exact for this MLP) warns that it is legacy
+        warnings.simplefilter("ignore", DeprecationWarning)
+        torch.onnx.export(actor, (torch.zeros(1, dim),), str(path), input_names=["obs"], output_names=["action"],
+                          dynamic_axes={"obs": {0: "batch"}, "action": {0: "batch"}}, dynamo=False)  # fmt: skip
     return path

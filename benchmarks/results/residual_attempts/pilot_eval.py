@@ -7,17 +7,14 @@ reference/preset/start, for each policy spec given (as load_policy takes it).
 """
 
 import sys
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # benchmarks/, for compare.py's references
-
-from compare import REFERENCES, _one_thread  # noqa: E402
-
-from wmr_gym.experiments.metrics import tracking_metrics  # noqa: E402
-from wmr_gym.experiments.rollouts import run_vector_episodes  # noqa: E402
-from wmr_gym.rl.policies import load_policy  # noqa: E402
+from wmr_gym.experiments.metrics import tracking_metrics
+from wmr_gym.experiments.rollouts import run_vector_episodes
+from wmr_gym.experiments.runner import one_thread
+from wmr_gym.experiments.testset import TEST_REFERENCES
+from wmr_gym.rl.policies import load_policy
 
 PILOT_SEED, EPISODES = 90_000, 12
 # (reference, disturbance preset, start, seconds)
@@ -29,12 +26,12 @@ CELLS = [
 
 
 def main(specs: list[str]) -> None:
-    _one_thread()
+    one_thread()
     for spec in specs:
         policy = load_policy(spec)
         results = []
         for reference, preset, start, seconds in CELLS:
-            env_id, kwargs = REFERENCES[reference]
+            env_id, kwargs = TEST_REFERENCES[reference]
             records = run_vector_episodes(env_id, policy, PILOT_SEED, EPISODES, start=start, max_steps=seconds * 100,
                                           disturbance=preset, **kwargs, **policy.env_kwargs)  # fmt: skip
             key = "rms_position_error_m" if start == "random" else "mean_position_error_last_5s_m"

@@ -1,0 +1,147 @@
+"""The comparison's figures: trajectories, errors and controls of the paper scenario, box plots, performance
+profiles and learning curves (matplotlib, the ``plot`` extra)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from wmr_gym.experiments.report import SCORES, interval, selected
+from wmr_gym.experiments.testset import groups
+
+
+def plot_all(rows: list[dict], examples: dict, aggregates: dict, out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    policies = list(dict.fromkeys(r["policy"] for r in rows))
+    colors = dict(zip(policies, plt.rcParams["axes.prop_cycle"].by_key()["color"] * 3, strict=False))
+
+    if examples:
+        fig, axes = plt.subplots(1, 2, figsize=(12, 6.5))
+        for ax, preset in zip(axes, ("none", "hardware"), strict=True):
+            chosen = {p: r for (p, d), r in examples.items() if d == preset}
+            if not chosen:
+                continue
+            first = next(iter(chosen.values()))
+            ax.plot(first.reference_pose[:, 0], first.reference_pose[:, 1], "k--", lw=1.5, label="reference")
+            for policy, record in chosen.items():
+                ax.plot(record.pose[:, 0], record.pose[:, 1], color=colors[policy], lw=1.3, label=policy)
+            ax.set_aspect("equal")
+            ax.set(xlabel="x (m)", ylabel="y (m)", title=f"Paper's circle and start,\ndisturbance '{preset}'")
+            ax.grid(alpha=0.3)
+        fig.legend(*axes[0].get_legend_handles_labels(), loc="lower center", ncol=5, fontsize=8)
+        fig.tight_layout(rect=(0, 0.08, 1, 1))
+        save_figure(fig, out / "trajectories.png", layout=False)
+
+        fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
+        for (policy, d), record in examples.items():
+            if d != "none":
+                continue
+            axes[0].semilogy(record.time, np.maximum(record.position_error, 1e-9), color=colors[policy], label=policy)
+            axes[1].plot(record.time[1:], record.voltages[1:, 0], color=colors[policy], lw=1.0)
+            axes[1].plot(record.time[1:], record.voltages[1:, 1], color=colors[policy], lw=0.8, ls="--")
+            axes[2].plot(record.time[1:], record.command[1:, 0], color=colors[policy], lw=1.0)
+            axes[3].plot(record.time[1:], record.command[1:, 1], color=colors[policy], lw=1.0)
+        axes[0].set_ylabel("position error (m)\n(1 nm floor)")
+        axes[1].set_ylabel("voltage (V)\nright solid, left dashed")
+        axes[2].set_ylabel("commanded v (m/s)")
+        axes[3].set_ylabel("commanded w (rad/s)")
+        axes[3].set_xlabel("time (s)")
+        for ax in axes:
+            ax.grid(alpha=0.3, which="both")
+        fig.suptitle("The paper's scenario (nominal robot; the agents' seed 0)")
+        fig.legend(*axes[0].get_legend_handles_labels(), loc="lower center", ncol=5, fontsize=8)
+        fig.tight_layout(rect=(0, 0.05, 1, 1))
+        save_figure(fig, out / "errors.png", layout=False)
+
+    labels = [label for label, *_ in groups()][2:]
+    selectors = [rest for _, *rest in groups()][2:]
+    fig, ax = plt.subplots(figsize=(14, 5.5))
+    width = 0.8 / len(policies)
+    for j, policy in enumerate(policies):
+        key = "rms_position_error_m"
+        data = [[1000 * (r["mean_position_error_last_5s_m"] if kind == "steady" else r[key])
+                 for r in selected(rows, policy, kind, refs, preset)] or [np.nan]
+                for kind, refs, preset in selectors]  # fmt: skip
+        positions = np.arange(len(labels)) + (j - (len(policies) - 1) / 2) * width
+        parts = ax.boxplot(data, positions=positions, widths=width * 0.9, patch_artist=True, showfliers=False)
+        for box in parts["boxes"]:
+            box.set_facecolor(colors[policy])
+            box.set_alpha(0.6)
+        ax.plot([], [], color=colors[policy], lw=6, alpha=0.6, label=policy)
+    ax.set_xticks(np.arange(len(labels)))
+    ax.set_xticklabels([label.replace(", ", ",\n").replace(" (", "\n(") for label in labels], fontsize=7)
+    ax.set_ylabel("RMS position error (mm);\nlast-5 s error for the steady state")
+    ax.set_yscale("log")
+    ax.set_title("Per scenario group: each box pools the episodes of every training seed")
+    ax.grid(alpha=0.3, axis="y")
+    fig.legend(loc="lower center", ncol=len(policies), fontsize=8)
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
+    save_figure(fig, out / "boxplots.png", layout=False)
+
+    if aggregates:
+        fig, axes = plt.subplots(1, 2, figsize=(13, 5))
+        for ax, name in zip(axes, SCORES, strict=True):
+            data = aggregates[name]
+            taus = np.array(data["profiles"]["taus"])
+            for policy in data["aggregate"]:
+                low, high = np.array(data["profile_intervals"][policy])
+                ax.plot(taus, data["profiles"][policy], color=colors[policy], label=policy)
+                ax.fill_between(taus, low, high, color=colors[policy], alpha=0.15)
+            ax.set_xscale("log")
+            ax.axvline(1.0, color="k", lw=0.6, ls=":")
+            ax.set(xlabel="normalised score tau (the SMC = 1; 2 = half its error)",
+                   ylabel="fraction of (seed, cell) scores > tau",
+                   title=f"Performance profile: {name} score")  # fmt: skip
+            ax.grid(alpha=0.3, which="both")
+        fig.legend(*axes[0].get_legend_handles_labels(), loc="lower center", ncol=len(policies), fontsize=8)
+        fig.tight_layout(rect=(0, 0.08, 1, 1))
+        save_figure(fig, out / "profiles.png", layout=False)
+
+
+def plot_learning_curves(agent_folders: dict[str, Path], path: Path) -> None:
+    """Validation return and mean position error against training steps: the mean over seeds and its 95 %
+    bootstrap interval (validation.csv of each seed's run folder)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(13, 4.8))
+    for agent, folder in agent_folders.items():
+        curves = []
+        for csv_path in sorted(folder.glob("seed_*/validation.csv")):
+            data = np.genfromtxt(csv_path, delimiter=",", names=True)
+            curves.append(np.atleast_1d(data))
+        if not curves:
+            continue
+        length = min(len(c) for c in curves)
+        steps = curves[0]["timesteps"][:length]
+        for ax, key, scale in ((axes[0], "mean_return", 1.0), (axes[1], "mean_position_error_m", 1000.0)):
+            values = np.stack([c[key][:length] for c in curves]) * scale
+            mean = values.mean(axis=0)
+            low, high = np.transpose([interval([np.array([v]) for v in column]) for column in values.T])
+            line, = ax.plot(steps, mean, label=f"{agent} ({len(curves)} seeds)")
+            ax.fill_between(steps, low, high, color=line.get_color(), alpha=0.2)
+    axes[0].set(xlabel="training steps", ylabel="validation return",
+                title="Validation return (mean over seeds, 95 % CI)")  # fmt: skip
+    axes[1].set(xlabel="training steps", ylabel="mean position error (mm)", yscale="log",
+                title="Validation position error (mean over seeds, 95 % CI)")  # fmt: skip
+    for ax in axes:
+        ax.grid(alpha=0.3, which="both")
+    axes[0].legend(fontsize=8)
+    save_figure(fig, path)
+
+
+def save_figure(fig, path: Path, dpi: int = 110, layout: bool = True) -> None:
+    """Lay out, write and close a matplotlib figure."""
+    import matplotlib.pyplot as plt
+
+    if layout:
+        fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)

@@ -1,0 +1,179 @@
+"""Running the test set: every (policy, cell) task serially, in processes or on Ray, bit for bit the same
+(torch on one thread everywhere), with an optional cache of each task's result."""
+
+from __future__ import annotations
+
+import functools
+import json
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+from wmr_gym.controllers.registry import controller_names
+from wmr_gym.experiments.metrics import tracking_metrics
+from wmr_gym.experiments.plots import plot_all, plot_learning_curves
+from wmr_gym.experiments.report import (
+    POI_RESAMPLES,
+    aggregate_scores,
+    markdown_tables,
+    summarise,
+    training_costs,
+    training_table,
+    write_csv,
+)
+from wmr_gym.experiments.rollouts import run_vector_episodes
+from wmr_gym.experiments.testset import BASE_SEED, TEST_REFERENCES, Cell, scenario_cells
+from wmr_gym.model.params import RobotParams
+from wmr_gym.rl.policies import load_policy
+
+
+def expand_policies(specs: list[str]) -> list[tuple[str, int | None, str]]:
+    """(agent, training seed or None, spec to load) for each policy to run: an agent folder of seed_<k>/ run
+    folders gives one entry per seed; a run folder seed_<k>/ is that agent's seed k."""
+    entries = []
+    for spec in specs:
+        path = Path(spec)
+        seeds = sorted(path.glob("seed_*/model.zip"), key=lambda p: int(p.parent.name.split("_")[1]))
+        if seeds:  # an agent folder: its seeds (a run at its top, such as a single-seed shipped agent, is not one)
+            entries += [(path.name, int(p.parent.name.split("_")[1]), str(p.parent)) for p in seeds]
+        elif path.name.startswith("seed_") and (path / "model.zip").exists():
+            entries.append((path.parent.name, int(path.name.split("_")[1]), spec))
+        elif path.is_dir():
+            entries.append((path.name, None, spec))
+        else:
+            entries.append((spec, None, spec))
+    return entries
+
+
+def default_policies(pretrained: Path) -> list[str]:
+    """The classical side and every agent folder under ``pretrained`` (agents/pretrained/) that holds seeds."""
+    agents = sorted(p.parent.parent for p in Path(pretrained).glob("*/seed_*/model.zip"))
+    return [*controller_names(in_comparison=True), *(str(p) for p in dict.fromkeys(agents))]
+
+
+def one_thread() -> None:
+    """torch on one thread in every process: the workers share the cores, and the serial run must compute the
+    networks with the same arithmetic as the workers for their results to agree bit for bit."""
+    import torch
+
+    torch.set_num_threads(1)
+
+
+@functools.cache
+def _policy(spec: str):
+    return load_policy(spec)
+
+
+def run_cell(agent: str, training_seed: int | None, spec: str, cell: Cell, episodes: int):
+    """The episodes of one cell for one policy: (metric rows, the first episode's record for the paper scenario)."""
+    one_thread()
+    policy = _policy(spec)
+    env_id, kwargs = TEST_REFERENCES[cell.reference]
+    steps = int(round(cell.seconds / RobotParams().control_dt_s))
+    records = run_vector_episodes(env_id, policy, BASE_SEED, episodes, start=cell.start, max_steps=steps,
+                                  disturbance=cell.preset, **kwargs, **policy.env_kwargs)  # fmt: skip
+    fallbacks = getattr(getattr(policy, "controller", None), "episode_fallbacks", None) or [0] * len(records)
+    rows = [
+        {"policy": agent, "training_seed": training_seed, "kind": cell.kind, "reference": cell.reference,
+         "disturbance": cell.preset, "start": cell.start, "seed": BASE_SEED + k, "terminated": record.terminated,
+         "solver_fallbacks": fallbacks[k], **tracking_metrics(record)}
+        for k, record in enumerate(records)
+    ]  # fmt: skip
+    example = records[0] if cell.kind == "paper" and training_seed in (None, 0) else None
+    return rows, example
+
+
+def _ray_cell(*args):
+    return run_cell(*args)
+
+
+def fingerprint(spec: str) -> str:
+    """What a cached result depends on besides the cell: the run folder's manifest (its checksums), or the tuned
+    gains file for the tuned controllers, or the name."""
+    import hashlib
+
+    from wmr_gym.controllers.registry import REGISTRY
+    from wmr_gym.controllers.tuned import TUNED_GAINS
+
+    path = Path(spec) / "manifest.json"
+    if path.exists():
+        content = path.read_bytes()
+    elif spec in REGISTRY and REGISTRY[spec].gains == "tuned" and TUNED_GAINS.exists():
+        content = TUNED_GAINS.read_bytes()
+    else:
+        content = spec.encode()
+    return hashlib.sha256(content).hexdigest()
+
+
+def cached(task: tuple, cache: Path | None):
+    """run_cell(*task), read from ``cache`` when a run of the same policy, cell and episodes is there."""
+    if cache is None:
+        return run_cell(*task)
+    import dataclasses
+    import hashlib
+    import pickle
+
+    agent, seed, spec, cell, episodes = task
+    key = json.dumps([agent, seed, fingerprint(spec), dataclasses.asdict(cell), episodes, BASE_SEED])
+    path = cache / f"{hashlib.sha256(key.encode()).hexdigest()}.pkl"
+    if path.exists():
+        return pickle.loads(path.read_bytes())
+    result = run_cell(*task)
+    cache.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(pickle.dumps(result))
+    return result
+
+
+def run(specs: list[str], episodes: int, out: Path, workers: int = 1, use_ray: bool = False,
+        address: str | None = None, max_seconds: float | None = None, cells: list[Cell] | None = None,
+        cache: Path | None = None, bootstrap_reps: int = 2000) -> list[dict]:  # fmt: skip
+    """Evaluate every policy (every seed of every agent) on the test set, or on ``cells``, and write the outputs."""
+    one_thread()
+    entries = expand_policies(specs)
+    cells = cells if cells is not None else scenario_cells(max_seconds)
+    tasks = [(agent, seed, spec, cell, episodes) for agent, seed, spec in entries for cell in cells]
+    print(f"{len(entries)} policies x {len(cells)} cells x {episodes} episodes", flush=True)
+    started = time.perf_counter()
+    if use_ray:
+        import ray
+
+        ray.init(address=address, log_to_driver=False, **({} if address else {"include_dashboard": False}))
+        remote = ray.remote(num_cpus=1)(_ray_cell)
+        results = ray.get([remote.remote(*task) for task in tasks])
+        ray.shutdown()
+    elif workers > 1:
+        with ProcessPoolExecutor(workers, initializer=one_thread) as pool:
+            results = list(pool.map(cached, tasks, [cache] * len(tasks), chunksize=1))
+    else:
+        results = []
+        for k, task in enumerate(tasks, 1):
+            results.append(cached(task, cache))
+            if k % len(cells) == 0:
+                print(f"  {task[0]} seed {task[1]}: {time.perf_counter() - started:.0f} s", flush=True)
+    print(f"evaluated in {time.perf_counter() - started:.0f} s", flush=True)
+    rows = [row for cell_rows, _ in results for row in cell_rows]
+    examples = {(task[0], task[3].preset): example for task, (_, example) in zip(tasks, results, strict=True)
+                if example is not None}  # fmt: skip
+    write_outputs(rows, examples, entries, out, bootstrap_reps)
+    return rows
+
+
+def write_outputs(rows: list[dict], examples: dict, entries: list, out: Path, bootstrap_reps: int = 2000) -> None:
+    """episodes.csv, summary.csv, aggregate.json (``bootstrap_reps`` resamples), table.md and the figures."""
+    out.mkdir(parents=True, exist_ok=True)
+    write_csv(out / "episodes.csv", rows)
+    summary = summarise(rows)
+    write_csv(out / "summary.csv", summary)
+    aggregates = aggregate_scores(rows, bootstrap_reps, min(bootstrap_reps, POI_RESAMPLES))
+    (out / "aggregate.json").write_text(json.dumps(aggregates, indent=2))
+    observed = {agent: _policy(spec).observed for agent, _, spec in entries}
+    (out / "table.md").write_text(markdown_tables(summary, aggregates, observed))
+    plot_all(rows, examples, aggregates, out)
+    agent_folders = {agent: Path(spec).parent for agent, seed, spec in entries if seed is not None}
+    if agent_folders:
+        plot_learning_curves(agent_folders, out / "learning_curves.png")
+        costs = training_costs(agent_folders)
+        (out / "training.json").write_text(json.dumps(costs, indent=2))
+        with open(out / "table.md", "a") as f:
+            f.write("\n" + training_table(costs))
+    print(f"wrote episodes.csv, summary.csv, aggregate.json, table.md and the figures to {out}/")

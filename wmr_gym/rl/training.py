@@ -1,0 +1,344 @@
+"""Training an SB3 agent (PPO or SAC, optionally residual) on a WMRTrack env, callable in-process.
+
+    from wmr_gym.rl.training import TrainConfig, train
+    manifest = train(TrainConfig(config_file=Path("agents/configs/ppo.yml"), timesteps=4096, out=Path("/tmp/run")))
+
+``agents/train.py`` is the command line over ``train``; ``agents/sweep.py`` runs it for many seeds on Ray.
+Hyperparameters come from a section of an rl-zoo3 YAML file (the env id's), with ``hyperparameters`` overriding
+entries. The training env is the native vector env through ``wmr_gym.rl.sb3`` (VecMonitor, then VecNormalize,
+whose statistics are saved). The evaluation env is the validation split (``wmr_gym.envs.splits``): the same
+episodes at every evaluation. The checkpoint rule is fixed in advance: the run's result is its final model
+(model.zip); best/ (the best validation return) is kept for reference only. A run folder holds model.zip,
+vecnormalize.pkl, manifest.json (``RunManifest``), progress.csv and validation.csv, evaluations.npz and best/ once
+an evaluation has run, checkpoints/ every ten evaluations. Ctrl-C stops a run cleanly: what was learnt is saved,
+with ``interrupted`` in the manifest.
+
+The config's ``policy_kwargs`` and ``normalize`` strings are parsed, never evaluated (``parse_config_value``).
+"""
+
+from __future__ import annotations
+
+import ast
+import importlib.metadata
+import platform
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wmr_gym.envs.observation import feature_names
+from wmr_gym.envs.splits import VALIDATION_ENV_ID, VALIDATION_EPISODES, VALIDATION_SEED
+from wmr_gym.rl.manifest import BASE_FEATURES, RunManifest, run_record
+from wmr_gym.rl.policies import residual_options
+
+PACKAGES = ("wmr-gym", "gymnasium", "numpy", "pymunk", "stable-baselines3", "torch", "rl-zoo3")
+ALGORITHMS = ("ppo", "sac")
+RUN_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "env_wrapper")  # not the algorithm's
+# the names a config's policy_kwargs may use, as rl-zoo3's configs write them
+ACTIVATIONS = ("Tanh", "ReLU", "ELU", "LeakyReLU", "SiLU", "GELU", "Sigmoid", "Identity")
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """One training run.
+
+    Attributes:
+        config_file: the rl-zoo3 YAML file; its ``env_id`` section is used.
+        algo: "ppo" or "sac".
+        env_id: the training env's id.
+        residual: residual control on the config's base; None: as the config says (its ``env_wrapper``).
+        timesteps: the budget in env steps (over all robots); None: the config's ``n_timesteps``.
+        n_envs: robots in the vector env; None: the config's (16 by default).
+        seed: the training seed (the robots' env seeds are seed, seed + 1, ...).
+        eval_freq: env steps between validation evaluations; 0: none.
+        threads: torch's intra-op threads.
+        hyperparameters: entries of the section to override (already parsed values).
+        name: the run's name; None: ``<config stem>_<env_id>_seed<k>``.
+        out: the run folder; None: ``agents/runs/<name>`` under the current folder.
+        progress_bar: SB3's progress bar (tqdm and rich).
+        verbose: print one line per evaluation and one at the end.
+    """
+
+    config_file: Path
+    algo: str = "ppo"
+    env_id: str = "WMRTrackRandom-v0"
+    residual: bool | None = None
+    timesteps: int | None = None
+    n_envs: int | None = None
+    seed: int = 0
+    eval_freq: int = 100_000
+    threads: int = 1
+    hyperparameters: dict[str, Any] = field(default_factory=dict)
+    name: str | None = None
+    out: Path | None = None
+    progress_bar: bool = False
+    verbose: bool = True
+
+    def __post_init__(self) -> None:
+        if self.algo not in ALGORITHMS:
+            raise ValueError(f"algo must be one of {list(ALGORITHMS)}, got {self.algo!r}")
+        for name, low in (("timesteps", 1), ("n_envs", 1), ("threads", 1), ("eval_freq", 0), ("seed", 0)):
+            value = getattr(self, name)
+            if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < low):
+                raise ValueError(f"{name} must be a whole number >= {low}" + (" or None" if name in
+                                 ("timesteps", "n_envs") else "") + f", got {value!r}")  # fmt: skip
+
+
+def load_config(path: Path, env_id: str) -> dict[str, Any]:
+    """The env's section of an rl-zoo3 hyperparameter file."""
+    import yaml
+
+    try:
+        configs = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise ValueError(f"cannot read the config {path}: {exc}") from exc
+    if not isinstance(configs, dict) or env_id not in configs:
+        sections = sorted(configs) if isinstance(configs, dict) else []
+        raise ValueError(f"{path} has no section for {env_id!r}; sections: {sections}")
+    return dict(configs[env_id])
+
+
+def parse_config_value(text: str, key: str) -> Any:
+    """A config string such as ``"dict(net_arch=[64, 64], activation_fn=nn.Tanh)"`` or
+    ``"{'norm_obs': True}"`` as a value, without evaluating it: Python literals, ``dict(...)`` with keyword
+    arguments, and torch activations by name (``nn.Tanh``, ``torch.nn.ReLU``; see ``ACTIVATIONS``)."""
+    try:
+        tree = ast.parse(text, mode="eval").body
+    except SyntaxError as exc:
+        raise ValueError(f"{key}: cannot parse {text!r}: {exc.msg}") from None
+    return _literal(tree, key, text)
+
+
+def _literal(node: ast.AST, key: str, text: str) -> Any:
+    def refuse(what: ast.AST) -> ValueError:
+        return ValueError(f"{key}: {ast.unparse(what)!r} in {text!r} is not allowed (literals, dict(...) and "
+                          f"torch activations {list(ACTIVATIONS)} only)")  # fmt: skip
+
+    if isinstance(node, ast.Constant):
+        return node.value
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub) and isinstance(node.operand, ast.Constant):
+        return -node.operand.value
+    if isinstance(node, (ast.List, ast.Tuple)):
+        values = [_literal(e, key, text) for e in node.elts]
+        return values if isinstance(node, ast.List) else tuple(values)
+    if isinstance(node, ast.Dict):
+        if any(k is None for k in node.keys):
+            raise refuse(node)
+        return {_literal(k, key, text): _literal(v, key, text) for k, v in zip(node.keys, node.values, strict=True)}
+    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "dict" and not node.args:
+        if any(kw.arg is None for kw in node.keywords):
+            raise refuse(node)
+        return {kw.arg: _literal(kw.value, key, text) for kw in node.keywords}
+    dotted = ast.unparse(node) if isinstance(node, (ast.Attribute, ast.Name)) else ""
+    name = dotted.rsplit(".", 1)[-1]
+    if name in ACTIVATIONS and dotted in (name, f"nn.{name}", f"torch.nn.{name}", f"th.nn.{name}"):
+        import torch
+
+        return getattr(torch.nn, name)
+    raise refuse(node)
+
+
+def split_config(config: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(run settings, algorithm keyword arguments) of an rl-zoo3 section, its strings parsed."""
+    run = {key: config[key] for key in RUN_KEYS if key in config}
+    algo = {key: value for key, value in config.items() if key not in RUN_KEYS}
+    if isinstance(algo.get("policy_kwargs"), str):
+        algo["policy_kwargs"] = parse_config_value(algo["policy_kwargs"], "policy_kwargs")
+    if isinstance(run.get("normalize"), str):  # rl-zoo3 writes options as a string, "{'norm_obs': True, ...}"
+        run["normalize"] = parse_config_value(run["normalize"], "normalize")
+    return run, algo
+
+
+def git_commit(where: Path) -> str | None:
+    """The commit of the repository at ``where`` (with "-dirty" if it has changes), or None outside one."""
+    try:
+        out = subprocess.run(["git", "rev-parse", "HEAD"], cwd=where, capture_output=True, text=True, check=True)
+        dirty = subprocess.run(["git", "status", "--porcelain"], cwd=where, capture_output=True, text=True).stdout
+        return out.stdout.strip() + ("-dirty" if dirty.strip() else "")
+    except (OSError, subprocess.CalledProcessError):
+        return None
+
+
+def package_versions() -> dict[str, str | None]:
+    versions: dict[str, str | None] = {}
+    for name in PACKAGES:
+        try:
+            versions[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            versions[name] = None
+    return versions
+
+
+def base_gains(residual: dict[str, Any] | None) -> dict[str, float] | None:
+    """The gains of the law a residual agent corrects (recorded, so that a later retuning cannot change a trained
+    agent's base); {} for the feedforward, which has none; None for a plain agent."""
+    if residual is None:
+        return None
+    from wmr_gym.controllers import SlidingModeController
+    from wmr_gym.rl.residual import base_law
+
+    law = base_law(residual.get("controller", "smc"))
+    if not isinstance(law, SlidingModeController):
+        return {}  # the feedforward has no gains
+    return {name: float(getattr(law, name)) for name in ("c1", "eta1", "eta2", "delta1", "delta2", "min_denominator")}
+
+
+def make_envs(
+    env_id: str, n_envs: int, seed: int, env_kwargs: dict, residual: Any, normalize: Any, gamma: float = 0.99
+):
+    """(training env, validation env) as SB3 VecEnvs, with VecNormalize if ``normalize``."""
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+
+    from wmr_gym.rl.sb3 import make_sb3_vec_env
+
+    train_env = VecMonitor(make_sb3_vec_env(env_id, n_envs=n_envs, seed=seed, residual=residual, **env_kwargs))
+    evaluation = VecMonitor(
+        make_sb3_vec_env(VALIDATION_ENV_ID, n_envs=VALIDATION_EPISODES, residual=residual, **env_kwargs)
+    )
+    if normalize:
+        options = {"gamma": gamma, **(normalize if isinstance(normalize, dict) else {})}  # as rl-zoo3 does
+        train_env = VecNormalize(train_env, **options)
+        evaluation = VecNormalize(evaluation, training=False, norm_reward=False)
+    return train_env, evaluation
+
+
+def build_callbacks(evaluation, out: Path, eval_freq: int, n_envs: int, verbose: bool = True):
+    """The validation callback (EvalCallback on the same episodes every time, one printed line and a row of
+    validation.csv per evaluation) and a checkpoint every ten evaluations; [] when ``eval_freq`` is 0."""
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+
+    class ValidationCallback(EvalCallback):
+        def _init_callback(self) -> None:
+            super()._init_callback()
+            self._started, self._errors = time.perf_counter(), []
+
+        def _log_success_callback(self, locals_: dict[str, Any], globals_: dict[str, Any]) -> None:
+            super()._log_success_callback(locals_, globals_)
+            error = locals_["info"].get("position_error")
+            if error is not None:
+                self._errors.append(float(error))
+
+        def _on_step(self) -> bool:
+            evaluating = self.eval_freq > 0 and self.n_calls % self.eval_freq == 0
+            if evaluating:
+                self.eval_env.seed(VALIDATION_SEED)
+                self._errors = []
+            keep_going = super()._on_step()
+            if evaluating:
+                elapsed = time.perf_counter() - self._started
+                error = 1000 * float(np.mean(self._errors)) if self._errors else float("nan")
+                with open(out / "validation.csv", "a") as f:
+                    if f.tell() == 0:
+                        f.write("timesteps,mean_return,mean_position_error_m,elapsed_s\n")
+                    f.write(f"{self.num_timesteps},{self.last_mean_reward!r},{error / 1000!r},{elapsed:.1f}\n")
+                if verbose:
+                    print(f"{self.num_timesteps:>10d} steps | eval return {self.last_mean_reward:8.1f} | mean "
+                          f"position error {error:7.1f} mm | {elapsed:6.0f} s | "
+                          f"{self.num_timesteps / elapsed:6.0f} steps/s", flush=True)  # fmt: skip
+            return keep_going
+
+    if eval_freq == 0:
+        return CallbackList([])
+    per_env = max(eval_freq // n_envs, 1)  # EvalCallback counts vector steps
+    return CallbackList(
+        [
+            ValidationCallback(evaluation, n_eval_episodes=VALIDATION_EPISODES, eval_freq=per_env,
+                               best_model_save_path=str(out / "best"), log_path=str(out), deterministic=True,
+                               verbose=0),  # fmt: skip
+            CheckpointCallback(
+                save_freq=max(10 * per_env, 1), save_path=str(out / "checkpoints"), save_vecnormalize=True, verbose=0
+            ),
+        ]
+    )
+
+
+def _relative(path: Path) -> str:
+    """``path`` relative to the current folder where it lies below it, else as given."""
+    resolved = Path(path).resolve()
+    cwd = Path.cwd().resolve()
+    return str(resolved.relative_to(cwd)) if cwd in resolved.parents else str(path)
+
+
+def resolve(config: TrainConfig) -> dict[str, Any]:
+    """What a run will do, without training: its section, residual options, n_envs, budget, name and folder."""
+    section = load_config(config.config_file, config.env_id)
+    section.update(config.hyperparameters)
+    run, algo_kwargs = split_config(section)
+    residual = residual_options(run)
+    if config.residual is True and residual is None:
+        residual = {"scale": 0.3}
+    if config.residual is False and residual is not None:
+        raise ValueError(f"{config.config_file} configures a residual agent (env_wrapper), but residual=False")
+    n_envs = config.n_envs or int(run.get("n_envs", 16))
+    timesteps = int(config.timesteps or run.get("n_timesteps", 1e6))
+    name = config.name or f"{Path(config.config_file).stem}_{config.env_id}_seed{config.seed}"
+    out = Path(config.out) if config.out is not None else Path("agents") / "runs" / name
+    return {"section": section, "run": run, "algo_kwargs": algo_kwargs, "residual": residual, "n_envs": n_envs,
+            "timesteps": timesteps, "name": name, "out": out}  # fmt: skip
+
+
+def train(config: TrainConfig) -> RunManifest:
+    """Train one run as ``config`` says and write its folder; returns its manifest."""
+    import torch
+    from stable_baselines3 import PPO, SAC
+    from stable_baselines3.common.logger import configure
+
+    plan = resolve(config)
+    run, algo_kwargs, residual, out = plan["run"], plan["algo_kwargs"], plan["residual"], plan["out"]
+    torch.set_num_threads(config.threads)
+    env_kwargs = dict(run.get("env_kwargs") or {})
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "validation.csv").unlink(missing_ok=True)  # a rerun into the same folder starts its curve afresh
+    train_env, eval_env = make_envs(config.env_id, plan["n_envs"], config.seed, env_kwargs, residual,
+                                    run.get("normalize", False), algo_kwargs.get("gamma", 0.99))  # fmt: skip
+    try:
+        import tensorboard  # noqa: F401
+
+        tensorboard_log: str | None = str(out / "tensorboard")
+    except ImportError:
+        tensorboard_log = None
+    algo_cls = {"ppo": PPO, "sac": SAC}[config.algo]
+    model = algo_cls(run.get("policy", "MlpPolicy"), train_env, seed=config.seed, verbose=0, device="cpu",
+                     tensorboard_log=tensorboard_log, **algo_kwargs)  # fmt: skip
+    model.set_logger(configure(str(out), ["csv"] + (["tensorboard"] if tensorboard_log else [])))  # progress.csv
+    callbacks = build_callbacks(eval_env, out, config.eval_freq, plan["n_envs"], config.verbose)
+    commit = git_commit(Path(config.config_file).resolve().parent)  # the code the run starts from
+    started = time.perf_counter()
+    interrupted = False
+    try:
+        model.learn(total_timesteps=plan["timesteps"], callback=callbacks, progress_bar=config.progress_bar)
+    except KeyboardInterrupt:  # Ctrl-C: keep what was learnt, as a run folder load_policy reads
+        interrupted = True
+        print(f"\ninterrupted at {model.num_timesteps} steps: saving the model and statistics", flush=True)
+    wall_s = time.perf_counter() - started
+    model.save(out / "model.zip")
+    if hasattr(train_env, "save"):
+        train_env.save(str(out / "vecnormalize.pkl"))
+    evaluations = out / "evaluations.npz"
+    final_eval = best_eval = None
+    if evaluations.exists():
+        data = np.load(evaluations)
+        final_eval = float(data["results"][-1].mean())
+        best_eval = float(data["results"].mean(axis=1).max())
+    extras = tuple(env_kwargs.get("extra_observations", ()))
+    manifest = RunManifest(
+        name=plan["name"], algo=config.algo, residual=residual, residual_base_gains=base_gains(residual),
+        env_id=config.env_id, env_kwargs=env_kwargs, observation=[*BASE_FEATURES, *extras], n_envs=plan["n_envs"],
+        timesteps=int(model.num_timesteps), wall_time_s=wall_s, seed=config.seed,
+        validation={"env_id": VALIDATION_ENV_ID, "start": "random",
+                    "seeds": [VALIDATION_SEED + i for i in range(VALIDATION_EPISODES)]},
+        checkpoint="final", config_file=_relative(config.config_file),
+        hyperparameters=plan["section"],  # as the config writes them (policy_kwargs and normalize as text)
+        git_commit=commit, packages=package_versions(), python=platform.python_version(),
+        command=" ".join([Path(sys.executable).name, *sys.argv]), date=time.strftime("%Y-%m-%d %H:%M:%S"),
+        interrupted=interrupted, final_eval_mean_reward=final_eval, best_eval_mean_reward=best_eval,
+        **run_record(out, feature_names(extras)),
+    )  # fmt: skip
+    manifest.write(out / "manifest.json")
+    if config.verbose:
+        print(f"trained {plan['name']}: {model.num_timesteps} steps in {wall_s:.0f} s -> {out}", flush=True)
+    return manifest
