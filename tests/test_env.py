@@ -231,10 +231,11 @@ def test_long_run_of_random_and_extreme_actions_stays_finite_and_in_space():
 
 
 def test_fine_error_feature_at_hand_worked_values_and_in_the_env():
-    from wmr_gym.envs.observation import extra_feature_values
+    from wmr_gym.envs.observation import FeatureInputs, extra_feature_values
 
     # tanh(5 mm / 5 mm) = tanh(1) = 0.7615941559557649; tanh(-1 mm / 5 mm) = -tanh(0.2) = -0.197375320224904
-    fine = extra_feature_values(("fine_error",), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), (0.005, -0.001), 1.0)
+    inputs = FeatureInputs((0.005, -0.001, 0.0, 0.25, 0.5), (0.0, 0.0), (0.0, 0.0), (0.0, 0.0), 1.0)
+    fine = extra_feature_values(("fine_error",), inputs)
     assert fine == pytest.approx([0.7615941559557649, -0.197375320224904], abs=1e-15)
     env = gym.make("WMRTrack-v0", start="near", extra_observations=("last_action", "fine_error"))
     assert env.observation_space.shape == (9,) and env.observation_space.high[-2:].tolist() == [1.0, 1.0]

@@ -11,7 +11,10 @@ IEEE arithmetic either way, so the single and the vector env agree bit for bit.
 
 from __future__ import annotations
 
+import difflib
 import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -48,22 +51,123 @@ OBSERVATION_FEATURES = (
     Feature("v_r", "m/s", "+-max_linear_speed_m_per_s"),
     Feature("w_r", "rad/s", "+-max_angular_speed_rad_per_s"),
 )
-# the optional features -> their entries, in order, and their bounds
-EXTRA_OBSERVATIONS = {
-    "wheel_speeds": (
-        Feature("wheel_speed_right", "1 (over the no-load top speed)", "+-1.5", WHEEL_SPEED_BOUND),
-        Feature("wheel_speed_left", "1 (over the no-load top speed)", "+-1.5", WHEEL_SPEED_BOUND),
-    ),
-    "last_action": (Feature("last_action_v", "1", "+-1", 1.0), Feature("last_action_w", "1", "+-1", 1.0)),
-    "error_integral": (
-        Feature("integral_x_e", "m s", "+-1", ERROR_INTEGRAL_LIMIT_METRE_SECONDS),
-        Feature("integral_y_e", "m s", "+-1", ERROR_INTEGRAL_LIMIT_METRE_SECONDS),
-    ),
-    "fine_error": (
-        Feature("fine_x_e", "1: tanh(x_e / 5 mm)", "+-1", 1.0),
-        Feature("fine_y_e", "1: tanh(y_e / 5 mm)", "+-1", 1.0),
-    ),
-}
+class FeatureInputs(NamedTuple):
+    """What an optional feature's value is computed from, for one robot (floats) or a batch ((N,) arrays):
+    ``base`` the first five entries of the observation (x_e and y_e as observed, clipped; theta_e; v_r; w_r),
+    ``wheel_speeds`` measured (right, left) in rad/s, ``last_action`` (v, w), ``error_integral`` (x, y) in m s, and
+    ``max_wheel_speed`` the no-load top speed in rad/s."""
+
+    base: Sequence[Any]
+    wheel_speeds: Sequence[Any]
+    last_action: Sequence[Any]
+    error_integral: Sequence[Any]
+    max_wheel_speed: float
+
+
+@dataclass(frozen=True)
+class ObservationFeature:
+    """An optional observation feature (``extra_observations=[name, ...]``), everything about it in one place.
+
+    Attributes:
+        name: what ``extra_observations`` names it by.
+        entries: its entries in the observation, in order (name, unit, bound, the space's limit).
+        values: its entries' values from ``FeatureInputs``, elementwise with ``ops`` (ScalarOps or ArrayOps), so
+            that the single and the vector env agree bit for bit.
+        travel: per entry, (the entry whose value it takes in the travel frame, the sign): driving backwards the
+            robot's front and back are exchanged.
+        speed_power: per entry, the power of k = |v_r| / 0.2 m/s it is multiplied by in the speed frame.
+        c_values: C statements that append its entries to ``obs[k++]`` in the export's firmware step (they read
+            ``obs``, ``wheel_speeds`` and the state ``s``); None where the C export does not have it.
+        c_comment: a comment for its C branch.
+        c_constants: the C constants (name -> value) its statements read, given the robot's no-load top speed.
+    """
+
+    name: str
+    entries: tuple[Feature, ...]
+    values: Callable[[FeatureInputs, Any], list]
+    travel: tuple[tuple[str, float], ...]
+    speed_power: tuple[int, ...]
+    c_values: tuple[str, ...] | None = None
+    c_comment: str = ""
+    c_constants: Callable[[float], dict[str, float]] = field(default=lambda max_wheel_speed: {})
+
+    def __post_init__(self) -> None:
+        if not (len(self.entries) == len(self.travel) == len(self.speed_power)):
+            raise ValueError(f"feature {self.name!r}: entries, travel and speed_power must have one item per entry")
+
+
+def _wheel_speed_values(inputs: FeatureInputs, ops: Any) -> list:  # measured, over the no-load top speed
+    return [ops.clip(w / inputs.max_wheel_speed, -WHEEL_SPEED_BOUND, WHEEL_SPEED_BOUND) for w in inputs.wheel_speeds]
+
+
+def _fine_error_values(inputs: FeatureInputs, ops: Any) -> list:
+    return [ops.tanh(e / FINE_ERROR_SCALE_M) for e in inputs.base[:2]]
+
+
+_FEATURES: dict[str, ObservationFeature] = {}
+
+
+def register_feature(feature: ObservationFeature) -> ObservationFeature:
+    """Make ``feature`` available to ``extra_observations`` (its name and entry names must be new); returns it."""
+    taken = {e.name for e in OBSERVATION_FEATURES} | {e.name for f in _FEATURES.values() for e in f.entries}
+    if feature.name in _FEATURES or taken & {e.name for e in feature.entries}:
+        raise ValueError(f"a feature named {feature.name!r} (or one of its entries) is registered already")
+    _FEATURES[feature.name] = feature
+    return feature
+
+
+def unregister_feature(name: str) -> None:
+    """Remove a registered feature (for tests that register a toy one)."""
+    _FEATURES.pop(name, None)
+
+
+def observation_feature(name: str) -> ObservationFeature:
+    return _FEATURES[name]
+
+
+def feature_registry() -> dict[str, ObservationFeature]:
+    """name -> feature, every optional feature in registration order (a copy)."""
+    return dict(_FEATURES)
+
+
+register_feature(ObservationFeature(
+    "wheel_speeds",
+    (Feature("wheel_speed_right", "1 (over the no-load top speed)", "+-1.5", WHEEL_SPEED_BOUND),
+     Feature("wheel_speed_left", "1 (over the no-load top speed)", "+-1.5", WHEEL_SPEED_BOUND)),
+    _wheel_speed_values,
+    travel=(("wheel_speed_left", -1.0), ("wheel_speed_right", -1.0)),  # the other wheel, turning the other way
+    speed_power=(-1, -1),
+    c_values=("obs[k++] = clampf(wheel_speeds[0] * INV_MAX_WHEEL_SPEED, -WHEEL_SPEED_BOUND, WHEEL_SPEED_BOUND);",
+              "obs[k++] = clampf(wheel_speeds[1] * INV_MAX_WHEEL_SPEED, -WHEEL_SPEED_BOUND, WHEEL_SPEED_BOUND);"),
+    c_constants=lambda top: {"INV_MAX_WHEEL_SPEED": 1.0 / top, "WHEEL_SPEED_BOUND": WHEEL_SPEED_BOUND},
+))  # fmt: skip
+register_feature(ObservationFeature(
+    "last_action",
+    (Feature("last_action_v", "1", "+-1", 1.0), Feature("last_action_w", "1", "+-1", 1.0)),
+    lambda inputs, ops: list(inputs.last_action),
+    travel=(("last_action_v", -1.0), ("last_action_w", 1.0)), speed_power=(-1, -1),
+    c_values=("obs[k++] = s->last_action[0];", "obs[k++] = s->last_action[1];"),
+))  # fmt: skip
+register_feature(ObservationFeature(
+    "error_integral",
+    (Feature("integral_x_e", "m s", "+-1", ERROR_INTEGRAL_LIMIT_METRE_SECONDS),
+     Feature("integral_y_e", "m s", "+-1", ERROR_INTEGRAL_LIMIT_METRE_SECONDS)),
+    lambda inputs, ops: list(inputs.error_integral),
+    travel=(("integral_x_e", -1.0), ("integral_y_e", -1.0)), speed_power=(1, 1),
+    c_values=("obs[k++] = s->error_integral[0];", "obs[k++] = s->error_integral[1];"),
+    c_constants=lambda top: {"INTEGRAL_LIMIT": ERROR_INTEGRAL_LIMIT_METRE_SECONDS},
+))  # fmt: skip
+register_feature(ObservationFeature(
+    "fine_error",
+    (Feature("fine_x_e", "1: tanh(x_e / 5 mm)", "+-1", 1.0), Feature("fine_y_e", "1: tanh(y_e / 5 mm)", "+-1", 1.0)),
+    _fine_error_values,
+    travel=(("fine_x_e", -1.0), ("fine_y_e", -1.0)), speed_power=(0, 0),
+    c_values=("obs[k++] = tanhf(obs[0] * INV_FINE_SCALE);", "obs[k++] = tanhf(obs[1] * INV_FINE_SCALE);"),
+    c_comment="tanh(x_e / 5 mm), tanh(y_e / 5 mm)",
+    c_constants=lambda top: {"INV_FINE_SCALE": 1.0 / FINE_ERROR_SCALE_M},
+))  # fmt: skip
+# 0.1's view: name -> its entries (for the shipped features)
+EXTRA_OBSERVATIONS = {name: feature.entries for name, feature in _FEATURES.items()}
 
 
 class InfoKey(NamedTuple):
@@ -105,30 +209,31 @@ def observation_high(
     bound = POSITION_BOUND_LOST_DISTANCES * lost_distance_m
     high = [bound, bound, math.pi, max_linear_speed_m_per_s, max_angular_speed_rad_per_s]
     for name in extras:
-        high += [feature.limit for feature in EXTRA_OBSERVATIONS[name]]
+        high += [entry.limit for entry in _FEATURES[name].entries]
     return np.array(high, dtype=np.float32)
 
 
 def check_extra_observations(extras: Any) -> tuple[str, ...]:
-    """The names as a tuple; ValueError unless they are distinct names of EXTRA_OBSERVATIONS."""
+    """The names as a tuple; ValueError unless they are distinct names of registered features."""
+    known = sorted(_FEATURES)
     if isinstance(extras, str):
         raise ValueError(f"extra_observations must be a sequence of names, not one string: got {extras!r}")
     try:
         names = tuple(extras)
     except TypeError as exc:
-        raise ValueError(f"extra_observations must be a sequence of names from {sorted(EXTRA_OBSERVATIONS)}, "
-                         f"got {extras!r}") from exc  # fmt: skip
-    unknown = [name for name in names if not isinstance(name, str) or name not in EXTRA_OBSERVATIONS]
+        raise ValueError(f"extra_observations must be a sequence of names from {known}, got {extras!r}") from exc
+    unknown = [name for name in names if not isinstance(name, str) or name not in _FEATURES]
     if unknown or len(set(names)) != len(names):
-        raise ValueError(
-            f"extra_observations must be distinct names from {sorted(EXTRA_OBSERVATIONS)}, got {extras!r}"
-        )
+        close = [difflib.get_close_matches(str(n), known, n=1) for n in unknown]
+        hints = [f"{n!r} (did you mean {c[0]!r}?)" for n, c in zip(unknown, close, strict=True) if c]
+        hint = f"; {', '.join(hints)}" if hints else ""
+        raise ValueError(f"extra_observations must be distinct names from {known}, got {extras!r}{hint}")
     return names
 
 
 def feature_names(extras: tuple[str, ...]) -> tuple[str, ...]:
     """The name of every entry of the observation, in order (recorded with trained agents)."""
-    return tuple(f.name for f in OBSERVATION_FEATURES) + tuple(f.name for n in extras for f in EXTRA_OBSERVATIONS[n])
+    return tuple(f.name for f in OBSERVATION_FEATURES) + tuple(e.name for n in extras for e in _FEATURES[n].entries)
 
 
 def tracking_reward(distance_m: Any, heading_error_rad: Any, action_rate: Any, weights, ops: Any = ScalarOps):
@@ -158,28 +263,12 @@ def integrate_error(integral_x: Any, integral_y: Any, x_e: Any, y_e: Any, dt_s: 
     return ops.clip(integral_x + dt_s * x_e, -limit, limit), ops.clip(integral_y + dt_s * y_e, -limit, limit)
 
 
-def extra_feature_values(
-    extras: tuple[str, ...],
-    wheel_speeds,
-    last_action,
-    error_integral,
-    position_error,
-    max_wheel_speed: float,
-    ops: Any = ScalarOps,
-) -> list:
+def extra_feature_values(extras: tuple[str, ...], inputs: FeatureInputs, ops: Any = ScalarOps) -> list:
     """The optional features in the order of ``extras``, as a flat list of values (floats for one robot, (N,)
-    arrays for a batch). Each argument is a (right, left) or (v, w) or (x, y) pair of such values;
-    ``position_error`` is the observed (x_e, y_e), after clipping."""
+    arrays for a batch)."""
     values: list = []
     for name in extras:
-        if name == "wheel_speeds":  # measured, over the no-load top speed
-            values += [ops.clip(w / max_wheel_speed, -WHEEL_SPEED_BOUND, WHEEL_SPEED_BOUND) for w in wheel_speeds]
-        elif name == "last_action":
-            values += list(last_action)
-        elif name == "error_integral":
-            values += list(error_integral)
-        else:  # fine_error
-            values += [ops.tanh(e / FINE_ERROR_SCALE_M) for e in position_error]
+        values += _FEATURES[name].values(inputs, ops)
     return values
 
 
@@ -187,13 +276,22 @@ def extra_feature_values(
 # back exchanged, its heading turned by pi. There x_e, y_e and v_r change sign, theta_e and w_r do not, the right
 # wheel is the left one turning the other way, and the command v changes sign (w does not). Each entry of the
 # observation: (the feature whose value it takes there, the sign).
-TRAVEL_FRAME = {
-    "x_e": ("x_e", -1.0), "y_e": ("y_e", -1.0), "theta_e": ("theta_e", 1.0), "v_r": ("v_r", -1.0),
-    "w_r": ("w_r", 1.0), "wheel_speed_right": ("wheel_speed_left", -1.0),
-    "wheel_speed_left": ("wheel_speed_right", -1.0), "last_action_v": ("last_action_v", -1.0),
-    "last_action_w": ("last_action_w", 1.0), "integral_x_e": ("integral_x_e", -1.0),
-    "integral_y_e": ("integral_y_e", -1.0), "fine_x_e": ("fine_x_e", -1.0), "fine_y_e": ("fine_y_e", -1.0),
-}  # fmt: skip
+BASE_TRAVEL_FRAME = {"x_e": ("x_e", -1.0), "y_e": ("y_e", -1.0), "theta_e": ("theta_e", 1.0), "v_r": ("v_r", -1.0),
+                     "w_r": ("w_r", 1.0)}  # fmt: skip
+
+
+def travel_frame_entry(name: str) -> tuple[str, float]:
+    """(the entry whose value ``name`` takes in the travel frame, the sign)."""
+    if name in BASE_TRAVEL_FRAME:
+        return BASE_TRAVEL_FRAME[name]
+    for feature in _FEATURES.values():
+        for entry, travel in zip(feature.entries, feature.travel, strict=True):
+            if entry.name == name:
+                return travel
+    raise KeyError(name)
+
+
+TRAVEL_FRAME = {name: travel_frame_entry(name) for name in feature_names(tuple(_FEATURES))}  # the shipped entries
 
 
 def travel_frame_observation(observation: Any, features: tuple[str, ...]) -> np.ndarray:
@@ -201,8 +299,8 @@ def travel_frame_observation(observation: Any, features: tuple[str, ...]) -> np.
     back exchanged where v_r < 0 (``TRAVEL_FRAME``). Exact (sign changes and a permutation), float32."""
     obs = np.asarray(observation, dtype=np.float32)
     index = {name: k for k, name in enumerate(features)}
-    source = [index[TRAVEL_FRAME[name][0]] for name in features]
-    sign = np.array([TRAVEL_FRAME[name][1] for name in features], dtype=np.float32)
+    source = [index[travel_frame_entry(name)[0]] for name in features]
+    sign = np.array([travel_frame_entry(name)[1] for name in features], dtype=np.float32)
     return np.where(obs[..., 3:4] < 0.0, obs[..., source] * sign, obs)
 
 
@@ -220,10 +318,21 @@ def travel_frame_action(action: Any, observation: Any) -> np.ndarray:
 # the symmetry is of the kinematics only. Each entry: the power of k it is multiplied by.
 SPEED_FRAME_NOMINAL_M_PER_S = 0.2
 SPEED_FRAME_FLOOR_M_PER_S = 0.05  # k stays above 0.25: a reference that stops or turns on the spot keeps a frame
-SPEED_FRAME = {
-    "x_e": 0, "y_e": 0, "theta_e": 0, "v_r": -1, "w_r": -1, "wheel_speed_right": -1, "wheel_speed_left": -1,
-    "last_action_v": -1, "last_action_w": -1, "integral_x_e": 1, "integral_y_e": 1, "fine_x_e": 0, "fine_y_e": 0,
-}  # fmt: skip
+BASE_SPEED_FRAME = {"x_e": 0, "y_e": 0, "theta_e": 0, "v_r": -1, "w_r": -1}
+
+
+def speed_frame_power(name: str) -> int:
+    """The power of k the entry ``name`` is multiplied by in the speed frame."""
+    if name in BASE_SPEED_FRAME:
+        return BASE_SPEED_FRAME[name]
+    for feature in _FEATURES.values():
+        for entry, power in zip(feature.entries, feature.speed_power, strict=True):
+            if entry.name == name:
+                return power
+    raise KeyError(name)
+
+
+SPEED_FRAME = {name: speed_frame_power(name) for name in feature_names(tuple(_FEATURES))}  # the shipped entries
 
 
 def speed_frame_factor(observation: Any) -> np.ndarray:
@@ -235,7 +344,7 @@ def speed_frame_factor(observation: Any) -> np.ndarray:
 def speed_frame_observation(observation: Any, features: tuple[str, ...]) -> np.ndarray:
     """The observation(s) in the speed frame: each entry times k to the power ``SPEED_FRAME`` gives it."""
     obs = np.asarray(observation, dtype=np.float32)
-    power = np.array([SPEED_FRAME[name] for name in features], dtype=np.float32)
+    power = np.array([speed_frame_power(name) for name in features], dtype=np.float32)
     return (obs * speed_frame_factor(obs) ** power).astype(np.float32)
 
 

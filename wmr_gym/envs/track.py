@@ -15,6 +15,7 @@ from wmr_gym.envs.observation import (
     DEFAULT_REWARD_WEIGHTS,
     EXTRA_OBSERVATIONS,
     POSITION_BOUND_LOST_DISTANCES,
+    FeatureInputs,
     action_rate,
     extra_feature_values,
     in_domain,
@@ -331,8 +332,9 @@ class WMRTrackEnv(gym.Env):
             if integrate:
                 self._error_integral = integrate_error(*self._error_integral, values[0], values[1],
                                                        self.params.control_dt_s)  # fmt: skip
-            values += extra_feature_values(self.extra_observations, self._measured_speeds, self._last_action,
-                                           self._error_integral, values[:2], self._max_wheel_speed)  # fmt: skip
+            inputs = FeatureInputs(values, self._measured_speeds, self._last_action, self._error_integral,
+                                   self._max_wheel_speed)
+            values += extra_feature_values(self.extra_observations, inputs)
         obs = np.array(values, dtype=np.float32)
         info = {
             "pose": np.array(pose),

@@ -16,6 +16,7 @@ from wmr_gym.envs.config import TrackConfig
 from wmr_gym.envs.observation import (
     INFO_NAMES,
     POSITION_BOUND_LOST_DISTANCES,
+    FeatureInputs,
     action_rate,
     extra_feature_values,
     in_domain,
@@ -383,10 +384,9 @@ class WMRTrackVectorEnv(VectorEnv):
                 updated = stack_columns(*integrate_error(*self._error_integral[rows].T, *position.T, dt, ArrayOps))
                 keep = np.asarray(integrate, dtype=bool)
                 self._error_integral[rows] = np.where(keep[..., None], updated, self._error_integral[rows])
-            columns += extra_feature_values(
-                self.extra_observations, self._measured[rows].T, self._last_action[rows].T,
-                self._error_integral[rows].T, position.T, self.params.max_wheel_speed_rad_per_s, ArrayOps,
-            )  # fmt: skip
+            inputs = FeatureInputs(columns, self._measured[rows].T, self._last_action[rows].T,
+                                   self._error_integral[rows].T, self.params.max_wheel_speed_rad_per_s)
+            columns += extra_feature_values(self.extra_observations, inputs, ArrayOps)
         obs = np.empty((n, len(columns)), dtype=np.float32)
         for j, column in enumerate(columns):
             obs[:, j] = column

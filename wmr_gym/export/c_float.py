@@ -9,13 +9,12 @@ import numpy as np
 
 from wmr_gym.controllers import KanayamaController, SlidingModeController
 from wmr_gym.envs.observation import (
-    ERROR_INTEGRAL_LIMIT_METRE_SECONDS,
-    FINE_ERROR_SCALE_M,
-    SPEED_FRAME,
     SPEED_FRAME_FLOOR_M_PER_S,
     SPEED_FRAME_NOMINAL_M_PER_S,
-    TRAVEL_FRAME,
-    WHEEL_SPEED_BOUND,
+    feature_names,
+    feature_registry,
+    speed_frame_power,
+    travel_frame_entry,
 )
 from wmr_gym.export.common import (
     API_DECLARATIONS,
@@ -32,7 +31,6 @@ from wmr_gym.model.params import TWO_PI, RobotParams
 from wmr_gym.rl.policies import ClassicalPolicy, SB3Policy
 
 MEAN_SPLIT_THRESHOLD = 1e-6  # normalised input units: see generate_c
-EXTRA_CODE = {"wheel_speeds": 0, "last_action": 1, "error_integral": 2, "fine_error": 3}
 
 SIN_COS_C = """/* Single-precision sine and cosine with one shared range reduction (Cody-Waite, three parts of pi/4), by
    Cephes' minimax polynomials: within 1e-7 of the exact values (checked against libm's sin and cos over
@@ -151,6 +149,23 @@ static void feedforward_act(const float *obs, float *action)
 """
 
 
+def extra_branches(features: list) -> str:
+    """The firmware step's if-chain over ``EXTRAS[i]`` that appends each feature's entries to ``obs``: one branch
+    per feature of the C export, in registry order (its code is its position), the last one the else."""
+    lines = []
+    for code, feature in enumerate(features):
+        comment = f" /* {feature.name}: {feature.c_comment} */" if feature.c_comment else ""
+        if code == 0:
+            lines.append(f"        if (EXTRAS[i] == {code}) {{{comment}")
+        elif code == len(features) - 1:
+            lines.append(f"        }} else {{{comment}")
+        else:
+            lines.append(f"        }} else if (EXTRAS[i] == {code}) {{{comment}")
+        lines += [f"            {statement}" for statement in feature.c_values]
+    lines.append("        }")
+    return "\n".join(lines)
+
+
 def frames_c(features: tuple[str, ...], travel_frame: bool, speed_frame: bool) -> str:
     """C of ``agent_view`` (the observation as the agent sees it, ``wmr_gym.rl.residual.agent_observation``) and
     ``env_action`` (its action in the env's frame, ``wmr_gym.rl.residual.env_action``) for the given frames."""
@@ -160,7 +175,7 @@ def frames_c(features: tuple[str, ...], travel_frame: bool, speed_frame: bool) -
     if travel_frame:  # (TRAVEL_FRAME) the front and back exchanged where v_r < 0
         moves = []
         for k, name in enumerate(features):
-            source, sign = TRAVEL_FRAME[name]
+            source, sign = travel_frame_entry(name)
             moves.append(f"view[{k}] = {'-' if sign < 0 else ''}obs[{index[source]}];")
         view.append("    if (lessf(obs[3], 0.0f)) {")
         view += [f"        {move}" for move in moves]
@@ -171,8 +186,8 @@ def frames_c(features: tuple[str, ...], travel_frame: bool, speed_frame: bool) -
         # constant, enters the network times 1 / its std (about 1e4), so there the action moves by about 1e-5
         view.insert(0, "    float k = speed_factor(obs), inv_k = 1.0f / k;")
         for k, name in enumerate(features):
-            if SPEED_FRAME[name]:
-                view.append(f"    view[{k}] *= {'k' if SPEED_FRAME[name] > 0 else 'inv_k'};")
+            if speed_frame_power(name):
+                view.append(f"    view[{k}] *= {'k' if speed_frame_power(name) > 0 else 'inv_k'};")
         action.insert(0, "    float k = speed_factor(obs);\n    action[0] *= k;\n    action[1] *= k;")
     floor, nominal = float_literal(SPEED_FRAME_FLOOR_M_PER_S), float_literal(SPEED_FRAME_NOMINAL_M_PER_S)
     speed_factor = f"""/* the speed frame's k = max(|v_r|, floor) / nominal speed (m/s) */
@@ -221,7 +236,13 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
     smc = policy.controller if kind == "smc" else getattr(policy, "base", None)
     smc = smc if isinstance(smc, SlidingModeController) else SlidingModeController()  # (unused by a feedforward base)
     kanayama = policy.controller if kind == "kanayama" else KanayamaController()
-    obs_dim = 5 + 2 * len(extras)
+    obs_dim = len(feature_names(extras))
+    exported = {name: f for name, f in feature_registry().items() if f.c_values is not None}  # in registry order
+    missing = [name for name in extras if name not in exported]
+    if missing:
+        raise ValueError(f"cannot export {policy.name}: the C export has no code for the features {missing} "
+                         f"(it has {list(exported)})")  # fmt: skip
+    feature_constants = {k: v for f in exported.values() for k, v in f.c_constants(p.max_wheel_speed_rad_per_s).items()}
     defines = [
         f"#define WMR_OBS_DIM {obs_dim}",
         f"#define WMR_POLICY_{kind.upper()} 1",
@@ -229,13 +250,13 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
     constants = {
         "WHEEL_RADIUS": p.wheel_radius_m, "WHEEL_SEPARATION": p.wheel_separation_m,
         **command_and_pi_constants(p, lost_distance_m), "DT": p.control_dt_s, "PI_F": np.pi, "TWO_PI_F": TWO_PI,
-        "INV_MAX_WHEEL_SPEED": 1.0 / p.max_wheel_speed_rad_per_s, "WHEEL_SPEED_BOUND": WHEEL_SPEED_BOUND,
-        "INTEGRAL_LIMIT": ERROR_INTEGRAL_LIMIT_METRE_SECONDS, "INV_FINE_SCALE": 1.0 / FINE_ERROR_SCALE_M,
+        **feature_constants,
         **{f"SMC_{name}": value for name, value in law_constants(smc).items()},
         **{f"KAN_{name}": value for name, value in law_constants(kanayama).items()},
     }  # fmt: skip
     consts = "\n".join(f"#define {name} {float_literal(value)}" for name, value in constants.items())
-    extra_list = ", ".join(str(EXTRA_CODE[name]) for name in extras) or "-1"
+    codes = {name: k for k, name in enumerate(exported)}
+    extra_list = ", ".join(str(codes[name]) for name in extras) or "-1"
     body_policy = ""
     if kind == "mlp":
         layers, activation, squash, output_clip = mlp_layers(policy)
@@ -433,19 +454,7 @@ void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[5], 
         s->error_integral[1] = clampf(s->error_integral[1] + DT * obs[1], -INTEGRAL_LIMIT, INTEGRAL_LIMIT);
     }}
     for (i = 0; i < N_EXTRAS; ++i) {{
-        if (EXTRAS[i] == 0) {{
-            obs[k++] = clampf(wheel_speeds[0] * INV_MAX_WHEEL_SPEED, -WHEEL_SPEED_BOUND, WHEEL_SPEED_BOUND);
-            obs[k++] = clampf(wheel_speeds[1] * INV_MAX_WHEEL_SPEED, -WHEEL_SPEED_BOUND, WHEEL_SPEED_BOUND);
-        }} else if (EXTRAS[i] == 1) {{
-            obs[k++] = s->last_action[0];
-            obs[k++] = s->last_action[1];
-        }} else if (EXTRAS[i] == 2) {{
-            obs[k++] = s->error_integral[0];
-            obs[k++] = s->error_integral[1];
-        }} else {{ /* fine_error: tanh(x_e / 5 mm), tanh(y_e / 5 mm) */
-            obs[k++] = tanhf(obs[0] * INV_FINE_SCALE);
-            obs[k++] = tanhf(obs[1] * INV_FINE_SCALE);
-        }}
+{extra_branches(list(exported.values()))}
     }}
     wmr_policy_act(obs, action);
     s->last_action[0] = action[0];
