@@ -19,12 +19,12 @@ def env_command_limits(env: Any) -> tuple[float, float]:
     """
     names = ("max_linear_speed_m_per_s", "max_angular_speed_rad_per_s")
     if hasattr(env, "get_attr") and hasattr(env, "num_envs") and not hasattr(env, "unwrapped"):
-        return tuple(float(env.get_attr(name)[0]) for name in names)  # SB3 VecEnv
+        return float(env.get_attr(names[0])[0]), float(env.get_attr(names[1])[0])  # SB3 VecEnv
     target = env.unwrapped if hasattr(env, "unwrapped") else env
     if all(hasattr(target, name) for name in names):
-        return tuple(float(getattr(target, name)) for name in names)
+        return float(getattr(target, names[0])), float(getattr(target, names[1]))
     if hasattr(env, "get_wrapper_attr"):
-        return tuple(float(env.get_wrapper_attr(name)) for name in names)
+        return float(env.get_wrapper_attr(names[0])), float(env.get_wrapper_attr(names[1]))
     raise ValueError(f"cannot read the command limits {names} from {env!r}; pass them explicitly")
 
 

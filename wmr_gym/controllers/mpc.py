@@ -258,8 +258,8 @@ class MPCController:
         actions = np.empty((len(rows), 2))
         for i, row in enumerate(rows):
             actions[i] = self._act(self._robots[i], row, preview[i], int(steps[i]))
-        actions = np.clip(actions, -1.0, 1.0).astype(np.float32)
-        return (actions if batched else actions[0]), state
+        clipped = np.clip(actions, -1.0, 1.0).astype(np.float32)
+        return (clipped if batched else clipped[0]), state
 
     # One robot ---------------------------------------------------------------------------------------------
     def _act(self, robot: _RobotState, obs: NDArray[np.float64], preview: NDArray[np.float64], step: int):
@@ -281,7 +281,7 @@ class MPCController:
             robot.last = np.zeros(2)
             robot.plan = np.clip(u_ref.T.reshape(-1), self._lower, self._upper)
             robot.duals = np.zeros(2 * n)
-        elif step > robot.step:  # shift the plan by the control periods since the last call
+        elif step > robot.step and robot.plan is not None:  # shift the plan by the periods since the last call
             robot.plan = _shift(robot.plan, (step - robot.step) / self.stride)
         robot.step = step
         wheels = self._measured_wheels(obs, robot)
@@ -313,6 +313,7 @@ class MPCController:
 
     def _solve(self, robot: _RobotState, params: NDArray[np.float64], iterations: int):
         """The plan after ``iterations`` Gauss-Newton steps (RTI) or IPOPT's solution; None if it failed."""
+        assert robot.plan is not None  # set at the episode's first step
         plan = robot.plan.copy()
         if self._nlp is not None:
             result = self._nlp(x0=plan, p=params, lbx=self._lower, ubx=self._upper, lam_x0=robot.duals)
@@ -323,13 +324,13 @@ class MPCController:
             return solution
         for _ in range(iterations):
             residual, jacobian = self._gauss_newton(plan, params)
-            residual, jacobian = np.asarray(residual).ravel(), np.asarray(jacobian)
+            residual, jacobian = np.asarray(residual).ravel(), np.asarray(jacobian)  # type: ignore[assignment]  # DM to arrays
             gradient = jacobian.T @ residual
             qp = {"h": jacobian.T @ jacobian, "g": gradient, "lbx": self._lower - plan, "ubx": self._upper - plan,
                   "x0": np.zeros_like(plan)}  # fmt: skip
-            result = self._qp(**qp, lam_x0=robot.duals)  # warm: the last active set
+            result = self._qp(**qp, lam_x0=robot.duals)  # type: ignore[call-overload]  # warm: the last active set
             if not self._qp.stats()["success"]:
-                result = self._qp(**qp)  # cold, before giving up
+                result = self._qp(**qp)  # type: ignore[call-overload]  # cold, before giving up
             step = np.asarray(result["x"]).ravel()
             if not (self._qp.stats()["success"] and np.all(np.isfinite(step))):
                 return None

@@ -60,24 +60,14 @@ class TrackConfig:
             raise TypeError(f"reward_weights must be {allowed}, got {reward_weights!r}")
         if len(reward_weights) != 3:
             raise ValueError(f"reward_weights must be {allowed}, got {reward_weights!r}")
-        weights = tuple(real(f"reward_weights[{i}]", w, 0.0) for i, w in enumerate(reward_weights))
+        w0, w1, w2 = (real(f"reward_weights[{i}]", w, 0.0) for i, w in enumerate(reward_weights))
+        weights = (w0, w1, w2)
         if sum(weights) > 1.0 + 1e-12:
             raise ValueError(f"reward_weights must be {allowed}, got {reward_weights!r} (sum {sum(weights):g})")
         ref = make_reference(reference)
         ref.check_feasible(robot)
         return cls(robot, model, ref, check_start(start), lost, weights,
                    check_extra_observations(extra_observations))  # fmt: skip
-
-    def env_attributes(self) -> dict[str, Any]:
-        """The public attributes both envs expose from their configuration (names and values)."""
-        p = self.params
-        return {
-            "config": self, "params": p, "disturbance_model": self.disturbance_model, "reference": self.reference,
-            "start": self.start, "lost_distance_m": self.lost_distance_m, "reward_weights": self.reward_weights,
-            "extra_observations": self.extra_observations, "observation_features": self.observation_features,
-            "max_linear_speed_m_per_s": p.max_linear_speed_m_per_s,
-            "max_angular_speed_rad_per_s": p.max_angular_speed_rad_per_s,
-        }  # fmt: skip
 
     @property
     def observation_high(self) -> np.ndarray:
@@ -91,3 +81,33 @@ class TrackConfig:
     def observation_features(self) -> tuple[str, ...]:
         """The name of each entry of the observation, in order."""
         return feature_names(self.extra_observations)
+
+
+class ConfiguredEnv:
+    """The public attributes both envs expose from their ``TrackConfig``, assigned by name (``adopt``)."""
+
+    config: TrackConfig
+    params: RobotParams
+    disturbance_model: DisturbanceModel
+    reference: Reference
+    start: str
+    lost_distance_m: float
+    reward_weights: tuple[float, float, float]
+    extra_observations: tuple[str, ...]
+    observation_features: tuple[str, ...]
+    max_linear_speed_m_per_s: float
+    max_angular_speed_rad_per_s: float
+
+    def adopt(self, config: TrackConfig) -> None:
+        """Take ``config``'s robot, reference, start, limits and observation layout as this env's attributes."""
+        self.config = config
+        self.params = config.params
+        self.disturbance_model = config.disturbance_model
+        self.reference = config.reference
+        self.start = config.start
+        self.lost_distance_m = config.lost_distance_m
+        self.reward_weights = config.reward_weights
+        self.extra_observations = config.extra_observations
+        self.observation_features = config.observation_features
+        self.max_linear_speed_m_per_s = config.params.max_linear_speed_m_per_s
+        self.max_angular_speed_rad_per_s = config.params.max_angular_speed_rad_per_s

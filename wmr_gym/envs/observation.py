@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import difflib
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
@@ -57,10 +57,10 @@ class FeatureInputs(NamedTuple):
     ``wheel_speeds`` measured (right, left) in rad/s, ``last_action`` (v, w), ``error_integral`` (x, y) in m s, and
     ``max_wheel_speed`` the no-load top speed in rad/s."""
 
-    base: Sequence[Any]
-    wheel_speeds: Sequence[Any]
-    last_action: Sequence[Any]
-    error_integral: Sequence[Any]
+    base: Any  # sequences of floats or of (N,) arrays, or (k, N) arrays
+    wheel_speeds: Any
+    last_action: Any
+    error_integral: Any
     max_wheel_speed: float
 
 
@@ -209,7 +209,7 @@ def observation_high(
     bound = POSITION_BOUND_LOST_DISTANCES * lost_distance_m
     high = [bound, bound, math.pi, max_linear_speed_m_per_s, max_angular_speed_rad_per_s]
     for name in extras:
-        high += [entry.limit for entry in _FEATURES[name].entries]
+        high += [float(entry.limit) for entry in _FEATURES[name].entries if entry.limit is not None]
     return np.array(high, dtype=np.float32)
 
 

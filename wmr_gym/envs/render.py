@@ -49,8 +49,8 @@ class Renderer:
         self._path: np.ndarray | None = None
         pygame.font.init()
         self.font = pygame.font.SysFont("dejavusansmono,monospace", 14)
-        self.window = None
-        self.clock = None
+        self.window: Any = None  # a pygame Surface once the window is open
+        self.clock: Any = None
         self.surface = pygame.Surface((WINDOW_PX, WINDOW_PX))
         self._background = None
 
@@ -182,7 +182,7 @@ def save_video(frames: list[np.ndarray], path: Path | str, fps: int, every: int 
     path.parent.mkdir(parents=True, exist_ok=True)
     kept = [frame[::shrink, ::shrink] for frame in frames[::every]]
     if path.suffix.lower() == ".gif":
-        imageio.mimsave(path, kept, duration=1000.0 * every / fps, loop=0)
+        imageio.mimsave(path, kept, duration=1000.0 * every / fps, loop=0)  # type: ignore[arg-type]  # imageio's stubs: a list of arrays is what it takes
     else:
-        imageio.mimsave(path, kept, fps=fps / every)
+        imageio.mimsave(path, kept, fps=fps / every)  # type: ignore[arg-type]  # imageio's stubs: a list of arrays is what it takes
     return path

@@ -10,7 +10,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from wmr_gym.envs.config import TrackConfig
+from wmr_gym.envs.config import ConfiguredEnv, TrackConfig
 from wmr_gym.envs.observation import (
     DEFAULT_REWARD_WEIGHTS,
     EXTRA_OBSERVATIONS,
@@ -52,7 +52,7 @@ def preview_rows(
     return rows
 
 
-class WMRTrackEnv(gym.Env):
+class WMRTrackEnv(ConfiguredEnv, gym.Env):
     """
     ## Description
     A two-wheeled differential-drive mobile robot (Fig. 3 of Mu, Yan, Spurgeon et al., "Nonlinear Sliding Mode
@@ -148,8 +148,7 @@ class WMRTrackEnv(gym.Env):
         )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or one of {self.metadata['render_modes']}, got {render_mode!r}")
-        for name, value in config.env_attributes().items():  # params, reference, start, the command limits, ...
-            setattr(self, name, value)
+        self.adopt(config)  # params, reference, start, the command limits, the observation layout
         p = self.params
         self.render_mode = render_mode
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
@@ -171,6 +170,20 @@ class WMRTrackEnv(gym.Env):
         self._voltages = (0.0, 0.0)
         self._reference_table = np.zeros((0, 5))
         self._needs_reset = True
+        # the episode's state: set for real by reset(), declared here so that every attribute exists from the start
+        self._uses_odometry = False
+        self._counts_per_rev = 0
+        self._ideal_sensors = True
+        self._measured_speeds: tuple[float, float] = (0.0, 0.0)
+        self._encoder_angles: tuple[float, float] = (0.0, 0.0)
+        self._heading = 0.0
+        self._delay_queue: collections.deque[tuple[float, float]] = collections.deque()
+        self._push_probability = 0.0
+        self._pi_integral: tuple[float, float] = (0.0, 0.0)
+        self._last_action: tuple[float, float] = (0.0, 0.0)
+        self._command: tuple[float, float] = (0.0, 0.0)
+        self._setpoints: tuple[float, float] = (0.0, 0.0)
+        self._error_integral: tuple[float, float] = (0.0, 0.0)
 
     # Conversions -------------------------------------------------------------------------------------------
     def action_to_command(self, action: Any) -> np.ndarray:

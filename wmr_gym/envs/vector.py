@@ -12,7 +12,7 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from wmr_gym.envs.config import TrackConfig
+from wmr_gym.envs.config import ConfiguredEnv, TrackConfig
 from wmr_gym.envs.observation import (
     INFO_NAMES,
     POSITION_BOUND_LOST_DISTANCES,
@@ -38,7 +38,7 @@ INFO_KEYS = INFO_NAMES  # the single env's info keys (wmr_gym.envs.observation.I
 MASK_KEYS = tuple(f"_{key}" for key in INFO_KEYS)
 
 
-class WMRTrackVectorEnv(VectorEnv):
+class WMRTrackVectorEnv(ConfiguredEnv, VectorEnv):
     """N robots of ``WMRTrackEnv`` stepped together: ``gym.make_vec("WMRTrack-v0", num_envs=N)``.
 
     Robot i is the single env with seed ``seed + i``: the same reference, robot, start, physics and sensors,
@@ -99,8 +99,7 @@ class WMRTrackVectorEnv(VectorEnv):
         self.autoreset_mode = mode
         self.metadata = {**self.metadata, "autoreset_mode": mode}
         self.render_mode = None
-        for name, value in config.env_attributes().items():  # params, reference, start, the command limits, ...
-            setattr(self, name, value)
+        self.adopt(config)  # params, reference, start, the command limits, the observation layout
         p = self.params
         high = config.observation_high
         self.single_action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
@@ -152,17 +151,21 @@ class WMRTrackVectorEnv(VectorEnv):
             self.robot_np_random[i], _ = seeding.np_random(seed)
         elif self.robot_np_random[i] is None:
             self.robot_np_random[i], _ = seeding.np_random()
-        return self.robot_np_random[i]
+        rng = self.robot_np_random[i]
+        assert rng is not None
+        return rng
 
     def _reset_robot(self, i: int, seed: int | None, start: str) -> None:
         spec = self.episode_sources[i].draw(self._robot_rng(i, seed), start, self.max_episode_steps)
         if self._shared_table is None:
             self._tables[i] = spec.reference_table
         d = spec.disturbances
-        if d is not self._robot_disturbances[i]:
-            self._robot_disturbances[i], self._plants[i] = d, Plant.build(self.params, d)
+        plant = self._plants[i]
+        if d is not self._robot_disturbances[i] or plant is None:
+            plant = Plant.build(self.params, d)
+            self._robot_disturbances[i], self._plants[i] = d, plant
         pose = spec.initial_pose
-        self.physics.set_robot(i, self._plants[i], pose)
+        self.physics.set_robot(i, plant, pose)
         self._steps[i] = 0
         self._pi_integral[i] = self._last_action[i] = self._command[i] = 0.0
         self._setpoints[i] = self._voltages[i] = self._measured[i] = self._encoder_angles[i] = 0.0
@@ -195,7 +198,7 @@ class WMRTrackVectorEnv(VectorEnv):
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None):
         n = self.num_envs
         if seed is None:
-            seeds = [None] * n
+            seeds: list[int | None] = [None] * n
         elif isinstance(seed, REAL_TYPES) and not isinstance(seed, (bool, np.bool_)):
             seeds = [whole("seed", seed, 0) + i for i in range(n)]
         elif isinstance(seed, (list, tuple)):
@@ -265,7 +268,7 @@ class WMRTrackVectorEnv(VectorEnv):
         )
         pushed = np.flatnonzero(self._push_probability > 0.0) if self._any_pushes else ()
         for i in pushed:  # the single env's draws, robot by robot
-            rng = self.robot_np_random[i]
+            rng = self._robot_rng(int(i), None)
             if active[i] and rng.random() < self._push_probability[i]:
                 direction = rng.uniform(-math.pi, math.pi)
                 magnitude = self._push_impulse[i]
@@ -333,7 +336,7 @@ class WMRTrackVectorEnv(VectorEnv):
             heading = physics.pose()[:, 2]
             gyro = gyro_rate(heading, self._heading, dt, self._gyro_bias)
             for i in np.flatnonzero(self._uses_odometry & (self._gyro_noise > 0) & active):
-                gyro[i] += self._gyro_noise[i] * float(self.robot_np_random[i].standard_normal())
+                gyro[i] += self._gyro_noise[i] * float(self._robot_rng(int(i), None).standard_normal())
             self._heading = heading
             x, y, theta = self._odometry[:, 0], self._odometry[:, 1], self._odometry[:, 2]
             updated = stack_columns(*odometry_step(
@@ -350,11 +353,11 @@ class WMRTrackVectorEnv(VectorEnv):
         pose, cos_theta, sin_theta = physics.pose(), physics.pose_cos, physics.pose_sin
         if rows is None:
             rows = self._rows
-            fresh = np.copy  # the whole arrays, copied: the info's arrays are never written later
+            fresh: Any = np.copy  # the whole arrays, copied: the info's arrays are never written later
         else:
             pose, cos_theta, sin_theta = pose[rows], cos_theta[rows], sin_theta[rows]
 
-            def fresh(array: np.ndarray) -> np.ndarray:
+            def fresh(array: np.ndarray) -> np.ndarray:  # np.copy's place for some rows
                 return array[rows]
 
         n = len(rows)
@@ -381,7 +384,9 @@ class WMRTrackVectorEnv(VectorEnv):
         if self.extra_observations:
             if np.any(integrate):
                 dt = self.params.control_dt_s
-                updated = stack_columns(*integrate_error(*self._error_integral[rows].T, *position.T, dt, ArrayOps))
+                integral_x, integral_y = self._error_integral[rows].T
+                updated = stack_columns(*integrate_error(integral_x, integral_y, position[:, 0], position[:, 1], dt,
+                                                         ArrayOps))
                 keep = np.asarray(integrate, dtype=bool)
                 self._error_integral[rows] = np.where(keep[..., None], updated, self._error_integral[rows])
             inputs = FeatureInputs(columns, self._measured[rows].T, self._last_action[rows].T,

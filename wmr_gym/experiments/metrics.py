@@ -49,7 +49,7 @@ def tracking_metrics(record: Any, supply_voltage_v: float | None = None, final_w
     steps = slice(1, None)
     supply = float(record.supply_voltage_v if supply_voltage_v is None else supply_voltage_v)
     window = t > t[-1] - final_window_s
-    metrics = {
+    metrics: dict[str, float | None] = {
         "duration_s": float(t[-1] - t[0]),
         "rms_position_error_m": float(np.sqrt(np.mean(d[steps] ** 2))),
         "iae_position_error_m_s": float(np.sum(d[steps]) * dt),

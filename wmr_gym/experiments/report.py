@@ -164,7 +164,7 @@ def aggregate_scores(rows: list[dict], reps: int = 2000, poi_reps: int = POI_RES
     result = {}
     for name, (kind, metric) in SCORES.items():
         matrices, tasks = score_matrices(rows, kind, metric)
-        profiles, profile_cis = performance_profiles(matrices, PROFILE_TAUS, reps=reps)
+        profiles, profile_cis = performance_profiles(matrices, PROFILE_TAUS, reps=reps)  # type: ignore[arg-type]  # an array of taus is a sequence
         result[name] = {
             "metric": metric, "cells": tasks, "aggregate": aggregate(matrices, reps=reps),
             # 500 resamples: each runs a Mann-Whitney test per cell and policy in Python (minutes at 2000)

@@ -172,13 +172,13 @@ def run_vector_episodes(
     venv.close()
     stacked = {key: np.stack(values) for key, values in history.items()}
     reward_array = np.stack(rewards)
-    params = venv.unwrapped.params
+    params = venv.unwrapped.params  # type: ignore[attr-defined]  # a WMRTrack vector env
     records = []
     for i in range(num_episodes):
         n = min(length[i], len(reward_array))
         records.append(
             EpisodeRecord(
-                **{key: stacked[key][:n, i] for key in keys},
+                **{key: stacked[key][:n, i] for key in keys},  # type: ignore[arg-type]  # a WMRTrack vector env
                 reward=reward_array[:n, i],
                 measured_velocity=np.full((n, 2), np.nan),
                 dt=params.control_dt_s,

@@ -30,7 +30,7 @@ from wmr_gym.rl.policies import load_policy
 def expand_policies(specs: list[str]) -> list[tuple[str, int | None, str]]:
     """(agent, training seed or None, spec to load) for each policy to run: an agent folder of seed_<k>/ run
     folders gives one entry per seed; a run folder seed_<k>/ is that agent's seed k."""
-    entries = []
+    entries: list[tuple[str, int | None, str]] = []
     for spec in specs:
         path = Path(spec)
         seeds = sorted(path.glob("seed_*/model.zip"), key=lambda p: int(p.parent.name.split("_")[1]))
@@ -137,7 +137,7 @@ def run(specs: list[str], episodes: int, out: Path, workers: int = 1, use_ray: b
     if use_ray:
         import ray
 
-        ray.init(address=address, log_to_driver=False, **({} if address else {"include_dashboard": False}))
+        ray.init(address=address, log_to_driver=False, **({} if address else {"include_dashboard": False}))  # type: ignore[arg-type]  # Ray's stubs
         remote = ray.remote(num_cpus=1)(_ray_cell)
         results = ray.get([remote.remote(*task) for task in tasks])
         ray.shutdown()

@@ -63,7 +63,7 @@ def aggregate(
         )
     out = {}
     for name in scores:
-        entry = {"runs": int(scores[name].shape[0]), "tasks": int(scores[name].shape[1])}
+        entry: dict[str, float] = {"runs": int(scores[name].shape[0]), "tasks": int(scores[name].shape[1])}
         for k, key in enumerate(("iqm", "mean", "optimality_gap")):
             entry[key] = float(points[name][k])
             entry[f"{key}_ci_low"], entry[f"{key}_ci_high"] = (float(v) for v in intervals[name][:, k])
@@ -96,11 +96,11 @@ def performance_profiles(
     rliable's score-distribution profile (create_performance_profile's), seeded."""
     from rliable import library
 
-    taus = np.asarray(taus, dtype=np.float64)
+    tau_values = np.asarray(taus, dtype=np.float64)
     _check(scores)
     with _seeded(seed) as random_state:
         return library.get_interval_estimates(
-            dict(scores), lambda m: np.array([np.mean(m > tau) for tau in taus]), reps=reps,
+            dict(scores), lambda m: np.array([np.mean(m > tau) for tau in tau_values]), reps=reps,
             random_state=random_state,
         )  # fmt: skip
 

@@ -306,7 +306,7 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
                 mlp += frames_c(policy.observation_features, *frames)
                 view_input = "view"
             scale = residual["scale"]
-            sv, sw = (scale, scale) if np.isscalar(scale) else scale
+            sv, sw = (float(x) for x in np.broadcast_to(np.asarray(scale, dtype=np.float64), (2,)))
             fade_m, fade_start = residual.get("fade_m"), residual.get("fade_start_m", 0.0) or 0.0
             gain = "1.0f"
             if fade_m is not None:

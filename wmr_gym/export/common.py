@@ -88,7 +88,7 @@ def residual_base_law(policy: SB3Policy) -> str:
     exported = [name for name in controller_names(residual_base=True) if REGISTRY[name].c_law is not None]
     if base not in exported:
         raise ValueError(f"cannot export {policy.name}: its residual's base is {base!r}; the C export has {exported}")
-    return REGISTRY[base].c_law
+    return str(REGISTRY[base].c_law)
 
 
 def mlp_layers(policy: SB3Policy) -> tuple[list[tuple[np.ndarray, np.ndarray]], str, str, float | None]:

@@ -36,7 +36,7 @@ def export_onnx(policy: SB3Policy, path: Path) -> Path:
             self.act = torch.nn.Tanh() if activation == "Tanh" else torch.nn.ReLU()
 
         def forward(self, obs: torch.Tensor) -> torch.Tensor:
-            x = torch.clamp((obs - self.mean) * self.inv_std, -clip_obs, clip_obs)
+            x = torch.clamp((obs - self.mean) * self.inv_std, -clip_obs, clip_obs)  # type: ignore[operator]  # registered buffers are tensors
             for k, linear in enumerate(self.linears):
                 x = linear(x)
                 if k < len(self.linears) - 1:

@@ -135,9 +135,10 @@ def error_dynamics(error: ArrayLike, v_r: ArrayLike, w_r: ArrayLike, body_veloci
     """(14): e' = [v_r cos(te) - v + ye w, v_r sin(te) - xe w, w_r - w]."""
     e = np.asarray(error, dtype=np.float64)
     u = np.asarray(body_velocity, dtype=np.float64)
+    v_ref, w_ref = np.asarray(v_r, dtype=np.float64), np.asarray(w_r, dtype=np.float64)
     xe, ye, te = e[..., 0], e[..., 1], e[..., 2]
     v, w = u[..., 0], u[..., 1]
-    return np.stack([v_r * np.cos(te) - v + ye * w, v_r * np.sin(te) - xe * w, w_r - w], axis=-1)
+    return np.stack([v_ref * np.cos(te) - v + ye * w, v_ref * np.sin(te) - xe * w, w_ref - w], axis=-1)
 
 
 def in_domain(error: ArrayLike, v_r: ArrayLike, c1: float) -> NDArray[np.bool_] | bool:

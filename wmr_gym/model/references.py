@@ -54,7 +54,8 @@ class Reference(ABC):
 
     def sample(self, t_s: float) -> tuple[float, float, float, float, float]:
         """(x_r, y_r, theta_r, v_r, w_r) at time t_s >= 0, in m, rad, m/s and rad/s."""
-        return tuple(float(c) for c in self.tabulate(np.array([float(t_s)]))[0])
+        x, y, theta, v, w = (float(c) for c in self.tabulate(np.array([float(t_s)]))[0])
+        return x, y, theta, v, w
 
     def check_feasible(self, params: RobotParams, horizon_s: float = FEASIBILITY_HORIZON_S) -> None:
         """Raise ValueError if riding on this reference needs more than the command stage can deliver.

@@ -81,9 +81,10 @@ class Plant:
     @classmethod
     def build(cls, params: RobotParams, disturbances: Disturbances | None = None) -> Plant:
         d = disturbances or Disturbances()
-        poles = tuple(params.motor_pole_per_s / s for s in d.motor_time_constant_scale)
+        scale_r, scale_l = d.motor_time_constant_scale
+        poles = (params.motor_pole_per_s / scale_r, params.motor_pole_per_s / scale_l)
         static_gain = params.motor_static_gain_rad_per_s_per_v
-        gains = tuple(static_gain * g * a for g, a in zip(d.motor_gain_scale, poles, strict=True))
+        gains = (static_gain * d.motor_gain_scale[0] * poles[0], static_gain * d.motor_gain_scale[1] * poles[1])
         m0, mp = params.mass_kg, d.payload_mass_kg
         c0, cp = params.com_offset_m, d.payload_offset_m
         mass = m0 + mp
@@ -95,7 +96,8 @@ class Plant:
             + mp * ((cp[0] - com[0]) ** 2 + (cp[1] - com[1]) ** 2)
         )
         return cls(
-            wheel_radius_m=tuple(params.wheel_radius_m * s for s in d.wheel_radius_scale),
+            wheel_radius_m=(params.wheel_radius_m * d.wheel_radius_scale[0],
+                            params.wheel_radius_m * d.wheel_radius_scale[1]),
             wheel_separation_m=params.wheel_separation_m * d.wheel_separation_scale,
             motor_pole_per_s=poles,
             motor_gain_rad_per_s2_per_v=gains,
@@ -402,6 +404,7 @@ class RobotPhysics:
         """What every step needs, looked up once per episode: Chipmunk's pointers and the substep's constants."""
         self._chassis_pointer = chipmunk.body_pointer(self.chassis)
         self._ground_pointer = chipmunk.body_pointer(self.ground)
+        assert self.space is not None  # built by reset
         self._space_pointer = chipmunk.space_pointer(self.space)
         self._constants = SubstepConstants.of(self.model)
 
@@ -539,6 +542,8 @@ class BatchRobotPhysics:
         self._initialised = np.zeros(n, dtype=bool)
         self._state: np.ndarray | None = None
         self._pose: np.ndarray | None = None
+        self.pose_cos: np.ndarray = np.zeros(0)
+        self.pose_sin: np.ndarray = np.zeros(0)
 
     def __getstate__(self) -> dict:
         raise TypeError(
@@ -637,6 +642,7 @@ class BatchRobotPhysics:
         """(N, 3): the axle midpoints' poses (a fresh array). ``pose_cos`` and ``pose_sin`` (N,) hold the cosine
         and sine of their headings."""
         self._read()
+        assert self._pose is not None  # _read fills it
         return self._pose.copy()
 
     def apply_impulse(self, index: int, impulse_n_s: tuple[float, float]) -> None:

@@ -158,7 +158,7 @@ class SB3Policy:
         else:
             self._check_files(run_dir, manifest)
         try:
-            self.model = algorithms[manifest.algo].load(model_path, device="cpu")
+            self.model = algorithms[manifest.algo].load(model_path, device="cpu")  # type: ignore[attr-defined]  # PPO and SAC, both BaseAlgorithm
             self.model.policy.set_training_mode(False)  # once, instead of at every predict
         except Exception as exc:  # a truncated or foreign zip: SB3 and zipfile raise many kinds
             raise ValueError(f"cannot load {model_path} as a {manifest.algo} model: {exc}") from exc

@@ -137,7 +137,7 @@ class _Residual:
                 self.single_observation_space = unbounded
                 self.observation_space = gym.vector.utils.batch_space(unbounded, self.num_envs)
             else:
-                self.observation_space = unbounded
+                self.observation_space = unbounded  # type: ignore[has-type]  # gymnasium declares the spaces in __init__
 
     def reset(self, **kwargs: Any):
         obs, info = self.env.reset(**kwargs)
@@ -158,7 +158,7 @@ class _Residual:
         return base, (self._agent_view(obs), reward, terminated, truncated, info)
 
 
-class ResidualControl(_Residual, gym.Wrapper):
+class ResidualControl(_Residual, gym.Wrapper):  # type: ignore[misc]  # gymnasium declares the spaces in __init__
     """Residual RL on a single WMRTrack env (see the module docstring).
 
     Args:
@@ -204,7 +204,7 @@ class ResidualControl(_Residual, gym.Wrapper):
         return result
 
 
-class ResidualControlVector(_Residual, gym.vector.VectorWrapper):
+class ResidualControlVector(_Residual, gym.vector.VectorWrapper):  # type: ignore[misc]  # gymnasium declares the spaces in __init__
     """Residual RL on the native vector env: one batched controller call per step."""
 
     def __init__(

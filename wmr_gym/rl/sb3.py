@@ -49,7 +49,7 @@ class WMRTrackSB3VecEnv(VecEnv):
     def reset(self) -> VecEnvObs:
         seeds = self._seeds if any(s is not None for s in self._seeds) else None
         options = self._options[0] if self._options and self._options[0] else None
-        obs, info = self.venv.reset(seed=seeds, options=options)
+        obs, info = self.venv.reset(seed=seeds, options=options)  # type: ignore[arg-type]  # the native vector env takes a list of seeds
         self.reset_infos = self._split(info, range(self.num_envs))
         self._reset_seeds()
         self._reset_options()

@@ -120,7 +120,8 @@ def _literal(node: ast.AST, key: str, text: str) -> Any:
 
     if isinstance(node, ast.Constant):
         return node.value
-    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub) and isinstance(node.operand, ast.Constant):
+    if (isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub) and isinstance(node.operand, ast.Constant)
+            and isinstance(node.operand.value, (int, float)) and not isinstance(node.operand.value, bool)):
         return -node.operand.value
     if isinstance(node, (ast.List, ast.Tuple)):
         values = [_literal(e, key, text) for e in node.elts]
@@ -128,7 +129,8 @@ def _literal(node: ast.AST, key: str, text: str) -> Any:
     if isinstance(node, ast.Dict):
         if any(k is None for k in node.keys):
             raise refuse(node)
-        return {_literal(k, key, text): _literal(v, key, text) for k, v in zip(node.keys, node.values, strict=True)}
+        return {_literal(k, key, text): _literal(v, key, text)  # type: ignore[arg-type]  # no None key: checked above
+                for k, v in zip(node.keys, node.values, strict=True)}
     if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "dict" and not node.args:
         if any(kw.arg is None for kw in node.keywords):
             raise refuse(node)
@@ -191,12 +193,13 @@ def make_envs(
     env_id: str, n_envs: int, seed: int, env_kwargs: dict, residual: Any, normalize: Any, gamma: float = 0.99
 ):
     """(training env, validation env) as SB3 VecEnvs, with VecNormalize if ``normalize``."""
-    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
+    from stable_baselines3.common.vec_env import VecEnvWrapper, VecMonitor, VecNormalize
 
     from wmr_gym.rl.sb3 import make_sb3_vec_env
 
-    train_env = VecMonitor(make_sb3_vec_env(env_id, n_envs=n_envs, seed=seed, residual=residual, **env_kwargs))
-    evaluation = VecMonitor(
+    train_env: VecEnvWrapper = VecMonitor(make_sb3_vec_env(env_id, n_envs=n_envs, seed=seed, residual=residual,
+                                                          **env_kwargs))
+    evaluation: VecEnvWrapper = VecMonitor(
         make_sb3_vec_env(VALIDATION_ENV_ID, n_envs=VALIDATION_EPISODES, residual=residual, **env_kwargs)
     )
     if normalize:
@@ -214,7 +217,8 @@ def build_callbacks(evaluation, out: Path, eval_freq: int, n_envs: int, verbose:
     class ValidationCallback(EvalCallback):
         def _init_callback(self) -> None:
             super()._init_callback()
-            self._started, self._errors = time.perf_counter(), []
+            self._started = time.perf_counter()
+            self._errors: list[float] = []
 
         def _log_success_callback(self, locals_: dict[str, Any], globals_: dict[str, Any]) -> None:
             super()._log_success_callback(locals_, globals_)
