@@ -26,6 +26,7 @@ from wmr_gym.controllers import env_command_limits
 from wmr_gym.controllers.registry import REGISTRY, controller_entry
 from wmr_gym.envs.track import PAPER_INITIAL_ERROR, STARTS
 from wmr_gym.experiments.metrics import tracking_metrics
+from wmr_gym.experiments.plots import save_figure
 from wmr_gym.experiments.rollouts import EpisodeRecord, run_episode, simulate_ideal
 from wmr_gym.model.disturbances import PRESETS
 from wmr_gym.model.params import RobotParams
@@ -148,7 +149,7 @@ def plot_all(record: EpisodeRecord, ideal: EpisodeRecord | None, out: Path, titl
     ax.grid(alpha=0.3)
     ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=3, fontsize=8)  # below: never over the path
     ax.set_title(f"Motion in the x-y plane (Fig. 5)\n{title}", fontsize=10)
-    save_figure(fig, out / "trajectory.png")
+    save_figure(fig, out / "trajectory.png", dpi=120)
 
     # Fig. 6: the error states
     fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True)
@@ -162,7 +163,7 @@ def plot_all(record: EpisodeRecord, ideal: EpisodeRecord | None, out: Path, titl
     axes[0].legend(fontsize=8)
     axes[-1].set_xlabel("time (s)")
     fig.suptitle(f"Error states (Fig. 6)\n{title}", fontsize=10)
-    save_figure(fig, out / "errors.png")
+    save_figure(fig, out / "errors.png", dpi=120)
 
     # Fig. 7: velocities, commanded and measured
     fig, axes = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
@@ -176,7 +177,7 @@ def plot_all(record: EpisodeRecord, ideal: EpisodeRecord | None, out: Path, titl
     axes[0].legend(fontsize=8)
     axes[-1].set_xlabel("time (s)")
     fig.suptitle(f"Velocities (Fig. 7)\n{title}", fontsize=10)
-    save_figure(fig, out / "velocities.png")
+    save_figure(fig, out / "velocities.png", dpi=120)
 
     # The actuator layer
     fig, axes = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
@@ -193,7 +194,7 @@ def plot_all(record: EpisodeRecord, ideal: EpisodeRecord | None, out: Path, titl
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8, ncol=2)
     fig.suptitle(f"Wheel set-points, speeds and PI voltages\n{title}", fontsize=10)
-    save_figure(fig, out / "wheels.png")
+    save_figure(fig, out / "wheels.png", dpi=120)
 
 
 def print_table(metrics: dict) -> None:
@@ -205,15 +206,6 @@ def print_table(metrics: dict) -> None:
         cells = ["never" if v is None else f"{v:14.5g}" for v in values]
         cells[1] = cells[1] if ideal else "-"
         print(f"{key:40s} {cells[0]:>14s} {cells[1]:>14s}")
-
-
-def save_figure(fig, path: Path, dpi: int = 120) -> None:
-    """Lay out, write and close a matplotlib figure."""
-    import matplotlib.pyplot as plt
-
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
 
 
 def main(argv: list[str] | None = None) -> int:

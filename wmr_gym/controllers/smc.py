@@ -7,6 +7,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from wmr_gym.controllers.base import TrackingController
 from wmr_gym.model.checks import real
+from wmr_gym.model.kinematics import in_domain
 
 
 def saturation(x: ArrayLike, width: float) -> NDArray[np.float64]:
@@ -74,8 +75,7 @@ class SlidingModeController(TrackingController):
 
     def in_domain(self, error: ArrayLike, v_r: ArrayLike) -> NDArray[np.bool_]:
         """Whether the error lies in the domain (15) (mirrored for (27)), where E is invertible."""
-        e = np.asarray(error, dtype=np.float64)
-        return self._denominator(e, self.surface_sign(v_r)) > 0.0
+        return np.asarray(in_domain(error, v_r, self.c1), dtype=bool)
 
     def _denominator(self, e: NDArray[np.float64], s: NDArray[np.float64]) -> NDArray[np.float64]:
         return self.c1 * (1.0 + e[..., 1] ** 2) + s * e[..., 0]

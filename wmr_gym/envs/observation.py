@@ -353,15 +353,6 @@ def speed_frame_action(action: Any, observation: Any) -> np.ndarray:
     return (np.asarray(action, dtype=np.float32) * speed_frame_factor(observation)).astype(np.float32)
 
 
-def in_domain(x_e: Any, y_e: Any, v_r: Any, ops: Any = ScalarOps, c1: float = DOMAIN_C1) -> Any:
-    """(15) elementwise: x_e > -c1 (1 + y_e^2) for v_r >= 0, mirrored (x_e < c1 (1 + y_e^2)) for v_r < 0.
-
-    Equal to ``wmr_gym.model.kinematics.in_domain``; written with y_e * y_e so that floats and arrays agree bit for bit.
-    """
-    bound = c1 * (1.0 + y_e * y_e)
-    return ops.where(v_r >= 0.0, x_e > -bound, x_e < bound)
-
-
 __all__ = [
     "SPEED_FRAME",
     "speed_frame_action",
@@ -384,7 +375,6 @@ __all__ = [
     "check_extra_observations",
     "extra_feature_values",
     "feature_names",
-    "in_domain",
     "integrate_error",
     "observation_high",
     "tracking_reward",

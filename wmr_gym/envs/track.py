@@ -13,12 +13,12 @@ from gymnasium import spaces
 from wmr_gym.envs.config import ConfiguredEnv, TrackConfig
 from wmr_gym.envs.observation import (
     DEFAULT_REWARD_WEIGHTS,
+    DOMAIN_C1,
     EXTRA_OBSERVATIONS,
     POSITION_BOUND_LOST_DISTANCES,
     FeatureInputs,
     action_rate,
     extra_feature_values,
-    in_domain,
     integrate_error,
     tracking_reward,
 )
@@ -26,7 +26,7 @@ from wmr_gym.envs.scenario import PAPER_INITIAL_ERROR, STARTS, EpisodeSource, ch
 from wmr_gym.model.actuators import limit_wheel_setpoints, pi_step
 from wmr_gym.model.checks import options_dict, whole
 from wmr_gym.model.disturbances import Disturbances
-from wmr_gym.model.kinematics import error_in_robot_frame, error_state_scalar
+from wmr_gym.model.kinematics import domain_15, error_in_robot_frame, error_state_scalar
 from wmr_gym.model.params import RobotParams
 from wmr_gym.model.references import Reference
 from wmr_gym.model.sensors import Odometry, encoder_angle, gyro_rate
@@ -359,7 +359,7 @@ class WMRTrackEnv(ConfiguredEnv, gym.Env):
             "wheel_speeds": np.array(physics.wheel_speeds),
             "voltages": np.array(self._voltages),
             "lateral_slip": physics.lateral_slip_m_per_s,
-            "in_domain": bool(in_domain(xe, ye, v_r)),  # (15)
+            "in_domain": bool(domain_15(xe, ye, v_r, DOMAIN_C1)),  # (15)
             "time": self._steps * self.params.control_dt_s,
             "reward_position": position_cost,
             "reward_heading": heading_cost,

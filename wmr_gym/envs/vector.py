@@ -14,12 +14,12 @@ from gymnasium.vector.utils import batch_space
 
 from wmr_gym.envs.config import ConfiguredEnv, TrackConfig
 from wmr_gym.envs.observation import (
+    DOMAIN_C1,
     INFO_NAMES,
     POSITION_BOUND_LOST_DISTANCES,
     FeatureInputs,
     action_rate,
     extra_feature_values,
-    in_domain,
     integrate_error,
     tracking_reward,
 )
@@ -27,7 +27,7 @@ from wmr_gym.envs.scenario import EpisodeSource, check_start
 from wmr_gym.envs.track import preview_rows
 from wmr_gym.model.actuators import limit_wheel_setpoints, pi_step
 from wmr_gym.model.checks import REAL_TYPES, options_dict, whole
-from wmr_gym.model.kinematics import error_in_robot_frame, error_state
+from wmr_gym.model.kinematics import domain_15, error_in_robot_frame, error_state
 from wmr_gym.model.ops import ArrayOps, stack_columns
 from wmr_gym.model.sensors import encoder_angle, gyro_rate, odometry_step
 from wmr_gym.physics import BatchRobotPhysics, Plant
@@ -68,15 +68,9 @@ class WMRTrackVectorEnv(ConfiguredEnv, VectorEnv):
         render_mode: str | None = None,
         **env_kwargs: Any,
     ) -> None:
-        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
-            raise ValueError(f"num_envs must be a whole number >= 1, got {num_envs!r}")
-        max_episode_steps = MAX_EPISODE_STEPS if max_episode_steps is None else max_episode_steps
-        if (
-            isinstance(max_episode_steps, bool)
-            or not isinstance(max_episode_steps, (int, np.integer))
-            or (max_episode_steps < 1)
-        ):
-            raise ValueError(f"max_episode_steps must be a whole number >= 1, got {max_episode_steps!r}")
+        num_envs = whole("num_envs", num_envs, 1)  # a whole-valued float too, as the seeds
+        max_episode_steps = whole("max_episode_steps", MAX_EPISODE_STEPS if max_episode_steps is None
+                                  else max_episode_steps, 1)  # fmt: skip
         by_name = {m.name.lower(): m for m in AutoresetMode} | {m.value.lower(): m for m in AutoresetMode}
         if isinstance(autoreset_mode, str) and autoreset_mode.lower() in by_name:
             mode = by_name[autoreset_mode.lower()]
@@ -405,7 +399,7 @@ class WMRTrackVectorEnv(ConfiguredEnv, VectorEnv):
             "wheel_speeds": fresh(physics.wheel_speeds),
             "voltages": fresh(self._voltages),
             "lateral_slip": fresh(physics.lateral_slip_m_per_s),
-            "in_domain": in_domain(error[:, 0], error[:, 1], ref[:, 3], ArrayOps),  # (15)
+            "in_domain": domain_15(error[:, 0], error[:, 1], ref[:, 3], DOMAIN_C1, ArrayOps),  # (15)
             "time": self._steps[rows] * self.params.control_dt_s,
             "reward_position": position_cost,
             "reward_heading": heading_cost,

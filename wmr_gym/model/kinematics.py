@@ -9,9 +9,12 @@ and the controllers share them.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from wmr_gym.model.ops import ArrayOps, ScalarOps
 
 FloatArray = NDArray[np.float64]
 
@@ -19,11 +22,6 @@ FloatArray = NDArray[np.float64]
 def wrap_angle(angle: ArrayLike) -> FloatArray | float:
     """Wrap an angle (rad) to [-pi, pi)."""
     return (np.asarray(angle, dtype=np.float64) + np.pi) % (2.0 * np.pi) - np.pi
-
-
-def wrap_angle_scalar(angle: float) -> float:
-    """Scalar wrap_angle for the hot path, identical in result to wrap_angle on a float."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def wheels_to_body(wheel_speeds: ArrayLike, wheel_radius_m: float, wheel_separation_m: float) -> FloatArray:
@@ -147,5 +145,11 @@ def in_domain(error: ArrayLike, v_r: ArrayLike, c1: float) -> NDArray[np.bool_] 
     The boundary is the singular set of E (Remark 4.2), where the sliding-mode law cannot be evaluated.
     """
     e = np.asarray(error, dtype=np.float64)
-    bound = c1 * (1.0 + e[..., 1] ** 2)
-    return np.where(np.asarray(v_r) >= 0.0, e[..., 0] > -bound, e[..., 0] < bound)
+    return domain_15(e[..., 0], e[..., 1], np.asarray(v_r), c1, ArrayOps)
+
+
+def domain_15(x_e: Any, y_e: Any, v_r: Any, c1: float, ops: Any = ScalarOps) -> Any:
+    """(15) elementwise, on floats (ScalarOps) or arrays (ArrayOps) with the same IEEE arithmetic (y_e * y_e, so
+    that the single and the vector env agree bit for bit): the one implementation of the domain."""
+    bound = c1 * (1.0 + y_e * y_e)
+    return ops.where(v_r >= 0.0, x_e > -bound, x_e < bound)

@@ -127,6 +127,16 @@ class _Residual:
     def _agent_view(self, obs: np.ndarray) -> np.ndarray:
         return agent_observation(obs, self._features, self.travel_frame, self.speed_frame)
 
+    def _setup(self, controller: Any, scale: Any, fade_m: Any, fade_start_m: Any, travel_frame: Any,
+               speed_frame: Any, env: Any) -> None:
+        """What both wrappers' __init__ do after the base class's: the base law for ``env``, the scale, the fade
+        and the frames."""
+        self.controller = base_controller(controller, env)
+        self.scale = _check_scale(scale)
+        self.fade_m, self.fade_start_m = _check_fade(fade_m, fade_start_m)
+        self._setup_frames(travel_frame, speed_frame)
+        self._obs: np.ndarray | None = None
+
     def _setup_frames(self, travel_frame: Any, speed_frame: Any) -> None:
         self.travel_frame = boolean("travel_frame", travel_frame)
         self.speed_frame = boolean("speed_frame", speed_frame)
@@ -145,6 +155,8 @@ class _Residual:
         return self._agent_view(obs), info
 
     def _residual_step(self, action: Any):
+        if self._obs is None:
+            raise RuntimeError("call reset() before step()")
         base, _ = self.controller.predict(self._obs)
         action = env_action(action, self._obs, self.travel_frame, self.speed_frame)
         applied = compose(base, action, self.scale, self._obs, self.fade_m, self.fade_start_m)
@@ -192,11 +204,7 @@ class ResidualControl(_Residual, gym.Wrapper):  # type: ignore[misc]  # gymnasiu
         speed_frame: bool = False,
     ) -> None:
         gym.Wrapper.__init__(self, env)
-        self.controller = base_controller(controller, env)
-        self.scale = _check_scale(scale)
-        self.fade_m, self.fade_start_m = _check_fade(fade_m, fade_start_m)
-        self._setup_frames(travel_frame, speed_frame)
-        self._obs: np.ndarray | None = None
+        self._setup(controller, scale, fade_m, fade_start_m, travel_frame, speed_frame, env)
 
     def step(self, action: Any):
         base, result = self._residual_step(action)
@@ -218,11 +226,7 @@ class ResidualControlVector(_Residual, gym.vector.VectorWrapper):  # type: ignor
         speed_frame: bool = False,
     ) -> None:
         gym.vector.VectorWrapper.__init__(self, env)
-        self.controller = base_controller(controller, env.unwrapped)
-        self.scale = _check_scale(scale)
-        self.fade_m, self.fade_start_m = _check_fade(fade_m, fade_start_m)
-        self._setup_frames(travel_frame, speed_frame)
-        self._obs: np.ndarray | None = None
+        self._setup(controller, scale, fade_m, fade_start_m, travel_frame, speed_frame, env.unwrapped)
 
     def step(self, actions: Any):
         return self._residual_step(actions)[1]
