@@ -76,7 +76,7 @@ class RobotParams:
         control_dt_s: period of the control loop, PI loops and the agent's actions (100 Hz).
         physics_dt_s: pymunk substep. Must divide control_dt_s. The default, 10 ms (one substep per control
             period), was chosen by the convergence study (``scripts/physics_convergence.py``, docs/model.md): it
-            stays within 5 mm of a 2 kHz run on every reference, and tests/test_physics.py checks it.
+            stays within 5 mm of a 2 kHz run on every reference, and tests/integration/test_physics.py checks it.
     """
 
     wheel_radius_m: float = 0.0315

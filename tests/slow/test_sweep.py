@@ -13,7 +13,7 @@ from wmr_gym.rl.policies import load_policy
 
 pytest.importorskip("ray", reason="the sweep needs the dist extra (Ray)")
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def sweep(out: Path) -> subprocess.CompletedProcess:

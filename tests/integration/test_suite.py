@@ -6,10 +6,9 @@ import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
+from tests.conftest import paper_run
 from wmr_gym.controllers import KanayamaController, SlidingModeController
 from wmr_gym.registration import ENV_IDS
-
-from .conftest import paper_run
 
 
 @pytest.mark.parametrize("env_id", sorted(ENV_IDS))

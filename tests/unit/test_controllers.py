@@ -6,11 +6,10 @@ import pytest
 from stable_baselines3.common.evaluation import evaluate_policy
 from stable_baselines3.common.monitor import Monitor
 
+from tests.conftest import paper_run
 from wmr_gym.controllers import KanayamaController, SlidingModeController, saturation
 from wmr_gym.experiments.rollouts import run_episode
 from wmr_gym.model.kinematics import error_dynamics
-
-from .conftest import paper_run
 
 
 def law_by_matrices(error, v_r, w_r, c1=0.6, eta=(1.2, 0.1), delta=(0.05, 0.01)):
@@ -141,18 +140,14 @@ def test_predict_needs_limits_and_follows_the_sb3_shape_protocol():
 def test_the_tuned_gains_reproduce_their_validation_score():
     """baselines/tune.py's best gains, shipped in wmr_gym/controllers/tuned_gains.json, give the validation return
     the tuning recorded, to the last digit, and load_policy("smc_tuned") uses them."""
-    import importlib.util
     import json
-    from pathlib import Path
 
+    from wmr_gym.experiments.tuning import validation_score
     from wmr_gym.rl.policies import TUNED_GAINS, load_policy
 
     shipped = json.loads(TUNED_GAINS.read_text())
-    spec = importlib.util.spec_from_file_location("tune", Path(__file__).resolve().parents[1] / "baselines" / "tune.py")
-    tune = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(tune)
     gains = shipped["smc"]["gains"]
-    assert tune.validation_score("smc", gains)["validation_return"] == shipped["smc"]["validation_return"]
+    assert validation_score("smc", gains)["validation_return"] == shipped["smc"]["validation_return"]
     controller = load_policy("smc_tuned").controller
     assert (controller.c1, controller.eta2) == (gains["c1"], gains["eta2"])
     assert load_policy("kanayama_tuned").controller.ky == shipped["kanayama"]["gains"]["ky"]

@@ -16,7 +16,7 @@ import wmr_gym  # noqa: F401
 from wmr_gym.export import export
 from wmr_gym.rl.policies import load_policy
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 COMPILER = shutil.which("cc") or shutil.which("gcc")
 
 

@@ -4,12 +4,11 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from tests.conftest import paper_run
 from wmr_gym.controllers import SlidingModeController
 from wmr_gym.model.disturbances import HARDWARE, RANDOMIZED_RANGES, DisturbanceModel, Disturbances
 from wmr_gym.model.params import RobotParams
 from wmr_gym.physics import RobotPhysics
-
-from .conftest import paper_run
 
 
 def bench_speed(disturbances, volts=6.0, steps=100):

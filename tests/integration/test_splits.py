@@ -16,7 +16,7 @@ from wmr_gym.experiments.runner import run
 from wmr_gym.experiments.testset import Cell
 from wmr_gym.model.references import make_reference
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_near_starts_are_log_uniform_between_1mm_and_30cm():

@@ -10,7 +10,7 @@ import pytest
 from wmr_gym.experiments.rollouts import run_vector_episodes
 from wmr_gym.rl.policies import load_policy
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PRETRAINED = ROOT / "agents" / "pretrained"
 PRETRAINED_PPO = PRETRAINED / "ppo"
 

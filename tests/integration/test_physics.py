@@ -4,10 +4,9 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from tests.conftest import paper_run
 from wmr_gym.controllers import KanayamaController, SlidingModeController
 from wmr_gym.model.kinematics import integrate_unicycle, wheels_to_body
-
-from .conftest import paper_run
 
 
 def drive(env, action, steps):
