@@ -30,24 +30,19 @@ ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "agents" / "configs"
 
 
-def _positive(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be a whole number >= 1, got {text!r}")
-    return value
+def _whole(low: int):
+    """An argparse type: a whole number >= ``low``, refused in one line otherwise."""
 
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            value = low - 1
+        if value < low:
+            raise argparse.ArgumentTypeError(f"must be a whole number >= {low}, got {text!r}")
+        return value
 
-def _non_negative(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a whole number >= 0, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be a whole number >= 0, got {text!r}")
-    return value
+    return parse
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -57,12 +52,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--residual", action="store_true", default=None,
                         help="residual RL (the default config then is configs/residual_<algo>.yml)")  # fmt: skip
     parser.add_argument("--config", type=Path, default=None, help="rl-zoo3 YAML (default agents/configs/...)")
-    parser.add_argument("--timesteps", type=_positive, default=None, help="override n_timesteps (>= 1)")
-    parser.add_argument("--n-envs", type=_positive, default=None, help="override n_envs (>= 1)")
-    parser.add_argument("--seed", type=_non_negative, default=0)
-    parser.add_argument("--eval-freq", type=_non_negative, default=100_000,
+    parser.add_argument("--timesteps", type=_whole(1), default=None, help="override n_timesteps (>= 1)")
+    parser.add_argument("--n-envs", type=_whole(1), default=None, help="override n_envs (>= 1)")
+    parser.add_argument("--seed", type=_whole(0), default=0)
+    parser.add_argument("--eval-freq", type=_whole(0), default=100_000,
                         help="timesteps between evaluations (default 100000; 0: no evaluations)")  # fmt: skip
-    parser.add_argument("--threads", type=_positive, default=1, help="torch threads (default 1)")
+    parser.add_argument("--threads", type=_whole(1), default=1, help="torch threads (default 1)")
     parser.add_argument("--hyperparameter", action="append", default=[], metavar="KEY=VALUE",
                         help="override an entry of the config's section, e.g. learning_rate=1e-4 (repeatable)")
     parser.add_argument("--name", default=None)

@@ -5,17 +5,9 @@
     python benchmarks/compare.py --docs --workers 2                # regenerate docs/comparison/ (the README's)
     python benchmarks/compare.py --ray [--address HEAD_IP:6379]    # the cells as Ray tasks (bit for bit the same)
 
-The test set, fixed before any result was seen and never trained or tuned on (training draws random references
-from env seeds below 1000 and validation uses env seeds 20000-20007; the test episodes have env seeds 1000 and up):
-  references   held out: circle (the paper's), line, figure8, sinusoid; in distribution: random (unseen seeds);
-               out of distribution: circle_reverse and random_reverse (driving backwards, never trained),
-               random_fast (|v_r| 0.32-0.36 m/s, above every training draw), circle_tight (a 10 cm radius at
-               w_r = 1.5 rad/s; training draws |w_r| <= 1 rad/s)
-  transient    every reference from random starts, 20 s, under the presets none and randomized, and hardware on
-               the held-out and in-distribution references: RMS error, IAE, settling time
-  steady state every reference from "near" starts (1 mm to 30 cm off, log-uniform), 10 s, nominal robot: the mean
-               error over the last 5 s
-  paper        the paper's scenario (circle, paper start), nominal and hardware
+The test set (``wmr_gym.experiments.testset`` describes it), fixed before any result was seen and never trained or
+tuned on: held-out, in-distribution and out-of-distribution references, transient cells from random starts (20 s),
+steady-state cells from near starts (10 s) and the paper's scenario, 34 cells in all.
 Episode k of a cell has env seed ``1000 + k`` for every policy, so each meets the same robot, reference and start.
 A policy is "smc", "smc_tuned", "kanayama", "kanayama_tuned", "mpc", a run folder, or an agent folder holding
 ``seed_<k>/`` run folders (each seed is evaluated, and the agent's rows pool them; a run at the folder's top, as

@@ -280,15 +280,20 @@ BASE_TRAVEL_FRAME = {"x_e": ("x_e", -1.0), "y_e": ("y_e", -1.0), "theta_e": ("th
                      "w_r": ("w_r", 1.0)}  # fmt: skip
 
 
+def _per_entry(name: str, base: dict[str, Any], attribute: str) -> Any:
+    """The value ``attribute`` (a per-entry tuple of the features) gives the entry ``name``, or ``base[name]``."""
+    if name in base:
+        return base[name]
+    for feature in _FEATURES.values():
+        for entry, value in zip(feature.entries, getattr(feature, attribute), strict=True):
+            if entry.name == name:
+                return value
+    raise KeyError(name)
+
+
 def travel_frame_entry(name: str) -> tuple[str, float]:
     """(the entry whose value ``name`` takes in the travel frame, the sign)."""
-    if name in BASE_TRAVEL_FRAME:
-        return BASE_TRAVEL_FRAME[name]
-    for feature in _FEATURES.values():
-        for entry, travel in zip(feature.entries, feature.travel, strict=True):
-            if entry.name == name:
-                return travel
-    raise KeyError(name)
+    return _per_entry(name, BASE_TRAVEL_FRAME, "travel")
 
 
 TRAVEL_FRAME = {name: travel_frame_entry(name) for name in feature_names(tuple(_FEATURES))}  # the shipped entries
@@ -323,13 +328,7 @@ BASE_SPEED_FRAME = {"x_e": 0, "y_e": 0, "theta_e": 0, "v_r": -1, "w_r": -1}
 
 def speed_frame_power(name: str) -> int:
     """The power of k the entry ``name`` is multiplied by in the speed frame."""
-    if name in BASE_SPEED_FRAME:
-        return BASE_SPEED_FRAME[name]
-    for feature in _FEATURES.values():
-        for entry, power in zip(feature.entries, feature.speed_power, strict=True):
-            if entry.name == name:
-                return power
-    raise KeyError(name)
+    return _per_entry(name, BASE_SPEED_FRAME, "speed_power")
 
 
 SPEED_FRAME = {name: speed_frame_power(name) for name in feature_names(tuple(_FEATURES))}  # the shipped entries
