@@ -285,29 +285,40 @@ def resolve(config: TrainConfig) -> dict[str, Any]:
             "timesteps": timesteps, "name": name, "out": out}  # fmt: skip
 
 
-def train(config: TrainConfig) -> RunManifest:
-    """Train one run as ``config`` says and write its folder; returns its manifest."""
+def build_model(config: TrainConfig, plan: dict[str, Any] | None = None, tensorboard_log: str | None = None):
+    """(model, training env, validation env) as ``train`` builds them, with torch on ``config.threads`` threads;
+    ``plan`` is ``resolve(config)`` (computed if not given)."""
     import torch
     from stable_baselines3 import PPO, SAC
+
+    plan = plan or resolve(config)
+    run, algo_kwargs = plan["run"], plan["algo_kwargs"]
+    torch.set_num_threads(config.threads)
+    train_env, eval_env = make_envs(config.env_id, plan["n_envs"], config.seed, dict(run.get("env_kwargs") or {}),
+                                    plan["residual"], run.get("normalize", False),
+                                    algo_kwargs.get("gamma", 0.99))  # fmt: skip
+    algo_cls = {"ppo": PPO, "sac": SAC}[config.algo]
+    model = algo_cls(run.get("policy", "MlpPolicy"), train_env, seed=config.seed, verbose=0, device="cpu",
+                     tensorboard_log=tensorboard_log, **algo_kwargs)  # fmt: skip
+    return model, train_env, eval_env
+
+
+def train(config: TrainConfig) -> RunManifest:
+    """Train one run as ``config`` says and write its folder; returns its manifest."""
     from stable_baselines3.common.logger import configure
 
     plan = resolve(config)
-    run, algo_kwargs, residual, out = plan["run"], plan["algo_kwargs"], plan["residual"], plan["out"]
-    torch.set_num_threads(config.threads)
+    run, residual, out = plan["run"], plan["residual"], plan["out"]
     env_kwargs = dict(run.get("env_kwargs") or {})
     out.mkdir(parents=True, exist_ok=True)
     (out / "validation.csv").unlink(missing_ok=True)  # a rerun into the same folder starts its curve afresh
-    train_env, eval_env = make_envs(config.env_id, plan["n_envs"], config.seed, env_kwargs, residual,
-                                    run.get("normalize", False), algo_kwargs.get("gamma", 0.99))  # fmt: skip
     try:
         import tensorboard  # noqa: F401
 
         tensorboard_log: str | None = str(out / "tensorboard")
     except ImportError:
         tensorboard_log = None
-    algo_cls = {"ppo": PPO, "sac": SAC}[config.algo]
-    model = algo_cls(run.get("policy", "MlpPolicy"), train_env, seed=config.seed, verbose=0, device="cpu",
-                     tensorboard_log=tensorboard_log, **algo_kwargs)  # fmt: skip
+    model, train_env, eval_env = build_model(config, plan, tensorboard_log)
     model.set_logger(configure(str(out), ["csv"] + (["tensorboard"] if tensorboard_log else [])))  # progress.csv
     callbacks = build_callbacks(eval_env, out, config.eval_freq, plan["n_envs"], config.verbose)
     commit = git_commit(Path(config.config_file).resolve().parent)  # the code the run starts from

@@ -1,0 +1,121 @@
+"""Training throughput: PPO's environment steps per second for each shipped config and for faster setups, in one
+run on one machine.
+
+    python benchmarks/bench_training.py                  # every setup, 65,536 steps each; writes results/
+    python benchmarks/bench_training.py --small          # a few thousand steps per setup (what CI runs)
+
+Each setup is a config of agents/configs/ with hyperparameter overrides (n_envs, n_steps, batch_size, n_epochs),
+built exactly as ``wmr_gym.rl.training.train`` builds it (the native vector env through the SB3 adapter,
+VecMonitor, VecNormalize), and timed over ``model.learn(steps)`` with no callbacks, after one warm-up rollout and
+update (so that torch's first-call costs are not counted). torch runs on ``--threads`` threads (1, as the sweeps
+do), recorded with the machine. Writes results/bench_training.json and results/bench_training.md (the table of
+docs/results.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIGS = ROOT / "agents" / "configs"
+RESULTS = Path(__file__).resolve().parent / "results"
+SHIPPED = ("ppo", "residual_ppo", "ppo_feedforward", "ppo_feedforward_speed", "residual_ppo_tuned_frames")
+# the faster setups, on the headline configs: large vectorised rollouts, large minibatches, fewer epochs
+FAST = {
+    "n64_s64_b4096_e10": {"n_envs": 64, "n_steps": 64, "batch_size": 4096, "n_epochs": 10},
+    "n128_s64_b2048_e4": {"n_envs": 128, "n_steps": 64, "batch_size": 2048, "n_epochs": 4},
+    "n256_s64_b4096_e4": {"n_envs": 256, "n_steps": 64, "batch_size": 4096, "n_epochs": 4},
+    "n256_s64_b8192_e2": {"n_envs": 256, "n_steps": 64, "batch_size": 8192, "n_epochs": 2},
+}
+HEADLINE = ("ppo_feedforward_speed", "residual_ppo_tuned_frames")
+FIELDS = ("setup", "config", "n_envs", "n_steps", "batch_size", "n_epochs", "gradient_steps_per_rollout",
+          "rollout_steps", "timesteps", "seconds", "steps_per_s", "torch_threads")  # fmt: skip
+
+
+def measure(config_name: str, overrides: dict, steps: int, threads: int) -> dict:
+    """Steps per second of ``model.learn(steps)`` for one setup."""
+    import torch
+
+    from wmr_gym.rl.training import TrainConfig, build_model, resolve
+
+    config = TrainConfig(config_file=CONFIGS / f"{config_name}.yml", hyperparameters=dict(overrides),
+                         threads=threads, eval_freq=0, verbose=False)  # fmt: skip
+    plan = resolve(config)
+    model, train_env, eval_env = build_model(config, plan)
+    kw = plan["algo_kwargs"]
+    n_envs, n_steps, batch, epochs = plan["n_envs"], kw.get("n_steps", 2048), kw.get("batch_size", 64), kw.get(
+        "n_epochs", 10)  # fmt: skip
+    rollout = n_envs * n_steps
+    model.learn(rollout)  # warm-up: one rollout and one update
+    steps = max(steps, rollout)
+    started = time.perf_counter()
+    model.learn(steps, reset_num_timesteps=False)
+    seconds = time.perf_counter() - started
+    train_env.close()
+    eval_env.close()
+    return {"config": config_name, "n_envs": n_envs, "n_steps": n_steps, "batch_size": batch, "n_epochs": epochs,
+            "gradient_steps_per_rollout": epochs * -(-rollout // batch), "rollout_steps": rollout,
+            "timesteps": int(model.num_timesteps) - rollout, "seconds": seconds,
+            "steps_per_s": (int(model.num_timesteps) - rollout) / seconds,
+            "torch_threads": torch.get_num_threads()}  # fmt: skip
+
+
+def setups(small: bool) -> list[tuple[str, str, dict]]:
+    """(setup name, config, overrides): each shipped config as it is, then the faster setups of the headline ones."""
+    shipped = [("shipped", name, {}) for name in (HEADLINE if small else SHIPPED)]
+    fast = [(label, name, overrides) for name in HEADLINE for label, overrides in FAST.items()]
+    return shipped + (fast[:1] if small else fast)
+
+
+def table(rows: list[dict]) -> str:
+    lines = ["| config | setup | n_envs | n_steps | batch | epochs | gradient steps per rollout | steps/s | x shipped "
+             "|",
+             "|---|---|---|---|---|---|---|---|---|"]  # fmt: skip
+    shipped = {r["config"]: r["steps_per_s"] for r in rows if r["setup"] == "shipped"}
+    for r in rows:
+        ratio = r["steps_per_s"] / shipped[r["config"]] if r["config"] in shipped else float("nan")
+        lines.append(f"| {r['config']} | {r['setup']} | {r['n_envs']} | {r['n_steps']} | {r['batch_size']} | "
+                     f"{r['n_epochs']} | {r['gradient_steps_per_rollout']} | {r['steps_per_s']:,.0f} | "
+                     f"{ratio:.2f} |")  # fmt: skip
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--small", action="store_true", help="a few thousand steps per setup, fewer setups (CI)")
+    parser.add_argument("--steps", type=int, default=None, help="timed steps per setup (default 65536; small 4096)")
+    parser.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+    parser.add_argument("--out", type=Path, default=RESULTS, help="folder for bench_training.json and .md")
+    args = parser.parse_args(argv)
+    steps = args.steps if args.steps is not None else (4096 if args.small else 65536)
+    if steps < 1 or args.threads < 1:
+        parser.error("--steps and --threads must be >= 1")
+    import wmr_gym  # noqa: F401
+
+    rows = []
+    for label, config_name, overrides in setups(args.small):
+        row = {"setup": label, **measure(config_name, overrides, steps, args.threads)}
+        rows.append(row)
+        print(f"{config_name:28s} {label:20s} {row['steps_per_s']:9,.0f} steps/s  (n_envs {row['n_envs']}, "
+              f"batch {row['batch_size']}, epochs {row['n_epochs']})", flush=True)  # fmt: skip
+    result = {"machine": {"platform": platform.platform(), "processor": platform.processor(),
+                          "cpus": os.cpu_count(), "python": platform.python_version()},
+              "command": " ".join(["python benchmarks/bench_training.py", *(sys.argv[1:] if argv is None else argv)]),
+              "rows": rows}  # fmt: skip
+    args.out.mkdir(parents=True, exist_ok=True)
+    name = "bench_training_small" if args.small else "bench_training"
+    (args.out / f"{name}.json").write_text(json.dumps(result, indent=2))
+    (args.out / f"{name}.md").write_text(table(rows))
+    print(table(rows))
+    print(f"wrote {args.out / name}.json and .md")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
