@@ -28,8 +28,10 @@ RESULTS = Path(__file__).resolve().parent / "results"
 SHIPPED = ("ppo", "residual_ppo", "ppo_feedforward", "ppo_feedforward_speed", "residual_ppo_tuned_frames")
 # the faster setups, on the headline configs: large vectorised rollouts, large minibatches, fewer epochs
 FAST = {
-    "n64_s64_b4096_e10": {"n_envs": 64, "n_steps": 64, "batch_size": 4096, "n_epochs": 10},
-    "n128_s64_b2048_e4": {"n_envs": 128, "n_steps": 64, "batch_size": 2048, "n_epochs": 4},
+    "n64_s64_b1024_e10": {"n_envs": 64, "n_steps": 64, "batch_size": 1024, "n_epochs": 10},
+    "n128_s64_b1024_e10": {"n_envs": 128, "n_steps": 64, "batch_size": 1024, "n_epochs": 10},
+    "n64_s64_b2048_e10": {"n_envs": 64, "n_steps": 64, "batch_size": 2048, "n_epochs": 10, "learning_rate": 6e-4},
+    "n128_s64_b2048_e10": {"n_envs": 128, "n_steps": 64, "batch_size": 2048, "n_epochs": 10, "learning_rate": 6e-4},
     "n256_s64_b4096_e4": {"n_envs": 256, "n_steps": 64, "batch_size": 4096, "n_epochs": 4},
     "n256_s64_b8192_e2": {"n_envs": 256, "n_steps": 64, "batch_size": 8192, "n_epochs": 2},
 }

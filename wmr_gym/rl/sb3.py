@@ -72,7 +72,11 @@ class WMRTrackSB3VecEnv(VecEnv):
 
     @staticmethod
     def _split(info: dict[str, Any], indices) -> list[dict[str, Any]]:
-        return [{key: info[key][i].item() for key in PER_ROBOT_INFO} for i in indices]
+        """One dict per robot of ``indices`` with its PER_ROBOT_INFO values as Python scalars: each key's column
+        converted once (``tolist``), not element by element."""
+        rows = list(indices)
+        columns = [np.asarray(info[key])[rows].tolist() for key in PER_ROBOT_INFO]
+        return [dict(zip(PER_ROBOT_INFO, values, strict=True)) for values in zip(*columns, strict=True)]
 
     def close(self) -> None:
         self.venv.close()
