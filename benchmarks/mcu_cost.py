@@ -18,8 +18,8 @@ Time at 84 MHz assumes a number of cycles per instruction: 1.0 (every instructio
 best case with the flash accelerator always hitting) and 1.5 (branches, loads and the flash's wait states: the
 SAM3X8E needs 4 wait states at 84 MHz, partly hidden by its 128-bit prefetch buffer). The fraction is of the
 10 ms control period. Writes benchmarks/results/mcu_cost.json and mcu_cost.md. Needs Debian's gcc-arm-none-eabi,
-libnewlib-arm-none-eabi and qemu-system-arm: installed with apt-get when missing (as root). A benchmark, not part
-of CI.
+libnewlib-arm-none-eabi and qemu-system-arm; when one is missing it prints the command that installs them and exits
+with status 2 (it never installs anything itself). A benchmark, not part of CI.
 """
 
 from __future__ import annotations
@@ -46,12 +46,11 @@ DEFAULT = ["smc", "smc" + FIXED, "kanayama", "kanayama" + FIXED] + [
 ]
 
 
-def ensure_tools() -> None:
+def missing_tools() -> list[str]:
+    """The Debian packages of the tools this benchmark needs that are not on PATH (newlib comes with the compiler's
+    package set, so it is named with it)."""
     missing = [package for tool, package in PACKAGES.items() if shutil.which(tool) is None]
-    if missing:
-        print(f"installing {' '.join(missing)} with apt-get ...", flush=True)
-        subprocess.run(["apt-get", "update", "-qq"], check=True)
-        subprocess.run(["apt-get", "install", "-y", "-qq", *missing, "libnewlib-arm-none-eabi"], check=True)
+    return [*missing, "libnewlib-arm-none-eabi"] if "gcc-arm-none-eabi" in missing else missing
 
 
 def build(spec: str, folder: Path) -> Path:
@@ -153,7 +152,10 @@ def main() -> None:
     parser.add_argument("--policies", nargs="+", default=DEFAULT, help="anything wmr_gym.export takes")
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results", help="folder for the table")
     args = parser.parse_args()
-    ensure_tools()
+    missing = missing_tools()
+    if missing:
+        parser.exit(2, f"mcu_cost.py: error: missing {', '.join(missing)}; install them with: "
+                       f"sudo apt-get install {' '.join(missing)}\n")
     results = []
     with tempfile.TemporaryDirectory() as tmp:
         for spec in args.policies:
