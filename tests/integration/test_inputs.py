@@ -255,3 +255,34 @@ def test_references_refuse_what_is_not_a_path():
         PathReference(standing)
     with pytest.raises(TypeError, match="reverse"):
         RandomReference(reverse="no")
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"policy": None}, "policy must be a name or run folder"),
+        ({"policy": lambda obs: obs}, "policy must be a name or run folder"),
+        ({"env_id": "CartPole-v1"}, "env_id must be a WMRTrack id"),
+        ({"seeds": "012"}, "seeds must be a sequence"),
+        ({"seeds": 3}, "seeds must be a sequence"),
+        ({"seeds": [1.5]}, r"seeds\[0\] must be a whole number >= 0"),
+        ({"seeds": [-1]}, r"seeds\[0\] must be a whole number >= 0"),
+        ({"max_steps": -1}, "max_steps must be a whole number >= 1"),
+        ({"max_steps": 0}, "max_steps must be a whole number >= 1"),
+    ],
+)
+def test_evaluate_refuses_bad_arguments_by_name(kwargs, message):
+    from wmr_gym.experiments.rollouts import evaluate
+
+    arguments = {"policy": "smc", "env_id": "WMRTrack-v0", "seeds": [0], "max_steps": 5, **kwargs}
+    with pytest.raises((ValueError, TypeError), match=message):
+        evaluate(**arguments)
+
+
+def test_evaluate_takes_whole_valued_seeds_of_any_sequence():
+    import numpy as np
+
+    from wmr_gym.experiments.rollouts import evaluate
+
+    results = evaluate("smc", "WMRTrack-v0", seeds=np.arange(2), max_steps=3.0)
+    assert [r["seed"] for r in results] == [0, 1] and evaluate("smc", seeds=[2.0], max_steps=3)[0]["seed"] == 2

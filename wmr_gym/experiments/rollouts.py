@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -11,9 +12,10 @@ import numpy as np
 from wmr_gym.controllers.base import TrackingController
 from wmr_gym.envs.observation import INFO_NAMES, ODOMETRY_INFO_NAMES
 from wmr_gym.envs.splits import TEST_SEED, VALIDATION_ENV_ID, VALIDATION_EPISODES, VALIDATION_SEED  # noqa: F401
+from wmr_gym.model.checks import whole
 from wmr_gym.model.kinematics import error_state, integrate_unicycle, pose_from_error
 from wmr_gym.model.references import Reference
-from wmr_gym.registration import MAX_EPISODE_STEPS
+from wmr_gym.registration import ENV_IDS, MAX_EPISODE_STEPS
 
 
 @dataclass
@@ -215,13 +217,22 @@ def evaluate(
 
     if isinstance(policy, (str, Path)):
         policy = load_policy(policy)
+    if not callable(getattr(policy, "predict", None)):
+        raise ValueError("policy must be a name or run folder load_policy takes, or an object with SB3's "
+                         f"predict(observation) -> (action, state), got {policy!r}")  # fmt: skip
+    if not isinstance(env_id, str) or env_id not in ENV_IDS:
+        raise ValueError(f"env_id must be a WMRTrack id, one of {list(ENV_IDS)}, got {env_id!r}")
+    if isinstance(seeds, (str, bytes)) or not (isinstance(seeds, Sequence) or np.ndim(seeds) == 1):
+        raise ValueError(f"seeds must be a sequence of whole numbers >= 0 (a list, tuple, range or 1-D array), "
+                         f"got {seeds!r}")
+    seed_values = [whole(f"seeds[{k}]", seed, 0) for k, seed in enumerate(seeds)]
     kwargs = {**dict(getattr(policy, "env_kwargs", None) or {}), **env_kwargs}
     if max_steps is not None:
-        kwargs["max_episode_steps"] = max_steps
+        kwargs["max_episode_steps"] = whole("max_steps", max_steps, 1)
     env = gym.make(env_id, **kwargs)
     results = []
-    for seed in seeds:
-        record = run_episode(env, policy, seed=int(seed), options={"start": start})
-        results.append({"seed": int(seed), "terminated": record.terminated, **tracking_metrics(record)})
+    for seed in seed_values:
+        record = run_episode(env, policy, seed=seed, options={"start": start})
+        results.append({"seed": seed, "terminated": record.terminated, **tracking_metrics(record)})
     env.close()
     return results
