@@ -261,3 +261,20 @@ def test_a_sac_actor_with_gsde_exports_with_its_clipped_mean(tiny_runs, tmp_path
     expected = policy.predict(observations)[0]
     assert np.mean(np.abs(expected) > np.tanh(2.0) - 1e-6) > 0.5  # the clip acts on most of them
     assert np.abs(c_act_batch(lib, observations) - expected).max() < ACT_BOUND
+
+
+@pytest.mark.parametrize(
+    ("arguments", "message"),
+    [
+        (["mpc"], "cannot export 'mpc'"),
+        (["smc", "--onnx"], "--onnx exports a trained run's network"),
+        (["smc", "--out", ""], "--out must name a folder"),
+        (["pid"], "policy must be one of"),
+    ],
+)
+def test_the_command_line_refuses_in_one_line_and_writes_nothing(arguments, message, tmp_path):
+    out = ["--out", str(tmp_path / "out")] if "--out" not in arguments else []
+    done = subprocess.run([sys.executable, "-m", "wmr_gym.export", *arguments, *out], capture_output=True, text=True,
+                          timeout=120, cwd=tmp_path)  # fmt: skip
+    assert done.returncode == 2 and "Traceback" not in done.stderr and message in done.stderr.splitlines()[-1]
+    assert not (tmp_path / "out").exists() and not (tmp_path / "wmr_policy.c").exists()

@@ -37,31 +37,36 @@ from wmr_gym.rl.policies import SB3Policy, load_policy
 
 def export(spec: str, out: Path, onnx: bool = False, fixed_point: bool = False) -> list[Path]:
     """Write the C export of ``spec`` (anything load_policy takes) into ``out``; returns the files written.
-    ``fixed_point``: the classical laws in integer arithmetic (wmr_gym.export.c_fixed)."""
+    ``fixed_point``: the classical laws in integer arithmetic (wmr_gym.export.c_fixed). Everything is generated
+    before anything is written, so a refused export leaves no files."""
+    if not str(out).strip():
+        raise ValueError("--out must name a folder, got an empty path")
     policy = load_policy(spec)
-    if fixed_point:
-        header, source = generate_fixed_c(policy)
-    else:
-        header, source = generate_c(policy)
+    if onnx and not isinstance(policy, SB3Policy):
+        raise ValueError(f"--onnx exports a trained run's network; {getattr(policy, 'name', spec)!r} has none")
+    header, source = generate_fixed_c(policy) if fixed_point else generate_c(policy)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "wmr_policy.h").write_text(header)
     (out / "wmr_policy.c").write_text(source)
     written = [out / "wmr_policy.h", out / "wmr_policy.c"]
-    if onnx:
-        if not isinstance(policy, SB3Policy):
-            raise ValueError("--onnx exports a trained run's network; the classical laws have none")
+    if onnx and isinstance(policy, SB3Policy):  # checked before anything was written
         written.append(export_onnx(policy, out / "policy.onnx"))
     return written
 
 
 def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(prog="python -m wmr_gym.export", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     parser.add_argument("policy", help='"smc", "kanayama" or a run folder (anything load_policy takes)')
-    parser.add_argument("--out", type=Path, required=True, help="folder for wmr_policy.h and wmr_policy.c")
+    parser.add_argument("--out", required=True, help="folder for wmr_policy.h and wmr_policy.c")
     parser.add_argument("--onnx", action="store_true", help="also write policy.onnx (a trained run only)")
     parser.add_argument("--fixed-point", action="store_true",
                         help="integer arithmetic instead of float32 (the SMC and Kanayama; for CPUs without an FPU)")
     args = parser.parse_args(argv)
-    for path in export(args.policy, args.out, args.onnx, args.fixed_point):
+    try:
+        written = export(args.policy, args.out, args.onnx, args.fixed_point)
+    except ValueError as exc:  # a user error: one line, exit status 2
+        parser.error(str(exc))
+    for path in written:
         print(f"wrote {path}")

@@ -231,7 +231,8 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
         base_law = residual_base_law(policy) if residual else None
         extras = tuple(policy.env_kwargs.get("extra_observations", ()))
     else:
-        raise ValueError(f"cannot export {policy!r}: the SMC, Kanayama or a trained SB3 run")
+        raise ValueError(f"cannot export {getattr(policy, 'name', policy)!r}: the C export has the SMC, Kanayama "
+                         "(paper or tuned gains) and trained SB3 runs")  # fmt: skip
     # the laws' gains: the exported controller's own, or (for a residual run) the SMC it corrects
     smc = policy.controller if kind == "smc" else getattr(policy, "base", None)
     smc = smc if isinstance(smc, SlidingModeController) else SlidingModeController()  # (unused by a feedforward base)
