@@ -238,12 +238,14 @@ def test_an_rl_zoo3_run_folder_loads_and_enjoys(tmp_path):
              "--eval-freq", "-1", "--seed", "0"]  # fmt: skip
     subprocess.run(train, check=True, capture_output=True, timeout=600, cwd=tmp_path)
     folder = tmp_path / "ppo" / "WMRTrackRandom-v0_1"
-    policy = load_policy(folder)  # the model, its VecNormalize statistics and the env_kwargs of config.yml
+    with pytest.raises(ValueError, match="trusted=True"):
+        load_policy(folder)  # rl-zoo3 writes pickles only: refused unless trusted
+    policy = load_policy(folder, trusted=True)  # the model, its VecNormalize statistics and the env_kwargs
     assert policy.env_kwargs == {"extra_observations": ["wheel_speeds", "last_action", "error_integral"]}
     assert policy.normalizer is not None and policy.observed.startswith("x_e")
     from wmr_gym.experiments.rollouts import evaluate
 
-    (result,) = evaluate(folder, "WMRTrack-v0", seeds=[0], max_steps=50)  # the env made to fit it
+    (result,) = evaluate(policy, "WMRTrack-v0", seeds=[0], max_steps=50)  # the env made to fit it
     assert result["rms_position_error_m"] > 0
     enjoy = [sys.executable, "-m", "rl_zoo3.enjoy", "--algo", "ppo", "--env", "WMRTrackRandom-v0", "--gym-packages",
              "wmr_gym", "-f", str(tmp_path), "--no-render", "-n", "100"]  # fmt: skip

@@ -20,7 +20,8 @@ from pathlib import Path
 from typing import Any
 
 SCHEMA_VERSION = 2
-RUN_FILES = ("model.zip", "vecnormalize.pkl")  # the files a manifest's checksums cover
+RUN_FILES = ("model.zip", "vecnormalize.pkl")  # the pickled files (SB3's): read only when trusted
+DATA_FILES = ("policy.pt", "policy.json", "normalizer.npz")  # the same policy as data (wmr_gym.rl.run_files)
 BASE_FEATURES = ("x_e", "y_e", "theta_e", "v_r", "w_r")
 
 
@@ -171,5 +172,5 @@ def run_record(out: Path, observation_features: tuple[str, ...]) -> dict[str, An
         "run_id": uuid.uuid4().hex,
         "observation_features": list(observation_features),
         "normalized": (out / "vecnormalize.pkl").exists(),
-        "files": {name: file_sha256(out / name) for name in RUN_FILES if (out / name).exists()},
+        "files": {name: file_sha256(out / name) for name in (*RUN_FILES, *DATA_FILES) if (out / name).exists()},
     }

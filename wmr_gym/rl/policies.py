@@ -27,8 +27,10 @@ from wmr_gym.controllers.registry import REGISTRY, ControllerEntry, controller_e
 from wmr_gym.controllers.tuned import TUNED_GAINS, tuned_controller  # noqa: F401  (re-exported)
 from wmr_gym.envs.observation import feature_names
 from wmr_gym.model.params import RobotParams
+from wmr_gym.rl.manifest import DATA_FILES as SAFE_FILES
 from wmr_gym.rl.manifest import RUN_FILES, RunManifest, file_sha256, run_record  # noqa: F401
 from wmr_gym.rl.residual import agent_observation, base_law, compose, env_action
+from wmr_gym.rl.run_files import read_safe_files
 
 
 def policy_names() -> tuple[str, ...]:
@@ -141,34 +143,32 @@ class SB3Policy:
     env it is bound to must produce the observation layout it was trained on.
     """
 
-    def __init__(self, run_dir: Path) -> None:
-        from stable_baselines3 import PPO, SAC
-
+    def __init__(self, run_dir: Path, trusted: bool = False) -> None:
         run_dir = Path(run_dir)
         if (run_dir / "manifest.json").exists():  # agents/train.py
             manifest = RunManifest.read(run_dir / "manifest.json")
         else:  # rl-zoo3
             manifest = zoo_manifest(run_dir)
-        model_path = run_dir / manifest.model_file
-        normalizer = run_dir / manifest.statistics_file
-        algorithms = {"ppo": PPO, "sac": SAC}
         if manifest.source == "rl-zoo3":  # rl-zoo3 records no checksums: only the statistics' presence is checked
+            normalizer = run_dir / manifest.statistics_file
             if manifest.normalized and not normalizer.exists():
                 raise ValueError(f"{run_dir} was trained with VecNormalize but {normalizer} is missing")
         else:
             self._check_files(run_dir, manifest)
-        try:
-            self.model = algorithms[manifest.algo].load(model_path, device="cpu")  # type: ignore[attr-defined]  # PPO and SAC, both BaseAlgorithm
-            self.model.policy.set_training_mode(False)  # once, instead of at every predict
-        except Exception as exc:  # a truncated or foreign zip: SB3 and zipfile raise many kinds
-            raise ValueError(f"cannot load {model_path} as a {manifest.algo} model: {exc}") from exc
-        self.normalizer = None
-        if normalizer.exists():
-            try:
-                with open(normalizer, "rb") as f:
-                    self.normalizer = pickle.load(f)  # a VecNormalize without its venv: obs_rms, clip_obs, epsilon
-            except Exception as exc:
-                raise ValueError(f"cannot read the normalisation statistics {normalizer}: {exc}") from exc
+        self.trusted = trusted
+        if all((run_dir / name).exists() for name in SAFE_FILES[:2]) and not trusted:
+            policy, self.normalizer = read_safe_files(run_dir)  # data only: nothing is unpickled
+            self.model: Any = _LoadedModel(policy)
+            if manifest.normalized and self.normalizer is None:
+                raise ValueError(f"{run_dir} was trained with VecNormalize but its normalizer.npz is missing")
+        elif trusted:
+            self.model, self.normalizer = self._load_pickled(run_dir, manifest)
+        else:
+            raise ValueError(
+                f"{run_dir} holds its policy only as pickled files (model.zip, vecnormalize.pkl), and loading them "
+                "can run any code their author chose: load it with trusted=True if you trust where it came from "
+                f"(then python -m wmr_gym.rl.run_files {run_dir} writes the data files that load without it)"
+            )
         self.name = manifest.name
         self.manifest = manifest
         self.env_kwargs = dict(manifest.env_kwargs)
@@ -199,6 +199,29 @@ class SB3Policy:
         self.observed = f"{inputs}" + (f" (residual on {base_name}{frame})" if self.base else "")
 
     @staticmethod
+    def _load_pickled(run_dir: Path, manifest: RunManifest) -> tuple[Any, Any]:
+        """(the SB3 model, the VecNormalize or None) from model.zip and vecnormalize.pkl: cloudpickle and pickle,
+        so only for trusted folders (continuing training needs the whole model, optimiser state included)."""
+        from stable_baselines3 import PPO, SAC
+
+        model_path = run_dir / manifest.model_file
+        algorithms = {"ppo": PPO, "sac": SAC}
+        try:
+            model = algorithms[manifest.algo].load(model_path, device="cpu")  # type: ignore[attr-defined]  # PPO and SAC, both BaseAlgorithm
+            model.policy.set_training_mode(False)  # once, instead of at every predict
+        except Exception as exc:  # a truncated or foreign zip: SB3 and zipfile raise many kinds
+            raise ValueError(f"cannot load {model_path} as a {manifest.algo} model: {exc}") from exc
+        normalizer = None
+        statistics = run_dir / manifest.statistics_file
+        if statistics.exists():
+            try:
+                with open(statistics, "rb") as f:
+                    normalizer = pickle.load(f)  # noqa: S301  (trusted: a VecNormalize without its venv)
+            except Exception as exc:
+                raise ValueError(f"cannot read the normalisation statistics {statistics}: {exc}") from exc
+        return model, normalizer
+
+    @staticmethod
     def _check_files(run_dir: Path, manifest: RunManifest) -> None:
         recorded = manifest.files
         if manifest.normalized and not (run_dir / "vecnormalize.pkl").exists():
@@ -206,7 +229,7 @@ class SB3Policy:
         if recorded is None:
             warnings.warn(f"{run_dir}/manifest.json records no checksums: its files cannot be checked", stacklevel=3)
             return
-        for name in RUN_FILES:
+        for name in (*RUN_FILES, *SAFE_FILES):
             path = run_dir / name
             if name in recorded and not path.exists():
                 raise ValueError(f"{path} is missing (the manifest records it)")
@@ -265,17 +288,27 @@ class SB3Policy:
         return np.asarray(action, dtype=np.float32), state
 
 
-def load_policy(spec: str | Path, env: Any = None) -> ClassicalPolicy | MPCPolicy | SB3Policy:
+class _LoadedModel:
+    """What SB3Policy reads of a model loaded from data files: its policy network and observation space."""
+
+    def __init__(self, policy: Any) -> None:
+        self.policy = policy
+        self.observation_space = policy.observation_space
+
+
+def load_policy(spec: str | Path, env: Any = None, trusted: bool = False) -> ClassicalPolicy | MPCPolicy | SB3Policy:
     """``"smc"``, ``"kanayama"``, their tuned gains ``"smc_tuned"`` and ``"kanayama_tuned"``, ``"mpc"``, or a run
-    folder written by agents/train.py or by rl-zoo3; bound to ``env`` if given."""
+    folder written by agents/train.py or by rl-zoo3; bound to ``env`` if given. A run folder is read from its data
+    files (``wmr_gym.rl.run_files``: nothing is unpickled); ``trusted=True`` reads its pickled model.zip and
+    vecnormalize.pkl instead, which can run code: only for folders you trust."""
     policy: ClassicalPolicy | MPCPolicy | SB3Policy
     if isinstance(spec, str) and spec in REGISTRY:
         entry = controller_entry(spec)
         policy = MPCPolicy(spec) if entry.planner else ClassicalPolicy(spec, entry.build())
     elif (Path(spec) / "manifest.json").exists() and (Path(spec) / "model.zip").exists():
-        policy = SB3Policy(Path(spec))
+        policy = SB3Policy(Path(spec), trusted)
     elif is_zoo_run(Path(spec)):
-        policy = SB3Policy(Path(spec))
+        policy = SB3Policy(Path(spec), trusted)
     else:
         raise ValueError(
             f"policy must be one of {list(policy_names())}, a run folder of agents/train.py (model.zip and "

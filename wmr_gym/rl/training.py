@@ -34,6 +34,7 @@ from wmr_gym.envs.observation import feature_names
 from wmr_gym.envs.splits import VALIDATION_ENV_ID, VALIDATION_EPISODES, VALIDATION_SEED
 from wmr_gym.rl.manifest import BASE_FEATURES, RunManifest, run_record
 from wmr_gym.rl.policies import residual_options
+from wmr_gym.rl.run_files import write_safe_files
 
 PACKAGES = ("wmr-gym", "gymnasium", "numpy", "pymunk", "stable-baselines3", "torch", "rl-zoo3")
 ALGORITHMS = ("ppo", "sac")
@@ -330,9 +331,10 @@ def train(config: TrainConfig) -> RunManifest:
         interrupted = True
         print(f"\ninterrupted at {model.num_timesteps} steps: saving the model and statistics", flush=True)
     wall_s = time.perf_counter() - started
-    model.save(out / "model.zip")
+    model.save(out / "model.zip")  # the whole model, pickled: to continue training (trusted=True)
     if hasattr(train_env, "save"):
         train_env.save(str(out / "vecnormalize.pkl"))
+    write_safe_files(out, model.policy, train_env if hasattr(train_env, "obs_rms") else None)  # what load_policy reads
     evaluations = out / "evaluations.npz"
     final_eval = best_eval = None
     if evaluations.exists():

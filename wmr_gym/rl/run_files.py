@@ -1,0 +1,225 @@
+"""Run folders as data: a trained policy's weights, architecture and normaliser in files that loading never executes.
+
+    python -m wmr_gym.rl.run_files agents/pretrained/ppo/seed_0 ...     # write them for runs you trust
+
+SB3's ``model.zip`` holds cloudpickled objects and ``vecnormalize.pkl`` is a pickle: loading either can run any code
+the file's author chose. Beside them a run folder holds:
+
+* ``policy.pt``: the policy network's ``state_dict``, read with ``torch.load(weights_only=True)`` (tensors only);
+* ``policy.json``: its class (an SB3 policy from an allowlist) and constructor arguments as plain JSON, classes by
+  name from allowlists (activations, the optimiser, the features extractor), the spaces as bounds;
+* ``normalizer.npz``: VecNormalize's observation statistics (mean, var, epsilon, clip_obs), read with
+  ``np.load(allow_pickle=False)``.
+
+``load_policy`` reads these by default; the pickled files are read only with ``trusted=True`` (to continue training,
+or for a run folder from before these files, such as rl-zoo3's). The policy built from them acts bit for bit as
+the one SB3 loads (the same class, arguments and weights).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+POLICY_CLASSES = ("ActorCriticPolicy", "SACPolicy")
+ACTIVATIONS = ("Tanh", "ReLU", "ELU", "LeakyReLU", "SiLU", "GELU", "Sigmoid", "Identity")
+OPTIMIZERS = ("Adam", "AdamW", "RMSprop", "SGD")
+EXTRACTORS = ("FlattenExtractor",)
+
+
+class RunningStatistics:
+    """The observation statistics of a VecNormalize (``mean``, ``var``), as ``normalizer.obs_rms`` exposes them."""
+
+    def __init__(self, mean: np.ndarray, var: np.ndarray) -> None:
+        self.mean = mean
+        self.var = var
+
+
+class ObservationNormalizer:
+    """VecNormalize's ``normalize_obs`` without VecNormalize: the same arithmetic on the same statistics."""
+
+    def __init__(self, mean: np.ndarray, var: np.ndarray, epsilon: float, clip_obs: float, norm_obs: bool) -> None:
+        self.obs_rms = RunningStatistics(mean, var)
+        self.epsilon = epsilon
+        self.clip_obs = clip_obs
+        self.norm_obs = norm_obs
+
+    def normalize_obs(self, obs: np.ndarray) -> np.ndarray:
+        if not self.norm_obs:
+            return np.array(obs, copy=True)
+        rms = self.obs_rms
+        return np.clip((obs - rms.mean) / np.sqrt(rms.var + self.epsilon), -self.clip_obs, self.clip_obs).astype(
+            np.float32
+        )
+
+
+def _space_to_json(space: Any) -> dict[str, Any]:
+    from gymnasium import spaces
+
+    if not isinstance(space, spaces.Box):
+        raise ValueError(f"only Box spaces are stored, got {space!r}")
+    return {"type": "Box", "low": space.low.tolist(), "high": space.high.tolist(), "shape": list(space.shape),
+            "dtype": str(space.dtype)}  # fmt: skip
+
+
+def _space_from_json(data: Any, where: str) -> Any:
+    from gymnasium import spaces
+
+    if not (isinstance(data, dict) and data.get("type") == "Box" and data.get("dtype") == "float32"):
+        raise ValueError(f"{where}: a space must be a float32 Box, got {data!r}")
+    low, high = np.array(data["low"], np.float32), np.array(data["high"], np.float32)
+    shape = tuple(int(n) for n in data["shape"])
+    if low.shape != shape or high.shape != shape:
+        raise ValueError(f"{where}: the bounds' shapes {low.shape}, {high.shape} are not {shape}")
+    return spaces.Box(low, high, shape, np.float32)
+
+
+def _class_names() -> dict[str, tuple[str, ...]]:
+    return {"activation_fn": ACTIVATIONS, "optimizer_class": OPTIMIZERS, "features_extractor_class": EXTRACTORS}
+
+
+def _resolve_class(key: str, name: Any, where: str) -> type:
+    allowed = _class_names()[key]
+    if name not in allowed:
+        raise ValueError(f"{where}: {key} must be one of {list(allowed)}, got {name!r}")
+    if key == "activation_fn":
+        import torch
+
+        return getattr(torch.nn, name)
+    if key == "optimizer_class":
+        import torch
+
+        return getattr(torch.optim, name)
+    from stable_baselines3.common import torch_layers
+
+    return getattr(torch_layers, name)
+
+
+def policy_spec(policy: Any) -> dict[str, Any]:
+    """policy.json's content for an SB3 policy: its class and constructor arguments as JSON."""
+    name = type(policy).__name__
+    if name not in POLICY_CLASSES:
+        raise ValueError(f"cannot store a {name}: the policies stored as data are {list(POLICY_CLASSES)}")
+    kwargs: dict[str, Any] = {}
+    for key, value in policy._get_constructor_parameters().items():
+        if key == "lr_schedule":
+            continue  # a dummy schedule: the optimiser's state is not stored
+        if key in ("observation_space", "action_space"):
+            kwargs[key] = _space_to_json(value)
+        elif key in _class_names():
+            kwargs[key] = value.__name__
+        else:
+            json.dumps(value)  # a plain value, or this raises
+            kwargs[key] = value
+    return {"class": name, "kwargs": kwargs, "format": 1}
+
+
+def build_policy(spec: Any, where: str) -> Any:
+    """An SB3 policy from policy.json's content (its weights still to load)."""
+    from stable_baselines3.common.policies import ActorCriticPolicy
+    from stable_baselines3.sac.policies import SACPolicy
+
+    if not (isinstance(spec, dict) and spec.get("class") in POLICY_CLASSES and isinstance(spec.get("kwargs"), dict)):
+        raise ValueError(f"{where}: must hold a policy class of {list(POLICY_CLASSES)} and its kwargs")
+    kwargs = dict(spec["kwargs"])
+    for key in ("observation_space", "action_space"):
+        kwargs[key] = _space_from_json(kwargs.get(key), where)
+    for key in _class_names():
+        if key in kwargs:
+            kwargs[key] = _resolve_class(key, kwargs[key], where)
+    cls = {"ActorCriticPolicy": ActorCriticPolicy, "SACPolicy": SACPolicy}[spec["class"]]
+    try:
+        return cls(lr_schedule=lambda _: 0.0, **kwargs)
+    except TypeError as exc:
+        raise ValueError(f"{where}: the constructor arguments do not fit {spec['class']}: {exc}") from None
+
+
+def write_safe_files(run_dir: Path, policy: Any, normalizer: Any) -> list[Path]:
+    """Write policy.pt, policy.json and (if ``normalizer``) normalizer.npz into ``run_dir``; returns them."""
+    import torch
+
+    run_dir = Path(run_dir)
+    (run_dir / "policy.json").write_text(json.dumps(policy_spec(policy), indent=2))
+    torch.save(policy.state_dict(), run_dir / "policy.pt")
+    written = [run_dir / "policy.json", run_dir / "policy.pt"]
+    if normalizer is not None:
+        np.savez(run_dir / "normalizer.npz", mean=np.asarray(normalizer.obs_rms.mean, np.float64),
+                 var=np.asarray(normalizer.obs_rms.var, np.float64), epsilon=float(normalizer.epsilon),
+                 clip_obs=float(normalizer.clip_obs), norm_obs=bool(normalizer.norm_obs))  # fmt: skip
+        written.append(run_dir / "normalizer.npz")
+    return written
+
+
+def read_safe_files(run_dir: Path) -> tuple[Any, ObservationNormalizer | None]:
+    """(the SB3 policy, in evaluation mode, with its weights; the normaliser or None) from a run folder's data
+    files; nothing is unpickled."""
+    import torch
+
+    run_dir = Path(run_dir)
+    where = str(run_dir / "policy.json")
+    try:
+        spec = json.loads((run_dir / "policy.json").read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise ValueError(f"cannot read {where}: {exc}") from exc
+    policy = build_policy(spec, where)
+    try:
+        state = torch.load(run_dir / "policy.pt", map_location="cpu", weights_only=True)
+        policy.load_state_dict(state)
+    except Exception as exc:  # a foreign or truncated file: torch raises many kinds
+        raise ValueError(f"cannot load the weights {run_dir / 'policy.pt'} into {spec['class']}: {exc}") from exc
+    policy.set_training_mode(False)
+    normalizer = None
+    if (run_dir / "normalizer.npz").exists():
+        try:
+            with np.load(run_dir / "normalizer.npz", allow_pickle=False) as data:
+                mean, var = np.asarray(data["mean"], np.float64), np.asarray(data["var"], np.float64)
+                normalizer = ObservationNormalizer(mean, var, float(data["epsilon"]), float(data["clip_obs"]),
+                                                   bool(data["norm_obs"]))  # fmt: skip
+        except (OSError, KeyError, ValueError) as exc:
+            raise ValueError(f"cannot read the statistics {run_dir / 'normalizer.npz'}: {exc}") from exc
+        expected = policy.observation_space.shape
+        if normalizer.obs_rms.mean.shape != expected or normalizer.obs_rms.var.shape != expected:
+            raise ValueError(f"{run_dir / 'normalizer.npz'}: statistics of shape {normalizer.obs_rms.mean.shape}, "
+                             f"but the policy takes observations of shape {expected}")  # fmt: skip
+    return policy, normalizer
+
+
+def convert(run_dir: Path) -> list[Path]:
+    """Write the data files of a run folder from its pickled ones (``trusted``: run only on folders you trust) and
+    record their checksums in its manifest."""
+    from wmr_gym.rl.manifest import file_sha256
+    from wmr_gym.rl.policies import SB3Policy
+
+    run_dir = Path(run_dir)
+    policy = SB3Policy(run_dir, trusted=True)
+    written = write_safe_files(run_dir, policy.model.policy, policy.normalizer)
+    path = run_dir / "manifest.json"
+    if path.exists():  # the checksums added, every other byte of the manifest's content kept
+        data = json.loads(path.read_text())
+        data["files"] = {**(data.get("files") or {}), **{p.name: file_sha256(p) for p in written}}
+        path.write_text(json.dumps(data, indent=2, default=str))
+    return written
+
+
+def main(argv: list[str] | None = None) -> int:
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="python -m wmr_gym.rl.run_files", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    parser.add_argument("runs", type=Path, nargs="+", help="run folders (model.zip and manifest.json) you trust")
+    args = parser.parse_args(argv)
+    for run in args.runs:
+        try:
+            for path in convert(run):
+                print(f"wrote {path}")
+        except ValueError as exc:
+            parser.error(str(exc))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
