@@ -94,6 +94,12 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
             parser.error(f"--config {config} does not exist")
     if args.cpus_per_trial < 1:
         parser.error("--cpus-per-trial must be >= 1")
+    if args.num_cpus is not None and args.num_cpus < args.cpus_per_trial:
+        parser.error(f"--num-cpus must be at least --cpus-per-trial ({args.cpus_per_trial}), got {args.num_cpus}")
+    if args.timesteps is not None and args.timesteps < 1:
+        parser.error(f"--timesteps must be >= 1, got {args.timesteps}")
+    if args.eval_freq is not None and args.eval_freq < 0:
+        parser.error(f"--eval-freq must be >= 0 (0: no evaluations), got {args.eval_freq}")
     return args
 
 

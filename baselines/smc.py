@@ -48,8 +48,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--video-every", type=int, default=4, help="keep one frame in this many (default 4)")
     parser.add_argument("--video-shrink", type=int, default=1, help="keep one pixel in this many (default 1)")
     args = parser.parse_args(argv)
-    if not args.seconds > 0:
-        parser.error(f"--seconds must be > 0, got {args.seconds}")
+    if not 0 < args.seconds <= 3600:
+        parser.error(f"--seconds must be in (0, 3600] (an hour at 100 Hz at most), got {args.seconds}")
     return args
 
 

@@ -118,7 +118,7 @@ class MPCController:
         self.setpoint_limit_rad_per_s = real("setpoint_limit_rad_per_s", setpoint_limit_rad_per_s, 0.0, low_open=True)
         self.control_dt_s = real("control_dt_s", control_dt_s, 0.0, low_open=True)
         ratio = self.step_s / self.control_dt_s
-        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+        if abs(ratio - round(ratio)) > 1e-6 * max(ratio, 1.0) or round(ratio) < 1:  # float32 periods divide too
             raise ValueError(
                 f"step_s must be a whole number of control periods ({self.control_dt_s} s), got {step_s!r}"
             )

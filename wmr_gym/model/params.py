@@ -110,7 +110,8 @@ class RobotParams:
             )
         object.__setattr__(self, "com_offset_m", (forward, left))
         ratio = self.control_dt_s / self.physics_dt_s
-        if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1 or round(ratio) > MAX_SUBSTEPS:
+        # 1e-6: float32 values of the two periods (rounded to 6e-8 each) still divide
+        if abs(ratio - round(ratio)) > 1e-6 * ratio or round(ratio) < 1 or round(ratio) > MAX_SUBSTEPS:
             raise ValueError(
                 f"physics_dt_s must divide control_dt_s = {self.control_dt_s} s into a whole number of "
                 f"substeps, 1 to {MAX_SUBSTEPS}, got physics_dt_s = {self.physics_dt_s} s"
