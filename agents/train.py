@@ -46,7 +46,8 @@ def _whole(low: int):
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(prog="train.py", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     parser.add_argument("--algo", choices=("ppo", "sac"), default="ppo")
     parser.add_argument("--env", default="WMRTrackRandom-v0", help="training env id (default WMRTrackRandom-v0)")
     parser.add_argument("--residual", action="store_true", default=None,

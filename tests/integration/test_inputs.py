@@ -286,3 +286,57 @@ def test_evaluate_takes_whole_valued_seeds_of_any_sequence():
 
     results = evaluate("smc", "WMRTrack-v0", seeds=np.arange(2), max_steps=3.0)
     assert [r["seed"] for r in results] == [0, 1] and evaluate("smc", seeds=[2.0], max_steps=3)[0]["seed"] == 2
+
+
+JSON_VALUES = st.recursive(
+    st.none() | st.booleans() | st.integers(-10**6, 10**6) | st.floats(allow_nan=False) | st.text(max_size=8),
+    lambda children: st.lists(children, max_size=3) | st.dictionaries(st.text(max_size=6), children, max_size=3),
+    max_leaves=6,
+)
+
+
+@SETTINGS
+@given(changes=st.dictionaries(st.sampled_from(["name", "algo", "env_kwargs", "residual", "observation",
+                                                "observation_features", "normalized", "files", "timesteps",
+                                                "seed", "schema_version", "wall_time_s", "unknown_field"]),
+                               JSON_VALUES, max_size=4))  # fmt: skip
+def test_any_manifest_reads_or_is_refused_by_field(changes):
+    """RunManifest.from_dict on a valid manifest with random fields replaced: it reads, or a ValueError names the
+    field; never another exception (which would surface later, at predict)."""
+    from wmr_gym.rl.manifest import RunManifest
+
+    data = {"name": "run", "algo": "ppo", **changes}
+    try:
+        manifest = RunManifest.from_dict(data, "manifest.json")
+    except ValueError as exc:
+        assert "manifest" in str(exc)
+        named = [key for key in changes if f"'{key}'" in str(exc) or key in str(exc)]
+        assert named or "schema_version" in str(exc), str(exc)
+    else:
+        assert manifest.algo in ("ppo", "sac") and isinstance(manifest.name, str)
+
+
+@SETTINGS
+@given(values=st.lists(st.one_of(st.integers(-5, 10**7).map(str), st.sampled_from(["", "x", "1e3", "2.5", "-0"])),
+                       min_size=4, max_size=4))  # fmt: skip
+def test_train_cli_numbers_parse_or_exit_2_in_one_line(values):
+    import contextlib
+    import io
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "agents"))  # the script's own parser, in-process
+    import train
+
+    names = ("--timesteps", "--n-envs", "--eval-freq", "--seed")
+    argv = [item for name, value in zip(names, values, strict=True) for item in (name, value)]
+    stderr = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(stderr):
+            args = train.parse_args(argv)
+    except SystemExit as stop:
+        assert stop.code == 2
+        err = stderr.getvalue().strip().splitlines()
+        assert err[-1].startswith("train.py: error: argument") and "Traceback" not in "\n".join(err)
+    else:
+        assert args.timesteps >= 1 and args.n_envs >= 1 and args.eval_freq >= 0 and args.seed >= 0
