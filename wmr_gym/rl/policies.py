@@ -2,7 +2,8 @@
 
     policy = load_policy("smc")                               # or "kanayama", "mpc"
     policy = load_policy("smc_tuned")                         # the gains of baselines/tune.py (validation set)
-    policy = load_policy("agents/pretrained/residual_ppo")    # model.zip + vecnormalize.pkl + manifest.json
+    policy = load_policy("residual_ppo_tuned_frames")         # a shipped agent by name: its seed 0 (seed=k: seed k)
+    policy = load_policy("agents/pretrained/ppo/seed_3")      # a run folder: manifest.json and its data files
     policy = load_policy("smc", env=env)                      # bound to that env's robot (its command limits)
 
 Every policy has ``predict(obs) -> (actions, None)`` on raw (unnormalised) WMRTrack observations, single or
@@ -296,22 +297,61 @@ class _LoadedModel:
         self.observation_space = policy.observation_space
 
 
-def load_policy(spec: str | Path, env: Any = None, trusted: bool = False) -> ClassicalPolicy | MPCPolicy | SB3Policy:
-    """``"smc"``, ``"kanayama"``, their tuned gains ``"smc_tuned"`` and ``"kanayama_tuned"``, ``"mpc"``, or a run
-    folder written by agents/train.py or by rl-zoo3; bound to ``env`` if given. A run folder is read from its data
-    files (``wmr_gym.rl.run_files``: nothing is unpickled); ``trusted=True`` reads its pickled model.zip and
-    vecnormalize.pkl instead, which can run code: only for folders you trust."""
+# the shipped agents of a clone of the repository (agents/pretrained/<agent>/seed_<k>/); absent from an installed wheel
+PRETRAINED = Path(__file__).resolve().parents[2] / "agents" / "pretrained"
+DEFAULT_SEED = 0  # the seed an agent's name gives when none is asked for
+
+
+def agent_seeds(folder: Path) -> list[int]:
+    """The training seeds of an agent folder (its seed_<k>/ run folders), sorted."""
+    return sorted(int(p.parent.name.split("_")[1]) for p in Path(folder).glob("seed_*/manifest.json")
+                  if p.parent.name.split("_")[1].isdigit())  # fmt: skip
+
+
+def shipped_agents() -> list[str]:
+    """The names of the agents under agents/pretrained/ that have training seeds (empty outside a clone)."""
+    return sorted(p.name for p in PRETRAINED.iterdir() if agent_seeds(p)) if PRETRAINED.is_dir() else []
+
+
+def _agent_run(folder: Path, seed: int | None) -> Path:
+    """The run folder of ``seed`` (the default seed if None) of an agent folder."""
+    seeds = agent_seeds(folder)
+    chosen = DEFAULT_SEED if seed is None else seed
+    if chosen not in seeds:
+        raise ValueError(f"seed must be one of the agent {folder.name}'s training seeds {seeds}, got {seed!r}")
+    return folder / f"seed_{chosen}"
+
+
+def load_policy(
+    spec: str | Path, env: Any = None, trusted: bool = False, seed: int | None = None
+) -> ClassicalPolicy | MPCPolicy | SB3Policy:
+    """``"smc"``, ``"kanayama"``, their tuned gains ``"smc_tuned"`` and ``"kanayama_tuned"``, ``"mpc"``, a shipped
+    agent by name (``"residual_ppo_tuned_frames"``: its seed ``seed``, 0 by default), an agent folder of seed_<k>/
+    runs (the same), or a run folder written by agents/train.py or by rl-zoo3 (a folder that is itself a run is
+    that run: ``agents/pretrained/ppo`` is the single 5 M-step run, ``"ppo"`` the ten-seed agent's seed 0); bound to
+    ``env`` if given. A run
+    folder is read from its data files (``wmr_gym.rl.run_files``: nothing is unpickled); ``trusted=True`` reads its
+    pickled model.zip and vecnormalize.pkl instead, which can run code: only for folders you trust."""
     policy: ClassicalPolicy | MPCPolicy | SB3Policy
+    path = Path(spec)
+    if isinstance(spec, str) and spec in shipped_agents() and not path.exists():
+        path = _agent_run(PRETRAINED / spec, seed)
+    elif seed is not None or (path.is_dir() and not (path / "model.zip").exists() and agent_seeds(path)):
+        if not agent_seeds(path):
+            raise ValueError(f"seed is for an agent (a name or a folder of seed_<k>/ runs), and {spec!r} is not one")
+        path = _agent_run(path, seed)
     if isinstance(spec, str) and spec in REGISTRY:
         entry = controller_entry(spec)
         policy = MPCPolicy(spec) if entry.planner else ClassicalPolicy(spec, entry.build())
-    elif (Path(spec) / "manifest.json").exists() and (Path(spec) / "model.zip").exists():
-        policy = SB3Policy(Path(spec), trusted)
-    elif is_zoo_run(Path(spec)):
-        policy = SB3Policy(Path(spec), trusted)
+    elif (path / "manifest.json").exists() and (path / "model.zip").exists():
+        policy = SB3Policy(path, trusted)
+    elif is_zoo_run(path):
+        policy = SB3Policy(path, trusted)
     else:
+        agents = shipped_agents()
+        named = f", a shipped agent {agents} (seed= one of its seeds, default {DEFAULT_SEED})" if agents else ""
         raise ValueError(
-            f"policy must be one of {list(policy_names())}, a run folder of agents/train.py (model.zip and "
-            f"manifest.json) or of rl-zoo3 (logs/<algo>/<env_id>_<n>), got {spec!r}"
+            f"policy must be one of {list(policy_names())}{named}, an agent folder of seed_<k>/ runs, a run folder "
+            f"of agents/train.py (model.zip and manifest.json) or of rl-zoo3 (logs/<algo>/<env_id>_<n>), got {spec!r}"
         )
     return policy if env is None else policy.bind(env)

@@ -1,0 +1,45 @@
+"""Shipped agents by name: load_policy and evaluate take an agent's name or folder, and a seed."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from wmr_gym.rl.policies import PRETRAINED, agent_seeds, load_policy, shipped_agents
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_every_shipped_agent_loads_by_name_at_its_default_seed():
+    agents = shipped_agents()
+    assert {"residual_ppo_tuned_frames", "ppo_feedforward_speed", "ppo", "sac"} <= set(agents)
+    for name in agents:
+        policy = load_policy(name)
+        assert policy.manifest.seed == 0 and policy.manifest.source == "agents/train.py", name
+
+
+def test_a_seed_and_an_agent_folder():
+    assert load_policy("ppo_feedforward_speed", seed=3).manifest.seed == 3
+    folder = ROOT / "agents" / "pretrained" / "residual_ppo_tuned_frames"  # no run at its top: its seed 0
+    assert load_policy(folder).manifest.seed == 0 and load_policy(folder, seed=9).manifest.seed == 9
+    assert agent_seeds(PRETRAINED / "residual_ppo_tuned") == [0, 1, 2, 3, 4]
+    # a folder that is itself a run is that run; the name is the agent of the tables
+    assert load_policy(ROOT / "agents" / "pretrained" / "ppo").manifest.timesteps > 4_000_000
+    assert load_policy("ppo").manifest.timesteps == 1_003_520
+
+
+def test_bad_names_and_seeds_are_refused_by_name():
+    with pytest.raises(ValueError, match=r"seed must be one of the agent ppo's training seeds \[0, 1, .*got 42"):
+        load_policy("ppo", seed=42)
+    with pytest.raises(ValueError, match="seed is for an agent"):
+        load_policy("smc", seed=1)
+    with pytest.raises(ValueError, match=r"a shipped agent \['ppo', .*got 'residual_ppo_tuned_frame'"):
+        load_policy("residual_ppo_tuned_frame")
+
+
+def test_evaluate_takes_an_agents_name():
+    from wmr_gym.experiments.rollouts import evaluate
+
+    [result] = evaluate("residual_ppo_tuned_frames", "WMRTrack-v0", seeds=[0], start="paper", max_steps=200)
+    assert not result["terminated"] and result["rms_position_error_m"] > 0
