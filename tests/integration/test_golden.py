@@ -23,6 +23,7 @@ def test_the_generated_c_of_every_shipped_policy_is_unchanged(recorded):
     assert not changed, f"the generated C changed for {changed}"
 
 
+@pytest.mark.slow
 def test_the_comparisons_rows_are_unchanged(recorded):
     same_platform = recorded["platform"] == platform_fingerprint()
     now = json.loads(json.dumps(comparison_rows(comparison_specs()), default=float))  # as recorded
