@@ -10,9 +10,9 @@
 Hyperparameters come from a YAML file in rl-zoo3's format (``agents/configs/<algo>.yml``, the env id's section;
 ``--hyperparameter KEY=VALUE`` overrides an entry). The evaluation env is the validation split: random references
 and random starts like the training env's, from env seeds 20000..20007, the same eight episodes at every
-evaluation (``--eval-freq 0``: none). The run's result is its final model (model.zip); best/ is kept for
-reference only. Writes to ``--out`` (default agents/runs/<config>_<env>_seed<k>; an existing run folder is only
-overwritten with ``--force``): model.zip, vecnormalize.pkl, manifest.json, progress.csv, validation.csv,
+evaluation, five or more per run (``--eval-freq 0``: none). The run's result is its final model (model.zip); best/
+is kept for reference only. Writes to ``--out`` (default agents/runs/<config>_<env>_seed<k>; an existing run
+folder is only overwritten with ``--force``): model.zip, vecnormalize.pkl, manifest.json, progress.csv, validation.csv,
 evaluations.npz and best/ once an evaluation has run, checkpoints/ every ten evaluations.
 
 Each evaluation prints one line (steps, mean return, mean position error, elapsed time, steps/s). Ctrl-C stops
@@ -56,8 +56,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--timesteps", type=_whole(1), default=None, help="override n_timesteps (>= 1)")
     parser.add_argument("--n-envs", type=_whole(1), default=None, help="override n_envs (>= 1)")
     parser.add_argument("--seed", type=_whole(0), default=0)
-    parser.add_argument("--eval-freq", type=_whole(0), default=100_000,
-                        help="timesteps between evaluations (default 100000; 0: no evaluations)")  # fmt: skip
+    parser.add_argument("--eval-freq", type=_whole(0), default=None,
+                        help="timesteps between evaluations (default: a fifth of the budget, at most 100000; "
+                             "0: none)")  # fmt: skip
     parser.add_argument("--threads", type=_whole(1), default=1, help="torch threads (default 1)")
     parser.add_argument("--hyperparameter", action="append", default=[], metavar="KEY=VALUE",
                         help="override an entry of the config's section, e.g. learning_rate=1e-4 (repeatable)")

@@ -342,3 +342,18 @@ def test_the_speed_frame_rescales_speeds_and_integrals_by_hand():
     stopped = obs.copy()
     stopped[3] = 0.0  # a reference that stops: k is held at its floor, 0.05 / 0.2
     assert speed_frame_observation(stopped, features)[4] == pytest.approx(0.6 / 0.25)
+
+
+def test_a_short_run_evaluates_five_times_and_trains_the_budget_its_bar_shows(tmp_path):
+    """Without --eval-freq a run evaluates every fifth of its budget (at most every 100,000 steps), and the budget
+    is rounded up to whole rollouts, which is what SB3 trains and so what the progress bar counts to."""
+    from tests.conftest import CONFIGS, train_tiny
+    from wmr_gym.rl.training import TrainConfig, resolve
+
+    plan = resolve(TrainConfig(config_file=CONFIGS / "ppo.yml", timesteps=1500, n_envs=4))
+    assert plan["timesteps"] == 2048 and plan["eval_freq"] == 300  # 4 robots x 256 steps a rollout
+    assert resolve(TrainConfig(config_file=CONFIGS / "ppo.yml", timesteps=10**6))["eval_freq"] == 100_000
+    manifest = train_tiny(tmp_path / "run", timesteps=1500, eval_freq=None)
+    assert manifest.timesteps == plan["timesteps"]
+    curve = np.genfromtxt(tmp_path / "run" / "validation.csv", delimiter=",", names=True)
+    assert len(curve) >= 5

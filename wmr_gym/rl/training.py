@@ -38,6 +38,7 @@ from wmr_gym.rl.run_files import write_safe_files
 
 PACKAGES = ("wmr-gym", "gymnasium", "numpy", "pymunk", "stable-baselines3", "torch", "rl-zoo3")
 ALGORITHMS = ("ppo", "sac")
+DEFAULT_EVAL_FREQ = 100_000  # env steps between evaluations, for budgets of 500,000 steps and more
 RUN_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "env_wrapper")  # not the algorithm's
 # the names a config's policy_kwargs may use, as rl-zoo3's configs write them
 ACTIVATIONS = ("Tanh", "ReLU", "ELU", "LeakyReLU", "SiLU", "GELU", "Sigmoid", "Identity")
@@ -55,7 +56,8 @@ class TrainConfig:
         timesteps: the budget in env steps (over all robots); None: the config's ``n_timesteps``.
         n_envs: robots in the vector env; None: the config's (16 by default).
         seed: the training seed (the robots' env seeds are seed, seed + 1, ...).
-        eval_freq: env steps between validation evaluations; 0: none.
+        eval_freq: env steps between validation evaluations; 0: none; None: a fifth of the budget, at most
+            100,000 (every run prints at least five evaluations).
         threads: torch's intra-op threads.
         hyperparameters: entries of the section to override (already parsed values).
         name: the run's name; None: ``<config stem>_<env_id>_seed<k>``.
@@ -71,7 +73,7 @@ class TrainConfig:
     timesteps: int | None = None
     n_envs: int | None = None
     seed: int = 0
-    eval_freq: int = 100_000
+    eval_freq: int | None = None
     threads: int = 1
     hyperparameters: dict[str, Any] = field(default_factory=dict)
     name: str | None = None
@@ -281,9 +283,14 @@ def resolve(config: TrainConfig) -> dict[str, Any]:
     n_envs = config.n_envs or int(run.get("n_envs", 16))
     timesteps = int(config.timesteps or run.get("n_timesteps", 1e6))
     name = config.name or f"{Path(config.config_file).stem}_{config.env_id}_seed{config.seed}"
+    eval_freq = config.eval_freq if config.eval_freq is not None else max(min(DEFAULT_EVAL_FREQ, timesteps // 5), 1)
+    # SB3 trains whole rollouts (PPO: n_envs x n_steps transitions; SAC: n_envs): the budget rounded up to them is
+    # what a run trains anyway, and the progress bar's total is then the steps it runs
+    chunk = n_envs * int(algo_kwargs.get("n_steps", 2048)) if config.algo == "ppo" else n_envs
+    timesteps = -(-timesteps // chunk) * chunk
     out = Path(config.out) if config.out is not None else Path("agents") / "runs" / name
     return {"section": section, "run": run, "algo_kwargs": algo_kwargs, "residual": residual, "n_envs": n_envs,
-            "timesteps": timesteps, "name": name, "out": out}  # fmt: skip
+            "timesteps": timesteps, "eval_freq": eval_freq, "name": name, "out": out}  # fmt: skip
 
 
 def build_model(config: TrainConfig, plan: dict[str, Any] | None = None, tensorboard_log: str | None = None):
@@ -321,7 +328,7 @@ def train(config: TrainConfig) -> RunManifest:
         tensorboard_log = None
     model, train_env, eval_env = build_model(config, plan, tensorboard_log)
     model.set_logger(configure(str(out), ["csv"] + (["tensorboard"] if tensorboard_log else [])))  # progress.csv
-    callbacks = build_callbacks(eval_env, out, config.eval_freq, plan["n_envs"], config.verbose)
+    callbacks = build_callbacks(eval_env, out, plan["eval_freq"], plan["n_envs"], config.verbose)
     commit = git_commit(Path(config.config_file).resolve().parent)  # the code the run starts from
     started = time.perf_counter()
     interrupted = False
