@@ -51,8 +51,8 @@ def measure(config_name: str, overrides: dict, steps: int, threads: int) -> dict
     plan = resolve(config)
     model, train_env, eval_env = build_model(config, plan)
     kw = plan["algo_kwargs"]
-    n_envs, n_steps, batch, epochs = plan["n_envs"], kw.get("n_steps", 2048), kw.get("batch_size", 64), kw.get(
-        "n_epochs", 10)  # fmt: skip
+    n_envs = plan["n_envs"]
+    n_steps, batch, epochs = kw.get("n_steps", 2048), kw.get("batch_size", 64), kw.get("n_epochs", 10)  # SB3's defaults
     rollout = n_envs * n_steps
     model.learn(rollout)  # warm-up: one rollout and one update
     steps = max(steps, rollout)

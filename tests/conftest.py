@@ -1,4 +1,5 @@
 import os
+from pathlib import Path
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
@@ -24,7 +25,7 @@ def smc_paper_record():
     return paper_run()
 
 
-ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "agents" / "configs"
 
 

@@ -28,8 +28,7 @@ from wmr_gym.controllers.registry import REGISTRY, ControllerEntry, controller_e
 from wmr_gym.controllers.tuned import TUNED_GAINS, tuned_controller  # noqa: F401  (re-exported)
 from wmr_gym.envs.observation import feature_names
 from wmr_gym.model.params import RobotParams
-from wmr_gym.rl.manifest import DATA_FILES as SAFE_FILES
-from wmr_gym.rl.manifest import RUN_FILES, RunManifest, file_sha256, run_record  # noqa: F401
+from wmr_gym.rl.manifest import DATA_FILES, RUN_FILES, RunManifest, file_sha256, run_record  # noqa: F401
 from wmr_gym.rl.residual import agent_observation, base_law, compose, env_action
 from wmr_gym.rl.run_files import read_safe_files
 
@@ -157,7 +156,7 @@ class SB3Policy:
         else:
             self._check_files(run_dir, manifest)
         self.trusted = trusted
-        if all((run_dir / name).exists() for name in SAFE_FILES[:2]) and not trusted:
+        if (run_dir / "policy.pt").exists() and (run_dir / "policy.json").exists() and not trusted:
             policy, self.normalizer = read_safe_files(run_dir)  # data only: nothing is unpickled
             self.model: Any = _LoadedModel(policy)
             if manifest.normalized and self.normalizer is None:
@@ -230,7 +229,7 @@ class SB3Policy:
         if recorded is None:
             warnings.warn(f"{run_dir}/manifest.json records no checksums: its files cannot be checked", stacklevel=3)
             return
-        for name in (*RUN_FILES, *SAFE_FILES):
+        for name in (*RUN_FILES, *DATA_FILES):
             path = run_dir / name
             if name in recorded and not path.exists():
                 raise ValueError(f"{path} is missing (the manifest records it)")

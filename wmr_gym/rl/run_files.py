@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 
 POLICY_CLASSES = ("ActorCriticPolicy", "SACPolicy")
+# torch activations by name: the allowlist of policy.json, and of the configs' policy_kwargs (rl.training)
 ACTIVATIONS = ("Tanh", "ReLU", "ELU", "LeakyReLU", "SiLU", "GELU", "Sigmoid", "Identity")
 OPTIMIZERS = ("Adam", "AdamW", "RMSprop", "SGD")
 EXTRACTORS = ("FlattenExtractor",)

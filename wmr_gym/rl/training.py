@@ -34,14 +34,12 @@ from wmr_gym.envs.observation import feature_names
 from wmr_gym.envs.splits import VALIDATION_ENV_ID, VALIDATION_EPISODES, VALIDATION_SEED
 from wmr_gym.rl.manifest import BASE_FEATURES, RunManifest, run_record
 from wmr_gym.rl.policies import residual_options
-from wmr_gym.rl.run_files import write_safe_files
+from wmr_gym.rl.run_files import ACTIVATIONS, write_safe_files
 
 PACKAGES = ("wmr-gym", "gymnasium", "numpy", "pymunk", "stable-baselines3", "torch", "rl-zoo3")
 ALGORITHMS = ("ppo", "sac")
 DEFAULT_EVAL_FREQ = 100_000  # env steps between evaluations, for budgets of 500,000 steps and more
 RUN_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "env_wrapper")  # not the algorithm's
-# the names a config's policy_kwargs may use, as rl-zoo3's configs write them
-ACTIVATIONS = ("Tanh", "ReLU", "ELU", "LeakyReLU", "SiLU", "GELU", "Sigmoid", "Identity")
 
 
 @dataclass(frozen=True)
