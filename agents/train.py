@@ -6,6 +6,8 @@
     python agents/train.py --residual                        # residual PPO (configs/residual_ppo.yml)
     python agents/train.py --algo sac --timesteps 200000
     python agents/train.py --timesteps 4096 --out /tmp/run   # a tiny run
+    python agents/train.py --config agents/configs/distill_mpc.yml --init-from agents/pretrained/mpc_student/seed_0
+                                                             # fine-tune a distilled student with PPO
 
 Hyperparameters come from a YAML file in rl-zoo3's format (``agents/configs/<algo>.yml``, the env id's section;
 ``--hyperparameter KEY=VALUE`` overrides an entry). The evaluation env is the validation split: random references
@@ -65,6 +67,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--name", default=None)
     parser.add_argument("--out", type=Path, default=None)
     parser.add_argument("--force", action="store_true", help="train into an --out that holds a run already")
+    parser.add_argument("--init-from", type=Path, default=None,
+                        help="start from this run folder's policy and statistics (a distilled student, say)")
     parser.add_argument("--no-progress-bar", dest="progress_bar", action="store_false")
     args = parser.parse_args(argv)
     if args.config is None:
@@ -75,6 +79,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                          f"{args.algo.upper()}: pass --config FILE; shipped: {available}")  # fmt: skip
     elif not args.config.exists():
         parser.error(f"--config {args.config} does not exist")
+    if args.init_from is not None and not (args.init_from / "policy.pt").exists():
+        parser.error(f"--init-from {args.init_from} is not a run folder with data files (policy.pt, policy.json)")
     import yaml
 
     overrides = {}
@@ -97,7 +103,7 @@ def main(argv: list[str] | None = None) -> int:
     config = TrainConfig(config_file=args.config, algo=args.algo, env_id=args.env, residual=args.residual,
                          timesteps=args.timesteps, n_envs=args.n_envs, seed=args.seed, eval_freq=args.eval_freq,
                          threads=args.threads, hyperparameters=args.overrides, name=args.name, out=args.out,
-                         progress_bar=args.progress_bar)  # fmt: skip
+                         progress_bar=args.progress_bar, init_from=args.init_from)  # fmt: skip
     try:
         out = resolve(config)["out"]
         if (out / "manifest.json").exists() and not args.force:

@@ -230,6 +230,25 @@ class MPCController:
         """Fallbacks of each robot in its current (or last) episode."""
         return [robot.fallbacks for robot in self._robots]
 
+    def applied(self, actions: ArrayLike) -> None:
+        """Tell the controller which action(s) (..., 2), normalised as the env's, were applied at its last call,
+        where another policy drives (DAgger's expert labels a student's states): its memory of the last set-point
+        (the cost's rate term) and its wheel-speed estimate then follow the applied command, not its own."""
+        rows = np.atleast_2d(np.asarray(actions, dtype=np.float64))
+        if rows.shape != (len(self._robots), 2) or not np.all(np.isfinite(rows)):
+            raise ValueError(f"actions must be finite, of shape ({len(self._robots)}, 2) for the robots of the last "
+                             f"call, got shape {rows.shape}")  # fmt: skip
+        r, sep, limit = self.wheel_radius_m, self.wheel_separation_m, self.setpoint_limit_rad_per_s
+        for robot, (a_v, a_w) in zip(self._robots, np.clip(rows, -1.0, 1.0)):
+            v, w = a_v * self.max_linear_speed_m_per_s, a_w * self.max_angular_speed_rad_per_s
+            half = float(np.clip(w * sep / (2.0 * r), -limit, limit))  # the limiter's inverse of (8)
+            mean = float(np.clip(v / r, -(limit - abs(half)), limit - abs(half)))
+            u = np.array([mean + half, mean - half])
+            robot.last = u
+            if self.wheel_lag_s is not None:
+                gain = 1.0 - math.exp(-self.control_dt_s / self.wheel_lag_s)
+                robot.wheels = robot.wheels_before + gain * (u - robot.wheels_before)
+
     def reset(self) -> None:
         """Forget the plans and the statistics (a new evaluation)."""
         self._robots = []
@@ -299,6 +318,7 @@ class MPCController:
         robot.plan = solved
         u = solved[:2]
         robot.last = u.copy()
+        robot.wheels_before = robot.wheels
         if self.wheel_lag_s is not None:  # the lag the model assumes, run on the set-point now applied
             robot.wheels = robot.wheels + (1.0 - math.exp(-self.control_dt_s / self.wheel_lag_s)) * (u - robot.wheels)
         v = r * (u[0] + u[1]) / 2.0  # (8)
@@ -355,6 +375,7 @@ class _RobotState:
         self.duals = np.zeros(0)
         self.last = np.zeros(2)
         self.wheels = np.zeros(2)
+        self.wheels_before = np.zeros(2)  # the estimate before the last call's update (for applied())
         self.step = 0
         self.fallbacks = 0  # in the current episode
 

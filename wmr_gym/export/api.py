@@ -37,14 +37,18 @@ from wmr_gym.rl.policies import SB3Policy, load_policy
 
 def export(spec: str, out: Path, onnx: bool = False, fixed_point: bool = False) -> list[Path]:
     """Write the C export of ``spec`` (anything load_policy takes) into ``out``; returns the files written.
-    ``fixed_point``: the classical laws in integer arithmetic (wmr_gym.export.c_fixed). Everything is generated
+    ``fixed_point``: the classical laws in integer arithmetic (wmr_gym.export.c_fixed), a trained run's network
+    in int16/int32 (wmr_gym.export.quantize). Everything is generated
     before anything is written, so a refused export leaves no files."""
     if not str(out).strip():
         raise ValueError("--out must name a folder, got an empty path")
     policy = load_policy(spec)
     if onnx and not isinstance(policy, SB3Policy):
         raise ValueError(f"--onnx exports a trained run's network; {getattr(policy, 'name', spec)!r} has none")
-    header, source = generate_fixed_c(policy) if fixed_point else generate_c(policy)
+    if fixed_point and isinstance(policy, SB3Policy):  # the network in integers, the rest of the step in float32
+        header, source = generate_c(policy, fixed_network=True)
+    else:
+        header, source = generate_fixed_c(policy) if fixed_point else generate_c(policy)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "wmr_policy.h").write_text(header)
@@ -62,7 +66,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", required=True, help="folder for wmr_policy.h and wmr_policy.c")
     parser.add_argument("--onnx", action="store_true", help="also write policy.onnx (a trained run only)")
     parser.add_argument("--fixed-point", action="store_true",
-                        help="integer arithmetic instead of float32 (the SMC and Kanayama; for CPUs without an FPU)")
+                        help="integer arithmetic instead of float32, for CPUs without an FPU: the SMC and Kanayama "
+                             "whole, a trained run's network in int16 weights and int32 accumulators")
     args = parser.parse_args(argv)
     try:
         written = export(args.policy, args.out, args.onnx, args.fixed_point)

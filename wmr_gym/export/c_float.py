@@ -216,8 +216,11 @@ static void env_action(const float *obs, float *action)
 """
 
 
-def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: float = 1.0) -> tuple[str, str]:
-    """(header, source) of the C export of ``policy`` (a ClassicalPolicy for "smc"/"kanayama", or an SB3Policy)."""
+def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: float = 1.0,
+               fixed_network: bool = False) -> tuple[str, str]:  # fmt: skip
+    """(header, source) of the C export of ``policy`` (a ClassicalPolicy for "smc"/"kanayama", or an SB3Policy).
+    ``fixed_network``: a trained run's network in integer arithmetic (``wmr_gym.export.quantize``; the rest of the
+    step, the normalisation, frames, base law and PI loops, stays float32)."""
     p = params or RobotParams()
     extras: tuple[str, ...] = ()
     kind = "smc"
@@ -281,8 +284,13 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
         sizes = [layers[0][0].shape[1]] + [w.shape[0] for w, _ in layers]
         if sizes[0] != obs_dim:
             raise ValueError(f"the network takes {sizes[0]} inputs, the observation has {obs_dim}")
-        for k, (w, b) in enumerate(layers):
-            mlp += float_array(f"W{k}", w) + float_array(f"B{k}", b)
+        if fixed_network:
+            from wmr_gym.export.quantize import FixedPointNetwork
+
+            mlp += "\n" + FixedPointNetwork(layers, activation, clip_obs).c_source()
+        else:
+            for k, (w, b) in enumerate(layers):
+                mlp += float_array(f"W{k}", w) + float_array(f"B{k}", b)
         widest = max(sizes)
         act = "tanhf(x)" if activation == "Tanh" else "(lessf(0.0f, x) ? x : 0.0f)"
         calls = []
@@ -290,7 +298,9 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
             src, dst = ("a", "b") if k % 2 == 0 else ("b", "a")
             last = k == len(layers) - 1
             calls.append(f"    dense(W{k}, B{k}, {src}, {dst}, {sizes[k]}, {sizes[k + 1]}, {0 if last else 1});")
-        out = "b" if len(layers) % 2 == 1 else "a"
+        out = "net" if fixed_network else ("b" if len(layers) % 2 == 1 else "a")
+        if fixed_network:
+            calls = ["    fixed_network(a, net);"]
         bound = None if output_clip is None else (float_literal(-output_clip), float_literal(output_clip))
         clipped = [f"{out}[{i}]" if bound is None else f"clampf({out}[{i}], {bound[0]}, {bound[1]})" for i in (0, 1)]
         squash_code = (
@@ -326,7 +336,7 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
         difference = f"({difference} - OBS_MEAN_LOW[i])" if split_mean else difference
         view_declaration = ", view[WMR_OBS_DIM]" if view_input == "view" else ""
         view_call = "    agent_view(obs, view);\n" if view_input == "view" else ""
-        body_policy = f"""{mlp}
+        dense = "" if fixed_network else f"""
 static void dense(const float *w, const float *bias, const float *in, float *out, int n_in, int n_out, int hidden)
 {{
     int i, j;
@@ -336,10 +346,12 @@ static void dense(const float *w, const float *bias, const float *in, float *out
         out[i] = hidden ? {act} : x;
     }}
 }}
-
+"""
+        arrays = f"a[{obs_dim}], net[2]" if fixed_network else f"a[{widest}], b[{widest}]"
+        body_policy = f"""{mlp}{dense}
 void wmr_policy_act(const float *obs, float *action)
 {{
-    float a[{widest}], b[{widest}]{view_declaration};
+    float {arrays}{view_declaration};
     int i;
 {view_call}\
     for (i = 0; i < WMR_OBS_DIM; ++i)
@@ -356,7 +368,10 @@ void wmr_policy_act(const float *obs, float *action)
     uses_smc = kind == "smc" or base_law == "smc"
     laws = SIN_COS_C + (ARCTAN_C + SMC_C if uses_smc else "") + (KANAYAMA_C if kind == "kanayama" else "")
     laws += FEEDFORWARD_C if base_law == "feedforward" else ""
-    header = f"""/* wmr_policy.h: the {kind} controller of wmr-gym (python -m wmr_gym.export). C99, float32. */
+    arithmetic = "float32, the network in integers (--fixed-point)" if fixed_network and kind == "mlp" else "float32"
+    if fixed_network and kind == "mlp":
+        defines.append("#define WMR_FIXED_POINT_NETWORK 1")
+    header = f"""/* wmr_policy.h: the {kind} controller of wmr-gym (python -m wmr_gym.export). C99, {arithmetic}. */
 #ifndef WMR_POLICY_H
 #define WMR_POLICY_H
 

@@ -62,6 +62,8 @@ class TrainConfig:
         out: the run folder; None: ``agents/runs/<name>`` under the current folder.
         progress_bar: SB3's progress bar (tqdm and rich).
         verbose: print one line per evaluation and one at the end.
+        init_from: a run folder (a distilled student, say) whose policy weights and normaliser statistics the run
+            starts from, read from its data files (nothing unpickled); its network must be the config's.
     """
 
     config_file: Path
@@ -78,6 +80,7 @@ class TrainConfig:
     out: Path | None = None
     progress_bar: bool = False
     verbose: bool = True
+    init_from: Path | None = None
 
     def __post_init__(self) -> None:
         if self.algo not in ALGORITHMS:
@@ -309,6 +312,28 @@ def build_model(config: TrainConfig, plan: dict[str, Any] | None = None, tensorb
     return model, train_env, eval_env
 
 
+def initialise_from(model: Any, train_env: Any, run_dir: Path) -> None:
+    """Start ``model`` (PPO) from the policy of ``run_dir`` (its weights: actor, critic and log_std as saved) and
+    ``train_env``'s VecNormalize from its statistics, read from the folder's data files; ValueError where the
+    networks or the observation layouts differ."""
+    from wmr_gym.rl.run_files import read_safe_files
+
+    policy, normalizer = read_safe_files(run_dir)
+    try:
+        model.policy.load_state_dict(policy.state_dict())
+    except RuntimeError as exc:  # torch's message names the mismatched tensors
+        raise ValueError(f"init_from {run_dir}: its network is not the config's: {exc}") from exc
+    if normalizer is not None:
+        if not hasattr(train_env, "obs_rms"):
+            raise ValueError(f"init_from {run_dir}: it normalises its observations, the config does not")
+        if train_env.obs_rms.mean.shape != normalizer.obs_rms.mean.shape:
+            raise ValueError(f"init_from {run_dir}: observations of shape {normalizer.obs_rms.mean.shape}, the "
+                             f"config's env gives {train_env.obs_rms.mean.shape}")  # fmt: skip
+        train_env.obs_rms.mean = normalizer.obs_rms.mean.copy()
+        train_env.obs_rms.var = normalizer.obs_rms.var.copy()
+        train_env.obs_rms.count = 1e6  # the statistics are kept, not relearnt: they move as the data does
+
+
 def train(config: TrainConfig) -> RunManifest:
     """Train one run as ``config`` says and write its folder; returns its manifest."""
     from stable_baselines3.common.logger import configure
@@ -325,6 +350,8 @@ def train(config: TrainConfig) -> RunManifest:
     except ImportError:
         tensorboard_log = None
     model, train_env, eval_env = build_model(config, plan, tensorboard_log)
+    if config.init_from is not None:
+        initialise_from(model, train_env, Path(config.init_from))
     model.set_logger(configure(str(out), ["csv"] + (["tensorboard"] if tensorboard_log else [])))  # progress.csv
     callbacks = build_callbacks(eval_env, out, plan["eval_freq"], plan["n_envs"], config.verbose)
     commit = git_commit(Path(config.config_file).resolve().parent)  # the code the run starts from

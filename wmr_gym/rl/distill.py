@@ -1,0 +1,348 @@
+"""Approximate MPC: a network distilled from an expert controller by DAgger (Ross, Gordon & Bagnell, 2011).
+
+    from wmr_gym.rl.distill import DistillConfig, distill
+    manifest = distill(DistillConfig(config_file=Path("agents/configs/distill_mpc.yml"), out=Path("/tmp/student")))
+
+The student is the network of an SB3 PPO run as ``agents/train.py`` would build it from the same rl-zoo3 config (its
+env, residual base, frames, extra observations and ``net_arch``), so its run folder is an ordinary one:
+``load_policy``, ``evaluate``, ``compare.py`` and the C export read it, and ``train.py --init-from`` fine-tunes it
+with PPO. The loop, over ``rounds``:
+
+1. Roll out ``states_per_round`` env steps on the training env (the config's ``WMRTrackRandom-v0``: random
+   references, randomised robots, random and near starts) with ``n_envs`` robots. Round 0 is driven by the expert
+   (behaviour cloning's data); every later round by the current student (DAgger's: the states the student visits).
+2. Label every visited state with the expert's action. The MPC keeps a plan between calls: after each step it is
+   told the action actually applied (``MPCController.applied``), so its rate term and wheel estimate follow the
+   robot the student drives, not the plan it would have driven.
+3. The label is turned into the student's own output: the residual on the base law (``(expert - base) / scale``)
+   in the agent's travel and speed frames, clipped to the action space.
+4. Fit the student's deterministic action (the actor's mean) to every label so far by mean-squared error (Adam),
+   warm-started from the last round, on observations normalised by the data's own mean and variance (saved as the
+   run's normaliser, as VecNormalize would).
+
+Each round appends a line to ``distill.csv``: labels, training and held-out loss, the validation split's mean
+position error, wall time. Labelling is the cost (about 1.4 ms a state for the MPC): a seed runs in one process on
+one torch thread; seeds run side by side (``agents/distill.py --seeds``).
+"""
+
+from __future__ import annotations
+
+import platform
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wmr_gym.envs.observation import feature_names
+from wmr_gym.envs.splits import VALIDATION_ENV_ID, VALIDATION_EPISODES, VALIDATION_SEED
+from wmr_gym.model.checks import real, whole
+from wmr_gym.rl.manifest import BASE_FEATURES, RunManifest, run_record
+from wmr_gym.rl.run_files import write_safe_files
+
+CONSTANT_VARIANCE = 1e-10  # an input whose variance is below this is constant: centred, not scaled
+EXPERTS = ("mpc", "smc", "smc_tuned", "kanayama", "kanayama_tuned")
+
+
+@dataclass(frozen=True)
+class DistillConfig:
+    """One distillation run.
+
+    Attributes:
+        config_file: the student's rl-zoo3 YAML (its ``env_id`` section): env kwargs, residual wrapper, network.
+        expert: the controller imitated, a name of ``EXPERTS`` ("mpc"; a classical law for cheap tests).
+        env_id: the env whose episodes are rolled out (the training distribution).
+        seed: the run's seed (env seeds seed, seed + 1, ...; torch's initialisation and minibatches).
+        rounds: DAgger rounds (1: behaviour cloning only).
+        states_per_round: labelled states per round, over all robots.
+        n_envs: robots rolled out side by side.
+        epochs: passes over the aggregated data per round; batch_size: its minibatch; learning_rate: Adam's.
+        holdout_fraction: the share of each round's states kept out of the fit to measure the held-out loss.
+        threads: torch's intra-op threads.
+        name: the run's name (None: ``<config stem>_seed<k>``); out: its folder (None: ``agents/runs/<name>``).
+        validate: evaluate the student on the validation split after each round.
+        verbose: print one line per round.
+    """
+
+    config_file: Path
+    expert: str = "mpc"
+    env_id: str = "WMRTrackRandom-v0"
+    seed: int = 0
+    rounds: int = 3
+    states_per_round: int = 50_000
+    n_envs: int = 16
+    epochs: int = 30
+    batch_size: int = 512
+    learning_rate: float = 1e-3
+    holdout_fraction: float = 0.05
+    threads: int = 1
+    name: str | None = None
+    out: Path | None = None
+    validate: bool = True
+    verbose: bool = True
+
+    def __post_init__(self) -> None:
+        if self.expert not in EXPERTS:
+            raise ValueError(f"expert must be one of {list(EXPERTS)}, got {self.expert!r}")
+        for name, low in (("seed", 0), ("rounds", 1), ("states_per_round", 1), ("n_envs", 1), ("epochs", 1),
+                          ("batch_size", 1), ("threads", 1)):  # fmt: skip
+            whole(name, getattr(self, name), low)
+        real("learning_rate", self.learning_rate, 0.0, 1.0, low_open=True)
+        real("holdout_fraction", self.holdout_fraction, 0.0, 0.5)
+
+
+def residual_target(expert_action: np.ndarray, base_action: np.ndarray, obs: np.ndarray,
+                    residual: dict[str, Any]) -> np.ndarray:  # fmt: skip
+    """The student's output (N, 2) that reproduces the expert's env action (N, 2): the inverse of ResidualControl's
+    composition ``clip(base + scale * env_action(a))`` without a fade, clipped to [-1, 1]."""
+    from wmr_gym.rl.residual import env_action
+
+    if residual.get("fade_m") is not None:
+        raise ValueError("distillation needs a residual without a fade (fade_m: None): the fade hides the output")
+    scale = np.broadcast_to(np.asarray(residual.get("scale", 1.0), dtype=np.float64), (2,))
+    in_env_frame = (np.asarray(expert_action, np.float64) - np.asarray(base_action, np.float64)) / scale
+    travel, speed = bool(residual.get("travel_frame")), bool(residual.get("speed_frame"))
+    # the frames act on each component by a factor (a sign, the speed factor k): the inverse divides by it
+    factors = np.asarray(env_action(np.ones_like(in_env_frame), obs, travel, speed), dtype=np.float64)
+    return np.clip(in_env_frame / factors, -1.0, 1.0)
+
+
+class Student:
+    """The student's policy in the residual composition: the raw network's deterministic output, its view of the
+    env's observation, and the env action that results. ``policy`` is SB3's ActorCriticPolicy."""
+
+    def __init__(self, policy: Any, residual: dict[str, Any], features: tuple[str, ...], base: Any) -> None:
+        self.policy, self.residual, self.features, self.base = policy, residual, features, base
+        self.mean = np.zeros(len(features))
+        self.var = np.ones(len(features))
+        self.epsilon, self.clip_obs = 1e-8, 10.0
+
+    def view(self, obs: np.ndarray) -> np.ndarray:
+        from wmr_gym.rl.residual import agent_observation
+
+        obs = np.asarray(obs, dtype=np.float32)  # as SB3Policy sees it
+        return np.asarray(agent_observation(obs, self.features, bool(self.residual.get("travel_frame")),
+                                            bool(self.residual.get("speed_frame"))), dtype=np.float64)  # fmt: skip
+
+    def normalise(self, view: np.ndarray) -> np.ndarray:
+        return np.clip((view - self.mean) / np.sqrt(self.var + self.epsilon), -self.clip_obs, self.clip_obs)
+
+    def output(self, normalised: Any) -> Any:
+        """The actor's mean for normalised views (a torch tensor (N, d) -> (N, 2))."""
+        features = self.policy.extract_features(normalised, self.policy.pi_features_extractor)
+        return self.policy.action_net(self.policy.mlp_extractor.forward_actor(features))
+
+    def env_actions(self, obs: np.ndarray) -> np.ndarray:
+        import torch
+
+        from wmr_gym.rl.residual import compose, env_action
+
+        with torch.no_grad():
+            raw = self.output(torch.as_tensor(self.normalise(self.view(obs)), dtype=torch.float32)).numpy()
+        residual = self.residual
+        action = env_action(np.clip(raw, -1.0, 1.0), obs, bool(residual.get("travel_frame")),
+                            bool(residual.get("speed_frame")))  # fmt: skip
+        base_action, _ = self.base.predict(obs)
+        return compose(base_action, action, residual.get("scale", 1.0))
+
+
+def _expert(name: str, env: Any) -> Any:
+    from wmr_gym.rl.policies import load_policy
+
+    if name == "mpc":
+        from wmr_gym.controllers.mpc import MPCController
+
+        return MPCController.for_env(env)
+    return load_policy(name).bind(env)
+
+
+def rollout(env: Any, expert: Any, student: Student, states: int, seed: int,
+            student_drives: bool) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:  # fmt: skip
+    """(views (M, d), targets (M, 2), statistics) of ``states`` steps (rounded up to whole vector steps) of ``env``
+    driven by the student or the expert, every state labelled by the expert."""
+    obs, _ = env.reset(seed=seed)
+    if hasattr(expert, "reset"):
+        expert.reset()
+    views, targets, lost, steps = [], [], 0, -(-states // env.num_envs)
+    for _ in range(steps):
+        expert_action, _ = expert.predict(obs)
+        base_action, _ = student.base.predict(obs)
+        targets.append(residual_target(expert_action, base_action, obs, student.residual))
+        views.append(student.view(obs))
+        action = student.env_actions(obs) if student_drives else expert_action
+        if student_drives and hasattr(expert, "applied"):
+            expert.applied(action)
+        obs, _, terminated, _, _ = env.step(action)
+        lost += int(np.sum(terminated))
+    return np.concatenate(views), np.concatenate(targets), {"lost": float(lost)}
+
+
+def fit(student: Student, views: np.ndarray, targets: np.ndarray, epochs: int, batch_size: int,
+        learning_rate: float, generator: np.random.Generator) -> float:  # fmt: skip
+    """Fit the student's output to ``targets`` by MSE on the normalised ``views``; returns the last epoch's loss."""
+    import torch
+
+    x = torch.as_tensor(student.normalise(views), dtype=torch.float32)
+    y = torch.as_tensor(targets, dtype=torch.float32)
+    parameters = [*student.policy.mlp_extractor.policy_net.parameters(), *student.policy.action_net.parameters()]
+    optimiser = torch.optim.Adam(parameters, lr=learning_rate)
+    loss_value = float("nan")
+    for _ in range(epochs):
+        order = torch.as_tensor(generator.permutation(len(x)))
+        total = 0.0
+        for start in range(0, len(x), batch_size):
+            batch = order[start : start + batch_size]
+            loss = torch.mean((student.output(x[batch]) - y[batch]) ** 2)
+            optimiser.zero_grad()
+            loss.backward()
+            optimiser.step()
+            total += float(loss.detach()) * len(batch)
+        loss_value = total / len(x)
+    return loss_value
+
+
+def held_out_loss(student: Student, views: np.ndarray, targets: np.ndarray) -> float:
+    import torch
+
+    if len(views) == 0:
+        return float("nan")
+    with torch.no_grad():
+        out = student.output(torch.as_tensor(student.normalise(views), dtype=torch.float32)).numpy()
+    return float(np.mean((out - targets) ** 2))
+
+
+def distill(config: DistillConfig) -> RunManifest:
+    """Distil ``config.expert`` into the student of ``config.config_file`` and write its run folder."""
+    import gymnasium as gym
+    import torch
+    from gymnasium.vector import AutoresetMode
+
+    from wmr_gym.rl.residual import base_controller
+    from wmr_gym.rl.training import TrainConfig, base_gains, build_model, git_commit, package_versions, resolve
+
+    train_config = TrainConfig(config_file=Path(config.config_file), env_id=config.env_id, seed=config.seed,
+                               n_envs=config.n_envs, timesteps=1, threads=config.threads, eval_freq=0,
+                               name=config.name or f"{Path(config.config_file).stem}_seed{config.seed}",
+                               out=config.out, verbose=False)  # fmt: skip
+    plan = resolve(train_config)
+    residual, out, run = plan["residual"], plan["out"], plan["run"]
+    if residual is None:
+        raise ValueError(f"{config.config_file} configures no residual wrapper: the student is a residual on a "
+                         "base law (the feedforward, usually), so that its output is the expert's correction")  # fmt: skip
+    torch.manual_seed(config.seed)
+    model, train_env, _ = build_model(train_config, plan)
+    env_kwargs = dict(run.get("env_kwargs") or {})
+    extras = tuple(env_kwargs.get("extra_observations", ()))
+    features = tuple(feature_names(extras))
+    env = gym.make_vec(config.env_id, num_envs=config.n_envs, autoreset_mode=AutoresetMode.SAME_STEP, **env_kwargs)
+    base = base_controller(residual.get("controller", "smc"), env)
+    student = Student(model.policy, residual, features, base)
+    expert = _expert(config.expert, env)
+    generator = np.random.default_rng(config.seed)
+    out.mkdir(parents=True, exist_ok=True)
+    log = out / "distill.csv"
+    log.unlink(missing_ok=True)
+    views: list[np.ndarray] = []
+    targets: list[np.ndarray] = []
+    held_views: list[np.ndarray] = []
+    held_targets: list[np.ndarray] = []
+    started = time.perf_counter()
+    commit = git_commit(Path(config.config_file).resolve().parent)
+    validation = None
+    for round_index in range(config.rounds):
+        round_seed = config.seed * 1000 + round_index * 100  # a fresh set of episodes each round
+        v, t, stats = rollout(env, expert, student, config.states_per_round, round_seed, round_index > 0)
+        held = generator.random(len(v)) < config.holdout_fraction
+        views.append(v[~held])
+        targets.append(t[~held])
+        held_views.append(v[held])
+        held_targets.append(t[held])
+        all_views, all_targets = np.concatenate(views), np.concatenate(targets)
+        student.mean, student.var = all_views.mean(axis=0), all_views.var(axis=0)
+        # a constant input (v_r / k in the speed frame) would be divided by sqrt(epsilon): its float32 rounding, an
+        # ULP of it, would then move the network's input by 1e-3 and the exports' actions off Python's
+        student.var = np.where(student.var < CONSTANT_VARIANCE, 1.0, student.var)
+        loss = fit(student, all_views, all_targets, config.epochs, config.batch_size, config.learning_rate,
+                   generator)  # fmt: skip
+        held_loss = held_out_loss(student, np.concatenate(held_views), np.concatenate(held_targets))
+        _save(out, model, train_env, student, len(all_views))
+        if config.validate:
+            validation = _validate(out, plan, config, env_kwargs, extras, residual)
+        elapsed = time.perf_counter() - started
+        with open(log, "a") as f:
+            if f.tell() == 0:
+                f.write("round,labels,driver,lost_in_rollout,train_loss,held_out_loss,validation_rms_error_m,elapsed_s\n")
+            error = validation if validation is not None else float("nan")
+            f.write(f"{round_index},{len(all_views)},{'expert' if round_index == 0 else 'student'},"
+                    f"{int(stats['lost'])},{loss!r},{held_loss!r},{error!r},{elapsed:.1f}\n")  # fmt: skip
+        if config.verbose:
+            print(f"round {round_index}: {len(all_views):7d} labels | loss {loss:.2e} (held out {held_loss:.2e}) | "
+                  f"validation RMS error {1000 * (validation or float('nan')):6.2f} mm | lost in rollout "
+                  f"{int(stats['lost'])} | {elapsed:5.0f} s", flush=True)  # fmt: skip
+    env.close()
+    wall_s = time.perf_counter() - started
+    manifest = RunManifest(
+        name=plan["name"], algo="ppo", residual=residual, residual_base_gains=base_gains(residual),
+        env_id=config.env_id, env_kwargs=env_kwargs, observation=[*BASE_FEATURES, *extras], n_envs=config.n_envs,
+        timesteps=int(sum(len(v) for v in views) + sum(len(v) for v in held_views)), wall_time_s=wall_s,
+        seed=config.seed,
+        validation={"env_id": VALIDATION_ENV_ID, "start": "random",
+                    "seeds": [VALIDATION_SEED + i for i in range(VALIDATION_EPISODES)],
+                    "rms_position_error_m": validation},
+        checkpoint="final", config_file=str(config.config_file),
+        hyperparameters={**plan["section"], "distill": {
+            "expert": config.expert, "rounds": config.rounds, "states_per_round": config.states_per_round,
+            "epochs": config.epochs, "batch_size": config.batch_size, "learning_rate": config.learning_rate,
+            "holdout_fraction": config.holdout_fraction}},
+        git_commit=commit, packages=package_versions(), python=platform.python_version(),
+        command=" ".join([Path(sys.executable).name, *sys.argv]), date=time.strftime("%Y-%m-%d %H:%M:%S"),
+        source="agents/distill.py", **run_record(out, feature_names(extras)),
+    )  # fmt: skip
+    manifest.write(out / "manifest.json")
+    if config.verbose:
+        print(f"distilled {config.expert} into {plan['name']} in {wall_s:.0f} s -> {out}", flush=True)
+    return manifest
+
+
+def _save(out: Path, model: Any, train_env: Any, student: Student, count: int) -> None:
+    """The run's files: model.zip (to fine-tune, trusted), vecnormalize.pkl and the safe files load_policy reads,
+    with the normaliser set to the data's statistics."""
+    train_env.obs_rms.mean = student.mean.copy()
+    train_env.obs_rms.var = student.var.copy()
+    train_env.obs_rms.count = float(count)
+    train_env.epsilon, train_env.clip_obs = student.epsilon, student.clip_obs
+    model.save(out / "model.zip")
+    train_env.save(str(out / "vecnormalize.pkl"))
+    write_safe_files(out, model.policy, train_env)
+
+
+def _validate(out: Path, plan: dict, config: DistillConfig, env_kwargs: dict, extras: tuple, residual: dict) -> float:
+    """The student's RMS position error (m), averaged over the validation split's episodes, from its saved files
+    (a lost episode counts with its error up to the loss)."""
+    import gymnasium as gym
+
+    from wmr_gym.rl.policies import SB3Policy
+
+    provisional = RunManifest(name=plan["name"], algo="ppo", residual=residual, env_id=config.env_id,
+                              env_kwargs=env_kwargs, observation=[*BASE_FEATURES, *extras], source="agents/distill.py",
+                              **run_record(out, feature_names(extras)))  # fmt: skip
+    provisional.write(out / "manifest.json")
+    policy = SB3Policy(out)
+    venv = gym.make_vec(VALIDATION_ENV_ID, num_envs=VALIDATION_EPISODES, **env_kwargs)
+    policy.bind(venv)
+    obs, _ = venv.reset(seed=VALIDATION_SEED)
+    squares, steps = np.zeros(VALIDATION_EPISODES), np.zeros(VALIDATION_EPISODES)
+    alive = np.ones(VALIDATION_EPISODES, dtype=bool)
+    while alive.any():
+        action, _ = policy.predict(obs)
+        obs, _, terminated, truncated, info = venv.step(action)
+        squares += np.where(alive, np.asarray(info["position_error"]) ** 2, 0.0)
+        steps += alive
+        alive &= ~(terminated | truncated)
+    venv.close()
+    return float(np.mean(np.sqrt(squares / steps)))
+
+
+__all__ = ["EXPERTS", "DistillConfig", "Student", "distill", "residual_target"]
