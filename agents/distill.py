@@ -93,7 +93,7 @@ def _one(args: argparse.Namespace, seed: int, folder: Path) -> str:
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     if args.workers == 1 or len(args.seeds) == 1:
-        for seed, folder in zip(args.seeds, args.folders):
+        for seed, folder in zip(args.seeds, args.folders, strict=True):
             print(_one(args, seed, folder), flush=True)
         return
     with ProcessPoolExecutor(max_workers=args.workers) as pool:

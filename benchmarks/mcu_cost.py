@@ -39,10 +39,14 @@ PERIOD_S = 0.01
 CPI = (1.0, 1.5)
 PACKAGES = {"arm-none-eabi-gcc": "gcc-arm-none-eabi", "qemu-system-arm": "qemu-system-arm"}
 FIXED = ":fixed"  # a spec's suffix for python -m wmr_gym.export --fixed-point
-DEFAULT = ["smc", "smc" + FIXED, "kanayama", "kanayama" + FIXED] + [
-    str(ROOT / "agents" / "pretrained" / name)
-    for name in ("ppo", "residual_ppo", "ppo_small", "residual_ppo_small")
-    if (ROOT / "agents" / "pretrained" / name / "model.zip").exists()
+# the classical laws (paper and tuned gains) in float and fixed point, and the comparison's agents' seed 0 in float
+# and fixed point: the headline agents, plain PPO, residual PPO on the SMC and on the tuned SMC, SAC, the distilled MPC
+# and its PPO fine-tuning
+CLASSICAL = ["smc", "smc_tuned", "kanayama", "kanayama_tuned"]
+AGENTS = ["residual_ppo_tuned_frames", "ppo_feedforward_speed", "ppo", "residual_ppo", "residual_ppo_tuned", "sac",
+          "mpc_student", "mpc_student_ppo"]
+DEFAULT = [spec for name in CLASSICAL for spec in (name, name + FIXED)] + [
+    spec for name in AGENTS if (ROOT / "agents" / "pretrained" / name).is_dir() for spec in (name, name + FIXED)
 ]
 
 

@@ -86,6 +86,13 @@ IN_FRAMES = [str(ROOT / "agents/pretrained" / name / "seed_0")
              for name in ("residual_ppo_tuned_frames", "ppo_feedforward_speed", "ppo_feedforward")]  # fmt: skip
 ALL = [(spec, False) for spec in POLICIES + IN_FRAMES] + [("kanayama_tuned", False), (RESIDUAL_ON_TUNED, False)]
 ALL += FIXED_POINT
+# every shipped network family in fixed point (wmr_gym.export.quantize): PPO; residual on the SMC, the tuned SMC and
+# the feedforward; the travel and speed frames; SAC with its Hardtanh
+FIXED_NETWORKS = [(str(ROOT / "agents/pretrained/ppo"), True), (str(ROOT / "agents/pretrained/residual_ppo"), True),
+                  (RESIDUAL_ON_TUNED, True), *((spec, True) for spec in IN_FRAMES),
+                  (str(ROOT / "agents/pretrained/sac/seed_0"), True)]  # fmt: skip
+ALL += FIXED_NETWORKS
+FIXED_NETWORK_BOUND = 2e-3  # |C - Python| per action component, the issue's target; measured 4e-5 to 1.1e-3 (SAC)
 
 
 def variant_id(case: tuple[str, bool]) -> str:
@@ -129,12 +136,16 @@ def test_the_c_policy_matches_python_on_10000_observations(case, tmp_path):
     worst = float(np.abs(c_act_batch(lib, observations) - policy.predict(observations)[0]).max())
     # measured: float 2e-7 (SMC) to 4e-7 (PPO); fixed point 2e-7 (Kanayama) to 3e-6 (tuned SMC)
     in_speed_frame = (getattr(policy, "residual", None) or {}).get("speed_frame")
-    assert worst < (ACT_BOUND_SPEED_FRAME if in_speed_frame else ACT_BOUND)
+    if case in FIXED_NETWORKS:
+        assert worst < FIXED_NETWORK_BOUND
+    else:
+        assert worst < (ACT_BOUND_SPEED_FRAME if in_speed_frame else ACT_BOUND)
 
 
 @needs_compiler
 @pytest.mark.parametrize("case", [("smc", False), (str(ROOT / "agents/pretrained/residual_ppo"), False),
-                                  ("smc", True)], ids=variant_id)  # fmt: skip
+                                  ("smc", True), (IN_FRAMES[0], True), (IN_FRAMES[1], True)],
+                         ids=variant_id)  # fmt: skip
 def test_a_20_s_episode_driven_by_the_c_stays_within_1_mm_of_python(case, tmp_path):
     spec, fixed = case
     lib = build(spec, tmp_path, fixed)
@@ -150,7 +161,9 @@ def test_a_20_s_episode_driven_by_the_c_stays_within_1_mm_of_python(case, tmp_pa
             obs, _, _, _, info = env.step(action)
             poses.append(info["pose"])
         runs[driver] = np.array(poses)
-    assert np.abs(runs["c"][:, :2] - runs["python"][:, :2]).max() < 1e-3  # measured: 6e-9 m float, 3e-8 m fixed point
+    # measured: 6e-9 m float, 3e-8 m the fixed-point SMC; fixed-point networks in the frames 0.02-0.07 mm (SAC's
+    # 128-128 ReLU actor, with actions within 1.1e-3, drifts 2.3 mm: docs/deployment.md)
+    assert np.abs(runs["c"][:, :2] - runs["python"][:, :2]).max() < 1e-3
 
 
 @needs_compiler
@@ -187,13 +200,11 @@ def test_the_mpc_is_refused_with_a_reason(tmp_path):
         export("mpc", tmp_path)
 
 
-def test_the_fixed_point_export_refuses_networks_and_gains_beyond_its_range(tmp_path):
+def test_the_fixed_point_export_refuses_gains_beyond_its_range(tmp_path):
     from wmr_gym.controllers import SlidingModeController
     from wmr_gym.export.c_fixed import generate_fixed_c
     from wmr_gym.rl.policies import ClassicalPolicy
 
-    with pytest.raises(ValueError, match="--fixed-point exports the classical laws"):
-        export(str(ROOT / "agents/pretrained/ppo"), tmp_path, fixed_point=True)
     narrow = ClassicalPolicy("smc", SlidingModeController(delta2=0.001))  # 1 / delta2 = 1000, beyond Q24's 128
     with pytest.raises(ValueError, match="INV_DELTA2 = 1000.0 does not fit"):
         generate_fixed_c(narrow)

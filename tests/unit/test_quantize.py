@@ -11,7 +11,8 @@ from wmr_gym.export.quantize import INT32_LIMIT, FixedPointNetwork, tanh_q
 
 def random_net(sizes, scale=0.4, seed=0):
     rng = np.random.default_rng(seed)
-    return [(rng.normal(0, scale, (n_out, n_in)), rng.normal(0, 0.1, n_out)) for n_in, n_out in zip(sizes, sizes[1:])]
+    shapes = zip(sizes, sizes[1:], strict=False)
+    return [(rng.normal(0, scale, (n_out, n_in)), rng.normal(0, 0.1, n_out)) for n_in, n_out in shapes]
 
 
 def float_forward(layers, x, activation):
@@ -28,7 +29,7 @@ def test_tanh_by_table_is_within_1_3e_4_odd_and_saturates(fraction):
     x = np.linspace(-10, 10, 200_001)
     acc = np.round(x * 2**fraction).astype(np.int64)
     value = tanh_q(acc, fraction) / 2**14
-    assert np.abs(value - np.tanh(acc / 2**fraction)).max() < 1.3e-4  # measured 1.25e-4: interpolation 2.4e-5, the Q14 argument, table and output
+    assert np.abs(value - np.tanh(acc / 2**fraction)).max() < 1.3e-4  # measured 1.25e-4
     assert np.array_equal(tanh_q(-acc, fraction), -tanh_q(acc, fraction))
     assert tanh_q(np.array([9 << fraction]), fraction)[0] == 1 << 14
 

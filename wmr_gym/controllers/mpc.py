@@ -239,7 +239,7 @@ class MPCController:
             raise ValueError(f"actions must be finite, of shape ({len(self._robots)}, 2) for the robots of the last "
                              f"call, got shape {rows.shape}")  # fmt: skip
         r, sep, limit = self.wheel_radius_m, self.wheel_separation_m, self.setpoint_limit_rad_per_s
-        for robot, (a_v, a_w) in zip(self._robots, np.clip(rows, -1.0, 1.0)):
+        for robot, (a_v, a_w) in zip(self._robots, np.clip(rows, -1.0, 1.0), strict=True):
             v, w = a_v * self.max_linear_speed_m_per_s, a_w * self.max_angular_speed_rad_per_s
             half = float(np.clip(w * sep / (2.0 * r), -limit, limit))  # the limiter's inverse of (8)
             mean = float(np.clip(v / r, -(limit - abs(half)), limit - abs(half)))

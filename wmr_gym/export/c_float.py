@@ -27,6 +27,7 @@ from wmr_gym.export.common import (
     reset_c,
     residual_base_law,
 )
+from wmr_gym.export.quantize import INPUT_FRACTION
 from wmr_gym.model.params import TWO_PI, RobotParams
 from wmr_gym.rl.policies import ClassicalPolicy, SB3Policy
 
@@ -271,7 +272,10 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
             clip_obs = float(normalizer.clip_obs)
         else:
             mean, inv_std, clip_obs = np.zeros(obs_dim), np.ones(obs_dim), 1e30
-        mlp += float_array("OBS_MEAN", mean) + float_array("OBS_INV_STD", inv_std)
+        # the fixed-point network takes its input already in Q14 (quantize.INPUT_FRACTION): the scale by 2^14 is
+        # folded into 1/std and the clip, where it is exact (a power of two), and saves a multiplication an input
+        input_scale = 2.0**INPUT_FRACTION if fixed_network else 1.0
+        mlp += float_array("OBS_MEAN", mean) + float_array("OBS_INV_STD", np.asarray(inv_std) * input_scale)
         # An input of (nearly) constant value (v_r / k in the speed frame) has a tiny variance, and the float32
         # rounding of its mean, times its 1/std, would move the network's input (VecNormalize computes it in
         # float64): where that exceeds 1e-6, the mean's rounding error is kept as a second float and subtracted
@@ -280,7 +284,7 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
         split_mean = bool(np.max(np.abs(mean_low * inv_std)) > MEAN_SPLIT_THRESHOLD)
         if split_mean:
             mlp += float_array("OBS_MEAN_LOW", mean_low)
-        mlp += f"#define OBS_CLIP {float_literal(clip_obs)}\n"
+        mlp += f"#define OBS_CLIP {float_literal(clip_obs * input_scale)}\n"
         sizes = [layers[0][0].shape[1]] + [w.shape[0] for w, _ in layers]
         if sizes[0] != obs_dim:
             raise ValueError(f"the network takes {sizes[0]} inputs, the observation has {obs_dim}")

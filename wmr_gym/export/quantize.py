@@ -5,18 +5,19 @@ The formats are chosen per layer, in powers of two (``Q<f>``: value * 2^f in an 
 
 * the input: the normalised observation (clipped to +-``clip_obs``, 10) in an int32, Q14 (in int16 at Q11 its
   rounding was most of the error);
-* a layer's weights in int16 with as many fraction bits as both int16 and the accumulator allow: the accumulator,
-  sum_j W_ij x_j + b_i, is an int32 whose worst case (every input at its format's bound, every product of the same
-  sign) is checked to fit, so it can never overflow, whatever the observation;
-* tanh's output in Q14 (+-1 with a bit of headroom for the next accumulator); tanh itself by a table of 257 Q14
-  values over [0, 8] in steps of 1/32, interpolated linearly on the argument in Q13 (error below 1e-4), odd
+* a layer's weights in int16, each output row with as many fraction bits as both int16 and the accumulator allow:
+  the accumulator, sum_j W_ij x_j + b_i, is an int32 whose worst case (every input at its format's bound, every
+  product of one sign) is checked to fit, so it can never overflow, whatever the observation; where that would
+  leave a row fewer than 12 fraction bits, the layer's accumulators are int64 instead (one SMLAL per product);
+* tanh's output in Q14 (+-1 with a bit of headroom for the next accumulator); tanh itself by a table of 513 Q14
+  values over [0, 8] in steps of 1/64, interpolated linearly on the argument in Q14 (error below 1.3e-4), odd
   symmetry, 1 beyond 8;
-* ReLU's output in int16, Q(15 - ceil(log2(B))), B four times the largest activation over calibration inputs (the
-  run's normalised observations are near unit variance: standard normal draws, clipped), saturated at the format's
-  bound;
+* ReLU's output in int16, in the finest format that holds the largest activation over calibration inputs (the
+  run's normalised observations are near unit variance: standard normal draws, clipped), saturated at its bound;
 * the output layer's accumulator converted to float once, for the float squash (PPO's clip, SAC's tanh).
 
-Shifts are arithmetic (floor), as gcc and clang do on every target; the C and ``FixedPointNetwork.forward`` do the
+Every shift to a coarser format rounds (a floor would bias each unit by half a step); right shifts of negative
+integers are arithmetic, as gcc and clang do on every target; the C and ``FixedPointNetwork.forward`` do the
 same integer operations, so they agree bit for bit. On the Cortex-M3 (no DSP extension) a multiply-accumulate is a
 halfword load and one MLA: the hidden layers compute eight outputs per pass over the inputs, so each input is
 loaded once per eight outputs, their weights interleaved by eights in that order.
@@ -145,10 +146,11 @@ class FixedPointNetwork:
                 fraction, bound = out_fraction, out_bound
 
     def quantize_input(self, normalised: np.ndarray) -> np.ndarray:
-        """The normalised observation(s) in the input format (int32): float32 x * 2^f, rounded half away from 0."""
+        """The normalised observation(s) in the input format (int32): float32 x * 2^f, truncated (the C folds
+        2^f into 1/std; the truncation's bias, under 6e-5 of a standard deviation, costs less than a rounding's
+        float addition per input)."""
         x = np.asarray(normalised, dtype=np.float32) * np.float32(2**self.input_fraction)
-        half = np.where(x < 0, np.float32(-0.5), np.float32(0.5)).astype(np.float32)
-        return np.trunc((x + half).astype(np.float32)).astype(np.int64)
+        return np.trunc(x).astype(np.int64)
 
     def forward(self, normalised: np.ndarray) -> np.ndarray:
         """The output layer's values (N, n_out) in float32 for normalised observations (N, d) (clipped already)."""
@@ -185,7 +187,8 @@ class FixedPointNetwork:
             src = "qin" if k == 0 else src
             if layer.activation is None:
                 scales = np.exp2(-layer.accumulator_fraction.astype(np.float64))
-                parts.append(f"static const float QF{k}[{n_out}] = {{{', '.join(f'{float(v)!r}f' for v in scales)}}};\n")
+                literals = ", ".join(f"{float(v)!r}f" for v in scales)
+                parts.append(f"static const float QF{k}[{n_out}] = {{{literals}}};\n")
                 calls.append(f"""    for (i = 0; i < {n_out}; ++i) {{
         const int16_t *w = QW{k} + i * {n_in};
         {acc_type} acc = QB{k}[i];
@@ -203,7 +206,7 @@ class FixedPointNetwork:
                 store = f"{function}(acc[m], QS{k}[i + m])"
             if blocked:
                 accumulate = "\n".join(f"            acc[{m}] += ({acc_type})w[{m}] * x;" for m in range(BLOCK))
-                calls.append(f"""    for (i = 0; i < {n_out}; i += {BLOCK}) {{ /* eight outputs a pass: each input loaded once */
+                calls.append(f"""    for (i = 0; i < {n_out}; i += {BLOCK}) {{ /* eight outputs a pass */
         const int16_t *w = QW{k} + i * {n_in};
         {acc_type} acc[{BLOCK}];
         int m;
@@ -228,19 +231,15 @@ class FixedPointNetwork:
                 "    return (int16_t)(acc > 32767 ? 32767 : acc);\n}\n\n"
                 if any(layer.activation == "relu" for layer in self.layers) else "")  # fmt: skip
         n_in = self.layers[0].weights.shape[1]
-        scale = float(2**self.input_fraction)
         body = "\n".join(calls)
-        return f"""{"".join(parts)}{relu}/* the network in integers (wmr_gym.export.quantize): the normalised observation a (floats, clipped), in
-   Q{self.input_fraction}, to the output layer's values (floats) */
+        return f"""{"".join(parts)}{relu}/* the network in integers (wmr_gym.export.quantize): the normalised
+   observation a (floats, clipped) times 2^{self.input_fraction}, to the output layer's values (floats) */
 static void fixed_network(const float *a, float *out)
 {{
     int32_t qin[{n_in}];
     int16_t qa[{widest}], qb[{widest}];
     int i, j;
-    for (i = 0; i < {n_in}; ++i) {{
-        float x = a[i] * {scale!r}f;
-        qin[i] = (int32_t)(x + (lessf(x, 0.0f) ? -0.5f : 0.5f));
-    }}
+    for (i = 0; i < {n_in}; ++i) qin[i] = (int32_t)a[i]; /* Q{self.input_fraction}, truncated */
 {body}
 }}
 
@@ -262,7 +261,7 @@ def _int_array(name: str, values: np.ndarray, ctype: str) -> str:
 def _tanh_c() -> str:
     table = _int_array("TANH_Q14", TANH_TABLE, "int16_t")
     step = TANH_ARGUMENT_FRACTION - TANH_STEP_BITS
-    return f"""{table}/* tanh of an accumulator (its format minus Q13 in ``shift``) in Q14: the table, interpolated linearly */
+    return f"""{table}/* tanh of an accumulator (its format minus Q14 in shift) in Q14: the table, interpolated */
 static int16_t tanh_q(int32_t acc, int shift)
 {{
     uint32_t u = acc < 0 ? (uint32_t)(-acc) : (uint32_t)acc;

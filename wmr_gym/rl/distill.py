@@ -229,8 +229,8 @@ def distill(config: DistillConfig) -> RunManifest:
     plan = resolve(train_config)
     residual, out, run = plan["residual"], plan["out"], plan["run"]
     if residual is None:
-        raise ValueError(f"{config.config_file} configures no residual wrapper: the student is a residual on a "
-                         "base law (the feedforward, usually), so that its output is the expert's correction")  # fmt: skip
+        raise ValueError(f"{config.config_file} configures no residual wrapper: the student is a residual on "
+                         "a base law (the feedforward, usually), so that its output is the expert's correction")
     torch.manual_seed(config.seed)
     model, train_env, _ = build_model(train_config, plan)
     env_kwargs = dict(run.get("env_kwargs") or {})

@@ -1,0 +1,117 @@
+"""The deployment answer: every controller of the comparison with its test-set scores and its Cortex-M3 cost.
+
+    python benchmarks/deployment.py            # reads the files below, writes docs/deployment/{table.md,deployment.png}
+    python benchmarks/deployment.py --comparison docs/comparison out/student --mcu benchmarks/results/mcu_cost.json
+
+Scores (RMS score IQM on the transient cells, steady-state score IQM on the near-start cells, lost episodes) come
+from the ``aggregate.json`` and ``episodes.csv`` of each comparison folder (``benchmarks/compare.py``; a policy found
+in several is taken from the last); a folder's scores are normalised by the paper-gain SMC of the same folder, so
+each folder must hold the SMC's rows. The Cortex-M3 share of the 10 ms period (CPI 1 to 1.5, seed 0 of an agent)
+comes from ``benchmarks/mcu_cost.py``'s JSON, in float32 and in fixed point. Nothing here runs a controller: it only
+joins measured results. The figure plots the RMS score against the fixed-point share where there is one (else the
+float32 share), on a log scale, with the 100 % line and a 20 % budget line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT_COMPARISONS = [ROOT / "docs" / "comparison", ROOT / "benchmarks" / "results" / "deployment" / "comparison"]
+FIXED_SUFFIX = " (fixed point)"
+
+
+def scores(folders: list[Path]) -> dict[str, dict]:
+    """policy -> rms, steady_state (IQM and 95 % interval), lost episodes and episodes, training seeds."""
+    table: dict[str, dict] = {}
+    for folder in folders:
+        aggregate = json.loads((folder / "aggregate.json").read_text())
+        lost: dict[str, list[int]] = {}
+        with open(folder / "episodes.csv") as f:
+            for row in csv.DictReader(f):
+                counts = lost.setdefault(row["policy"], [0, 0])
+                counts[0] += row["terminated"] == "True"
+                counts[1] += 1
+        for policy, rms in aggregate["rms"]["aggregate"].items():
+            steady = aggregate["steady_state"]["aggregate"][policy]
+            table[policy] = {"rms": [rms["iqm"], rms["iqm_ci_low"], rms["iqm_ci_high"]],
+                             "steady_state": [steady["iqm"], steady["iqm_ci_low"], steady["iqm_ci_high"]],
+                             "seeds": rms["runs"], "lost": lost[policy][0], "episodes": lost[policy][1],
+                             "source": str(folder.relative_to(ROOT) if folder.is_relative_to(ROOT) else folder),
+                             }  # fmt: skip
+    return table
+
+
+def mcu_shares(path: Path) -> dict[str, dict[str, tuple[float, float]]]:
+    """controller -> {"float": (share at CPI 1, at CPI 1.5), "fixed": ...} as fractions of the period."""
+    shares: dict[str, dict[str, tuple[float, float]]] = {}
+    for entry in json.loads(path.read_text()):
+        name = entry["controller"]
+        kind = "fixed" if name.endswith(FIXED_SUFFIX) else "float"
+        shares.setdefault(name.removesuffix(FIXED_SUFFIX), {})[kind] = (entry["period_fraction_cpi_1"],
+                                                                        entry["period_fraction_cpi_1.5"])  # fmt: skip
+    return shares
+
+
+def share_text(share: tuple[float, float] | None) -> str:
+    return "-" if share is None else f"{100 * share[0]:.2f} to {100 * share[1]:.2f} %"
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--comparison", type=Path, nargs="+", default=DEFAULT_COMPARISONS)
+    parser.add_argument("--mcu", type=Path, default=ROOT / "benchmarks" / "results" / "mcu_cost.json")
+    parser.add_argument("--out", type=Path, default=ROOT / "docs" / "deployment")
+    args = parser.parse_args(argv)
+    missing = [str(p) for p in [*args.comparison, args.mcu] if not p.exists()]
+    if missing:
+        parser.error(f"missing {', '.join(missing)}: run benchmarks/compare.py and benchmarks/mcu_cost.py first")
+    table, shares = scores(args.comparison), mcu_shares(args.mcu)
+    lines = ["| controller | seeds | RMS score IQM [95 % CI] | steady-state score IQM [95 % CI] | lost episodes | "
+             "Cortex-M3, float32 | Cortex-M3, fixed point |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    rows = []
+    for policy, entry in sorted(table.items(), key=lambda item: -item[1]["rms"][0]):
+        share = shares.get(policy, {})
+        rms, steady = entry["rms"], entry["steady_state"]
+        lines.append(f"| {policy} | {entry['seeds']} | {rms[0]:.2f} [{rms[1]:.2f}, {rms[2]:.2f}] | {steady[0]:.2f} "
+                     f"[{steady[1]:.2f}, {steady[2]:.2f}] | {entry['lost']}/{entry['episodes']} | "
+                     f"{share_text(share.get('float'))} | {share_text(share.get('fixed'))} |")  # fmt: skip
+        rows.append({"controller": policy, **entry, "mcu_float": share.get("float"), "mcu_fixed": share.get("fixed")})
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "table.md").write_text("\n".join(lines) + "\n")
+    (args.out / "deployment.json").write_text(json.dumps(rows, indent=2))
+    plot(rows, args.out / "deployment.png")
+    print("\n".join(lines))
+    print(f"wrote table.md, deployment.json and deployment.png to {args.out}/")
+
+
+def plot(rows: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 5))
+    colours = plt.get_cmap("tab20")
+    for k, row in enumerate(r for r in rows if r["mcu_fixed"] or r["mcu_float"]):
+        share = row["mcu_fixed"] or row["mcu_float"]
+        x = 100 * share[1]  # the dearer end, CPI 1.5
+        marker = "o" if row["mcu_fixed"] else "s"
+        ax.errorbar(x, row["rms"][0], yerr=[[row["rms"][0] - row["rms"][1]], [row["rms"][2] - row["rms"][0]]],
+                    xerr=[[x - 100 * share[0]], [0]], fmt=marker, color=colours(k % 20), capsize=3,
+                    label=row["controller"] + (" (fixed point)" if row["mcu_fixed"] else " (float32)"))  # fmt: skip
+    ax.axvline(100, color="red", linestyle="--", label="the 10 ms period")
+    ax.axvline(20, color="orange", linestyle=":", label="a 20 % budget")
+    ax.set_xscale("log")
+    ax.set_xlabel("Cortex-M3 (84 MHz) share of the 10 ms period, % (CPI 1 to 1.5)")
+    ax.set_ylabel("RMS score IQM on the test set (SMC = 1)")
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3)
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,92 @@
+"""Distillation (wmr_gym.rl.distill): the residual target inverts the composition, the MPC follows the applied
+command, a tiny DAgger run with a cheap expert imitates it, and a distilled run folder fine-tunes with PPO."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import wmr_gym  # noqa: F401
+from wmr_gym.rl.distill import DistillConfig, distill, residual_target
+from wmr_gym.rl.policies import load_policy
+from wmr_gym.rl.residual import compose, env_action
+
+ROOT = Path(__file__).resolve().parents[2]
+CONFIG = ROOT / "agents" / "configs" / "distill_mpc.yml"
+
+
+def test_the_residual_target_inverts_the_composition_in_both_frames():
+    rng = np.random.default_rng(0)
+    obs = np.zeros((200, 13), np.float32)
+    obs[:, :3] = rng.normal(0, 0.05, (200, 3))
+    obs[:, 3] = rng.choice([-1, 1], 200) * rng.uniform(0.05, 0.35, 200)  # forwards and backwards, slow and fast
+    obs[:, 4] = rng.normal(0, 1, 200)
+    base = rng.uniform(-0.5, 0.5, (200, 2))
+    expert = np.clip(base + rng.normal(0, 0.1, (200, 2)), -1, 1)
+    residual = {"scale": [1.0, 1.0], "travel_frame": True, "speed_frame": True}
+    target = residual_target(expert, base, obs, residual)
+    inside = np.all(np.abs(target) < 1, axis=1)  # where the target was not clipped
+    rebuilt = compose(base.astype(np.float32), env_action(target.astype(np.float32), obs, True, True), 1.0)
+    assert inside.mean() > 0.8
+    assert np.abs(rebuilt[inside] - expert[inside]).max() < 1e-6
+
+
+def test_the_mpc_remembers_the_applied_command_not_its_own():
+    from wmr_gym.controllers.mpc import MPCController
+
+    env = gym.make("WMRTrack-v0")
+    mpc = MPCController.for_env(env)
+    obs, _ = env.reset(seed=0, options={"start": "paper"})
+    mpc.predict(obs)
+    mpc.applied(np.array([0.5, -0.2]))
+    robot = mpc._robots[0]
+    r, sep = mpc.wheel_radius_m, mpc.wheel_separation_m
+    v, w = 0.5 * mpc.max_linear_speed_m_per_s, -0.2 * mpc.max_angular_speed_rad_per_s
+    assert np.allclose(robot.last, [(v + w * sep / 2) / r, (v - w * sep / 2) / r])  # (8) inverted, within limits
+    with pytest.raises(ValueError, match="actions must be finite"):
+        mpc.applied(np.array([[0.1, 0.2], [0.3, 0.4]]))
+
+
+def test_a_tiny_dagger_run_imitates_a_cheap_expert(tmp_path):
+    """The tuned SMC as the expert, 2 rounds of 4,096 states: on held-out states (the expert's own episodes from
+    other seeds) the student's actions are the expert's to within 0.05 in mean (measured 0.020)."""
+    out = tmp_path / "student"
+    manifest = distill(DistillConfig(config_file=CONFIG, expert="smc_tuned", rounds=2, states_per_round=4096,
+                                     n_envs=16, epochs=20, out=out, validate=False, verbose=False))  # fmt: skip
+    assert manifest.source == "agents/distill.py" and (out / "distill.csv").read_text().count("\n") == 3
+    student = load_policy(str(out))  # an ordinary run folder, through the safe path
+    expert = load_policy("smc_tuned")
+    env = gym.make_vec("WMRTrackRandom-v0", num_envs=8, **student.env_kwargs)
+    student.bind(env)
+    expert.bind(env)
+    obs, _ = env.reset(seed=777)
+    gaps = []
+    for _ in range(300):
+        expert_action = expert.predict(obs)[0]
+        gaps.append(np.abs(student.predict(obs)[0] - expert_action).mean())
+        obs, *_ = env.step(expert_action)
+    env.close()
+    assert float(np.mean(gaps)) < 0.05
+
+
+def test_a_distilled_folder_fine_tunes_from_its_own_weights(tmp_path):
+    from wmr_gym.rl.training import TrainConfig, build_model, initialise_from, train
+
+    student_dir = tmp_path / "student"
+    distill(DistillConfig(config_file=CONFIG, expert="smc_tuned", rounds=1, states_per_round=1024, n_envs=16,
+                          epochs=2, out=student_dir, validate=False, verbose=False))  # fmt: skip
+    config = TrainConfig(config_file=CONFIG, n_envs=16, timesteps=1024, eval_freq=0, out=tmp_path / "tuned",
+                         init_from=student_dir, verbose=False,
+                         hyperparameters={"n_steps": 64, "batch_size": 256})  # fmt: skip
+    model, train_env, _ = build_model(config)
+    initialise_from(model, train_env, student_dir)
+    student = load_policy(str(student_dir))
+    obs = np.random.default_rng(0).normal(0, 1, (64, 13)).astype(np.float32)
+    normalised = student.normalizer.normalize_obs(obs)
+    assert np.array_equal(model.policy.predict(normalised, deterministic=True)[0],
+                          student.model.policy.predict(normalised, deterministic=True)[0])  # fmt: skip
+    manifest = train(config)
+    assert manifest.timesteps >= 1024 and load_policy(str(tmp_path / "tuned")).name == manifest.name
