@@ -134,7 +134,7 @@ class FixedPointNetwork:
             else:
                 act = "relu"
                 probe = np.maximum(probe, 0.0)
-                out_fraction = int(min(_fraction_for(RELU_MARGIN * max(float(probe.max()), 1e-3)), 15))
+                out_fraction = min(int(_fraction_for(RELU_MARGIN * max(float(probe.max()), 1e-3))), 15)
                 out_bound = INT16_MAX / 2**out_fraction
             floor = TANH_ARGUMENT_FRACTION if act == "tanh" else (out_fraction or 0)
             if act is not None and int(np.min(weight_fraction + fraction)) < floor:
