@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from wmr_gym.model.actuators import limit_wheel_setpoints
 from wmr_gym.model.checks import check_observation, real, whole
 
 LINE_SEARCH_HALVINGS = 8  # the smallest step tried is 1/256 of Gauss-Newton's
@@ -241,9 +242,7 @@ class MPCController:
         r, sep, limit = self.wheel_radius_m, self.wheel_separation_m, self.setpoint_limit_rad_per_s
         for robot, (a_v, a_w) in zip(self._robots, np.clip(rows, -1.0, 1.0), strict=True):
             v, w = a_v * self.max_linear_speed_m_per_s, a_w * self.max_angular_speed_rad_per_s
-            half = float(np.clip(w * sep / (2.0 * r), -limit, limit))  # the limiter's inverse of (8)
-            mean = float(np.clip(v / r, -(limit - abs(half)), limit - abs(half)))
-            u = np.array([mean + half, mean - half])
+            u = np.array(limit_wheel_setpoints(float(v), float(w), r, sep, limit))  # the env's command stage
             robot.last = u
             if self.wheel_lag_s is not None:
                 gain = 1.0 - math.exp(-self.control_dt_s / self.wheel_lag_s)

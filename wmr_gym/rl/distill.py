@@ -40,7 +40,7 @@ from wmr_gym.envs.observation import feature_names
 from wmr_gym.envs.splits import VALIDATION_ENV_ID, VALIDATION_EPISODES, VALIDATION_SEED
 from wmr_gym.model.checks import real, whole
 from wmr_gym.rl.manifest import BASE_FEATURES, RunManifest, run_record
-from wmr_gym.rl.run_files import write_safe_files
+from wmr_gym.rl.run_files import ObservationNormalizer, write_safe_files
 
 CONSTANT_VARIANCE = 1e-10  # an input whose variance is below this is constant: centred, not scaled
 EXPERTS = ("mpc", "smc", "smc_tuned", "kanayama", "kanayama_tuned")
@@ -115,9 +115,8 @@ class Student:
 
     def __init__(self, policy: Any, residual: dict[str, Any], features: tuple[str, ...], base: Any) -> None:
         self.policy, self.residual, self.features, self.base = policy, residual, features, base
-        self.mean = np.zeros(len(features))
-        self.var = np.ones(len(features))
-        self.epsilon, self.clip_obs = 1e-8, 10.0
+        # VecNormalize's arithmetic (as SB3Policy applies it), on the statistics of the labelled data
+        self.normalizer = ObservationNormalizer(np.zeros(len(features)), np.ones(len(features)), 1e-8, 10.0, True)
 
     def view(self, obs: np.ndarray) -> np.ndarray:
         from wmr_gym.rl.residual import agent_observation
@@ -127,7 +126,7 @@ class Student:
                                             bool(self.residual.get("speed_frame"))), dtype=np.float64)  # fmt: skip
 
     def normalise(self, view: np.ndarray) -> np.ndarray:
-        return np.clip((view - self.mean) / np.sqrt(self.var + self.epsilon), -self.clip_obs, self.clip_obs)
+        return self.normalizer.normalize_obs(view)
 
     def output(self, normalised: Any) -> Any:
         """The actor's mean for normalised views (a torch tensor (N, d) -> (N, 2))."""
@@ -260,10 +259,11 @@ def distill(config: DistillConfig) -> RunManifest:
         held_views.append(v[held])
         held_targets.append(t[held])
         all_views, all_targets = np.concatenate(views), np.concatenate(targets)
-        student.mean, student.var = all_views.mean(axis=0), all_views.var(axis=0)
         # a constant input (v_r / k in the speed frame) would be divided by sqrt(epsilon): its float32 rounding, an
         # ULP of it, would then move the network's input by 1e-3 and the exports' actions off Python's
-        student.var = np.where(student.var < CONSTANT_VARIANCE, 1.0, student.var)
+        variance = all_views.var(axis=0)
+        student.normalizer.obs_rms.mean = all_views.mean(axis=0)
+        student.normalizer.obs_rms.var = np.where(variance < CONSTANT_VARIANCE, 1.0, variance)
         loss = fit(student, all_views, all_targets, config.epochs, config.batch_size, config.learning_rate,
                    generator)  # fmt: skip
         held_loss = held_out_loss(student, np.concatenate(held_views), np.concatenate(held_targets))
@@ -309,10 +309,11 @@ def distill(config: DistillConfig) -> RunManifest:
 def _save(out: Path, model: Any, train_env: Any, student: Student, count: int) -> None:
     """The run's files: model.zip (to fine-tune, trusted), vecnormalize.pkl and the safe files load_policy reads,
     with the normaliser set to the data's statistics."""
-    train_env.obs_rms.mean = student.mean.copy()
-    train_env.obs_rms.var = student.var.copy()
+    statistics = student.normalizer
+    train_env.obs_rms.mean = statistics.obs_rms.mean.copy()
+    train_env.obs_rms.var = statistics.obs_rms.var.copy()
     train_env.obs_rms.count = float(count)
-    train_env.epsilon, train_env.clip_obs = student.epsilon, student.clip_obs
+    train_env.epsilon, train_env.clip_obs = statistics.epsilon, statistics.clip_obs
     model.save(out / "model.zip")
     train_env.save(str(out / "vecnormalize.pkl"))
     write_safe_files(out, model.policy, train_env)
