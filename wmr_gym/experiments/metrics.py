@@ -66,6 +66,11 @@ def tracking_metrics(record: Any, supply_voltage_v: float | None = None, final_w
     }
     for threshold in SETTLING_THRESHOLDS_M:
         metrics[f"settling_time_{round(threshold * 100)}cm_s"] = settling_time(t, d, threshold)
+    active = getattr(record, "extra", {}).get("fallback_active")
+    if active is not None:  # a supervised policy (wmr_gym.rl.supervisor): its takeovers and time under the fallback
+        active = np.asarray(active, dtype=bool)
+        metrics["interventions"] = float(np.sum(active[1:] & ~active[:-1]))
+        metrics["time_under_fallback_s"] = float(np.sum(active[steps]) * dt)
     if final_window_s != 5.0:
         metrics[f"mean_position_error_last_{final_window_s:g}s_m"] = metrics.pop("mean_position_error_last_5s_m")
     return metrics

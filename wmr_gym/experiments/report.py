@@ -24,8 +24,9 @@ from wmr_gym.experiments.testset import (
 
 
 def write_csv(path: Path, rows: list[dict]) -> None:
+    """The rows as CSV, with every key any row has (in order of first appearance; empty where a row lacks it)."""
     with open(path, "w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
+        writer = csv.DictWriter(f, fieldnames=list(dict.fromkeys(k for row in rows for k in row)))
         writer.writeheader()
         writer.writerows(rows)
 
@@ -78,6 +79,9 @@ def summarise(rows: list[dict]) -> list[dict]:
             entry = {"policy": policy, "scenario": label, "training_seeds": len(seeds), "episodes": len(chosen),
                      "lost": sum(bool(r["terminated"]) for r in chosen),
                      "solver_fallbacks": sum(int(r.get("solver_fallbacks") or 0) for r in chosen)}  # fmt: skip
+            if any(r.get("interventions") not in (None, "") for r in chosen):  # a supervised policy
+                entry["interventions_per_episode"] = float(np.mean([float(r["interventions"]) for r in chosen]))
+                entry["time_under_fallback_s"] = float(np.mean([float(r["time_under_fallback_s"]) for r in chosen]))
             for key in HEADLINE:
                 per_seed = [np.array([r[key] for r in chosen if r["training_seed"] == s and r[key] is not None],
                                      dtype=np.float64) for s in seeds]  # fmt: skip
@@ -273,6 +277,14 @@ def markdown_tables(summary: list[dict], aggregates: dict, observed: dict[str, s
         if entry["policy"] in fallbacks and not entry["scenario"].startswith("paper"):
             fallbacks[entry["policy"]] += entry["solver_fallbacks"]
     lines += [f"\nSolver fallbacks of **{name}** over all episodes: {count}." for name, count in fallbacks.items()]
+    supervised = [e for e in summary if e.get("interventions_per_episode") is not None]
+    if supervised:
+        lines += ["", "**The safety supervisor** (wmr_gym.rl.supervisor): takeovers by the fallback per episode and "
+                  "time under it (s per episode), means over the group's episodes", "",
+                  "| scenario | policy | takeovers / episode | time under fallback (s) | lost |",
+                  "|---|---|---|---|---|"]
+        lines += [f"| {e['scenario']} | {e['policy']} | {e['interventions_per_episode']:.2f} | "
+                  f"{e['time_under_fallback_s']:.2f} | {e['lost']}/{e['episodes']} |" for e in supervised]  # fmt: skip
     return "\n".join(lines) + "\n"
 
 

@@ -56,6 +56,12 @@ RECORDED_INFO = tuple(key for key in INFO_NAMES if key in EpisodeRecord.__datacl
 OPTIONAL_INFO = ODOMETRY_INFO_NAMES  # with pose_source="odometry"
 
 
+def supervisor_of(policy: Any) -> bool:
+    """Whether ``policy`` is a ``wmr_gym.rl.supervisor.Supervised``: its records then keep ``extra["fallback_active"]``
+    (whether the fallback drove each control period; False at sample 0)."""
+    return hasattr(policy, "monitor_step") and hasattr(policy, "active")
+
+
 def run_episode(
     env: Any,
     policy: Any,
@@ -76,8 +82,12 @@ def run_episode(
     velocities = [base.physics.body_velocity()]
     terminated = truncated = False
     steps = 0
+    supervised = supervisor_of(policy)
+    fallback_active = [False]
     while not (terminated or truncated) and (max_steps is None or steps < max_steps):
         action, _ = policy.predict(obs, deterministic=deterministic)
+        if supervised:
+            fallback_active.append(bool(policy.active[0]))
         obs, reward, terminated, truncated, info = env.step(action)
         rows.append(info)
         rewards.append(reward)
@@ -85,6 +95,8 @@ def run_episode(
         steps += 1
     arrays = {key: np.array([row[key] for row in rows]) for key in RECORDED_INFO}
     extra = {key: np.array([row[key] for row in rows]) for key in OPTIONAL_INFO if key in rows[0]}
+    if supervised:
+        extra["fallback_active"] = np.array(fallback_active)
     vel = np.array(velocities)
     return EpisodeRecord(
         reward=np.array(rewards),
@@ -159,8 +171,12 @@ def run_vector_episodes(
     alive = np.ones(num_episodes, dtype=bool)
     length = np.full(num_episodes, max_steps + 1)
     terminated_any = np.zeros(num_episodes, dtype=bool)
+    supervised = supervisor_of(policy)
+    fallback_active = [np.zeros(num_episodes, dtype=bool)]
     for step in range(max_steps):
         actions, _ = policy.predict(obs, deterministic=True)
+        if supervised:
+            fallback_active.append(policy.active.copy())
         obs, reward, terminated, truncated, info = venv.step(actions)
         for key in keys:
             history[key].append(info[key].copy())
@@ -180,12 +196,13 @@ def run_vector_episodes(
         n = min(length[i], len(reward_array))
         records.append(
             EpisodeRecord(
-                **{key: stacked[key][:n, i] for key in keys},  # type: ignore[arg-type]  # a WMRTrack vector env
+                **{key: stacked[key][:n, i] for key in keys},
                 reward=reward_array[:n, i],
                 measured_velocity=np.full((n, 2), np.nan),
                 dt=params.control_dt_s,
                 supply_voltage_v=params.supply_voltage_v,
                 terminated=bool(terminated_any[i]),
+                extra={"fallback_active": np.stack(fallback_active)[:n, i]} if supervised else {},
             )
         )
     return records

@@ -26,12 +26,19 @@ from wmr_gym.experiments.testset import BASE_SEED, TEST_REFERENCES, Cell, scenar
 from wmr_gym.model.params import RobotParams
 from wmr_gym.rl.policies import load_policy
 
+SUPERVISED = "supervised:"  # a spec's prefix: the policy under wmr_gym.rl.supervisor's default monitor and fallback
+
 
 def expand_policies(specs: list[str]) -> list[tuple[str, int | None, str]]:
     """(agent, training seed or None, spec to load) for each policy to run: an agent folder of seed_<k>/ run
-    folders gives one entry per seed; a run folder seed_<k>/ is that agent's seed k."""
+    folders gives one entry per seed; a run folder seed_<k>/ is that agent's seed k. A spec ``supervised:<spec>``
+    is ``<spec>`` under the safety supervisor, its agent named ``<agent>+supervisor``."""
     entries: list[tuple[str, int | None, str]] = []
     for spec in specs:
+        if spec.startswith(SUPERVISED):
+            inner = expand_policies([spec.removeprefix(SUPERVISED)])
+            entries += [(f"{agent}+supervisor", seed, SUPERVISED + path) for agent, seed, path in inner]
+            continue
         path = Path(spec)
         seeds = sorted(path.glob("seed_*/model.zip"), key=lambda p: int(p.parent.name.split("_")[1]))
         if seeds:  # an agent folder: its seeds (a run at its top, such as a single-seed shipped agent, is not one)
@@ -61,6 +68,10 @@ def one_thread() -> None:
 
 @functools.cache
 def _policy(spec: str):
+    if spec.startswith(SUPERVISED):
+        from wmr_gym.rl.supervisor import Supervised
+
+        return Supervised(load_policy(spec.removeprefix(SUPERVISED)))
     return load_policy(spec)
 
 
@@ -79,6 +90,10 @@ def run_cell(agent: str, training_seed: int | None, spec: str, cell: Cell, episo
          "solver_fallbacks": fallbacks[k], **tracking_metrics(record)}
         for k, record in enumerate(records)
     ]  # fmt: skip
+    if any("interventions" in row for row in rows):  # every row of a supervised run: its takeovers, time under them
+        for row in rows:
+            row.setdefault("interventions", 0.0)
+            row.setdefault("time_under_fallback_s", 0.0)
     example = records[0] if cell.kind == "paper" and training_seed in (None, 0) else None
     return rows, example
 
@@ -95,6 +110,13 @@ def fingerprint(spec: str) -> str:
     from wmr_gym.controllers.registry import REGISTRY
     from wmr_gym.controllers.tuned import TUNED_GAINS
 
+    if spec.startswith(SUPERVISED):
+        import dataclasses
+
+        from wmr_gym.rl.supervisor import DEFAULT_FALLBACK, Monitor
+
+        monitor = json.dumps([DEFAULT_FALLBACK, dataclasses.asdict(Monitor())]).encode()
+        return hashlib.sha256(monitor + fingerprint(spec.removeprefix(SUPERVISED)).encode()).hexdigest()
     path = Path(spec) / "manifest.json"
     if path.exists():
         content = path.read_bytes()

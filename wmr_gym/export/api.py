@@ -3,6 +3,7 @@
     python -m wmr_gym.export smc --out build/smc                       # the paper's SMC
     python -m wmr_gym.export agents/pretrained/residual_ppo --out build/rppo --onnx
     python -m wmr_gym.export smc --fixed-point --out build/smc_q        # integer arithmetic (wmr_gym.export.c_fixed)
+    python -m wmr_gym.export residual_ppo_tuned_frames --fixed-point --supervised --out build/safe  # supervised
 
 Writes ``wmr_policy.h`` and ``wmr_policy.c`` into the folder: float32 arithmetic, no dynamic allocation, no library
 beyond libm; they compile with ``-std=c99 -Wall -Werror``. Two entry points:
@@ -31,24 +32,31 @@ from pathlib import Path
 
 from wmr_gym.export.c_fixed import generate_fixed_c
 from wmr_gym.export.c_float import generate_c
+from wmr_gym.export.c_supervisor import supervise_c
 from wmr_gym.export.onnx import export_onnx
 from wmr_gym.rl.policies import SB3Policy, load_policy
+from wmr_gym.rl.supervisor import Supervised
 
 
-def export(spec: str, out: Path, onnx: bool = False, fixed_point: bool = False) -> list[Path]:
+def export(spec: str, out: Path, onnx: bool = False, fixed_point: bool = False, supervised: bool = False) -> list[Path]:
     """Write the C export of ``spec`` (anything load_policy takes) into ``out``; returns the files written.
     ``fixed_point``: the classical laws in integer arithmetic (wmr_gym.export.c_fixed), a trained run's network
-    in int16/int32 (wmr_gym.export.quantize). Everything is generated
-    before anything is written, so a refused export leaves no files."""
+    in int16/int32 (wmr_gym.export.quantize). ``supervised``: a trained run under the safety supervisor
+    (``wmr_gym.rl.supervisor``: its default monitor, the tuned SMC as fallback), in the firmware step. Everything is
+    generated before anything is written, so a refused export leaves no files."""
     if not str(out).strip():
         raise ValueError("--out must name a folder, got an empty path")
     policy = load_policy(spec)
     if onnx and not isinstance(policy, SB3Policy):
         raise ValueError(f"--onnx exports a trained run's network; {getattr(policy, 'name', spec)!r} has none")
+    if supervised and not isinstance(policy, SB3Policy):
+        raise ValueError(f"--supervised guards a trained run; {getattr(policy, 'name', spec)!r} is a classical law")
     if fixed_point and isinstance(policy, SB3Policy):  # the network in integers, the rest of the step in float32
         header, source = generate_c(policy, fixed_network=True)
     else:
         header, source = generate_fixed_c(policy) if fixed_point else generate_c(policy)
+    if supervised:
+        header, source = supervise_c(header, source, Supervised(policy))
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "wmr_policy.h").write_text(header)
@@ -68,9 +76,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--fixed-point", action="store_true",
                         help="integer arithmetic instead of float32, for CPUs without an FPU: the SMC and Kanayama "
                              "whole, a trained run's network in int16 weights and int32 accumulators")
+    parser.add_argument("--supervised", action="store_true",
+                        help="a trained run under the safety supervisor (wmr_gym.rl.supervisor), the tuned SMC as "
+                             "its fallback, in the firmware step")
     args = parser.parse_args(argv)
     try:
-        written = export(args.policy, args.out, args.onnx, args.fixed_point)
+        written = export(args.policy, args.out, args.onnx, args.fixed_point, args.supervised)
     except ValueError as exc:  # a user error: one line, exit status 2
         parser.error(str(exc))
     for path in written:

@@ -1,0 +1,251 @@
+"""Choosing the safety supervisor's monitor on the validation set, and showing that its fallback recovers.
+
+    python benchmarks/supervisor.py                 # every shipped agent, seeds 0 and 1, 20 validation episodes a cell
+    python benchmarks/supervisor.py --quick         # CI's small mode: one agent, a few episodes
+
+Three parts, all on validation env seeds (20000 onwards) and never on the test set (env seeds 1000-1009):
+
+1. **Recovery under runaway** (the certificate by simulation). A runaway policy tracks with the fallback for a while
+   and then drives a constant command, for each command of a grid of speeds and turn rates, on every reference of
+   the validation cells. The supervisor with each candidate monitor hands control to the fallback when it trips;
+   the runaway takes over again when it hands back. Recorded: every takeover state (the error state when the monitor
+   tripped) and the worst position error after it. A candidate is safe when no robot is lost and the worst error
+   stays below ``SAFE_MARGIN_M``.
+2. **Interference.** Every agent runs unsupervised on the validation cells; each candidate monitor is replayed on
+   the position errors of those episodes (a monitor that never trips leaves an episode unchanged, bit for bit). It
+   must trip on every episode that was lost, before the loss; among the safe candidates the one that alters the
+   fewest episodes that were not lost is chosen, the larger trip bound breaking ties.
+3. **Confirmation.** The chosen monitor supervises every agent on the validation cells: lost episodes, takeovers
+   and time under the fallback.
+
+Writes benchmarks/results/supervisor/selection.json and docs/safety/takeovers.png (the takeover states coloured by
+the worst error after them), and prints the tables.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from wmr_gym.envs.splits import VALIDATION_SEED  # noqa: E402
+from wmr_gym.experiments.rollouts import run_vector_episodes  # noqa: E402
+from wmr_gym.rl.policies import PRETRAINED, agent_seeds, load_policy, shipped_agents  # noqa: E402
+from wmr_gym.rl.supervisor import DEFAULT_FALLBACK, Monitor, Supervised  # noqa: E402
+
+SAFE_MARGIN_M = 0.9  # the worst position error a safe candidate may reach (the env loses the robot at 1 m)
+STEPS = 2000  # 20 s
+# the validation cells: the training distribution, and the kinds of reference the learned agents lose on
+CELLS = {
+    "random/none": ("WMRTrackRandom-v0", {"disturbance": "none"}),
+    "random/randomized": ("WMRTrackRandom-v0", {"disturbance": "randomized"}),
+    "random_fast/none": ("WMRTrackRandom-v0", {"reference": "random_fast", "disturbance": "none"}),
+    "random_fast/randomized": ("WMRTrackRandom-v0", {"reference": "random_fast", "disturbance": "randomized"}),
+    "random_reverse/none": ("WMRTrackRandom-v0", {"reference": "random_reverse", "disturbance": "none"}),
+    "random_reverse/randomized": ("WMRTrackRandom-v0", {"reference": "random_reverse", "disturbance": "randomized"}),
+    "circle_reverse/randomized": ("WMRTrackReverse-v0", {"disturbance": "randomized"}),
+    "circle_tight/randomized": ("WMRTrack-v0", {"reference": "circle_tight", "disturbance": "randomized"}),
+}
+CANDIDATES = {
+    "position 0.5 m": Monitor(trip_position_m=0.5, trip_growth_m=10.0),
+    "position 0.6 m": Monitor(trip_position_m=0.6, trip_growth_m=10.0),
+    "0.6 m, or 0.1 m growth in 0.5 s past 0.3 m": Monitor(trip_position_m=0.6),
+    "0.6 m, or 0.05 m growth in 0.25 s past 0.3 m": Monitor(trip_position_m=0.6, trip_growth_m=0.05,
+                                                            growth_window_steps=25),
+    "0.7 m, or 0.05 m growth in 0.25 s past 0.3 m": Monitor(trip_position_m=0.7, trip_growth_m=0.05,
+                                                            growth_window_steps=25),
+    "0.6 m, or 0.05 m growth in 0.25 s past 0.4 m": Monitor(trip_position_m=0.6, watch_position_m=0.4,
+                                                            trip_growth_m=0.05, growth_window_steps=25),
+}  # fmt: skip
+RUNAWAY_V = (-1.0, -0.5, 0.5, 1.0)  # normalised commands of the runaway grid
+RUNAWAY_W = (-1.0, -0.25, 0.0, 0.25, 1.0)
+RUNAWAY_AFTER_STEPS = (0, 300)  # runaway from the start, or after 3 s of tracking
+
+
+class Runaway:
+    """Robot i tracks with the fallback for ``after_steps`` control periods, then drives ``actions[i]`` (a
+    normalised command) whenever it is given control."""
+
+    def __init__(self, actions: np.ndarray, after_steps: int, fallback: str = DEFAULT_FALLBACK) -> None:
+        self.actions = np.asarray(actions, dtype=np.float32)
+        self.after_steps = after_steps
+        self.tracker = load_policy(fallback)
+        self.steps = 0
+        self.name, self.env_kwargs, self.observed = "runaway", {}, "runaway"
+
+    def bind(self, env):
+        self.tracker.bind(env)
+        self.steps = 0
+        return self
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        self.steps += 1
+        if self.steps <= self.after_steps:
+            return self.tracker.predict(observation)
+        return self.actions.copy(), state
+
+
+def runaway_grid(monitor: Monitor, episodes: int) -> dict:
+    """Part 1 for one monitor: takeover states, the worst error after a takeover, lost robots."""
+    commands = np.array([(v, w) for v in RUNAWAY_V for w in RUNAWAY_W], dtype=np.float32)
+    takeovers, worst, lost, runs = [], 0.0, 0, 0
+    for env_id, kwargs in CELLS.values():
+        for after in RUNAWAY_AFTER_STEPS:
+            n = len(commands) * episodes
+            policy = Supervised(Runaway(np.tile(commands, (episodes, 1)), after), monitor=monitor)
+            records = run_vector_episodes(env_id, policy, VALIDATION_SEED, n, start="random", max_steps=STEPS,
+                                          **kwargs)  # fmt: skip
+            for record in records:
+                active = record.extra["fallback_active"]
+                runs += 1
+                lost += record.terminated
+                starts = np.flatnonzero(active[1:] & ~active[:-1])  # sample k: the observation of the takeover
+                for k in starts:
+                    takeovers.append([*record.error[k].tolist(), float(record.position_error[k])])
+                if len(starts):
+                    worst = max(worst, float(record.position_error[starts[0] :].max()))
+    return {"runs": runs, "lost": int(lost), "worst_error_after_takeover_m": worst, "takeovers": takeovers}
+
+
+def replay(monitor: Monitor, errors: list[np.ndarray]) -> np.ndarray:
+    """The first control period at which ``monitor`` would trip on each position-error series (-1: never)."""
+    length = max(len(e) for e in errors)
+    table = np.stack([np.pad(e, (0, length - len(e)), mode="edge") for e in errors])
+    supervisor = Supervised(DEFAULT_FALLBACK, monitor=monitor)
+    supervisor._reset(len(errors))
+    first = np.full(len(errors), -1)
+    for k in range(length):
+        active = supervisor.monitor_step(table[:, k])
+        first[(first < 0) & active] = k
+    return first
+
+
+def validation_runs(specs: list[tuple[str, int]], episodes: int, monitor: Monitor | None) -> list[dict]:
+    """Every (agent, seed) on every validation cell, supervised by ``monitor`` or not: one row an episode."""
+    rows = []
+    for agent, seed in specs:
+        policy = load_policy(agent, seed=seed)
+        runner = policy if monitor is None else Supervised(policy, monitor=monitor)
+        for cell, (env_id, kwargs) in CELLS.items():
+            records = run_vector_episodes(env_id, runner, VALIDATION_SEED, episodes, start="random", max_steps=STEPS,
+                                          **kwargs, **policy.env_kwargs)  # fmt: skip
+            for k, record in enumerate(records):
+                active = record.extra.get("fallback_active", np.zeros(1, dtype=bool))
+                rows.append({"agent": agent, "seed": seed, "cell": cell, "episode": k, "lost": record.terminated,
+                             "rms_m": float(np.sqrt(np.mean(record.position_error[1:] ** 2))),
+                             "position_error": record.position_error,
+                             "takeovers": int(np.sum(active[1:] & ~active[:-1])),
+                             "fallback_s": float(np.sum(active[1:]) * record.dt)})  # fmt: skip
+    return rows
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--agents", nargs="+", help="shipped agents by name (default: every one)")
+    parser.add_argument("--seeds", type=int, default=1, help="the first N training seeds of each agent (default 1)")
+    parser.add_argument("--episodes", type=int, default=20, help="validation episodes a cell (default 20)")
+    parser.add_argument("--quick", action="store_true", help="one agent, one seed, 2 episodes: the CI smoke mode")
+    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "supervisor")
+    parser.add_argument("--figure", type=Path, default=ROOT / "docs" / "safety" / "takeovers.png")
+    args = parser.parse_args(argv)
+    if args.seeds < 1 or args.episodes < 1:
+        parser.error("--seeds and --episodes must be at least 1")
+    import torch
+
+    torch.set_num_threads(1)
+    agents = args.agents or shipped_agents()
+    unknown = [a for a in agents if a not in shipped_agents()]
+    if unknown:
+        parser.error(f"--agents: not shipped agents: {unknown} (the shipped ones: {shipped_agents()})")
+    episodes, grid_episodes = (2, 1) if args.quick else (args.episodes, 2)
+    if args.quick:
+        agents = agents[:1]
+    specs = [(a, s) for a in agents for s in agent_seeds(PRETRAINED / a)[: 1 if args.quick else args.seeds]]
+    started = time.perf_counter()
+
+    grid = {name: runaway_grid(monitor, grid_episodes) for name, monitor in CANDIDATES.items()}
+    print(f"runaway grid: {time.perf_counter() - started:.0f} s", flush=True)
+    plain = validation_runs(specs, episodes, None)
+    print(f"unsupervised validation runs: {time.perf_counter() - started:.0f} s", flush=True)
+    lost = np.array([r["lost"] for r in plain])
+    candidates = {}
+    for name, monitor in CANDIDATES.items():
+        first = replay(monitor, [r["position_error"][:-1] for r in plain])
+        g = grid[name]
+        candidates[name] = {
+            "monitor": asdict(monitor),
+            "grid_runs": g["runs"], "grid_lost": g["lost"],
+            "worst_error_after_takeover_m": g["worst_error_after_takeover_m"],
+            "safe": g["lost"] == 0 and g["worst_error_after_takeover_m"] < SAFE_MARGIN_M,
+            "lost_episodes_caught": int(np.sum(lost & (first >= 0))), "lost_episodes": int(lost.sum()),
+            "altered_episodes_not_lost": int(np.sum(~lost & (first >= 0))), "episodes": len(plain),
+        }  # fmt: skip
+    eligible = [n for n, c in candidates.items() if c["safe"] and c["lost_episodes_caught"] == c["lost_episodes"]]
+    if not eligible:
+        raise SystemExit("no candidate monitor is safe on the runaway grid and catches every lost episode")
+    chosen = min(eligible, key=lambda n: (candidates[n]["altered_episodes_not_lost"], -CANDIDATES[n].trip_position_m))
+    supervised = validation_runs(specs, episodes, CANDIDATES[chosen])
+    print(f"supervised validation runs: {time.perf_counter() - started:.0f} s", flush=True)
+    per_agent = {}
+    for agent in agents:
+        mine = [(p, s) for p, s in zip(plain, supervised, strict=True) if p["agent"] == agent]
+        kept = [(p, s) for p, s in mine if not p["lost"]]
+        per_agent[agent] = {
+            "episodes": len(mine), "lost_unsupervised": sum(p["lost"] for p, _ in mine),
+            "lost_supervised": sum(s["lost"] for _, s in mine), "takeovers": sum(s["takeovers"] for _, s in mine),
+            "time_under_fallback_s": sum(s["fallback_s"] for _, s in mine),
+            "mean_rms_change_where_not_lost_m": float(np.mean([s["rms_m"] - p["rms_m"] for p, s in kept]))
+            if kept else 0.0,
+        }  # fmt: skip
+    result = {"validation_seed": VALIDATION_SEED, "episodes_per_cell": episodes, "cells": list(CELLS),
+              "agents": [f"{a} seed {s}" for a, s in specs], "safe_margin_m": SAFE_MARGIN_M,
+              "candidates": candidates, "chosen": chosen, "chosen_monitor": asdict(CANDIDATES[chosen]),
+              "confirmation": per_agent, "seconds": time.perf_counter() - started}  # fmt: skip
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "selection.json").write_text(json.dumps(result, indent=2))
+    print("| monitor | grid: lost / worst error after takeover | lost caught | not-lost episodes altered |")
+    print("|---|---|---|---|")
+    for name, c in candidates.items():
+        mark = " (chosen)" if name == chosen else ""
+        print(f"| {name}{mark} | {c['grid_lost']} of {c['grid_runs']} / {c['worst_error_after_takeover_m']:.3f} m | "
+              f"{c['lost_episodes_caught']} of {c['lost_episodes']} | {c['altered_episodes_not_lost']} of "
+              f"{c['episodes'] - c['lost_episodes']} |")  # fmt: skip
+    print("\n| agent | lost unsupervised | lost supervised | takeovers | time under fallback (s) | RMS change (mm) |")
+    print("|---|---|---|---|---|---|")
+    for agent, a in per_agent.items():
+        print(f"| {agent} | {a['lost_unsupervised']} / {a['episodes']} | {a['lost_supervised']} | {a['takeovers']} | "
+              f"{a['time_under_fallback_s']:.1f} | {1000 * a['mean_rms_change_where_not_lost_m']:+.2f} |")  # fmt: skip
+    plot_takeovers(grid[chosen]["takeovers"], args.figure, chosen)
+    print(f"wrote {args.out / 'selection.json'} and {args.figure}")
+
+
+def plot_takeovers(takeovers: list[list[float]], path: Path, name: str) -> None:
+    """The takeover states of the runaway grid in the robot's frame (x_e, y_e), coloured by heading error."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    data = np.array(takeovers).reshape(-1, 4)
+    fig, ax = plt.subplots(figsize=(6, 5))
+    points = ax.scatter(data[:, 0], data[:, 1], c=data[:, 2], s=6, cmap="twilight", vmin=-np.pi, vmax=np.pi)
+    fig.colorbar(points, label="heading error at takeover (rad)")
+    ax.set_xlabel("x_e at takeover (m)")
+    ax.set_ylabel("y_e at takeover (m)")
+    ax.set_aspect("equal")
+    ax.set_title(f"runaway takeovers, monitor: {name}", fontsize=9)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    main()
