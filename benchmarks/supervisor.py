@@ -188,6 +188,17 @@ def main(argv: list[str] | None = None) -> None:
             "lost_episodes_caught": int(np.sum(lost & (first >= 0))), "lost_episodes": int(lost.sum()),
             "altered_episodes_not_lost": int(np.sum(~lost & (first >= 0))), "episodes": len(plain),
         }  # fmt: skip
+        missed = [f"{r['agent']} seed {r['seed']} {r['cell']} #{r['episode']}"
+                  for r, f in zip(plain, first, strict=True) if r["lost"] and f < 0]  # fmt: skip
+        candidates[name]["lost_episodes_missed"] = missed
+    print("| monitor | grid: lost / worst error after takeover | lost caught | not-lost episodes altered |")
+    print("|---|---|---|---|")
+    for name, c in candidates.items():
+        print(f"| {name} | {c['grid_lost']} of {c['grid_runs']} / {c['worst_error_after_takeover_m']:.3f} m | "
+              f"{c['lost_episodes_caught']} of {c['lost_episodes']} | {c['altered_episodes_not_lost']} of "
+              f"{c['episodes'] - c['lost_episodes']} |", flush=True)  # fmt: skip
+        if c["lost_episodes_missed"]:
+            print(f"    missed: {c['lost_episodes_missed'][:10]}")
     eligible = [n for n, c in candidates.items() if c["safe"] and c["lost_episodes_caught"] == c["lost_episodes"]]
     if not eligible:
         raise SystemExit("no candidate monitor is safe on the runaway grid and catches every lost episode")
@@ -211,13 +222,7 @@ def main(argv: list[str] | None = None) -> None:
               "confirmation": per_agent, "seconds": time.perf_counter() - started}  # fmt: skip
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "selection.json").write_text(json.dumps(result, indent=2))
-    print("| monitor | grid: lost / worst error after takeover | lost caught | not-lost episodes altered |")
-    print("|---|---|---|---|")
-    for name, c in candidates.items():
-        mark = " (chosen)" if name == chosen else ""
-        print(f"| {name}{mark} | {c['grid_lost']} of {c['grid_runs']} / {c['worst_error_after_takeover_m']:.3f} m | "
-              f"{c['lost_episodes_caught']} of {c['lost_episodes']} | {c['altered_episodes_not_lost']} of "
-              f"{c['episodes'] - c['lost_episodes']} |")  # fmt: skip
+    print(f"chosen: {chosen}")
     print("\n| agent | lost unsupervised | lost supervised | takeovers | time under fallback (s) | RMS change (mm) |")
     print("|---|---|---|---|---|---|")
     for agent, a in per_agent.items():

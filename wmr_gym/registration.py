@@ -5,6 +5,9 @@ from __future__ import annotations
 from gymnasium.envs.registration import register, registry
 
 MAX_EPISODE_STEPS = 2000  # 20 s at 100 Hz
+EPISODE_STEPS_LIMIT = 1_000_000  # the longest episode an env takes (10,000 s): its reference table is 40 MB a robot
+NUM_ENVS_LIMIT = 65_536  # robots in one vector env
+TABLE_ROWS_LIMIT = 50_000_000  # the vector env's reference tables, robots x (steps + 1) rows of 40 B: 2 GB
 
 # id -> keyword arguments of WMRTrackEnv
 ENV_IDS: dict[str, dict] = {

@@ -52,10 +52,17 @@ class MPCWeights:
 
     def __post_init__(self) -> None:
         for name in ("position_m", "heading_rad", "effort_rad_per_s", "rate_rad_per_s"):
-            object.__setattr__(self, name, real(f"MPCWeights.{name}", getattr(self, name), 0.0, low_open=True))
+            # within 1e-6 to 1e6 every cost term (deviation / scale)^2 stays far from float64 overflow
+            value = real(f"MPCWeights.{name}", getattr(self, name), WEIGHT_RANGE[0], WEIGHT_RANGE[1])
+            object.__setattr__(self, name, value)
 
 
 SOLVERS = ("rti", "ipopt")
+WEIGHT_RANGE = (1e-6, 1e6)  # the cost's scales, in their units
+MAX_HORIZON_STEPS = 200
+MAX_SUBSTEPS = 20
+MAX_RK4_STEPS = 1000  # horizon_steps * substeps: the size of the CasADi graph built (seconds to build at 1000)
+MAX_STEP_S = 1.0
 
 
 class MPCController:
@@ -80,6 +87,9 @@ class MPCController:
         initial_iterations: Gauss-Newton iterations at the first step of an episode (RTI).
         iterations_per_step: Gauss-Newton iterations at every later step (1: real-time iteration).
         substeps: RK4 steps per interval of the plan (1: two give the same tracking to 0.01 mm).
+
+    Bounds: horizon_steps <= 200, substeps <= 20 and their product <= 1000, step_s <= 1 s, the weights' scales within
+    [1e-6, 1e6]; a plan whose linearisation is not finite counts as a solver fallback (the shifted last plan acts).
     """
 
     def __init__(
@@ -100,8 +110,8 @@ class MPCController:
         setpoint_limit_rad_per_s: float = 12.3,
         control_dt_s: float = 0.01,
     ) -> None:
-        self.horizon_steps = whole("horizon_steps", horizon_steps, 1)
-        self.step_s = real("step_s", step_s, 0.0, low_open=True)
+        self.horizon_steps = whole("horizon_steps", horizon_steps, 1, MAX_HORIZON_STEPS)
+        self.step_s = real("step_s", step_s, 0.0, MAX_STEP_S, low_open=True, unit="s")
         self.weights = MPCWeights() if weights is None else weights
         if not isinstance(self.weights, MPCWeights):
             raise TypeError(f"weights must be an MPCWeights, got {weights!r}")
@@ -109,11 +119,14 @@ class MPCController:
         if solver not in SOLVERS:
             raise ValueError(f"solver must be one of {SOLVERS}, got {solver!r}")
         self.solver = solver
-        self.max_qp_iterations = whole("max_qp_iterations", max_qp_iterations, 1)
-        self.ipopt_max_iterations = whole("ipopt_max_iterations", ipopt_max_iterations, 1)
-        self.initial_iterations = whole("initial_iterations", initial_iterations, 1)
-        self.iterations_per_step = whole("iterations_per_step", iterations_per_step, 1)
-        self.substeps = whole("substeps", substeps, 1)
+        self.max_qp_iterations = whole("max_qp_iterations", max_qp_iterations, 1, 10_000)
+        self.ipopt_max_iterations = whole("ipopt_max_iterations", ipopt_max_iterations, 1, 10_000)
+        self.initial_iterations = whole("initial_iterations", initial_iterations, 1, 1000)
+        self.iterations_per_step = whole("iterations_per_step", iterations_per_step, 1, 100)
+        self.substeps = whole("substeps", substeps, 1, MAX_SUBSTEPS)
+        if self.horizon_steps * self.substeps > MAX_RK4_STEPS:
+            raise ValueError(f"horizon_steps * substeps must be at most {MAX_RK4_STEPS} (the RK4 steps of the plan), "
+                             f"got {self.horizon_steps} * {self.substeps}")  # fmt: skip
         self.wheel_radius_m = real("wheel_radius_m", wheel_radius_m, 0.0, low_open=True)
         self.wheel_separation_m = real("wheel_separation_m", wheel_separation_m, 0.0, low_open=True)
         self.setpoint_limit_rad_per_s = real("setpoint_limit_rad_per_s", setpoint_limit_rad_per_s, 0.0, low_open=True)
@@ -344,6 +357,8 @@ class MPCController:
         for _ in range(iterations):
             residual, jacobian = self._gauss_newton(plan, params)
             residual, jacobian = np.asarray(residual).ravel(), np.asarray(jacobian)  # type: ignore[assignment]  # DM to arrays
+            if not (np.all(np.isfinite(residual)) and np.all(np.isfinite(jacobian))):
+                return None  # diverged (the model left the range of float64): a fallback, counted by the caller
             gradient = jacobian.T @ residual
             qp = {"h": jacobian.T @ jacobian, "g": gradient, "lbx": self._lower - plan, "ubx": self._upper - plan,
                   "x0": np.zeros_like(plan)}  # fmt: skip

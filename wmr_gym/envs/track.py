@@ -24,16 +24,17 @@ from wmr_gym.envs.observation import (
 )
 from wmr_gym.envs.scenario import PAPER_INITIAL_ERROR, STARTS, EpisodeSource, check_start
 from wmr_gym.model.actuators import limit_wheel_setpoints, pi_step
-from wmr_gym.model.checks import options_dict, whole
+from wmr_gym.model.checks import options_dict, refuse_masked, whole
 from wmr_gym.model.disturbances import Disturbances
 from wmr_gym.model.kinematics import domain_15, error_in_robot_frame, error_state_scalar
 from wmr_gym.model.params import RobotParams
 from wmr_gym.model.references import Reference
 from wmr_gym.model.sensors import Odometry, encoder_angle, gyro_rate
 from wmr_gym.physics import RobotPhysics
-from wmr_gym.registration import MAX_EPISODE_STEPS
+from wmr_gym.registration import EPISODE_STEPS_LIMIT, MAX_EPISODE_STEPS
 
 RESET_OPTIONS = ("start",)  # the keys reset(options=...) takes
+PREVIEW_LIMIT = 100_000  # reference_preview's num_samples and stride (a planner looks seconds ahead, not days)
 
 
 def preview_rows(
@@ -41,7 +42,8 @@ def preview_rows(
 ) -> np.ndarray:
     """Rows of ``table`` (the reference at the control instants) at step, step + stride, ...; instants past its
     end are tabulated from ``reference``. Shared by the single and the vector env's ``reference_preview``."""
-    num_samples, stride = whole("num_samples", num_samples, 1), whole("stride", stride, 1)
+    num_samples = whole("num_samples", num_samples, 1, PREVIEW_LIMIT)
+    stride = whole("stride", stride, 1, PREVIEW_LIMIT)
     index = int(step) + stride * np.arange(num_samples)
     inside = index < len(table)
     if inside.all():
@@ -209,7 +211,9 @@ class WMRTrackEnv(ConfiguredEnv, gym.Env):
         super().reset(seed=None if seed is None else int(seed))
         options = options_dict("options", options, RESET_OPTIONS)
         start = check_start(options.get("start", self.start), "options['start']")
-        horizon = self.spec.max_episode_steps if self.spec and self.spec.max_episode_steps else MAX_EPISODE_STEPS
+        horizon = MAX_EPISODE_STEPS
+        if self.spec is not None and self.spec.max_episode_steps is not None:  # refused as the vector env refuses it
+            horizon = whole("max_episode_steps", self.spec.max_episode_steps, 1, EPISODE_STEPS_LIMIT)
         spec = self.episodes.draw(self.np_random, start, horizon)
         if spec.disturbances is not self.disturbances:
             self.disturbances = spec.disturbances
@@ -315,6 +319,7 @@ class WMRTrackEnv(ConfiguredEnv, gym.Env):
             a0, a1 = action.tolist()  # the common case, without a copy
             if math.isfinite(a0) and math.isfinite(a1):
                 return min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0)
+        refuse_masked("action", action)
         try:
             a = np.asarray(action, dtype=np.float64)
         except (TypeError, ValueError) as exc:

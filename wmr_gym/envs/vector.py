@@ -26,12 +26,12 @@ from wmr_gym.envs.observation import (
 from wmr_gym.envs.scenario import EpisodeSource, check_start
 from wmr_gym.envs.track import preview_rows
 from wmr_gym.model.actuators import limit_wheel_setpoints, pi_step
-from wmr_gym.model.checks import REAL_TYPES, options_dict, whole
+from wmr_gym.model.checks import REAL_TYPES, options_dict, refuse_masked, whole
 from wmr_gym.model.kinematics import domain_15, error_in_robot_frame, error_state
 from wmr_gym.model.ops import ArrayOps, stack_columns
 from wmr_gym.model.sensors import encoder_angle, gyro_rate, odometry_step
 from wmr_gym.physics import BatchRobotPhysics, Plant
-from wmr_gym.registration import MAX_EPISODE_STEPS
+from wmr_gym.registration import EPISODE_STEPS_LIMIT, MAX_EPISODE_STEPS, NUM_ENVS_LIMIT, TABLE_ROWS_LIMIT
 
 VECTOR_RESET_OPTIONS = ("start", "reset_mask")  # the keys reset(options=...) takes
 INFO_KEYS = INFO_NAMES  # the single env's info keys (wmr_gym.envs.observation.INFO_KEYS gives their units)
@@ -68,9 +68,12 @@ class WMRTrackVectorEnv(ConfiguredEnv, VectorEnv):
         render_mode: str | None = None,
         **env_kwargs: Any,
     ) -> None:
-        num_envs = whole("num_envs", num_envs, 1)  # a whole-valued float too, as the seeds
-        max_episode_steps = whole("max_episode_steps", MAX_EPISODE_STEPS if max_episode_steps is None
-                                  else max_episode_steps, 1)  # fmt: skip
+        num_envs = whole("num_envs", num_envs, 1, NUM_ENVS_LIMIT)  # a whole-valued float too, as the seeds
+        # -1: no time limit, as gym.make(..., max_episode_steps=-1) gives the single env (the reference is tabulated
+        # for MAX_EPISODE_STEPS and sampled beyond)
+        self.time_limited = not (isinstance(max_episode_steps, REAL_TYPES) and max_episode_steps == -1)
+        max_episode_steps = whole("max_episode_steps (-1: no limit)", MAX_EPISODE_STEPS if max_episode_steps is None
+                                  or not self.time_limited else max_episode_steps, 1, EPISODE_STEPS_LIMIT)  # fmt: skip
         by_name = {m.name.lower(): m for m in AutoresetMode} | {m.value.lower(): m for m in AutoresetMode}
         if isinstance(autoreset_mode, str) and autoreset_mode.lower() in by_name:
             mode = by_name[autoreset_mode.lower()]
@@ -88,6 +91,9 @@ class WMRTrackVectorEnv(ConfiguredEnv, VectorEnv):
             raise ValueError(f"render_mode must be None for the vector env (render a single env), got {render_mode!r}")
         n = int(num_envs)
         config = TrackConfig.from_kwargs(**env_kwargs)
+        if not config.reference.deterministic and n * (max_episode_steps + 1) > TABLE_ROWS_LIMIT:  # before allocating
+            raise ValueError(f"num_envs * (max_episode_steps + 1) must be at most {TABLE_ROWS_LIMIT:,} for a random "
+                             f"reference (a table a robot, 40 B a row), got {n} * {max_episode_steps + 1}")  # fmt: skip
         self.num_envs = n
         self.max_episode_steps = int(max_episode_steps)
         self.autoreset_mode = mode
@@ -232,6 +238,7 @@ class WMRTrackVectorEnv(ConfiguredEnv, VectorEnv):
         n = self.num_envs
         if not self._initialised.all():
             raise gym.error.ResetNeeded("call reset() before step(): the robots have no episode yet")
+        refuse_masked("actions", actions)
         try:
             a = np.array(actions, dtype=np.float64)
         except (TypeError, ValueError) as exc:
@@ -287,7 +294,7 @@ class WMRTrackVectorEnv(ConfiguredEnv, VectorEnv):
             rate_cost[restarting] = 0.0
         obs, info, reward = self._observe(rate_cost, integrate=active)
         terminated = info["position_error"] > self.lost_distance_m
-        truncated = self._steps >= self.max_episode_steps
+        truncated = self._steps >= self.max_episode_steps if self.time_limited else np.zeros(self.num_envs, bool)
         if restarting.any():
             reward[restarting] = 0.0
             terminated[restarting] = truncated[restarting] = False
@@ -357,6 +364,12 @@ class WMRTrackVectorEnv(ConfiguredEnv, VectorEnv):
         n = len(rows)
         k = np.minimum(self._steps[rows], self.max_episode_steps)
         ref = self._shared_table[k] if self._shared_table is not None else self._tables[rows, k]
+        if not self.time_limited and np.any(self._steps[rows] > self.max_episode_steps):  # past the table
+            beyond = np.flatnonzero(self._steps[rows] > self.max_episode_steps)
+            ref = ref.copy()
+            for j in beyond:
+                t = np.array([int(self._steps[rows[j]]) * self.params.control_dt_s])
+                ref[j] = self.episode_sources[rows[j]].reference.tabulate(t)[0]
         odometry = self._odometry[rows]
         uses_odometry = self._uses_odometry[rows]
         error = stack_columns(

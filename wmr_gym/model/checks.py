@@ -112,10 +112,18 @@ def options_dict(name: str, options: Any, allowed: Iterable[str]) -> dict[str, A
     return dict(options)
 
 
+def refuse_masked(name: str, value: Any) -> None:
+    """A NumPy masked array is refused: its mask would be ignored by the arithmetic, silently."""
+    if isinstance(value, np.ma.MaskedArray):
+        raise TypeError(f"{name} must be a plain array, got a masked array (its mask would be ignored): pass "
+                        f"{name}.filled(...) or the values you mean")  # fmt: skip
+
+
 def check_observation(observation: Any, min_features: int, position_limit_m: float = 1e3):
     """A controller's input: a finite float64 array (..., d >= min_features) whose first five entries (x_e, y_e,
     theta_e, v_r, w_r) lie within +-position_limit_m (m, rad, m/s, rad/s; the envs keep them far inside, and far
     beyond the laws' arithmetic overflows)."""
+    refuse_masked("observation", observation)
     try:
         obs = np.asarray(observation, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -132,4 +140,4 @@ def check_observation(observation: Any, min_features: int, position_limit_m: flo
     return obs
 
 
-__all__ = ["REAL_TYPES", "boolean", "check_observation", "options_dict", "pair", "real", "whole"]
+__all__ = ["REAL_TYPES", "boolean", "check_observation", "options_dict", "pair", "real", "refuse_masked", "whole"]

@@ -31,6 +31,22 @@ PAPER_START_POSE = (0.0, 0.0, math.pi / 4.0)  # q_r(0) of Section 5.1
 FEASIBILITY_HORIZON_S = 20.0
 MAX_SPEED_M_PER_S = 10.0  # references beyond these are refused at construction (the robot's limits are far below)
 MAX_TURN_RATE_RAD_PER_S = 100.0
+MAX_TIME_S = 100_000.0  # references are tabulated on [0, 27.8 h]
+MAX_SAMPLES = 10_000_000  # times in one tabulate call (400 MB of rows)
+
+
+def check_times(times_s: object) -> np.ndarray:
+    """``times_s`` as a float64 array of finite times in [0, MAX_TIME_S] s, at most MAX_SAMPLES of them; a
+    ValueError naming the limit broken otherwise (before anything is computed)."""
+    size = np.size(times_s)  # type: ignore[call-overload]  # any array-like
+    if size > MAX_SAMPLES:
+        raise ValueError(f"times_s must hold at most {MAX_SAMPLES:,} times, got {size:,}")
+    t = np.asarray(times_s, dtype=np.float64)
+    if not np.all(np.isfinite(t)):
+        raise ValueError("times_s must be finite (no NaN or inf)")
+    if size and (t.min() < 0.0 or t.max() > MAX_TIME_S):
+        raise ValueError(f"times_s must lie in [0, {MAX_TIME_S:g}] s, got {t.min():g} to {t.max():g}")
+    return t
 
 
 def _check_finite(**values: float) -> None:
@@ -112,7 +128,7 @@ class ConstantVelocityReference(Reference):
         self.reverse = self.v_r < 0
 
     def tabulate(self, times_s: np.ndarray) -> np.ndarray:
-        t = np.asarray(times_s, dtype=np.float64)
+        t = check_times(times_s)
         x0, y0, th0 = self.start_pose
         v, w = self.v_r, self.w_r
         theta = th0 + w * t
@@ -146,7 +162,7 @@ class PathReference(Reference):
         self.tabulate(np.arange(0.0, FEASIBILITY_HORIZON_S + 1e-9, 0.01))  # fails now on a path that is not one
 
     def tabulate(self, times_s: np.ndarray) -> np.ndarray:
-        t = np.asarray(times_s, dtype=np.float64)
+        t = check_times(times_s)
         try:
             p, dp, ddp = (np.asarray(a, dtype=np.float64) for a in self.path(t))
         except (TypeError, ValueError) as exc:
@@ -220,7 +236,8 @@ class RandomReference(Reference):
 
     GRID_S = 0.002
     GRID_CHUNK = 10_000  # 20 s of grid
-    GRID_WINDOW = 60_000  # at most 2 minutes of grid kept (about 1 MB)
+    GRID_WINDOW = 60_000  # at most 2 minutes of grid kept (about 1 MB), or the span of one tabulate call if longer
+    MAX_SPAN_S = 20_000.0  # the span one tabulate call may ask for: 10 M grid points, 160 MB
     COMPONENTS = 4
     deterministic = False
 
@@ -276,7 +293,8 @@ class RandomReference(Reference):
 
     def _extend_grid(self, t_min: float, t_max: float) -> None:
         """Make the grid cover [t_min, t_max]. It grows by at least GRID_CHUNK points at a time and keeps at most
-        GRID_WINDOW points (the latest), so an endless episode holds bounded memory. The running sums are
+        GRID_WINDOW points (the latest) or, if more, those from t_min on, so an endless episode holds bounded memory
+        and one call's times are all covered. The running sums are
         sequential from t = 0 however the grid grows, so every value is the same bit for bit."""
         needed = int(math.floor(t_max / self.GRID_S)) + 2  # grid points 0 .. needed - 1
         if int(math.floor(t_min / self.GRID_S)) < self._grid_base:  # behind the window: start again from 0
@@ -285,18 +303,23 @@ class RandomReference(Reference):
         if needed <= end:
             return
         needed = max(needed, 2 * end if end < self.GRID_CHUNK else end + self.GRID_CHUNK)
-        f = self._integrand(np.arange(end - 1, needed) * self.GRID_S)
-        steps = (f[1:] + f[:-1]) * (self.GRID_S / 2)
-        # cumsum from the last running sum: the same additions, in the same order, as one cumsum from 0
-        extended = np.cumsum(np.concatenate([self._grid_xy[-1:], steps]), axis=0)[1:]
-        grid = np.concatenate([self._grid_xy, extended])
-        drop = max(0, len(grid) - self.GRID_WINDOW)
-        self._grid_xy, self._grid_base = grid[drop:], self._grid_base + drop
+        keep_from = int(math.floor(t_min / self.GRID_S))  # the first grid point this call reads: never dropped
+        while end < needed:  # in pieces of at most GRID_WINDOW points, so a far time needs bounded memory
+            stop = min(needed, end + self.GRID_WINDOW)
+            f = self._integrand(np.arange(end - 1, stop) * self.GRID_S)
+            steps = (f[1:] + f[:-1]) * (self.GRID_S / 2)
+            # cumsum from the last running sum: the same additions, in the same order, as one cumsum from 0
+            extended = np.cumsum(np.concatenate([self._grid_xy[-1:], steps]), axis=0)[1:]
+            grid = np.concatenate([self._grid_xy, extended])
+            drop = max(0, min(len(grid) - self.GRID_WINDOW, keep_from - self._grid_base))
+            self._grid_xy, self._grid_base = grid[drop:], self._grid_base + drop
+            end = self._grid_base + len(self._grid_xy)
 
     def tabulate(self, times_s: np.ndarray) -> np.ndarray:
-        t = np.asarray(times_s, dtype=np.float64)
-        if np.any(t < 0):
-            raise ValueError("times must be >= 0")
+        t = check_times(times_s)
+        if len(t) and t.max() - t.min() > self.MAX_SPAN_S:
+            raise ValueError(f"times_s of a random reference must span at most {self.MAX_SPAN_S:g} s in one call (its "
+                             f"2 ms integration grid is kept over the span), got {t.max() - t.min():g} s")  # fmt: skip
         self._extend_grid(float(t.min(initial=np.inf)) if len(t) else 0.0, float(t.max(initial=0.0)))
         index = np.floor(t / self.GRID_S).astype(int)
         base_t = index * self.GRID_S
