@@ -22,27 +22,13 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "agents"))
 
-from train import _whole  # noqa: E402  (the same argument types as train.py)
+from wmr_gym.experiments.cli import real_number, whole_number  # noqa: E402
+
+_whole = whole_number
 
 
-def _fraction(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = -1.0
-    if not 0.0 <= value <= 0.5:
-        raise argparse.ArgumentTypeError(f"must be a number in [0, 0.5], got {text!r}")
-    return value
-
-
-def _rate(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = -1.0
-    if not 0.0 < value <= 1.0:
-        raise argparse.ArgumentTypeError(f"must be a number in (0, 1], got {text!r}")
-    return value
+_fraction = real_number(0.0, 0.5)
+_rate = real_number(0.0, 1.0, low_open=True)
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:

@@ -26,6 +26,9 @@ import time
 from pathlib import Path
 from typing import Any
 
+from wmr_gym.experiments.cli import whole_number
+from wmr_gym.experiments.cluster import ray_address
+
 ROOT = Path(__file__).resolve().parents[1]
 TRAIN = ROOT / "agents" / "train.py"
 
@@ -75,31 +78,30 @@ def run_trial(command: list[str], out: str) -> dict[str, Any]:
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(prog="sweep.py", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     parser.add_argument("--config", type=Path, nargs="+", required=True, help="rl-zoo3 YAML files (one or several)")
     parser.add_argument("--algo", choices=("ppo", "sac"), default="ppo", help="the configs' algorithm (default ppo)")
-    parser.add_argument("--seeds", type=int, nargs="+", default=[0], help="training seeds (default 0)")
-    parser.add_argument("--timesteps", type=int, default=None, help="override each config's n_timesteps")
-    parser.add_argument("--eval-freq", type=int, default=None, help="timesteps between evaluations (train.py's)")
+    parser.add_argument("--seeds", type=whole_number(0), nargs="+", default=[0], help="training seeds (default 0)")
+    parser.add_argument("--timesteps", type=whole_number(1), default=None, help="override each config's n_timesteps")
+    parser.add_argument("--eval-freq", type=whole_number(0), default=None,
+                        help="timesteps between evaluations (train.py's; 0: none)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="a hyper-parameter override for every trial (repeatable)")  # fmt: skip
     parser.add_argument("--out", type=Path, default=ROOT / "agents" / "sweeps" / "sweep", help="sweep folder")
-    parser.add_argument("--address", default=None, help="join this Ray cluster (default: start a local Ray)")
-    parser.add_argument("--num-cpus", type=int, default=None, help="CPUs of the local Ray (default: all)")
-    parser.add_argument("--cpus-per-trial", type=int, default=1, help="CPUs (and torch threads) per trial")
+    parser.add_argument("--address", default=None, type=ray_address,
+                        help="join this Ray cluster, HOST:PORT (default: start a local Ray)")
+    parser.add_argument("--num-cpus", type=whole_number(1, 4096), default=None,
+                        help="CPUs of the local Ray (default: all)")
+    parser.add_argument("--cpus-per-trial", type=whole_number(1, 4096), default=1,
+                        help="CPUs (and torch threads) per trial")
     parser.add_argument("--ship-code", action="store_true", help="send the repository to the nodes (runtime_env)")
     args = parser.parse_args(argv)
     for config in args.config:
         if not config.exists():
             parser.error(f"--config {config} does not exist")
-    if args.cpus_per_trial < 1:
-        parser.error("--cpus-per-trial must be >= 1")
     if args.num_cpus is not None and args.num_cpus < args.cpus_per_trial:
         parser.error(f"--num-cpus must be at least --cpus-per-trial ({args.cpus_per_trial}), got {args.num_cpus}")
-    if args.timesteps is not None and args.timesteps < 1:
-        parser.error(f"--timesteps must be >= 1, got {args.timesteps}")
-    if args.eval_freq is not None and args.eval_freq < 0:
-        parser.error(f"--eval-freq must be >= 0 (0: no evaluations), got {args.eval_freq}")
     return args
 
 
@@ -128,7 +130,11 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     runtime_env = {"working_dir": str(ROOT), "excludes": [".git", ".venv", "out", "logs"]} if args.ship_code else None
     if args.address:
-        ray.init(address=args.address, runtime_env=runtime_env, log_to_driver=False)
+        try:
+            ray.init(address=args.address, runtime_env=runtime_env, log_to_driver=False)
+        except ConnectionError as exc:  # the address answers but is no Ray head
+            print(f"sweep.py: error: --address {args.address}: {exc}", file=sys.stderr)
+            return 2
     else:
         ray.init(num_cpus=args.num_cpus, runtime_env=runtime_env, log_to_driver=False, include_dashboard=False)
     remote = ray.remote(num_cpus=args.cpus_per_trial)(run_trial)

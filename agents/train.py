@@ -28,23 +28,13 @@ import argparse
 import sys
 from pathlib import Path
 
+from wmr_gym.experiments.cli import whole_number
+
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "agents" / "configs"
 
 
-def _whole(low: int):
-    """An argparse type: a whole number >= ``low``, refused in one line otherwise."""
-
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            value = low - 1
-        if value < low:
-            raise argparse.ArgumentTypeError(f"must be a whole number >= {low}, got {text!r}")
-        return value
-
-    return parse
+_whole = whole_number  # the argument types every script shares (wmr_gym.experiments.cli)
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:

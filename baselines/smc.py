@@ -25,31 +25,37 @@ import wmr_gym  # noqa: F401  (registers the ids)
 from wmr_gym.controllers import env_command_limits
 from wmr_gym.controllers.registry import REGISTRY, controller_entry
 from wmr_gym.envs.track import PAPER_INITIAL_ERROR, STARTS
+from wmr_gym.experiments.cli import real_number, whole_number
 from wmr_gym.experiments.metrics import tracking_metrics
 from wmr_gym.experiments.plots import save_figure
 from wmr_gym.experiments.rollouts import EpisodeRecord, run_episode, simulate_ideal
 from wmr_gym.model.disturbances import PRESETS
 from wmr_gym.model.params import RobotParams
 from wmr_gym.model.references import REFERENCES
+from wmr_gym.registration import ENV_IDS
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = argparse.ArgumentParser(prog="smc.py", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     parser.add_argument("--controller", choices=list(REGISTRY), default="smc",
                         help="a registered controller (default smc: the paper's law and gains)")
-    parser.add_argument("--seconds", type=float, default=20.0, help="episode length in s (default 20)")
+    parser.add_argument("--seconds", type=real_number(0.0, 3600.0, low_open=True, unit="s"), default=20.0,
+                        help="episode length in s (default 20; an hour at most)")
     parser.add_argument("--start", choices=STARTS, default="paper", help="initial state (default: the paper's)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the env (used by --start random)")
+    parser.add_argument("--seed", type=whole_number(0), default=0, help="seed of the env (used by --start random)")
     parser.add_argument("--reference", choices=sorted(REFERENCES), default=None, help="default: the id's (circle)")
     parser.add_argument("--disturbance", choices=PRESETS, default=None, help="disturbance preset (default: the id's)")
     parser.add_argument("--env-id", default="WMRTrack-v0", help="registered id to run (default WMRTrack-v0)")
     parser.add_argument("--out", type=Path, default=Path("out/smc"), help="folder for figures and metrics")
     parser.add_argument("--video", type=Path, default=None, help="also record the run to this .mp4 or .gif")
-    parser.add_argument("--video-every", type=int, default=4, help="keep one frame in this many (default 4)")
-    parser.add_argument("--video-shrink", type=int, default=1, help="keep one pixel in this many (default 1)")
+    parser.add_argument("--video-every", type=whole_number(1, 1000), default=4,
+                        help="keep one frame in this many (default 4)")
+    parser.add_argument("--video-shrink", type=whole_number(1, 64), default=1,
+                        help="keep one pixel in this many (default 1)")
     args = parser.parse_args(argv)
-    if not 0 < args.seconds <= 3600:
-        parser.error(f"--seconds must be in (0, 3600] (an hour at 100 Hz at most), got {args.seconds}")
+    if args.env_id not in ENV_IDS:
+        parser.error(f"--env-id must be a WMRTrack id, one of {list(ENV_IDS)}, got {args.env_id!r}")
     return args
 
 

@@ -21,6 +21,7 @@ import sys
 from pathlib import Path
 
 from wmr_gym.controllers.registry import search_spaces
+from wmr_gym.experiments.cluster import ray_address
 from wmr_gym.experiments.tuning import tune_controller
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -34,7 +35,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--trials", type=int, default=32, help="trials per controller (default 32)")
     parser.add_argument("--seed", type=int, default=0, help="the searcher's seed")
     parser.add_argument("--concurrent", type=int, default=2, help="trials at once (default 2)")
-    parser.add_argument("--address", default=None, help="join this Ray cluster (default: a local Ray)")
+    parser.add_argument("--address", default=None, type=ray_address,
+                        help="join this Ray cluster, HOST:PORT (default: a local Ray)")
     parser.add_argument("--out", type=Path, default=ROOT / "out" / "tuning", help="folder (default out/tuning)")
     parser.add_argument("--write", action="store_true", help="ship the best gains in wmr_gym/controllers/")
     args = parser.parse_args(argv)
@@ -43,7 +45,10 @@ def main(argv: list[str] | None = None) -> None:
     import ray
 
     if args.address:
-        ray.init(address=args.address, log_to_driver=False)
+        try:
+            ray.init(address=args.address, log_to_driver=False)
+        except ConnectionError as exc:  # the address answers but is no Ray head
+            parser.error(f"--address {args.address}: {exc}")
     else:
         ray.init(log_to_driver=False, include_dashboard=False)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -35,38 +35,58 @@ import argparse
 from pathlib import Path
 
 import wmr_gym  # noqa: F401
-from wmr_gym.experiments.runner import default_policies, run
+from wmr_gym.controllers.registry import REGISTRY
+from wmr_gym.experiments.cli import real_number, whole_number
+from wmr_gym.experiments.cluster import ray_address
+from wmr_gym.experiments.runner import SUPERVISED, default_policies, run
+from wmr_gym.rl.policies import shipped_agents
 
 ROOT = Path(__file__).resolve().parents[1]
 PRETRAINED = ROOT / "agents" / "pretrained"
 
 
-def main(argv: list[str] | None = None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(prog="compare.py", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     parser.add_argument("--policies", nargs="+", default=None,
-                        help="smc, smc_tuned, kanayama, kanayama_tuned, mpc, run folders, agent folders of seeds")
-    parser.add_argument("--episodes", type=int, default=10, help="episodes per cell (default 10)")
-    parser.add_argument("--seconds", type=float, default=None, help="cap every cell's duration (smoke runs)")
+                        help="smc, smc_tuned, kanayama, kanayama_tuned, mpc, run folders, agent folders of seeds; "
+                             "supervised:<one of those> runs it under the safety supervisor")  # fmt: skip
+    parser.add_argument("--supervised", action="store_true",
+                        help="run every learned policy under the safety supervisor (wmr_gym.rl.supervisor)")
+    parser.add_argument("--episodes", type=whole_number(1, 1000), default=10, help="episodes per cell (default 10)")
+    parser.add_argument("--seconds", type=real_number(0.0, 3600.0, low_open=True, unit="s"), default=None,
+                        help="cap every cell's duration (smoke runs)")
     parser.add_argument("--out", type=Path, default=Path("out/comparison"), help="folder (default out/comparison)")
     parser.add_argument("--docs", action="store_true", help="write to docs/comparison/, the README's tables")
-    parser.add_argument("--workers", type=int, default=1, help="processes for the (policy, cell) tasks (default 1)")
+    parser.add_argument("--workers", type=whole_number(1, 256), default=1,
+                        help="processes for the (policy, cell) tasks (default 1)")
     parser.add_argument("--ray", action="store_true", help="run the tasks on Ray (a local one, or --address)")
-    parser.add_argument("--address", default=None, help="with --ray: join this cluster")
+    parser.add_argument("--address", default=None, type=ray_address, help="with --ray: join this cluster (HOST:PORT)")
     parser.add_argument("--cache", type=Path, default=None,
                         help="keep each (policy, cell) result in this folder and reuse it on the next run")  # fmt: skip
     args = parser.parse_args(argv)
-    if args.episodes < 1:
-        parser.error("--episodes must be >= 1")
-    if args.workers < 1:
-        parser.error("--workers must be >= 1")
-    if args.seconds is not None and not args.seconds > 0:
-        parser.error("--seconds must be > 0")
     if args.address and not args.ray:
         parser.error("--address needs --ray")
     if args.docs:
         args.out = ROOT / "docs" / "comparison"
-    run(args.policies or default_policies(PRETRAINED), args.episodes, args.out, args.workers, args.ray, args.address,
-        args.seconds, cache=args.cache)
+    specs = args.policies or default_policies(PRETRAINED)
+    for spec in specs:
+        inner = spec.removeprefix(SUPERVISED)
+        if inner not in REGISTRY and inner not in shipped_agents() and not Path(inner).is_dir():
+            parser.error(f"--policies: {spec!r} is neither a controller {list(REGISTRY)}, a shipped agent nor a folder")
+    if args.supervised:  # the classical laws stay as they are: they are the fallbacks
+        specs = [s if s in REGISTRY or s.startswith(SUPERVISED) else SUPERVISED + s for s in specs]
+    args.specs = specs
+    args.parser = parser
+    return args
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = parse_args(argv)
+    try:
+        run(args.specs, args.episodes, args.out, args.workers, args.ray, args.address, args.seconds, cache=args.cache)
+    except ConnectionError as exc:  # ray.init on an address that answers but is no Ray head
+        args.parser.error(f"--address {args.address}: {exc}")
     print((args.out / "table.md").read_text())
 
 

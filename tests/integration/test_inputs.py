@@ -427,3 +427,54 @@ def test_max_episode_steps_minus_one_means_no_limit_in_both_envs(env_id):
     assert np.allclose(vobs[0], obs, rtol=0, atol=1e-6)
     with pytest.raises(ValueError, match="max_episode_steps \\(-1: no limit\\) must be a whole number in"):
         gym.make_vec(env_id, num_envs=2, max_episode_steps=-2)
+
+
+def _script(folder: str, name: str):
+    """A script's module, imported in-process from its folder (its own parser, without running it)."""
+    import importlib
+    import sys
+    from pathlib import Path
+
+    path = str(Path(__file__).resolve().parents[2] / folder)
+    if path not in sys.path:
+        sys.path.insert(0, path)
+    return importlib.import_module(name)
+
+
+NUMBERS = st.one_of(st.integers(-5, 10**7).map(str), st.sampled_from(["", "x", "1e3", "2.5", "-0", "nan", "inf"]))
+# script -> (folder, module, the options drawn, arguments always given, a check of what it accepted)
+CLIS = {
+    "sweep": ("agents", "sweep", ("--timesteps", "--eval-freq", "--num-cpus", "--cpus-per-trial"),
+              ["--config", "agents/configs/ppo.yml"],
+              lambda a: a.timesteps >= 1 and a.eval_freq >= 0 and a.num_cpus >= a.cpus_per_trial >= 1),
+    "distill": ("agents", "distill", ("--rounds", "--states-per-round", "--epochs", "--holdout"),
+                ["--out", "/nonexistent/wmr-test-run"],
+                lambda a: a.rounds >= 1 and a.states_per_round >= 1 and a.epochs >= 1 and 0 <= a.holdout <= 0.5),
+    "smc": ("baselines", "smc", ("--seconds", "--seed", "--video-every", "--video-shrink"), [],
+            lambda a: 0 < a.seconds <= 3600 and a.seed >= 0 and 1 <= a.video_every and 1 <= a.video_shrink),
+    "compare": ("benchmarks", "compare", ("--episodes", "--workers", "--seconds"), ["--policies", "smc"],
+                lambda a: 1 <= a.episodes <= 1000 and 1 <= a.workers and 0 < a.seconds <= 3600),
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("cli", list(CLIS))
+@SETTINGS
+@given(data=st.data())
+def test_every_clis_numbers_parse_or_exit_2_in_one_line(cli, data):
+    import contextlib
+    import io
+
+    folder, module, options, fixed, accepted = CLIS[cli]
+    script = _script(folder, module)
+    values = data.draw(st.lists(NUMBERS, min_size=len(options), max_size=len(options)))
+    argv = fixed + [item for name, value in zip(options, values, strict=True) for item in (name, value)]
+    stderr = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(stderr):
+            args = script.parse_args(argv)
+    except SystemExit as stop:
+        assert stop.code == 2
+        lines = stderr.getvalue().strip().splitlines()
+        assert lines[-1].startswith(f"{module}.py: error: ") and "Traceback" not in stderr.getvalue()
+    else:
+        assert accepted(args)

@@ -367,9 +367,9 @@ class WMRTrackVectorEnv(ConfiguredEnv, VectorEnv):
         if not self.time_limited and np.any(self._steps[rows] > self.max_episode_steps):  # past the table
             beyond = np.flatnonzero(self._steps[rows] > self.max_episode_steps)
             ref = ref.copy()
-            for j in beyond:
-                t = np.array([int(self._steps[rows[j]]) * self.params.control_dt_s])
-                ref[j] = self.episode_sources[rows[j]].reference.tabulate(t)[0]
+            for late in beyond:
+                t = np.array([int(self._steps[rows[late]]) * self.params.control_dt_s])
+                ref[late] = self.episode_sources[rows[late]].reference.tabulate(t)[0]
         odometry = self._odometry[rows]
         uses_odometry = self._uses_odometry[rows]
         error = stack_columns(

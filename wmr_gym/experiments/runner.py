@@ -24,7 +24,7 @@ from wmr_gym.experiments.report import (
 from wmr_gym.experiments.rollouts import run_vector_episodes
 from wmr_gym.experiments.testset import BASE_SEED, TEST_REFERENCES, Cell, scenario_cells
 from wmr_gym.model.params import RobotParams
-from wmr_gym.rl.policies import load_policy
+from wmr_gym.rl.policies import PRETRAINED, load_policy, shipped_agents
 
 SUPERVISED = "supervised:"  # a spec's prefix: the policy under wmr_gym.rl.supervisor's default monitor and fallback
 
@@ -40,6 +40,9 @@ def expand_policies(specs: list[str]) -> list[tuple[str, int | None, str]]:
             entries += [(f"{agent}+supervisor", seed, SUPERVISED + path) for agent, seed, path in inner]
             continue
         path = Path(spec)
+        if spec in shipped_agents() and not path.exists():  # a shipped agent by name: every seed of it
+            path = PRETRAINED / spec
+            spec = str(path)
         seeds = sorted(path.glob("seed_*/model.zip"), key=lambda p: int(p.parent.name.split("_")[1]))
         if seeds:  # an agent folder: its seeds (a run at its top, such as a single-seed shipped agent, is not one)
             entries += [(path.name, int(p.parent.name.split("_")[1]), str(p.parent)) for p in seeds]

@@ -23,6 +23,7 @@ from abc import ABC, abstractmethod
 from collections.abc import Callable
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from wmr_gym.model.checks import boolean, real
 from wmr_gym.model.params import RobotParams
@@ -35,10 +36,10 @@ MAX_TIME_S = 100_000.0  # references are tabulated on [0, 27.8 h]
 MAX_SAMPLES = 10_000_000  # times in one tabulate call (400 MB of rows)
 
 
-def check_times(times_s: object) -> np.ndarray:
+def check_times(times_s: ArrayLike) -> np.ndarray:
     """``times_s`` as a float64 array of finite times in [0, MAX_TIME_S] s, at most MAX_SAMPLES of them; a
     ValueError naming the limit broken otherwise (before anything is computed)."""
-    size = np.size(times_s)  # type: ignore[call-overload]  # any array-like
+    size = np.size(times_s)
     if size > MAX_SAMPLES:
         raise ValueError(f"times_s must hold at most {MAX_SAMPLES:,} times, got {size:,}")
     t = np.asarray(times_s, dtype=np.float64)
