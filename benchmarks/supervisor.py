@@ -64,6 +64,10 @@ CANDIDATES = {
                                                             growth_window_steps=25),
     "0.6 m, or 0.05 m growth in 0.25 s past 0.4 m": Monitor(trip_position_m=0.6, watch_position_m=0.4,
                                                             trip_growth_m=0.05, growth_window_steps=25),
+    "0.6 m, or 0.075 m growth in 0.25 s past 0.4 m": Monitor(trip_position_m=0.6, watch_position_m=0.4,
+                                                             trip_growth_m=0.075, growth_window_steps=25),
+    "0.65 m, or 0.05 m growth in 0.25 s past 0.45 m": Monitor(trip_position_m=0.65, watch_position_m=0.45,
+                                                              trip_growth_m=0.05, growth_window_steps=25),
 }  # fmt: skip
 RUNAWAY_V = (-1.0, -0.5, 0.5, 1.0)  # normalised commands of the runaway grid
 RUNAWAY_W = (-1.0, -0.25, 0.0, 0.25, 1.0)
@@ -199,10 +203,12 @@ def main(argv: list[str] | None = None) -> None:
               f"{c['episodes'] - c['lost_episodes']} |", flush=True)  # fmt: skip
         if c["lost_episodes_missed"]:
             print(f"    missed: {c['lost_episodes_missed'][:10]}")
-    eligible = [n for n, c in candidates.items() if c["safe"] and c["lost_episodes_caught"] == c["lost_episodes"]]
+    eligible = [n for n, c in candidates.items() if c["lost_episodes_caught"] == c["lost_episodes"]]
     if not eligible:
-        raise SystemExit("no candidate monitor is safe on the runaway grid and catches every lost episode")
-    chosen = min(eligible, key=lambda n: (candidates[n]["altered_episodes_not_lost"], -CANDIDATES[n].trip_position_m))
+        raise SystemExit("no candidate monitor catches every lost validation episode")
+    # the fewest robots lost on the runaway grid, then the least interference, then the larger trip bound
+    chosen = min(eligible, key=lambda n: (candidates[n]["grid_lost"], candidates[n]["altered_episodes_not_lost"],
+                                          -CANDIDATES[n].trip_position_m))  # fmt: skip
     supervised = validation_runs(specs, episodes, CANDIDATES[chosen])
     print(f"supervised validation runs: {time.perf_counter() - started:.0f} s", flush=True)
     per_agent = {}

@@ -38,8 +38,16 @@ def test_bad_names_and_seeds_are_refused_by_name():
         load_policy("residual_ppo_tuned_frame")
 
 
-def test_evaluate_takes_an_agents_name():
-    from wmr_gym.experiments.rollouts import evaluate
+def test_evaluate_takes_an_agents_name_and_runs_every_seed_with_its_spread():
+    from wmr_gym.experiments.rollouts import evaluate, seed_spread
 
-    [result] = evaluate("residual_ppo_tuned_frames", "WMRTrack-v0", seeds=[0], start="paper", max_steps=200)
-    assert not result["terminated"] and result["rms_position_error_m"] > 0
+    results = evaluate("residual_ppo_tuned_frames", "WMRTrack-v0", seeds=[0, 1], start="paper", max_steps=200)
+    seeds = agent_seeds(PRETRAINED / "residual_ppo_tuned_frames")
+    assert [r["training_seed"] for r in results] == [s for s in seeds for _ in (0, 1)]
+    assert not any(r["terminated"] for r in results)
+    spread = seed_spread(results)
+    assert list(spread["per_seed"]) == seeds and spread["min"] <= spread["mean"] <= spread["max"]
+    # each seed's rows are that seed's policy's
+    [alone] = evaluate(load_policy("residual_ppo_tuned_frames", seed=seeds[-1]), "WMRTrack-v0", seeds=[1],
+                       start="paper", max_steps=200)  # fmt: skip
+    assert alone["rms_position_error_m"] == results[-1]["rms_position_error_m"]

@@ -208,6 +208,18 @@ def run_vector_episodes(
     return records
 
 
+def seed_spread(results: list[dict], metric: str = "rms_position_error_m") -> dict[str, Any]:
+    """The spread over training seeds of ``metric`` in ``evaluate``'s rows of an agent: each seed's mean over its
+    episodes, and their mean, standard deviation, minimum and maximum."""
+    seeds = sorted({row["training_seed"] for row in results if "training_seed" in row})
+    if not seeds:
+        raise ValueError("results must be evaluate()'s rows of an agent (with training_seed), got none")
+    means = {s: float(np.mean([row[metric] for row in results if row.get("training_seed") == s])) for s in seeds}
+    values = np.array(list(means.values()))
+    return {"metric": metric, "per_seed": means, "mean": float(values.mean()), "std": float(values.std()),
+            "min": float(values.min()), "max": float(values.max())}  # fmt: skip
+
+
 def evaluate(
     policy: Any,
     env_id: str = "WMRTrack-v0",
@@ -219,7 +231,10 @@ def evaluate(
     """Evaluate any policy on any registered id: one episode per seed, the metrics of each.
 
     ``policy`` is a name (``"smc"``, ``"kanayama"``, ``"mpc"``), a run folder of agents/train.py, a policy of
-    ``wmr_gym.rl.policies`` or any object with SB3's ``predict``. The env is made to fit it: the observation features
+    ``wmr_gym.rl.policies`` or any object with SB3's ``predict``. A shipped agent by name
+    (``"residual_ppo_tuned_frames"``) or an agent folder of seed_<k>/ runs is evaluated at every training seed: each
+    row then also holds its ``training_seed``, and ``seed_spread(results)`` gives the spread of a metric over the
+    seeds. The env is made to fit it: the observation features
     a trained agent needs (its ``env_kwargs``) are added, and the policy is bound to the env (its robot's limits,
     the MPC's preview). Each dict holds the seed, whether the robot was lost, and ``wmr_gym.experiments.metrics.
     tracking_metrics`` of the episode (``rms_position_error_m``, ``mean_position_error_last_5s_m``, ...)::
@@ -230,9 +245,14 @@ def evaluate(
     import gymnasium as gym
 
     from wmr_gym.experiments.metrics import tracking_metrics
-    from wmr_gym.rl.policies import load_policy
+    from wmr_gym.rl.policies import agent_folder, agent_seeds, load_policy
 
     if isinstance(policy, (str, Path)):
+        folder = agent_folder(policy) if isinstance(policy, str) and not Path(policy).exists() else Path(policy)
+        if folder is not None and not (folder / "manifest.json").exists() and agent_seeds(folder):  # an agent
+            return [{"training_seed": training_seed, **row} for training_seed in agent_seeds(folder)
+                    for row in evaluate(load_policy(folder, seed=training_seed), env_id, seeds, start, max_steps,
+                                        **env_kwargs)]  # fmt: skip
         policy = load_policy(policy)
     if not callable(getattr(policy, "predict", None)):
         raise ValueError("policy must be a name or run folder load_policy takes, or an object with SB3's "

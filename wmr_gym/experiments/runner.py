@@ -43,10 +43,10 @@ def expand_policies(specs: list[str]) -> list[tuple[str, int | None, str]]:
         if spec in shipped_agents() and not path.exists():  # a shipped agent by name: every seed of it
             path = PRETRAINED / spec
             spec = str(path)
-        seeds = sorted(path.glob("seed_*/model.zip"), key=lambda p: int(p.parent.name.split("_")[1]))
+        seeds = sorted(path.glob("seed_*/manifest.json"), key=lambda p: int(p.parent.name.split("_")[1]))
         if seeds:  # an agent folder: its seeds (a run at its top, such as a single-seed shipped agent, is not one)
             entries += [(path.name, int(p.parent.name.split("_")[1]), str(p.parent)) for p in seeds]
-        elif path.name.startswith("seed_") and (path / "model.zip").exists():
+        elif path.name.startswith("seed_") and (path / "manifest.json").exists():
             entries.append((path.parent.name, int(path.name.split("_")[1]), spec))
         elif path.is_dir():
             entries.append((path.name, None, spec))
@@ -57,7 +57,7 @@ def expand_policies(specs: list[str]) -> list[tuple[str, int | None, str]]:
 
 def default_policies(pretrained: Path) -> list[str]:
     """The classical side and every agent folder under ``pretrained`` (agents/pretrained/) that holds seeds."""
-    agents = sorted(p.parent.parent for p in Path(pretrained).glob("*/seed_*/model.zip"))
+    agents = sorted(p.parent.parent for p in Path(pretrained).glob("*/seed_*/manifest.json"))
     return [*controller_names(in_comparison=True), *(str(p) for p in dict.fromkeys(agents))]
 
 

@@ -15,6 +15,7 @@ the nominal robot (``RobotParams()``). The MPC cannot act unbound.
 
 from __future__ import annotations
 
+import difflib
 import pickle
 import warnings
 from pathlib import Path
@@ -156,6 +157,9 @@ class SB3Policy:
         else:
             self._check_files(run_dir, manifest)
         self.trusted = trusted
+        if trusted and not (run_dir / manifest.model_file).exists():
+            raise ValueError(f"{run_dir} is a data-only copy (no {manifest.model_file}): trusted=True reads the "
+                             "pickled model to continue training, so use the repository's run folder")  # fmt: skip
         if (run_dir / "policy.pt").exists() and (run_dir / "policy.json").exists() and not trusted:
             policy, self.normalizer = read_safe_files(run_dir)  # data only: nothing is unpickled
             self.model: Any = _LoadedModel(policy)
@@ -224,14 +228,17 @@ class SB3Policy:
     @staticmethod
     def _check_files(run_dir: Path, manifest: RunManifest) -> None:
         recorded = manifest.files
-        if manifest.normalized and not (run_dir / "vecnormalize.pkl").exists():
+        statistics = (run_dir / "vecnormalize.pkl", run_dir / "normalizer.npz")
+        if manifest.normalized and not any(path.exists() for path in statistics):
             raise ValueError(f"{run_dir} was trained with VecNormalize but its vecnormalize.pkl is missing")
         if recorded is None:
             warnings.warn(f"{run_dir}/manifest.json records no checksums: its files cannot be checked", stacklevel=3)
             return
+        # a data-only copy (the wheel's agents) leaves the pickled files out: its data files are all there
+        data_only = "policy.pt" in recorded and all((run_dir / n).exists() for n in DATA_FILES if n in recorded)
         for name in (*RUN_FILES, *DATA_FILES):
             path = run_dir / name
-            if name in recorded and not path.exists():
+            if name in recorded and not path.exists() and not (data_only and name in RUN_FILES):
                 raise ValueError(f"{path} is missing (the manifest records it)")
             if path.exists() and name not in recorded:
                 raise ValueError(f"{path} is not part of this run (the manifest records no such file)")
@@ -298,7 +305,28 @@ class _LoadedModel:
 
 # the shipped agents of a clone of the repository (agents/pretrained/<agent>/seed_<k>/); absent from an installed wheel
 PRETRAINED = Path(__file__).resolve().parents[2] / "agents" / "pretrained"
+# the headline agents as package data, in the wheel too (data files only: scripts/agents_index.py writes them)
+PACKAGED = Path(__file__).resolve().parents[1] / "agents"
 DEFAULT_SEED = 0  # the seed an agent's name gives when none is asked for
+
+
+def agent_index() -> list[dict[str, Any]]:
+    """The index of shipped agents (name, description, seeds, budget, scores): the clone's
+    agents/pretrained/index.json, or the wheel's wmr_gym/agents/index.json outside a clone."""
+    import json
+
+    for path in (PRETRAINED / "index.json", PACKAGED / "index.json"):
+        if path.exists():
+            return list(json.loads(path.read_text())["agents"])
+    return []
+
+
+def agent_folder(name: str) -> Path | None:
+    """The folder of a shipped agent by name: the clone's (every file) or else the wheel's (data files), or None."""
+    for root in (PRETRAINED, PACKAGED):
+        if (root / name).is_dir() and agent_seeds(root / name):
+            return root / name
+    return None
 
 
 def agent_seeds(folder: Path) -> list[int]:
@@ -308,8 +336,10 @@ def agent_seeds(folder: Path) -> list[int]:
 
 
 def shipped_agents() -> list[str]:
-    """The names of the agents under agents/pretrained/ that have training seeds (empty outside a clone)."""
-    return sorted(p.name for p in PRETRAINED.iterdir() if agent_seeds(p)) if PRETRAINED.is_dir() else []
+    """The names of the shipped agents: those under agents/pretrained/ that have training seeds, in a clone, and
+    the wheel's (wmr_gym/agents/)."""
+    names = {p.name for root in (PRETRAINED, PACKAGED) if root.is_dir() for p in root.iterdir() if agent_seeds(p)}
+    return sorted(names)
 
 
 def _agent_run(folder: Path, seed: int | None) -> Path:
@@ -333,22 +363,27 @@ def load_policy(
     pickled model.zip and vecnormalize.pkl instead, which can run code: only for folders you trust."""
     policy: ClassicalPolicy | MPCPolicy | SB3Policy
     path = Path(spec)
-    if isinstance(spec, str) and spec in shipped_agents() and not path.exists():
-        path = _agent_run(PRETRAINED / spec, seed)
-    elif seed is not None or (path.is_dir() and not (path / "model.zip").exists() and agent_seeds(path)):
+    if isinstance(spec, str) and not path.exists() and agent_folder(spec) is not None:
+        path = _agent_run(agent_folder(spec), seed)  # type: ignore[arg-type]  # not None: checked
+    elif seed is not None or (path.is_dir() and not (path / "manifest.json").exists() and agent_seeds(path)):
         if not agent_seeds(path):
             raise ValueError(f"seed is for an agent (a name or a folder of seed_<k>/ runs), and {spec!r} is not one")
         path = _agent_run(path, seed)
     if isinstance(spec, str) and spec in REGISTRY:
         entry = controller_entry(spec)
         policy = MPCPolicy(spec) if entry.planner else ClassicalPolicy(spec, entry.build())
-    elif (path / "manifest.json").exists() and (path / "model.zip").exists():
+    elif (path / "manifest.json").exists() and ((path / "model.zip").exists() or (path / "policy.pt").exists()):
         policy = SB3Policy(path, trusted)
     elif is_zoo_run(path):
         policy = SB3Policy(path, trusted)
     else:
         agents = shipped_agents()
         named = f", a shipped agent {agents} (seed= one of its seeds, default {DEFAULT_SEED})" if agents else ""
+        close = difflib.get_close_matches(str(spec), [*policy_names(), *agents], n=1)
+        named += f" (did you mean {close[0]!r}?)" if close else ""
+        described = {a["name"]: a["description"] for a in agent_index() if a.get("description")}
+        if described and isinstance(spec, str) and "/" not in spec:  # a bare name: say what each agent is
+            named += "; the agents: " + "; ".join(f"{k}: {v}" for k, v in described.items())
         raise ValueError(
             f"policy must be one of {list(policy_names())}{named}, an agent folder of seed_<k>/ runs, a run folder "
             f"of agents/train.py (model.zip and manifest.json) or of rl-zoo3 (logs/<algo>/<env_id>_<n>), got {spec!r}"

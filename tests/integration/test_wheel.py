@@ -1,0 +1,78 @@
+"""The installed package: a wheel built from this tree carries the headline agents as data, and outside any clone
+``load_policy`` and ``evaluate`` take them by name and act as the repository's run folders do, bit for bit."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wmr_gym.rl.policies import PACKAGED, PRETRAINED, load_policy
+
+ROOT = Path(__file__).resolve().parents[2]
+PACKAGED_AGENTS = [a["name"] for a in json.loads((PACKAGED / "index.json").read_text())["agents"]]
+
+
+def test_the_generated_index_docs_table_and_packaged_agents_are_up_to_date():
+    done = subprocess.run([sys.executable, str(ROOT / "scripts" / "agents_index.py"), "--check"],
+                          capture_output=True, text=True)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+
+
+@pytest.mark.parametrize("name", PACKAGED_AGENTS)
+def test_a_packaged_data_only_copy_acts_as_the_repositorys_run_bit_for_bit(name):
+    from .test_export import episode_observations
+
+    seed = 1
+    clone = load_policy(PRETRAINED / name, seed=seed)
+    packaged = load_policy(PACKAGED / name, seed=seed)
+    assert not (PACKAGED / name / f"seed_{seed}" / "model.zip").exists()
+    observations = episode_observations(clone, 512)
+    assert np.array_equal(packaged.predict(observations)[0], clone.predict(observations)[0])
+    with pytest.raises(ValueError, match="data-only copy"):
+        load_policy(PACKAGED / name, seed=seed, trusted=True)
+
+
+@pytest.mark.slow
+def test_the_wheel_carries_the_agents_and_loads_them_by_name_outside_a_clone(tmp_path):
+    wheels = tmp_path / "wheels"
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(wheels), str(ROOT)],
+                   check=True, capture_output=True)  # fmt: skip
+    [wheel] = wheels.glob("wmr_gym-*.whl")
+    names = zipfile.ZipFile(wheel).namelist()
+    assert not any(n.endswith(("model.zip", "vecnormalize.pkl")) for n in names)
+    for name in PACKAGED_AGENTS:
+        assert any(n.startswith(f"wmr_gym/agents/{name}/seed_0/policy.pt") for n in names)
+    site = tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(site), str(wheel)],
+                   check=True, capture_output=True)  # fmt: skip
+    script = f"""
+import json, numpy as np, wmr_gym
+from pathlib import Path
+from wmr_gym.rl.policies import load_policy, shipped_agents
+from wmr_gym.experiments.rollouts import evaluate
+assert Path(wmr_gym.__file__).resolve().is_relative_to(Path({str(site)!r}).resolve()), wmr_gym.__file__
+assert shipped_agents() == sorted({PACKAGED_AGENTS!r}), shipped_agents()
+obs = np.array([0.1, -0.05, 0.2, 0.2, 0.3] + [0.0] * 20, dtype=np.float32)
+actions = {{}}
+for name in {PACKAGED_AGENTS!r}:
+    policy = load_policy(name)
+    actions[name] = policy.predict(obs[: len(policy.observation_features)])[0].tolist()
+rows = evaluate({PACKAGED_AGENTS[0]!r}, seeds=[0], start="paper", max_steps=100)
+print(json.dumps({{"actions": actions, "rms": [r["rms_position_error_m"] for r in rows]}}))
+"""
+    env = {**os.environ, "PYTHONPATH": str(site)}
+    done = subprocess.run([sys.executable, "-c", script], cwd=tmp_path, env=env, capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr[-3000:]
+    result = json.loads(done.stdout.strip().splitlines()[-1])
+    obs = np.array([0.1, -0.05, 0.2, 0.2, 0.3] + [0.0] * 20, dtype=np.float32)
+    for name in PACKAGED_AGENTS:
+        policy = load_policy(name)
+        assert result["actions"][name] == policy.predict(obs[: len(policy.observation_features)])[0].tolist()
+    assert len(result["rms"]) == len(load_policy.__globals__["agent_seeds"](PRETRAINED / PACKAGED_AGENTS[0]))
