@@ -67,7 +67,7 @@ def main() -> None:
     if not args.no_ipopt:
         runs.append(("mpc (IPOPT)", MPCPolicy(solver="ipopt")))
     runs += [("smc", load_policy("smc")), ("kanayama", load_policy("kanayama"))]
-    ppo = ROOT / "agents" / "pretrained" / "ppo"
+    ppo = ROOT / "agents" / "legacy" / "ppo"
     if (ppo / "model.zip").exists():
         runs.append(("ppo (shipped)", load_policy(ppo)))
     results = []

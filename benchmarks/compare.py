@@ -1,7 +1,7 @@
 """Compare controllers and trained agents, every training seed of every agent, on one seed-matched test set.
 
     python benchmarks/compare.py                                   # the classical side and every shipped seed
-    python benchmarks/compare.py --policies smc mpc agents/pretrained/ppo --episodes 4 --out out/compare
+    python benchmarks/compare.py --policies smc mpc ppo --episodes 4 --out out/compare
     python benchmarks/compare.py --docs --workers 2                # regenerate docs/comparison/ (the README's)
     python benchmarks/compare.py --ray [--address HEAD_IP:6379]    # the cells as Ray tasks (bit for bit the same)
 
@@ -9,9 +9,9 @@ The test set (``wmr_gym.experiments.testset`` describes it), fixed before any re
 tuned on: held-out, in-distribution and out-of-distribution references, transient cells from random starts (20 s),
 steady-state cells from near starts (10 s) and the paper's scenario, 34 cells in all.
 Episode k of a cell has env seed ``1000 + k`` for every policy, so each meets the same robot, reference and start.
-A policy is "smc", "smc_tuned", "kanayama", "kanayama_tuned", "mpc", a run folder, or an agent folder holding
-``seed_<k>/`` run folders (each seed is evaluated, and the agent's rows pool them; a run at the folder's top, as
-agents/pretrained/ppo's single-seed 5 M-step agent, is then not compared). The MPC alone sees the reference ahead.
+A policy is "smc", "smc_tuned", "kanayama", "kanayama_tuned", "mpc", a run folder, an agent folder holding
+``seed_<k>/`` run folders (each seed is evaluated, and the agent's rows pool them) or a shipped agent by name.
+The MPC alone sees the reference ahead.
 ``--workers K`` or ``--ray`` spread the (policy, cell) tasks; every result is bit for bit the serial run's (torch
 runs one thread everywhere). ``--cache DIR`` keeps each (policy, cell) result and reuses it on the next run
 (keyed by the policy's manifest or tuned gains, the cell and the episodes).

@@ -18,6 +18,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = Path(__file__).parent / "data" / "golden.json"
 PRETRAINED = ROOT / "agents" / "pretrained"
+LEGACY = ROOT / "agents" / "legacy"  # the single runs of the first comparison
 CLASSICAL_LAWS = ("smc", "smc_tuned", "kanayama", "kanayama_tuned")
 # the comparison pin: one cell of each kind, two seed-matched episodes, 2 s each
 PIN_SECONDS = 2.0
@@ -25,8 +26,8 @@ PIN_EPISODES = 2
 
 
 def shipped_runs() -> list[Path]:
-    """Every run folder under agents/pretrained/ (seed folders and the legacy single runs), sorted."""
-    return sorted(p.parent for p in PRETRAINED.glob("**/model.zip") if "best" not in p.parts
+    """Every run folder under agents/pretrained/ (seed folders) and agents/legacy/ (single runs), sorted."""
+    return sorted(p.parent for root in (PRETRAINED, LEGACY) for p in root.glob("**/model.zip") if "best" not in p.parts
                   and "checkpoints" not in p.parts)  # fmt: skip
 
 

@@ -1,4 +1,4 @@
-# Residual PPO without the fade (the ablation of agents/pretrained/residual_ppo_nofade): residual_ppo.yml with the
+# Residual PPO without the fade (the ablation of agents/legacy/residual_ppo_nofade): residual_ppo.yml with the
 # fade_m line removed, so that the correction stays on at every distance from the reference.
 # rl-zoo3 reads env_wrapper; agents/train.py --residual does the same on the native vector env.
 WMRTrackRandom-v0: &wmrtrack

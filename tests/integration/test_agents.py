@@ -12,7 +12,8 @@ from wmr_gym.rl.policies import load_policy
 
 ROOT = Path(__file__).resolve().parents[2]
 PRETRAINED = ROOT / "agents" / "pretrained"
-PRETRAINED_PPO = PRETRAINED / "ppo"
+LEGACY = ROOT / "agents" / "legacy"  # the single runs of the first comparison
+PRETRAINED_PPO = LEGACY / "ppo"
 
 
 @pytest.mark.slow
@@ -145,7 +146,7 @@ def test_residual_fade_arguments_are_checked():
 
 @pytest.mark.parametrize("name", ["ppo", "residual_ppo"])
 def test_shipped_agent_tracks_the_paper_circle(name):
-    path = PRETRAINED / name
+    path = LEGACY / name
     if not (path / "model.zip").exists():
         pytest.fail(f"{path} has no model.zip: the shipped agent is missing")
     policy = load_policy(path)

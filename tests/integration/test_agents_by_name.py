@@ -24,8 +24,9 @@ def test_a_seed_and_an_agent_folder():
     folder = ROOT / "agents" / "pretrained" / "residual_ppo_tuned_frames"  # no run at its top: its seed 0
     assert load_policy(folder).manifest.seed == 0 and load_policy(folder, seed=9).manifest.seed == 9
     assert agent_seeds(PRETRAINED / "residual_ppo_tuned") == [0, 1, 2, 3, 4]
-    # a folder that is itself a run is that run; the name is the agent of the tables
-    assert load_policy(ROOT / "agents" / "pretrained" / "ppo").manifest.timesteps > 4_000_000
+    # the legacy single run lives apart, and never shadows the agent of the tables
+    assert load_policy(ROOT / "agents" / "legacy" / "ppo").manifest.timesteps > 4_000_000
+    assert load_policy(ROOT / "agents" / "pretrained" / "ppo").manifest.timesteps == 1_003_520
     assert load_policy("ppo").manifest.timesteps == 1_003_520
 
 

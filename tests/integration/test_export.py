@@ -25,7 +25,7 @@ def needs_compiler(test):
     return pytest.mark.cc(pytest.mark.skipif(COMPILER is None, reason="no C compiler (cc or gcc) found")(test))
 
 
-POLICIES = ["smc", "kanayama", str(ROOT / "agents/pretrained/ppo"), str(ROOT / "agents/pretrained/residual_ppo")]
+POLICIES = ["smc", "kanayama", str(ROOT / "agents/legacy/ppo"), str(ROOT / "agents/legacy/residual_ppo")]
 FLOATS = ctypes.POINTER(ctypes.c_float)
 ACT_BOUND = 1e-5  # float32 against float64 arithmetic: |C - Python| per action component
 # In the speed frame v_r / k is nearly constant (0.2 m/s to within an ULP), so VecNormalize divides it by a std of
@@ -88,7 +88,7 @@ ALL = [(spec, False) for spec in POLICIES + IN_FRAMES] + [("kanayama_tuned", Fal
 ALL += FIXED_POINT
 # every shipped network family in fixed point (wmr_gym.export.quantize): PPO; residual on the SMC, the tuned SMC and
 # the feedforward; the travel and speed frames; SAC with its Hardtanh
-FIXED_NETWORKS = [(str(ROOT / "agents/pretrained/ppo"), True), (str(ROOT / "agents/pretrained/residual_ppo"), True),
+FIXED_NETWORKS = [(str(ROOT / "agents/legacy/ppo"), True), (str(ROOT / "agents/legacy/residual_ppo"), True),
                   (RESIDUAL_ON_TUNED, True), *((spec, True) for spec in IN_FRAMES),
                   (str(ROOT / "agents/pretrained/sac/seed_0"), True)]  # fmt: skip
 ALL += FIXED_NETWORKS
@@ -143,7 +143,7 @@ def test_the_c_policy_matches_python_on_10000_observations(case, tmp_path):
 
 
 @needs_compiler
-@pytest.mark.parametrize("case", [("smc", False), (str(ROOT / "agents/pretrained/residual_ppo"), False),
+@pytest.mark.parametrize("case", [("smc", False), (str(ROOT / "agents/legacy/residual_ppo"), False),
                                   ("smc", True), (IN_FRAMES[0], True), (IN_FRAMES[1], True)],
                          ids=variant_id)  # fmt: skip
 def test_a_20_s_episode_driven_by_the_c_stays_within_1_mm_of_python(case, tmp_path):
@@ -167,7 +167,7 @@ def test_a_20_s_episode_driven_by_the_c_stays_within_1_mm_of_python(case, tmp_pa
 
 
 @needs_compiler
-@pytest.mark.parametrize("case", [("smc", False), (str(ROOT / "agents/pretrained/residual_ppo"), False),
+@pytest.mark.parametrize("case", [("smc", False), (str(ROOT / "agents/legacy/residual_ppo"), False),
                                   (RESIDUAL_ON_TUNED, False), (IN_FRAMES[0], False), (IN_FRAMES[1], False)]
                          + FIXED_POINT, ids=variant_id)  # fmt: skip
 def test_the_firmware_step_gives_the_envs_voltages(case, tmp_path):
@@ -186,7 +186,7 @@ def test_the_firmware_step_gives_the_envs_voltages(case, tmp_path):
 
 
 def test_the_export_is_self_contained_c99(tmp_path):
-    written = export(str(ROOT / "agents/pretrained/residual_ppo"), tmp_path)
+    written = export(str(ROOT / "agents/legacy/residual_ppo"), tmp_path)
     source = (tmp_path / "wmr_policy.c").read_text()
     assert [p.name for p in written] == ["wmr_policy.h", "wmr_policy.c"]
     assert "malloc" not in source and "double" not in source
@@ -220,7 +220,7 @@ def test_the_command_line(tmp_path):
 
 def test_onnx_runtime_matches_the_sb3_policy(tmp_path):
     ort = pytest.importorskip("onnxruntime", reason="the export extra (onnx, onnxruntime) is not installed")
-    spec = str(ROOT / "agents/pretrained/ppo")
+    spec = str(ROOT / "agents/legacy/ppo")
     export(spec, tmp_path, onnx=True)
     policy = load_policy(spec)
     observations = episode_observations(policy, 2000)

@@ -240,7 +240,7 @@ def evaluate(
     tracking_metrics`` of the episode (``rms_position_error_m``, ``mean_position_error_last_5s_m``, ...)::
 
         from wmr_gym.experiments.rollouts import evaluate
-        results = evaluate("agents/pretrained/ppo", "WMRTrackFigure8-v0", seeds=range(5), start="paper")
+        results = evaluate("ppo", "WMRTrackFigure8-v0", seeds=range(5), start="paper")  # every training seed
     """
     import gymnasium as gym
 

@@ -1,7 +1,7 @@
 """Export a controller of the comparison to self-contained C99 for a microcontroller, and a trained policy to ONNX.
 
     python -m wmr_gym.export smc --out build/smc                       # the paper's SMC
-    python -m wmr_gym.export agents/pretrained/residual_ppo --out build/rppo --onnx
+    python -m wmr_gym.export residual_ppo --out build/rppo --onnx              # an agent (seed 0), and ONNX
     python -m wmr_gym.export smc --fixed-point --out build/smc_q        # integer arithmetic (wmr_gym.export.c_fixed)
     python -m wmr_gym.export residual_ppo_tuned_frames --fixed-point --supervised --out build/safe  # supervised
 

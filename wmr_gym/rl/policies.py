@@ -357,7 +357,7 @@ def load_policy(
     """``"smc"``, ``"kanayama"``, their tuned gains ``"smc_tuned"`` and ``"kanayama_tuned"``, ``"mpc"``, a shipped
     agent by name (``"residual_ppo_tuned_frames"``: its seed ``seed``, 0 by default), an agent folder of seed_<k>/
     runs (the same), or a run folder written by agents/train.py or by rl-zoo3 (a folder that is itself a run is
-    that run: ``agents/pretrained/ppo`` is the single 5 M-step run, ``"ppo"`` the ten-seed agent's seed 0); bound to
+    that run: ``agents/legacy/ppo`` is the single 5 M-step run, ``"ppo"`` the ten-seed agent's seed 0); bound to
     ``env`` if given. A run
     folder is read from its data files (``wmr_gym.rl.run_files``: nothing is unpickled); ``trusted=True`` reads its
     pickled model.zip and vecnormalize.pkl instead, which can run code: only for folders you trust."""
