@@ -13,8 +13,11 @@ Three parts, all on validation env seeds (20000 onwards) and never on the test s
    stays below ``SAFE_MARGIN_M``.
 2. **Interference.** Every agent runs unsupervised on the validation cells; each candidate monitor is replayed on
    the position errors of those episodes (a monitor that never trips leaves an episode unchanged, bit for bit). It
-   must trip on every episode that was lost, before the loss; among the safe candidates the one that alters the
-   fewest episodes that were not lost is chosen, the larger trip bound breaking ties.
+   must trip on every episode that was lost, before the loss; among those candidates the one with the fewest robots
+   lost on the runaway grid is chosen, then the one that alters the fewest episodes that were not lost, the larger
+   trip bound breaking ties. (No candidate keeps every runaway robot: on random_fast the reference runs at 0.32-0.36
+   m/s against the nominal robot's 0.39 m/s top speed, and on one randomized robot of the grid the fallback alone,
+   from its random start, reaches 0.88 m: 0.2 s of runaway there is not recoverable.)
 3. **Confirmation.** The chosen monitor supervises every agent on the validation cells: lost episodes, takeovers
    and time under the fallback.
 
@@ -41,7 +44,7 @@ from wmr_gym.experiments.rollouts import run_vector_episodes  # noqa: E402
 from wmr_gym.rl.policies import PRETRAINED, agent_seeds, load_policy, shipped_agents  # noqa: E402
 from wmr_gym.rl.supervisor import DEFAULT_FALLBACK, Monitor, Supervised  # noqa: E402
 
-SAFE_MARGIN_M = 0.9  # the worst position error a safe candidate may reach (the env loses the robot at 1 m)
+SAFE_MARGIN_M = 0.9  # "safe": no grid robot lost and none past this error (the env loses the robot at 1 m)
 STEPS = 2000  # 20 s
 # the validation cells: the training distribution, and the kinds of reference the learned agents lose on
 CELLS = {

@@ -45,12 +45,16 @@ class Monitor:
 
     release once the position error is below ``release_position_m`` (m) and the fallback has held control for at
     least ``min_fallback_steps`` control periods. Every random and near start of the suite begins within 0.5 m.
+
+    The defaults were chosen by ``benchmarks/supervisor.py`` on validation seeds (never the test set's): among the
+    candidates that catch every validation episode an agent lost, the fewest robots lost to a runaway policy on its
+    grid, then the fewest episodes altered that were not lost (benchmarks/results/supervisor/selection.json).
     """
 
     trip_position_m: float = 0.6
-    watch_position_m: float = 0.3
-    trip_growth_m: float = 0.1
-    growth_window_steps: int = 50
+    watch_position_m: float = 0.4
+    trip_growth_m: float = 0.05
+    growth_window_steps: int = 25
     release_position_m: float = 0.05
     min_fallback_steps: int = 200
 
