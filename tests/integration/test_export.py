@@ -218,16 +218,31 @@ def test_the_command_line(tmp_path):
     assert done.returncode == 0 and "wrote" in done.stdout and (tmp_path / "wmr_policy.c").exists()
 
 
-def test_onnx_runtime_matches_the_sb3_policy(tmp_path):
+ONNX_BOUND = 1e-4  # |ONNX - predict| per action component: the residual's base law in float32 against float64
+
+
+@pytest.mark.parametrize("spec", [str(ROOT / "agents/legacy/ppo"), str(ROOT / "agents/legacy/residual_ppo"),
+                                  RESIDUAL_ON_TUNED, *IN_FRAMES], ids=lambda s: variant_id((s, False)))  # fmt: skip
+def test_onnx_of_the_envs_observation_matches_predict_and_the_network_graph_its_view(spec, tmp_path):
+    """policy.onnx takes the env's observation and gives the env's action (frames, network, residual composition);
+    network.onnx takes the agent's view. Real observations, half of them backwards and fast for the agents in the
+    frames (where the frames act)."""
     ort = pytest.importorskip("onnxruntime", reason="the export extra (onnx, onnxruntime) is not installed")
-    spec = str(ROOT / "agents/legacy/ppo")
-    export(spec, tmp_path, onnx=True)
+    from wmr_gym.rl.residual import agent_observation
+
+    written = export(spec, tmp_path, onnx=True)
+    assert {p.name for p in written} >= {"policy.onnx", "network.onnx"}
     policy = load_policy(spec)
     observations = episode_observations(policy, 2000)
-    session = ort.InferenceSession(str(tmp_path / "policy.onnx"))
-    onnx_actions = session.run(None, {"obs": observations})[0]
-    sb3_actions = policy.predict(observations)[0]
-    assert np.abs(onnx_actions - sb3_actions).max() < ACT_BOUND
+    if spec in IN_FRAMES:
+        observations[1000:1500] = episode_observations(policy, 500, reference="random_reverse")
+        observations[1500:] = episode_observations(policy, 500, reference="random_fast")
+    whole = ort.InferenceSession(str(tmp_path / "policy.onnx")).run(None, {"obs": observations})[0]
+    assert np.abs(whole - policy.predict(observations)[0]).max() < ONNX_BOUND
+    view = agent_observation(observations, policy.observation_features, *policy._frames)
+    normalised = policy.normalizer.normalize_obs(view) if policy.normalizer is not None else view
+    network = ort.InferenceSession(str(tmp_path / "network.onnx")).run(None, {"obs": view.astype(np.float32)})[0]
+    assert np.abs(network - policy._network_action(normalised, True)).max() < ACT_BOUND
 
 
 @needs_compiler

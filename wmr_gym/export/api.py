@@ -21,8 +21,8 @@ It covers the SMC (21)/(27) with its gains, the Kanayama law, the limiter, (10) 
 (PPO, or SAC) its MLP with the weights as const arrays, the VecNormalize statistics folded into the first layer's
 input scaling, the residual composition with its base (the SMC with its gains, or the kinematic feedforward) in the
 agent's travel and speed frames where it was trained in them, and the extra observation features. With ``--onnx`` the
-run's policy network, with its observation normalisation, is also written as ``policy.onnx`` (torch.onnx; check it
-with onnxruntime, the ``export`` extra).
+run is also written as ``policy.onnx`` (the env's observation to the env's action: frames, normalisation, network,
+residual composition) and ``network.onnx`` (the network alone, on the agent's view); see ``wmr_gym.export.onnx``.
 """
 
 from __future__ import annotations
@@ -63,7 +63,7 @@ def export(spec: str, out: Path, onnx: bool = False, fixed_point: bool = False, 
     (out / "wmr_policy.c").write_text(source)
     written = [out / "wmr_policy.h", out / "wmr_policy.c"]
     if onnx and isinstance(policy, SB3Policy):  # checked before anything was written
-        written.append(export_onnx(policy, out / "policy.onnx"))
+        written += export_onnx(policy, out / "policy.onnx")
     return written
 
 

@@ -1,19 +1,35 @@
-"""A trained run's actor, with its observation normalisation and output squash, as ONNX (torch.onnx; check it with
-onnxruntime, the ``export`` extra)."""
+"""A trained run as ONNX (torch.onnx; check it with onnxruntime, the ``export`` extra), in two graphs:
+
+* ``policy.onnx``: the env's observation ``obs`` (batch, WMR_OBS_DIM) to the env's action ``action`` (batch, 2), as
+  ``policy.predict`` gives it: the agent's travel and speed frames, the observation normalisation, the network and
+  its output squash, the action back in the env's frame and, for a residual agent, the composition with its base law
+  (the SMC with its gains, or the kinematic feedforward, at the nominal robot's command limits) and its fade;
+* ``network.onnx``: the network alone, from the observation as the agent sees it (in its frames) to its own
+  action (before the residual composition): what a user who composes it by hand needs.
+"""
 
 from __future__ import annotations
 
 import warnings
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
+from wmr_gym.controllers import FeedforwardController, SlidingModeController
+from wmr_gym.envs.observation import (
+    SPEED_FRAME_FLOOR_M_PER_S,
+    SPEED_FRAME_NOMINAL_M_PER_S,
+    speed_frame_power,
+    travel_frame_entry,
+)
 from wmr_gym.export.common import mlp_layers
 from wmr_gym.rl.policies import SB3Policy
 
 
-def export_onnx(policy: SB3Policy, path: Path) -> Path:
-    """The run's actor with its observation normalisation (and the clip/tanh of its output) as ONNX."""
+def export_onnx(policy: SB3Policy, path: Path) -> list[Path]:
+    """``path`` (policy.onnx: the env's observation to the env's action) and network.onnx beside it (the agent's
+    view to the network's action); returns both."""
     import torch
 
     layers, activation, squash, output_clip = mlp_layers(policy)
@@ -47,8 +63,76 @@ def export_onnx(policy: SB3Policy, path: Path) -> Path:
 
     actor = Actor().eval()
     path = Path(path)
-    with warnings.catch_warnings():  # the TorchScript exporter (exact for this MLP) warns that it is legacy
-        warnings.simplefilter("ignore", DeprecationWarning)
-        torch.onnx.export(actor, (torch.zeros(1, dim),), str(path), input_names=["obs"], output_names=["action"],
-                          dynamic_axes={"obs": {0: "batch"}, "action": {0: "batch"}}, dynamo=False)  # fmt: skip
-    return path
+    network_path = path.with_name("network.onnx")
+    whole = env_policy_module(actor, policy).eval()
+    for module, target in ((whole, path), (actor, network_path)):
+        with warnings.catch_warnings():  # the TorchScript exporter (exact for these graphs) warns that it is legacy
+            warnings.simplefilter("ignore", DeprecationWarning)
+            torch.onnx.export(module, (torch.zeros(1, dim),), str(target), input_names=["obs"],
+                              output_names=["action"], dynamic_axes={"obs": {0: "batch"}, "action": {0: "batch"}},
+                              dynamo=False)  # fmt: skip
+    return [path, network_path]
+
+
+def env_policy_module(actor: Any, policy: SB3Policy) -> Any:
+    """The torch module of policy.onnx: ``wmr_gym.rl.policies.SB3Policy.predict`` in float32 tensors."""
+    import torch
+
+    features = policy.observation_features
+    travel, speed = policy._frames
+    residual = policy.residual or {}
+    base = policy.base
+    index = {name: k for k, name in enumerate(features)}
+    source = [index[travel_frame_entry(name)[0]] for name in features]
+    sign = [travel_frame_entry(name)[1] for name in features]
+    power = [float(speed_frame_power(name)) for name in features]
+    inverse = (1.0 / base.max_linear_speed_m_per_s, 1.0 / base.max_angular_speed_rad_per_s) if base else (1.0, 1.0)
+    scale = np.broadcast_to(np.asarray(residual.get("scale", 1.0), dtype=np.float32), (2,)).copy()
+    # constants of the traced graph
+    source_index = torch.tensor(source, dtype=torch.long)
+    signs, powers = torch.tensor(sign, dtype=torch.float32), torch.tensor(power, dtype=torch.float32)
+    scales, inv_limits = torch.tensor(scale, dtype=torch.float32), torch.tensor(inverse, dtype=torch.float32)
+    fade_m, fade_start = residual.get("fade_m"), float(residual.get("fade_start_m", 0.0) or 0.0)
+
+    class EnvPolicy(torch.nn.Module):
+        def __init__(self) -> None:
+            super().__init__()
+            self.actor = actor
+
+        def forward(self, obs: torch.Tensor) -> torch.Tensor:
+            backwards = obs[:, 3:4] < 0.0
+            seen = torch.where(backwards, obs[:, source_index] * signs, obs) if travel else obs
+            k = torch.clamp(obs[:, 3:4].abs(), min=SPEED_FRAME_FLOOR_M_PER_S) / SPEED_FRAME_NOMINAL_M_PER_S
+            if speed:
+                seen = seen * k**powers
+            action = self.actor(seen)
+            if base is None:
+                return action
+            if speed:
+                action = action * k
+            if travel:
+                action = torch.cat([torch.where(backwards, -action[:, :1], action[:, :1]), action[:, 1:]], dim=1)
+            residual_action = action * scales
+            if fade_m is not None:
+                distance = torch.sqrt(obs[:, 0:1] ** 2 + obs[:, 1:2] ** 2)
+                gain = torch.clamp((distance - fade_start) / (fade_m - fade_start), 0.0, 1.0)
+                residual_action = residual_action * gain
+            return torch.clamp(self._base(obs) + residual_action, -1.0, 1.0)
+
+        def _base(self, obs: torch.Tensor) -> torch.Tensor:
+            xe, ye, te, vr, wr = (obs[:, i : i + 1] for i in range(5))
+            if isinstance(base, FeedforwardController):
+                v, w = vr * torch.cos(te), wr
+            else:
+                assert isinstance(base, SlidingModeController)
+                s = torch.where(vr >= 0.0, torch.ones_like(vr), -torch.ones_like(vr))
+                sigma1 = base.c1 * te + s * torch.atan(ye)  # (16) / (27)
+                sat1 = torch.clamp(sigma1 / base.delta1, -1.0, 1.0) if base.delta1 else torch.sign(sigma1)
+                sat2 = torch.clamp(xe / base.delta2, -1.0, 1.0) if base.delta2 else torch.sign(xe)
+                q = 1.0 + ye * ye
+                denominator = torch.clamp(base.c1 * q + s * xe, min=base.min_denominator)  # Remark 4.2
+                w = (s * vr * torch.sin(te) + q * (base.c1 * wr + base.eta1 * sat1)) / denominator  # (21)
+                v = vr * torch.cos(te) + ye * w + base.eta2 * sat2  # (21)
+            return torch.clamp(torch.cat([v, w], dim=1) * inv_limits, -1.0, 1.0)
+
+    return EnvPolicy()
