@@ -3,6 +3,7 @@
     python benchmarks/mcu_cost.py                 # SMC, Kanayama, the shipped PPO and residual PPO
     python benchmarks/mcu_cost.py --policies smc agents/runs/my_run
     python benchmarks/mcu_cost.py --policies smc smc:fixed           # ":fixed": the fixed-point export
+    python benchmarks/mcu_cost.py --policies ppo:fixed ppo:supervised:fixed --out out/mcu   # with the supervisor
 
 For each controller: ``python -m wmr_gym.export``, then ``arm-none-eabi-gcc -mcpu=cortex-m3 -mthumb -O2`` (soft
 float: the Arduino Due's SAM3X8E has no FPU) with newlib's libm and a bare-metal harness
@@ -39,6 +40,7 @@ PERIOD_S = 0.01
 CPI = (1.0, 1.5)
 PACKAGES = {"arm-none-eabi-gcc": "gcc-arm-none-eabi", "qemu-system-arm": "qemu-system-arm"}
 FIXED = ":fixed"  # a spec's suffix for python -m wmr_gym.export --fixed-point
+SUPERVISED = ":supervised"  # ... for --supervised (before :fixed: "name:supervised:fixed")
 # the classical laws (paper and tuned gains) in float and fixed point, and the comparison's agents' seed 0 in float
 # and fixed point: the headline agents, plain PPO, residual PPO on the SMC and on the tuned SMC, SAC, the distilled MPC
 # and its PPO fine-tuning
@@ -59,8 +61,11 @@ def missing_tools() -> list[str]:
 
 def build(spec: str, folder: Path) -> Path:
     fixed = spec.endswith(FIXED)
-    command = ["python", "-m", "wmr_gym.export", spec.removesuffix(FIXED), "--out", str(folder)]
-    subprocess.run(command + (["--fixed-point"] if fixed else []), check=True, capture_output=True)
+    policy = spec.removesuffix(FIXED)
+    supervised = policy.endswith(SUPERVISED)
+    command = ["python", "-m", "wmr_gym.export", policy.removesuffix(SUPERVISED), "--out", str(folder)]
+    command += (["--fixed-point"] if fixed else []) + (["--supervised"] if supervised else [])
+    subprocess.run(command, check=True, capture_output=True)
     elf = folder / "controller.elf"
     subprocess.run(["arm-none-eabi-gcc", "-mcpu=cortex-m3", "-mthumb", "-O2", "-std=c99", "-Wall", "-Werror",
                     "-ffreestanding", "-nostartfiles", "-T", str(MCU / "link.ld"), "-I", str(folder), "-o", str(elf),
@@ -163,8 +168,9 @@ def main() -> None:
     results = []
     with tempfile.TemporaryDirectory() as tmp:
         for spec in args.policies:
-            path = Path(spec.removesuffix(FIXED))
+            path = Path(spec.removesuffix(FIXED).removesuffix(SUPERVISED))
             name = f"{path.parent.name}/{path.name}" if path.name.startswith("seed_") else path.name  # a seed's run
+            name += " + supervisor" if spec.removesuffix(FIXED).endswith(SUPERVISED) else ""
             name += " (fixed point)" if spec.endswith(FIXED) else ""
             folder = Path(tmp) / name.replace(" ", "_").replace("/", "_").replace("(", "").replace(")", "")
             elf = build(spec, folder)

@@ -18,7 +18,7 @@ def plot_all(rows: list[dict], examples: dict, aggregates: dict, out: Path) -> N
     import matplotlib.pyplot as plt
 
     policies = list(dict.fromkeys(r["policy"] for r in rows))
-    colors = dict(zip(policies, plt.rcParams["axes.prop_cycle"].by_key()["color"] * 3, strict=False))
+    colors = policy_colours(policies)
 
     if examples:
         fig, axes = plt.subplots(1, 2, figsize=(12, 6.5))
@@ -33,8 +33,8 @@ def plot_all(rows: list[dict], examples: dict, aggregates: dict, out: Path) -> N
             ax.set_aspect("equal")
             ax.set(xlabel="x (m)", ylabel="y (m)", title=f"Paper's circle and start,\ndisturbance '{preset}'")
             ax.grid(alpha=0.3)
-        fig.legend(*axes[0].get_legend_handles_labels(), loc="lower center", ncol=5, fontsize=8)
-        fig.tight_layout(rect=(0, 0.08, 1, 1))
+        fig.tight_layout()
+        legend_below(fig, *axes[0].get_legend_handles_labels())
         save_figure(fig, out / "trajectories.png", layout=False)
 
         fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
@@ -54,8 +54,8 @@ def plot_all(rows: list[dict], examples: dict, aggregates: dict, out: Path) -> N
         for ax in axes:
             ax.grid(alpha=0.3, which="both")
         fig.suptitle("The paper's scenario (nominal robot; the agents' seed 0)")
-        fig.legend(*axes[0].get_legend_handles_labels(), loc="lower center", ncol=5, fontsize=8)
-        fig.tight_layout(rect=(0, 0.05, 1, 1))
+        fig.tight_layout()
+        legend_below(fig, *axes[0].get_legend_handles_labels())
         save_figure(fig, out / "errors.png", layout=False)
 
     labels = [label for label, *_ in groups()][2:]
@@ -74,13 +74,14 @@ def plot_all(rows: list[dict], examples: dict, aggregates: dict, out: Path) -> N
             box.set_alpha(0.6)
         ax.plot([], [], color=colors[policy], lw=6, alpha=0.6, label=policy)
     ax.set_xticks(np.arange(len(labels)))
-    ax.set_xticklabels([label.replace(", ", ",\n").replace(" (", "\n(") for label in labels], fontsize=7)
+    ax.set_xticklabels([label.replace(", ", ",\n").replace(" (", "\n(") for label in labels], fontsize=7,
+                       rotation=25, ha="right", rotation_mode="anchor")  # fmt: skip
     ax.set_ylabel("RMS position error (mm);\nlast-5 s error for the steady state")
     ax.set_yscale("log")
     ax.set_title("Per scenario group: each box pools the episodes of every training seed")
     ax.grid(alpha=0.3, axis="y")
-    fig.legend(loc="lower center", ncol=len(policies), fontsize=8)
-    fig.tight_layout(rect=(0, 0.07, 1, 1))
+    fig.tight_layout()
+    legend_below(fig, *ax.get_legend_handles_labels())
     save_figure(fig, out / "boxplots.png", layout=False)
 
     if aggregates:
@@ -98,8 +99,8 @@ def plot_all(rows: list[dict], examples: dict, aggregates: dict, out: Path) -> N
                    ylabel="fraction of (seed, cell) scores > tau",
                    title=f"Performance profile: {name} score")  # fmt: skip
             ax.grid(alpha=0.3, which="both")
-        fig.legend(*axes[0].get_legend_handles_labels(), loc="lower center", ncol=len(policies), fontsize=8)
-        fig.tight_layout(rect=(0, 0.08, 1, 1))
+        fig.tight_layout()
+        legend_below(fig, *axes[0].get_legend_handles_labels())
         save_figure(fig, out / "profiles.png", layout=False)
 
 
@@ -137,11 +138,30 @@ def plot_learning_curves(agent_folders: dict[str, Path], path: Path) -> None:
     save_figure(fig, path)
 
 
+def policy_colours(policies: list[str]) -> dict[str, tuple]:
+    """A distinct colour for every policy: tab10 up to 10 of them, tab20 up to 20, evenly spaced on turbo beyond."""
+    import matplotlib.pyplot as plt
+
+    n = len(policies)
+    if n <= 20:
+        cmap = plt.get_cmap("tab10" if n <= 10 else "tab20")
+        return {policy: cmap(k) for k, policy in enumerate(policies)}
+    cmap = plt.get_cmap("turbo")
+    return {policy: cmap(k / (n - 1)) for k, policy in enumerate(policies)}
+
+
+def legend_below(fig, handles: list, labels: list, per_row: int = 5) -> None:
+    """The figure's legend under its axes, in rows of at most ``per_row`` entries (the saved figure grows to hold
+    it: save with bbox_inches="tight", as save_figure does)."""
+    columns = min(per_row, max(len(labels), 1))
+    fig.legend(handles, labels, loc="upper center", bbox_to_anchor=(0.5, 0.0), ncol=columns, fontsize=8, frameon=False)
+
+
 def save_figure(fig, path: Path, dpi: int = 110, layout: bool = True) -> None:
-    """Lay out, write and close a matplotlib figure."""
+    """Lay out, write and close a matplotlib figure (cropped to everything drawn, a legend below the axes too)."""
     import matplotlib.pyplot as plt
 
     if layout:
         fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
+    fig.savefig(path, dpi=dpi, bbox_inches="tight")
     plt.close(fig)
