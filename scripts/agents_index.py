@@ -23,6 +23,8 @@ import shutil
 import sys
 from pathlib import Path
 
+from _generated import write_or_check
+
 ROOT = Path(__file__).resolve().parents[1]
 PRETRAINED = ROOT / "agents" / "pretrained"
 INDEX = PRETRAINED / "index.json"
@@ -121,18 +123,11 @@ def main(argv: list[str] | None = None) -> int:
     expected = {INDEX: (json.dumps(index, indent=2) + "\n").encode(), DOCS: docs_table(index).encode()}
     expected |= {PACKAGE / path: content for path, content in package_files(index).items()}
     present = {p for p in PACKAGE.rglob("*") if p.is_file()} if PACKAGE.exists() else set()
-    if args.check:
-        stale = [str(p.relative_to(ROOT)) for p, c in expected.items() if not p.exists() or p.read_bytes() != c]
-        stale += [str(p.relative_to(ROOT)) for p in present - set(expected)]
-        if stale:
-            print(f"out of date: {stale}: run python scripts/agents_index.py", file=sys.stderr)
-            return 1
-        return 0
-    if PACKAGE.exists():
+    if not args.check and PACKAGE.exists():
         shutil.rmtree(PACKAGE)
-    for path, content in expected.items():
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_bytes(content)
+    status = write_or_check(expected, ROOT, "python scripts/agents_index.py", args.check, present)
+    if args.check:
+        return status
     print(f"wrote {INDEX.relative_to(ROOT)}, {DOCS.relative_to(ROOT)} and {len(expected) - 2} files under "
           f"{PACKAGE.relative_to(ROOT)}/")
     return 0

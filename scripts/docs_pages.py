@@ -23,6 +23,8 @@ import sys
 import textwrap
 from pathlib import Path
 
+from _generated import write_or_check
+
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 API_MODULES = (
@@ -173,16 +175,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--check", action="store_true", help="exit 1 if a generated page is out of date")
     args = parser.parse_args(argv)
-    expected = pages()
+    expected = {path: text.encode() for path, text in pages().items()}
+    status = write_or_check(expected, ROOT, "python scripts/docs_pages.py", args.check)
     if args.check:
-        stale = [str(p.relative_to(ROOT)) for p, text in expected.items() if not p.exists() or p.read_text() != text]
-        if stale:
-            print(f"out of date: {stale}: run python scripts/docs_pages.py", file=sys.stderr)
-            return 1
-        return 0
-    for path, text in expected.items():
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(text)
+        return status
     print(f"wrote {len(expected)} pages under docs/")
     return 0
 

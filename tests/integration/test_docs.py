@@ -18,7 +18,7 @@ SNIPPETS = [
 ]
 SCRIPTS = [
     *sorted((ROOT / "benchmarks").glob("*.py")),
-    *sorted((ROOT / "scripts").glob("*.py")),
+    *sorted(p for p in (ROOT / "scripts").glob("*.py") if not p.name.startswith("_")),
     *sorted((ROOT / "baselines").glob("*.py")),
     ROOT / "agents" / "train.py",
     ROOT / "agents" / "sweep.py",

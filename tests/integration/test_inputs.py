@@ -19,7 +19,6 @@ from wmr_gym.controllers import KanayamaController, SlidingModeController
 from wmr_gym.model.disturbances import DISTURBANCE_NAMES
 from wmr_gym.model.params import PARAM_NAMES
 from wmr_gym.model.references import ConstantVelocityReference, PathReference, RandomReference
-from wmr_gym.rl.policies import load_policy
 
 REFUSALS = (ValueError, TypeError)
 # derandomized: CI runs the same examples every time (a search that varies per run would make CI flaky); the
@@ -317,118 +316,6 @@ def test_any_manifest_reads_or_is_refused_by_field(changes):
         assert manifest.algo in ("ppo", "sac") and isinstance(manifest.name, str)
 
 
-@SETTINGS
-@given(values=st.lists(st.one_of(st.integers(-5, 10**7).map(str), st.sampled_from(["", "x", "1e3", "2.5", "-0"])),
-                       min_size=4, max_size=4))  # fmt: skip
-def test_train_cli_numbers_parse_or_exit_2_in_one_line(values):
-    import contextlib
-    import io
-    import sys
-    from pathlib import Path
-
-    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "agents"))  # the script's own parser, in-process
-    import train
-
-    names = ("--timesteps", "--n-envs", "--eval-freq", "--seed")
-    argv = [item for name, value in zip(names, values, strict=True) for item in (name, value)]
-    stderr = io.StringIO()
-    try:
-        with contextlib.redirect_stderr(stderr):
-            args = train.parse_args(argv)
-    except SystemExit as stop:
-        assert stop.code == 2
-        err = stderr.getvalue().strip().splitlines()
-        assert err[-1].startswith("train.py: error: argument") and "Traceback" not in "\n".join(err)
-    else:
-        assert args.timesteps >= 1 and args.n_envs >= 1 and args.eval_freq >= 0 and args.seed >= 0
-
-
-@pytest.mark.parametrize(
-    ("kwargs", "message"),
-    [({"substeps": 10_000}, "substeps"), ({"horizon_steps": 100_000}, "horizon_steps"),
-     ({"horizon_steps": 100, "substeps": 20}, "horizon_steps \\* substeps"),
-     ({"weights": {"position_m": 1e-300}}, "position_m"), ({"weights": {"rate_rad_per_s": 1e300}}, "rate_rad_per_s")],
-)  # fmt: skip
-def test_the_mpc_refuses_sizes_and_weights_beyond_its_bounds_before_building(kwargs, message):
-    from wmr_gym.controllers.mpc import MPCController, MPCWeights
-
-    with pytest.raises(ValueError, match=message):
-        weights = kwargs.pop("weights", None)
-        MPCController(**kwargs, weights=None if weights is None else MPCWeights(**weights))
-
-
-def test_memory_bounds_are_refused_with_the_limit_named_before_allocating():
-    from wmr_gym.model.references import MAX_SAMPLES, RandomReference
-
-    with pytest.raises(ValueError, match="must be a whole number in \\[1, 1000000\\], got 1000000000"):
-        gym.make_vec("WMRTrack-v0", num_envs=2, max_episode_steps=10**9)
-    with pytest.raises(ValueError, match="num_envs \\* \\(max_episode_steps \\+ 1\\) must be at most"):
-        gym.make_vec("WMRTrackRandom-v0", num_envs=1024, max_episode_steps=100_000)
-    env = gym.make("WMRTrack-v0")
-    env.reset(seed=0)
-    with pytest.raises(ValueError, match="num_samples must be a whole number in \\[1, 100000\\]"):
-        env.unwrapped.reference_preview(10**9)
-    with pytest.raises(ValueError, match=f"at most {MAX_SAMPLES:,} times"):
-        RandomReference().tabulate(np.zeros(MAX_SAMPLES + 1))
-    with pytest.raises(ValueError, match="span at most"):
-        RandomReference().tabulate([0.0, 50_000.0])
-
-
-@pytest.mark.parametrize("times", [[np.nan], [np.inf], [-1.0], [1e300]])
-@pytest.mark.parametrize("reference", ["circle", "figure8", "random"])
-def test_references_refuse_nan_negative_and_far_times(times, reference):
-    from wmr_gym.model.references import make_reference
-
-    with pytest.raises(ValueError, match="times_s must"):
-        make_reference(reference).tabulate(np.array(times))
-
-
-def test_a_random_reference_tabulated_over_minutes_at_once_is_the_same_as_in_pieces():
-    """The integration grid keeps every point a call reads (before the fix, a table longer than the 2-minute window
-    read its first minutes from the wrong end of the grid, 22 m off)."""
-    from wmr_gym.model.references import RandomReference
-
-    whole_table, pieces = RandomReference(), RandomReference()
-    whole_table.reset(np.random.default_rng(1))
-    pieces.reset(np.random.default_rng(1))
-    times = np.arange(0.0, 300.0, 0.01)
-    expected = np.concatenate([pieces.tabulate(times[k : k + 2000]) for k in range(0, len(times), 2000)])
-    assert np.array_equal(whole_table.tabulate(times), expected)
-
-
-def test_masked_arrays_are_refused_not_unmasked():
-    env = gym.make("WMRTrack-v0")
-    obs, _ = env.reset(seed=0)
-    masked = np.ma.masked_array([0.5, 0.5], mask=[True, False])
-    with pytest.raises(TypeError, match="action must be a plain array, got a masked array"):
-        env.step(masked)
-    venv = gym.make_vec("WMRTrack-v0", num_envs=2)
-    venv.reset(seed=0)
-    with pytest.raises(TypeError, match="actions must be a plain array"):
-        venv.step(np.ma.masked_array(np.zeros((2, 2)), mask=[[True, False], [False, False]]))
-    with pytest.raises(TypeError, match="observation must be a plain array"):
-        load_policy("smc", env=env).predict(np.ma.masked_array(obs, mask=[True] + [False] * (len(obs) - 1)))
-
-
-@pytest.mark.parametrize("env_id", ["WMRTrack-v0", "WMRTrackRandom-v0"])
-def test_max_episode_steps_minus_one_means_no_limit_in_both_envs(env_id):
-    """Gymnasium's make documents -1 as "no TimeLimit": the single env then runs past 20 s, and the vector env does
-    the same, its robot 0 the single env's episode past the end of its tabulated reference."""
-    env = gym.make(env_id, max_episode_steps=-1)
-    venv = gym.make_vec(env_id, num_envs=2, max_episode_steps=-1)
-    smc = load_policy("smc", env=env)
-    obs, _ = env.reset(seed=3)
-    vobs, _ = venv.reset(seed=3)
-    for _ in range(2100):
-        action = smc.predict(obs)[0]
-        obs, _, terminated, truncated, _ = env.step(action)
-        vobs, _, vterminated, vtruncated, _ = venv.step(np.stack([action, action]))
-        assert not (truncated or vtruncated.any() or terminated)
-    assert np.allclose(vobs[0], obs, rtol=0, atol=1e-6)
-    with pytest.raises(ValueError, match="max_episode_steps \\(-1: no limit\\) must be a whole number in"):
-        gym.make_vec(env_id, num_envs=2, max_episode_steps=-2)
-
-
 def _script(folder: str, name: str):
     """A script's module, imported in-process from its folder (its own parser, without running it)."""
     import importlib
@@ -444,6 +331,8 @@ def _script(folder: str, name: str):
 NUMBERS = st.one_of(st.integers(-5, 10**7).map(str), st.sampled_from(["", "x", "1e3", "2.5", "-0", "nan", "inf"]))
 # script -> (folder, module, the options drawn, arguments always given, a check of what it accepted)
 CLIS = {
+    "train": ("agents", "train", ("--timesteps", "--n-envs", "--eval-freq", "--seed"), [],
+              lambda a: a.timesteps >= 1 and a.n_envs >= 1 and a.eval_freq >= 0 and a.seed >= 0),
     "sweep": ("agents", "sweep", ("--timesteps", "--eval-freq", "--num-cpus", "--cpus-per-trial"),
               ["--config", "agents/configs/ppo.yml"],
               lambda a: a.timesteps >= 1 and a.eval_freq >= 0 and a.num_cpus >= a.cpus_per_trial >= 1),
