@@ -4,6 +4,7 @@
     python benchmarks/mcu_cost.py --policies smc agents/runs/my_run
     python benchmarks/mcu_cost.py --policies smc smc:fixed           # ":fixed": the fixed-point export
     python benchmarks/mcu_cost.py --policies ppo:fixed ppo:supervised:fixed --out out/mcu   # with the supervisor
+    python benchmarks/mcu_cost.py --policies mpc mpc:5 --out out/mcu   # the MPC's real-time iteration, N = 15 and 5
 
 For each controller: ``python -m wmr_gym.export``, then ``arm-none-eabi-gcc -mcpu=cortex-m3 -mthumb -O2`` (soft
 float: the Arduino Due's SAM3X8E has no FPU) with newlib's libm and a bare-metal harness
@@ -72,6 +73,73 @@ def build(spec: str, folder: Path) -> Path:
                     str(MCU / "harness.c"), str(folder / "wmr_policy.c"), "-lm", "-lc", "-lgcc"],
                    check=True, capture_output=True)  # fmt: skip
     return elf
+
+
+MPC = "mpc"  # the spec of the MPC's real-time iteration (wmr_gym.export.c_mpc), measured by mcu/mpc_harness.c
+MPC_SAMPLE_STEP = 150  # the period of the paper's scenario whose plan, parameters and duals the harness starts from
+
+
+def mpc_inputs(horizon_steps: int = 15, step: int = MPC_SAMPLE_STEP) -> tuple[object, str]:
+    """(the MPC, mpc_inputs.h): the plan, parameters and duals its Python step met at period ``step`` of the paper's
+    scenario, as float32 C arrays."""
+    import gymnasium as gym
+    import numpy as np
+
+    import wmr_gym  # noqa: F401
+    from wmr_gym.controllers.mpc import MPCController
+    from wmr_gym.export.common import float_array
+
+    env = gym.make("WMRTrack-v0")
+    controller = MPCController.for_env(env, horizon_steps=horizon_steps)
+    seen: list = []
+    solve = controller._solve
+
+    def spy(robot, params, iterations):
+        seen.append((robot.plan.copy(), params.copy(), robot.duals.copy()))
+        return solve(robot, params, iterations)
+
+    controller._solve = spy  # type: ignore[method-assign]
+    obs, _ = env.reset(seed=0, options={"start": "paper"})
+    for _ in range(step + 1):
+        obs, *_ = env.step(controller.predict(obs)[0])
+    plan, params, duals = seen[step]
+    header = (f"#define WMR_MPC_N {len(plan)}\n" + float_array("WMR_MPC_PLAN", np.asarray(plan))
+              + float_array("WMR_MPC_PARAMS", np.asarray(params)) + float_array("WMR_MPC_DUALS", np.asarray(duals)))
+    return controller, header
+
+
+def build_mpc(folder: Path, horizon_steps: int) -> Path:
+    """The MPC harness with the generated real-time iteration in float32 (qrqp's tolerances 1e-5: float32 cannot
+    reach its default 1e-8), compiled as the controllers are, at -Os (its flash)."""
+    from wmr_gym.export.c_mpc import FLOAT_QP_TOLERANCES, generate_mpc_c
+
+    controller, header = mpc_inputs(horizon_steps)
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / "wmr_mpc.c").write_text(generate_mpc_c(controller, "float", FLOAT_QP_TOLERANCES))  # type: ignore[arg-type]
+    (folder / "mpc_inputs.h").write_text(header)
+    elf = folder / "mpc.elf"
+    subprocess.run(["arm-none-eabi-gcc", "-mcpu=cortex-m3", "-mthumb", "-Os", "-std=c99", "-ffreestanding",
+                    "-nostartfiles", "-T", str(MCU / "link.ld"), "-I", str(folder), "-I", str(MCU), "-o", str(elf),
+                    str(MCU / "mpc_harness.c"), str(folder / "wmr_mpc.c"), "-lm", "-lc", "-lgcc"],
+                   check=True, capture_output=True)  # fmt: skip
+    return elf
+
+
+def mpc_entry(folder: Path, horizon_steps: int = 15) -> dict:
+    """The JSON entry of the MPC (horizon N): one real-time iteration's instructions, the dearer of two periods."""
+    elf = build_mpc(folder, horizon_steps)
+    counts, breakdowns = instruction_counts(elf, folder)
+    check, steps = counts[0], counts[1:]
+    step = max(steps)
+    entry = {"controller": f"mpc, N = {horizon_steps} (one real-time iteration, float32)", **sizes(elf),
+             "loop_check_instructions": check,
+             "policy_act_instructions": step, "controller_step_instructions": step,
+             "controller_step_instructions_all": steps,
+             "step_instructions_per_function": breakdowns[1 + steps.index(step)]}  # fmt: skip
+    for cpi in CPI:
+        entry[f"step_us_cpi_{cpi:g}"] = 1e6 * step * cpi / CLOCK_HZ
+        entry[f"period_fraction_cpi_{cpi:g}"] = step * cpi / CLOCK_HZ / PERIOD_S
+    return entry
 
 
 def sizes(elf: Path) -> dict[str, int]:
@@ -168,6 +236,16 @@ def main() -> None:
     results = []
     with tempfile.TemporaryDirectory() as tmp:
         for spec in args.policies:
+            if spec == MPC or spec.startswith(MPC + ":"):  # "mpc:10": a horizon of 10 intervals (0.1 s each)
+                horizon = int(spec.split(":")[1]) if ":" in spec else 15
+                entry = mpc_entry(Path(tmp) / f"mpc{horizon}", horizon)
+                results.append(entry)
+                print(f"{entry['controller']}: {entry['controller_step_instructions']:,} instructions "
+                      f"({100 * entry['period_fraction_cpi_1']:.1f} to {100 * entry['period_fraction_cpi_1.5']:.1f} % "
+                      f"of the period); flash {entry['text_bytes'] + entry['data_bytes']:,} B, RAM "
+                      f"{entry['data_bytes'] + entry['bss_bytes']:,} B; loop check {entry['loop_check_instructions']}",
+                      flush=True)  # fmt: skip
+                continue
             path = Path(spec.removesuffix(FIXED).removesuffix(SUPERVISED))
             name = f"{path.parent.name}/{path.name}" if path.name.startswith("seed_") else path.name  # a seed's run
             name += " + supervisor" if spec.removesuffix(FIXED).endswith(SUPERVISED) else ""

@@ -4,36 +4,8 @@
    known length (the count's own check), then one wmr_policy_act, then wmr_controller_step at eight headings. */
 #include <stdint.h>
 #include "wmr_policy.h"
-extern uint32_t _sidata, _sdata, _edata, _sbss, _ebss, _estack;
-int main(void);
-static void hang(void) { for (;;) { } }
-void reset_handler(void)
-{
-    uint32_t *src = &_sidata, *dst = &_sdata;
-    while (dst < &_edata) *dst++ = *src++;
-    for (dst = &_sbss; dst < &_ebss; ++dst) *dst = 0;
-    main();
-    hang();
-}
-__attribute__((section(".vectors"), used)) static void (*const vectors[16])(void) = {
-    (void (*)(void))(&_estack), reset_handler, hang, hang, hang, hang, hang, 0, 0, 0, 0, hang, hang, 0, hang, hang,
-};
-static int semihost(int op, void *arg)
-{
-    register int r0 __asm__("r0") = op;
-    register void *r1 __asm__("r1") = arg;
-    __asm__ volatile("bkpt 0xAB" : "+r"(r0) : "r"(r1) : "memory");
-    return r0;
-}
-/* the markers the instruction trace is cut at: the instructions between their calls are the call measured */
-__attribute__((noinline)) void wmr_mark_begin(void) { __asm__ volatile("nop"); }
-__attribute__((noinline)) void wmr_mark_end(void) { __asm__ volatile("nop"); }
-volatile float sink;
+#include "board.h"
 
-static void spin(uint32_t n) /* 2 instructions an iteration (subs, bne): 2000 for n = 1000 */
-{
-    __asm__ volatile("1: subs %0, %0, #1\n bne 1b" : "+r"(n));
-}
 int main(void)
 {
     float obs[WMR_OBS_DIM], action[2], volts[2];
