@@ -45,11 +45,15 @@ def scores(folders: list[Path]) -> dict[str, dict]:
     return table
 
 
-def mcu_shares(path: Path) -> dict[str, dict[str, tuple[float, float]]]:
-    """controller -> {"float": (share at CPI 1, at CPI 1.5), "fixed": ...} as fractions of the period."""
+MPC_ENTRY = "mpc, N = 15 (one real-time iteration, float32)"  # mcu_cost.py's name for the comparison's MPC
+
+
+def mcu_shares(paths: list[Path]) -> dict[str, dict[str, tuple[float, float]]]:
+    """controller -> {"float": (share at CPI 1, at CPI 1.5), "fixed": ...} as fractions of the period, from
+    mcu_cost.py's JSON files (the MPC's one real-time iteration at the comparison's horizon counts as its float)."""
     shares: dict[str, dict[str, tuple[float, float]]] = {}
-    for entry in json.loads(path.read_text()):
-        name = entry["controller"]
+    for entry in (e for path in paths for e in json.loads(path.read_text())):
+        name = "mpc" if entry["controller"] == MPC_ENTRY else entry["controller"]
         kind = "fixed" if name.endswith(FIXED_SUFFIX) else "float"
         shares.setdefault(name.removesuffix(FIXED_SUFFIX), {})[kind] = (entry["period_fraction_cpi_1"],
                                                                         entry["period_fraction_cpi_1.5"])  # fmt: skip
@@ -63,10 +67,12 @@ def share_text(share: tuple[float, float] | None) -> str:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--comparison", type=Path, nargs="+", default=DEFAULT_COMPARISONS)
-    parser.add_argument("--mcu", type=Path, default=ROOT / "benchmarks" / "results" / "mcu_cost.json")
+    parser.add_argument("--mcu", type=Path, nargs="+",
+                        default=[ROOT / "benchmarks" / "results" / "mcu_cost.json",
+                                 ROOT / "benchmarks" / "results" / "mpc_mcu" / "mcu_cost.json"])  # fmt: skip
     parser.add_argument("--out", type=Path, default=ROOT / "docs" / "deployment")
     args = parser.parse_args(argv)
-    missing = [str(p) for p in [*args.comparison, args.mcu] if not p.exists()]
+    missing = [str(p) for p in [*args.comparison, *args.mcu] if not p.exists()]
     if missing:
         parser.error(f"missing {', '.join(missing)}: run benchmarks/compare.py and benchmarks/mcu_cost.py first")
     table, shares = scores(args.comparison), mcu_shares(args.mcu)
