@@ -358,3 +358,18 @@ def test_a_short_run_evaluates_five_times_and_trains_the_budget_its_bar_shows(tm
     assert manifest.timesteps == plan["timesteps"]
     curve = np.genfromtxt(tmp_path / "run" / "validation.csv", delimiter=",", names=True)
     assert len(curve) >= 5
+
+
+@pytest.mark.parametrize("config", sorted(p.name for p in (ROOT / "agents" / "configs").glob("*.yml")
+                                          if p.name != "distill_mpc.yml"))  # fmt: skip
+def test_every_shipped_config_resolves_and_makes_its_training_env(config):
+    """Each config's section, residual options and budget resolve, and its env (with its env_kwargs: the wide
+    references of the supervisor's training-time mechanism among them) is made and steps."""
+    from wmr_gym.rl.training import TrainConfig, resolve
+
+    algo = "sac" if config.startswith("sac") else "ppo"
+    plan = resolve(TrainConfig(config_file=ROOT / "agents" / "configs" / config, algo=algo))
+    assert plan["timesteps"] >= 1_000_000 and plan["n_envs"] >= 1
+    env = gym.make("WMRTrackRandom-v0", **dict(plan["run"].get("env_kwargs") or {}))
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.contains(env.step(env.action_space.sample())[0])

@@ -385,6 +385,13 @@ def random_fast_reference(reverse: bool = False) -> RandomReference:
     return RandomReference(0.34, 0.02, 0.5, reverse, "random_fast_reverse" if reverse else "random_fast")
 
 
+def random_wide_reference(reverse: bool = False) -> RandomReference:
+    """A wider training distribution (the supervisor's training-time mechanism, docs/safety.md): |v_r| in
+    [0.10, 0.34] m/s, up to the fast test references' speeds, with turns up to 0.7 rad/s so that every draw stays
+    feasible."""
+    return RandomReference(0.22, 0.12, 0.7, reverse, "random_wide_reverse" if reverse else "random_wide")
+
+
 def tight_circle(reverse: bool = False) -> ConstantVelocityReference:
     """Out of the training distribution, a tight turn: a 10 cm radius at v_r = 0.15 m/s, w_r = 1.5 rad/s (training
     draws |w_r| <= 1 rad/s), from the paper's start pose."""
@@ -400,6 +407,7 @@ _FACTORIES = {
     "random": random_reference,
     "random_fast": random_fast_reference,
     "circle_tight": tight_circle,
+    "random_wide": random_wide_reference,
 }
 REFERENCES: dict[str, Callable[[], Reference]] = {}
 for _name, _factory in _FACTORIES.items():
