@@ -194,7 +194,8 @@ def write_outputs(rows: list[dict], examples: dict, entries: list, out: Path, bo
     observed = {agent: _policy(spec).observed for agent, _, spec in entries}
     (out / "table.md").write_text(markdown_tables(summary, aggregates, observed))
     plot_all(rows, examples, aggregates, out)
-    agent_folders = {agent: Path(spec).parent for agent, seed, spec in entries if seed is not None}
+    agent_folders = {agent: Path(spec.removeprefix(SUPERVISED)).parent for agent, seed, spec in entries
+                     if seed is not None}  # fmt: skip
     if agent_folders:
         plot_learning_curves(agent_folders, out / "learning_curves.png")
         costs = training_costs(agent_folders)
