@@ -49,6 +49,8 @@ DESCRIPTIONS = {
     "mpc_student_ppo": "mpc_student fine-tuned by PPO on the simulated plant",
     "residual_ppo_tuned_frames_fast": "residual_ppo_tuned_frames trained with the fast configuration (1 M steps)",
     "residual_ppo_tuned_frames_fast_3m": "residual_ppo_tuned_frames trained with the fast configuration (3 M steps)",
+    "residual_ppo_tuned_frames_fast_wide": "residual_ppo_tuned_frames_fast trained on wider references (random_wide: "
+    "|v_r| to 0.34 m/s), the supervisor's training-time mechanism",
     "ppo_feedforward_speed_fast": "ppo_feedforward_speed trained with the fast configuration (1 M steps)",
     "ppo_feedforward_speed_fast_3m": "ppo_feedforward_speed trained with the fast configuration (3 M steps)",
 }

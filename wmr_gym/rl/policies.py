@@ -33,6 +33,8 @@ from wmr_gym.rl.manifest import DATA_FILES, RUN_FILES, RunManifest, file_sha256,
 from wmr_gym.rl.residual import agent_observation, base_law, compose, env_action
 from wmr_gym.rl.run_files import read_safe_files
 
+OBSERVATION_KWARGS = ("extra_observations",)  # the env arguments a trained agent's observation layout depends on
+
 
 def policy_names() -> tuple[str, ...]:
     """The names load_policy takes: every registered controller (``wmr_gym.controllers.registry``)."""
@@ -175,7 +177,9 @@ class SB3Policy:
             )
         self.name = manifest.name
         self.manifest = manifest
-        self.env_kwargs = dict(manifest.env_kwargs)
+        # what the env must add to its observation for this agent; the rest of the training env's arguments (its
+        # reference, say) describe where it trained, not what it observes, and do not follow it into evaluation
+        self.env_kwargs = {k: v for k, v in manifest.env_kwargs.items() if k in OBSERVATION_KWARGS}
         extras = tuple(self.env_kwargs.get("extra_observations", ()))
         self.observation_features = manifest.features or feature_names(extras)
         expected = self.model.observation_space.shape
