@@ -21,6 +21,7 @@ import sys
 from pathlib import Path
 
 from wmr_gym.controllers.registry import search_spaces
+from wmr_gym.experiments.cli import whole_number
 from wmr_gym.experiments.cluster import ray_address
 from wmr_gym.experiments.tuning import tune_controller
 
@@ -32,16 +33,15 @@ SEARCH_SPACES = search_spaces()  # law -> (default gains, {gain: (low, high)}): 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--controller", choices=sorted(SEARCH_SPACES), nargs="+", default=sorted(SEARCH_SPACES))
-    parser.add_argument("--trials", type=int, default=32, help="trials per controller (default 32)")
-    parser.add_argument("--seed", type=int, default=0, help="the searcher's seed")
-    parser.add_argument("--concurrent", type=int, default=2, help="trials at once (default 2)")
+    parser.add_argument("--trials", type=whole_number(1, 100_000), default=32,
+                        help="trials per controller (default 32)")
+    parser.add_argument("--seed", type=whole_number(0, 2**32 - 1), default=0, help="the searcher's seed")
+    parser.add_argument("--concurrent", type=whole_number(1, 256), default=2, help="trials at once (default 2)")
     parser.add_argument("--address", default=None, type=ray_address,
                         help="join this Ray cluster, HOST:PORT (default: a local Ray)")
     parser.add_argument("--out", type=Path, default=ROOT / "out" / "tuning", help="folder (default out/tuning)")
     parser.add_argument("--write", action="store_true", help="ship the best gains in wmr_gym/controllers/")
     args = parser.parse_args(argv)
-    if args.trials < 1 or args.concurrent < 1:
-        parser.error("--trials and --concurrent must be >= 1")
     import ray
 
     if args.address:

@@ -38,6 +38,7 @@ import numpy as np
 from gymnasium.utils.performance import benchmark_step
 
 import wmr_gym
+from wmr_gym.experiments.cli import real_number, whole_number
 
 RESULTS = Path(__file__).parent / "results"
 SIZES = (1, 16, 64, 256, 1024)
@@ -139,9 +140,12 @@ def plot(result: dict, path: Path) -> None:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--seconds", type=float, default=2.0, help="duration of each vector-env measurement (x 1/2)")
-    parser.add_argument("--rounds", type=int, default=20, help="rounds of the single-env comparison")
-    parser.add_argument("--round-seconds", type=float, default=0.5, help="duration of each single-env round")
+    parser.add_argument("--seconds", type=real_number(0.0, 3600.0, low_open=True, unit="s"), default=2.0,
+                        help="duration of each vector-env measurement (x 1/2)")
+    parser.add_argument("--rounds", type=whole_number(1, 10_000), default=20,
+                        help="rounds of the single-env comparison")
+    parser.add_argument("--round-seconds", type=real_number(0.0, 600.0, low_open=True, unit="s"), default=0.5,
+                        help="duration of each single-env round")
     parser.add_argument("--quick", action="store_true", help="the single-env comparison only")
     parser.add_argument("--profile", action="store_true")
     parser.add_argument("--out", type=Path, default=RESULTS, help="folder for bench_env.json and bench_env.png "

@@ -22,6 +22,8 @@ import sys
 import time
 from pathlib import Path
 
+from wmr_gym.experiments.cli import whole_number
+
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "agents" / "configs"
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -91,13 +93,12 @@ def table(rows: list[dict]) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--small", action="store_true", help="a few thousand steps per setup, fewer setups (CI)")
-    parser.add_argument("--steps", type=int, default=None, help="timed steps per setup (default 65536; small 4096)")
-    parser.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+    parser.add_argument("--steps", type=whole_number(1), default=None,
+                        help="timed steps per setup (default 65536; small 4096)")
+    parser.add_argument("--threads", type=whole_number(1, 256), default=1, help="torch threads (default 1)")
     parser.add_argument("--out", type=Path, default=RESULTS, help="folder for bench_training.json and .md")
     args = parser.parse_args(argv)
     steps = args.steps if args.steps is not None else (4096 if args.small else 65536)
-    if steps < 1 or args.threads < 1:
-        parser.error("--steps and --threads must be >= 1")
     import wmr_gym  # noqa: F401
 
     rows = []

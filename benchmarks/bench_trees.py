@@ -18,6 +18,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from wmr_gym.experiments.cli import real_number, whole_number
+
 RESULTS = Path(__file__).resolve().parent / "results"
 PROBE = r"""
 import json, time
@@ -49,8 +51,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("before", type=Path, help="the source tree before (a git worktree)")
     parser.add_argument("after", type=Path, help="the source tree after")
-    parser.add_argument("--rounds", type=int, default=5, help="rounds per tree (default 5)")
-    parser.add_argument("--seconds", type=float, default=1.0, help="seconds per figure and round (default 1)")
+    parser.add_argument("--rounds", type=whole_number(1, 10_000), default=5, help="rounds per tree (default 5)")
+    parser.add_argument("--seconds", type=real_number(0.0, 3600.0, low_open=True, unit="s"), default=1.0,
+                        help="seconds per figure and round (default 1)")
     parser.add_argument("--out", type=Path, default=RESULTS / "bench_trees.json")
     args = parser.parse_args(argv)
     for tree in (args.before, args.after):
