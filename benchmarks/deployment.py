@@ -20,7 +20,8 @@ import json
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-DEFAULT_COMPARISONS = [ROOT / "docs" / "comparison", ROOT / "benchmarks" / "results" / "deployment" / "comparison"]
+# the later folder wins for a policy in both: docs/comparison, the whole comparison, now holds the distilled agents too
+DEFAULT_COMPARISONS = [ROOT / "benchmarks" / "results" / "deployment" / "comparison", ROOT / "docs" / "comparison"]
 FIXED_SUFFIX = " (fixed point)"
 
 

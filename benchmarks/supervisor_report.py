@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-UNSUPERVISED = [ROOT / "docs" / "comparison", ROOT / "benchmarks" / "results" / "deployment" / "comparison"]
+UNSUPERVISED = [ROOT / "benchmarks" / "results" / "deployment" / "comparison", ROOT / "docs" / "comparison"]
 SUFFIX = "+supervisor"
 SCORES = {"rms": ("transient", "rms_position_error_m"), "steady_state": ("steady", "mean_position_error_last_5s_m")}
 
