@@ -87,22 +87,13 @@ def mpc_inputs(horizon_steps: int = 15, step: int = MPC_SAMPLE_STEP) -> tuple[ob
 
     import wmr_gym  # noqa: F401
     from wmr_gym.controllers.mpc import MPCController
+    from wmr_gym.export.c_mpc import recorded_iterations
     from wmr_gym.export.common import float_array
 
     env = gym.make("WMRTrack-v0")
     controller = MPCController.for_env(env, horizon_steps=horizon_steps)
-    seen: list = []
-    solve = controller._solve
-
-    def spy(robot, params, iterations):
-        seen.append((robot.plan.copy(), params.copy(), robot.duals.copy()))
-        return solve(robot, params, iterations)
-
-    controller._solve = spy  # type: ignore[method-assign]
-    obs, _ = env.reset(seed=0, options={"start": "paper"})
-    for _ in range(step + 1):
-        obs, *_ = env.step(controller.predict(obs)[0])
-    plan, params, duals = seen[step]
+    # the iteration of period ``step``: the recording starts at period 1 (period 0 runs the initial iterations)
+    plan, params, duals, _, _ = recorded_iterations(env, controller, step + 1)[step - 1]
     header = (f"#define WMR_MPC_N {len(plan)}\n" + float_array("WMR_MPC_PLAN", np.asarray(plan))
               + float_array("WMR_MPC_PARAMS", np.asarray(params)) + float_array("WMR_MPC_DUALS", np.asarray(duals)))
     return controller, header

@@ -56,6 +56,14 @@ DESCRIPTIONS = {
 }
 
 
+def _relative(path: str | None) -> str | None:
+    """A config path as the repository names it (a run may have recorded it absolute, from its clone)."""
+    if path is None:
+        return None
+    parts = Path(path).parts
+    return str(Path(*parts[parts.index("agents"):])) if Path(path).is_absolute() and "agents" in parts else path
+
+
 def agent_entry(folder: Path, scores: dict[str, dict]) -> dict:
     seeds = sorted(int(p.parent.name.split("_")[1]) for p in folder.glob("seed_*/manifest.json"))
     manifest = json.loads((folder / f"seed_{seeds[0]}" / "manifest.json").read_text())
@@ -67,7 +75,7 @@ def agent_entry(folder: Path, scores: dict[str, dict]) -> dict:
         "default_seed": 0 if 0 in seeds else seeds[0],
         "algo": manifest.get("algo"),
         "budget_steps": manifest.get("timesteps"),
-        "config_file": manifest.get("config_file"),
+        "config_file": _relative(manifest.get("config_file")),
         "packaged": folder.name in PACKAGED,
         "scores": None if score is None else {
             "rms_score_iqm": round(score["rms"][0], 3), "steady_state_score_iqm": round(score["steady_state"][0], 3),

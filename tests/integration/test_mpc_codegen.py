@@ -12,7 +12,7 @@ import pytest
 
 import wmr_gym  # noqa: F401
 from wmr_gym.controllers.mpc import MPCController
-from wmr_gym.export.c_mpc import FLOAT_QP_TOLERANCES, generate_mpc_c, rti_function
+from wmr_gym.export.c_mpc import FLOAT_QP_TOLERANCES, generate_mpc_c, recorded_iterations, rti_function
 
 from .test_export import COMPILER, needs_compiler
 
@@ -20,26 +20,10 @@ pytest.importorskip("casadi")
 
 
 def sampled_steps(steps: int = 120, start: str = "random"):
-    """(the MPC, [(plan, params, duals, the Python step's plan, its duals)]) at every period of an episode after the
-    first (whose 20 initial iterations are the same step repeated)."""
+    """(the MPC, its single iterations over an episode: wmr_gym.export.c_mpc.recorded_iterations)."""
     env = gym.make("WMRTrack-v0")
     controller = MPCController.for_env(env)
-    samples = []
-    solve = controller._solve
-
-    def spy(robot, params, iterations):
-        before = (robot.plan.copy(), params.copy(), robot.duals.copy())
-        solved = solve(robot, params, iterations)
-        if iterations == 1 and solved is not None:
-            samples.append((*before, solved.copy(), robot.duals.copy()))
-        return solved
-
-    controller._solve = spy
-    obs, _ = env.reset(seed=0, options={"start": start})
-    for _ in range(steps):
-        obs, *_ = env.step(controller.predict(obs)[0])
-    controller._solve = solve
-    return controller, samples
+    return controller, recorded_iterations(env, controller, steps, start)
 
 
 def c_step(tmp_path, controller, real: str, tolerances=None):

@@ -220,12 +220,7 @@ class MPCController:
         params = ca.vertcat(x0, ca.reshape(ref, 3 * n, 1), ca.reshape(u_ref, 2 * n, 1), u_last)
         self._gauss_newton = ca.Function("gauss_newton", [u_flat, params], [res, ca.jacobian(res, u_flat)])
         self._cost = ca.Function("cost", [u_flat, params], [ca.sumsqr(res)])
-        hessian = ca.Sparsity.dense(2 * n, 2 * n)
-        self._qp = ca.conic(
-            "mpc_qp", "qrqp", {"h": hessian, "a": ca.Sparsity(0, 2 * n)},
-            {"print_iter": False, "print_header": False, "print_info": False, "error_on_fail": False,
-             "max_iter": self.max_qp_iterations},
-        )  # fmt: skip
+        self._qp = self.qp_solver()
         self._nlp = None
         if self.solver == "ipopt":
             self._nlp = ca.nlpsol(
@@ -237,6 +232,18 @@ class MPCController:
         bound = self.setpoint_limit_rad_per_s * (1.0 - BOUND_MARGIN)
         self._lower = np.full(2 * n, -bound)
         self._upper = np.full(2 * n, bound)
+
+    def qp_solver(self, tolerances: tuple[float, float] | None = None) -> Any:
+        """qrqp on the dense box-constrained QP of one Gauss-Newton step: 2 N variables, no linear constraints.
+        ``tolerances``: its (constr_viol_tol, dual_inf_tol) in place of its defaults (1e-8 each)."""
+        import casadi as ca
+
+        n2 = 2 * self.horizon_steps
+        options: dict[str, Any] = {"print_iter": False, "print_header": False, "print_info": False,
+                                   "error_on_fail": False, "max_iter": self.max_qp_iterations}  # fmt: skip
+        if tolerances is not None:
+            options |= {"constr_viol_tol": tolerances[0], "dual_inf_tol": tolerances[1]}
+        return ca.conic("mpc_qp", "qrqp", {"h": ca.Sparsity.dense(n2, n2), "a": ca.Sparsity(0, n2)}, options)
 
     # The policy protocol -----------------------------------------------------------------------------------
     @property
@@ -362,9 +369,9 @@ class MPCController:
             gradient = jacobian.T @ residual
             qp = {"h": jacobian.T @ jacobian, "g": gradient, "lbx": self._lower - plan, "ubx": self._upper - plan,
                   "x0": np.zeros_like(plan)}  # fmt: skip
-            result = self._qp(**qp, lam_x0=robot.duals)  # type: ignore[call-overload]  # warm: the last active set
+            result = self._qp(**qp, lam_x0=robot.duals)  # warm: the last active set
             if not self._qp.stats()["success"]:
-                result = self._qp(**qp)  # type: ignore[call-overload]  # cold, before giving up
+                result = self._qp(**qp)  # cold, before giving up
             step = np.asarray(result["x"]).ravel()
             if not (self._qp.stats()["success"] and np.all(np.isfinite(step))):
                 return None

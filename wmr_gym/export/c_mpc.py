@@ -33,14 +33,7 @@ def rti_function(controller: MPCController, qp_tolerances: tuple[float, float] |
     import casadi as ca
 
     n2 = 2 * controller.horizon_steps
-    qp_solver = controller._qp
-    if qp_tolerances is not None:
-        qp_solver = ca.conic(
-            "mpc_qp", "qrqp", {"h": ca.Sparsity.dense(n2, n2), "a": ca.Sparsity(0, n2)},
-            {"print_iter": False, "print_header": False, "print_info": False, "error_on_fail": False,
-             "max_iter": controller.max_qp_iterations, "constr_viol_tol": qp_tolerances[0],
-             "dual_inf_tol": qp_tolerances[1]},
-        )  # fmt: skip
+    qp_solver = controller._qp if qp_tolerances is None else controller.qp_solver(qp_tolerances)
     n_params = controller._gauss_newton.size1_in(1)
     plan, params, duals = ca.MX.sym("plan", n2), ca.MX.sym("params", n_params), ca.MX.sym("duals", n2)
     residual, jacobian = controller._gauss_newton(plan, params)
@@ -93,10 +86,28 @@ int wmr_mpc_step(const casadi_real *plan, const casadi_real *params, const casad
     return str(generator.dump()) + entry
 
 
-def work_bytes(controller: MPCController, real: str = "float") -> int:
-    """The static work memory of the generated step in bytes (integers as casadi_int, 8 bytes; reals 4 or 8)."""
-    function = rti_function(controller)
-    return 8 * function.sz_iw() + (4 if real == "float" else 8) * function.sz_w()
+def recorded_iterations(env: Any, controller: MPCController, steps: int, start: str = "paper", seed: int = 0):
+    """The Python MPC's single real-time iterations over ``steps`` periods of an episode of ``env`` (from the second
+    period on: the first runs its initial iterations): [(plan, params, duals, the new plan, the new duals)], the
+    inputs and outputs of ``rti_function``."""
+    samples = []
+    solve = controller._solve
+
+    def spy(robot, params, iterations):
+        before = (robot.plan.copy(), params.copy(), robot.duals.copy())
+        solved = solve(robot, params, iterations)
+        if iterations == 1 and solved is not None:
+            samples.append((*before, solved.copy(), robot.duals.copy()))
+        return solved
+
+    controller._solve = spy  # type: ignore[method-assign]
+    try:
+        obs, _ = env.reset(seed=seed, options={"start": start})
+        for _ in range(steps):
+            obs, *_ = env.step(controller.predict(obs)[0])
+    finally:
+        controller._solve = solve  # type: ignore[method-assign]
+    return samples
 
 
-__all__ = ["FLOAT_QP_TOLERANCES", "FUNCTION_NAME", "generate_mpc_c", "rti_function", "work_bytes"]
+__all__ = ["FLOAT_QP_TOLERANCES", "FUNCTION_NAME", "generate_mpc_c", "recorded_iterations", "rti_function"]
