@@ -25,6 +25,7 @@ The default PPO run (5 M steps) took 800 s on this project's 2-core machine.
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from pathlib import Path
 
@@ -82,6 +83,13 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
             overrides[key] = yaml.safe_load(value)
         except yaml.YAMLError:
             parser.error(f"--hyperparameter {key}: cannot read {value!r} as a value")
+        if isinstance(overrides[key], str):  # YAML 1.1 reads 6e-4 (no dot) as text; a number is meant
+            try:
+                overrides[key] = float(value)
+            except ValueError:
+                pass
+        if isinstance(overrides[key], float) and not math.isfinite(overrides[key]):
+            parser.error(f"--hyperparameter {key}: must be a finite number, got {value!r}")
     args.overrides = overrides
     return args
 

@@ -176,3 +176,44 @@ def test_sb3_adapter_follows_the_terminal_observation_convention():
     assert np.array_equal(infos[0]["terminal_observation"], last)  # the last observation of the old episode
     assert not np.array_equal(obs[0], last)  # and obs is the new episode's first (SB3 resets in the same step)
     assert infos[0]["time"] == pytest.approx(0.30)  # the final info's per-robot values, not the fresh episode's
+
+
+def test_episode_steps_truncate_the_first_episodes_and_only_them():
+    venv = gym.make_vec("WMRTrack-v0", num_envs=3, max_episode_steps=50, autoreset_mode=AutoresetMode.SAME_STEP)
+    venv.reset(seed=0, options={"episode_steps": [5, 50, 12]})
+    ends: list[list[int]] = [[], [], []]
+    for t in range(1, 111):
+        _, _, terminated, truncated, _ = venv.step(np.zeros((3, 2), np.float32))
+        assert not terminated.any()
+        for i in np.flatnonzero(truncated):
+            ends[i].append(t)
+    assert ends == [[5, 55, 105], [50, 100], [12, 62]]  # the first episode cut, every later one the full 50 steps
+
+
+@pytest.mark.parametrize("steps", [[0, 5, 5], [5, 5], [5, 5, 51], [1.5, 2, 3], ["a", "b", "c"], [np.nan, 1, 1]])
+def test_episode_steps_out_of_range_are_refused_by_name(steps):
+    venv = gym.make_vec("WMRTrack-v0", num_envs=3, max_episode_steps=50)
+    with pytest.raises(ValueError, match=r"options\['episode_steps'\] must be 3 whole numbers from 1 to"):
+        venv.reset(seed=0, options={"episode_steps": steps})
+
+
+def test_staggered_training_robots_leave_step_and_repeat_by_seed():
+    from wmr_gym.rl.sb3 import make_sb3_vec_env
+
+    def first_truncations(seed: int) -> np.ndarray:
+        venv = make_sb3_vec_env("WMRTrack-v0", n_envs=6, seed=seed, stagger_episodes=True, max_episode_steps=40)
+        venv.reset()
+        first = np.zeros(6, int)
+        for t in range(1, 41):
+            _, _, dones, infos = venv.step(np.zeros((6, 2), np.float32))
+            for i in np.flatnonzero(dones & (first == 0)):
+                assert infos[i]["TimeLimit.truncated"]  # a cut, which PPO bootstraps, not a loss
+                first[i] = t
+        return first
+
+    a, b = first_truncations(3), first_truncations(3)
+    assert np.array_equal(a, b) and (a >= 1).all() and (a <= 40).all() and len(set(a.tolist())) > 1
+    assert not np.array_equal(a, first_truncations(4))
+    plain = make_sb3_vec_env("WMRTrack-v0", n_envs=2, seed=3, max_episode_steps=40)  # off: the full length
+    plain.reset()
+    assert not any(plain.step(np.zeros((2, 2), np.float32))[2].any() for _ in range(39))

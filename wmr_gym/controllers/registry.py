@@ -120,15 +120,15 @@ register_controller(ControllerEntry(
     fixed_point=True,
 ))  # fmt: skip
 register_controller(ControllerEntry(
-    "kanayama", KanayamaController, "Kanayama", "kanayama", c_law="kanayama", fixed_point=True,
+    "kanayama", KanayamaController, "Kanayama", "kanayama", residual_base=True, c_law="kanayama", fixed_point=True,
     search_space=(
         {"kx": 1.0, "ky": 16.0, "ktheta": 8.0},
         {"kx": (0.1, 10.0), "ky": (1.0, 100.0), "ktheta": (0.5, 50.0)},
     ),
 ))  # fmt: skip
 register_controller(ControllerEntry(
-    "kanayama_tuned", KanayamaController, "tuned Kanayama", "kanayama", gains="tuned", c_law="kanayama",
-    fixed_point=True,
+    "kanayama_tuned", KanayamaController, "tuned Kanayama", "kanayama", gains="tuned", residual_base=True,
+    c_law="kanayama", fixed_point=True,
 ))  # fmt: skip
 register_controller(ControllerEntry("mpc", MPCController, "the MPC", "mpc", planner=True))
 register_controller(ControllerEntry(

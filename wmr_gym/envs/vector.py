@@ -33,7 +33,7 @@ from wmr_gym.model.sensors import encoder_angle, gyro_rate, odometry_step
 from wmr_gym.physics import BatchRobotPhysics, Plant
 from wmr_gym.registration import EPISODE_STEPS_LIMIT, MAX_EPISODE_STEPS, NUM_ENVS_LIMIT, TABLE_ROWS_LIMIT
 
-VECTOR_RESET_OPTIONS = ("start", "reset_mask")  # the keys reset(options=...) takes
+VECTOR_RESET_OPTIONS = ("start", "reset_mask", "episode_steps")  # the keys reset(options=...) takes
 INFO_KEYS = INFO_NAMES  # the single env's info keys (wmr_gym.envs.observation.INFO_KEYS gives their units)
 MASK_KEYS = tuple(f"_{key}" for key in INFO_KEYS)
 
@@ -52,7 +52,11 @@ class WMRTrackVectorEnv(ConfiguredEnv, VectorEnv):
     ``NEXT_STEP`` (the default: the step after an episode ends resets that robot, ignores its action and returns
     its first observation with reward 0) or ``SAME_STEP`` (the ending step returns the new episode's first
     observation; the last one is in ``infos["final_obs"]`` and its info in ``infos["final_info"]``).
-    ``reset(options={"reset_mask": mask})`` resets only the robots in the boolean mask.
+    ``reset(options={"reset_mask": mask})`` resets only the robots in the boolean mask;
+    ``reset(options={"episode_steps": steps})`` truncates the episodes that this reset starts after ``steps[i]``
+    steps (whole numbers from 1 to ``max_episode_steps``, one a robot) instead of ``max_episode_steps``; the
+    episodes after them have the full length. Training staggers the robots' first episodes with it, so that a batch
+    of robots started together does not stay in step (``wmr_gym.rl.sb3.WMRTrackSB3VecEnv``).
 
     ``infos`` hold the single env's keys (see ``INFO_KEYS``), batched along the first axis, each with its
     ``_key`` mask. Rendering is not supported (render one robot with the single env).
@@ -120,6 +124,7 @@ class WMRTrackVectorEnv(ConfiguredEnv, VectorEnv):
         self._robot_disturbances: list[Any] = [None] * n
         self._tables = np.zeros((0 if self._shared_table is not None else n, self.max_episode_steps + 1, 5))
         self._steps = np.zeros(n, dtype=np.int64)
+        self._limits = np.full(n, self.max_episode_steps, dtype=np.int64)  # where each robot's episode truncates
         self._pi_integral = np.zeros((n, 2))
         self._last_action = np.zeros((n, 2))
         self._command = np.zeros((n, 2))
@@ -167,6 +172,7 @@ class WMRTrackVectorEnv(ConfiguredEnv, VectorEnv):
         pose = spec.initial_pose
         self.physics.set_robot(i, plant, pose)
         self._steps[i] = 0
+        self._limits[i] = self.max_episode_steps
         self._pi_integral[i] = self._last_action[i] = self._command[i] = 0.0
         self._setpoints[i] = self._voltages[i] = self._measured[i] = self._encoder_angles[i] = 0.0
         self._heading[i] = pose[2]
@@ -225,13 +231,30 @@ class WMRTrackVectorEnv(ConfiguredEnv, VectorEnv):
                     "options['reset_mask'] leaves robots that were never reset: the first reset must reset every "
                     f"robot, got mask {mask.tolist()}"
                 )
+        limits = self._episode_steps_option(options.get("episode_steps"))  # checked before any robot is reset
         self._reset_robots(np.flatnonzero(mask), seeds, start)
+        if limits is not None:
+            self._limits[mask] = limits[mask]
         obs, info, _ = self._observe(np.zeros(n), integrate=False)
         if not mask.all():
             info = {key: value for key, value in info.items()}
             for key in INFO_KEYS:
                 info[f"_{key}"] = mask.copy()
         return obs, info
+
+    def _episode_steps_option(self, value: Any) -> np.ndarray | None:
+        if value is None:
+            return None
+        n, most = self.num_envs, self.max_episode_steps
+        if not self.time_limited:
+            raise ValueError("options['episode_steps'] needs a time limit: this env has max_episode_steps=-1")
+        steps = np.asarray(value)
+        if (isinstance(value, np.ma.MaskedArray) or steps.shape != (n,) or steps.dtype.kind not in "iuf"
+                or not np.all(np.isfinite(steps)) or np.any(steps != np.round(steps))
+                or np.any(steps < 1) or np.any(steps > most)):  # fmt: skip
+            raise ValueError(f"options['episode_steps'] must be {n} whole numbers from 1 to max_episode_steps = "
+                             f"{most}, one a robot, got {value!r}")  # fmt: skip
+        return steps.astype(np.int64)
 
     # Step ----------------------------------------------------------------------------------------------
     def step(self, actions: Any):
@@ -294,7 +317,7 @@ class WMRTrackVectorEnv(ConfiguredEnv, VectorEnv):
             rate_cost[restarting] = 0.0
         obs, info, reward = self._observe(rate_cost, integrate=active)
         terminated = info["position_error"] > self.lost_distance_m
-        truncated = self._steps >= self.max_episode_steps if self.time_limited else np.zeros(self.num_envs, bool)
+        truncated = self._steps >= self._limits if self.time_limited else np.zeros(self.num_envs, bool)
         if restarting.any():
             reward[restarting] = 0.0
             terminated[restarting] = truncated[restarting] = False

@@ -225,7 +225,8 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
     p = params or RobotParams()
     extras: tuple[str, ...] = ()
     kind = "smc"
-    base_law = None  # a residual run's base, as the C law that computes it: "smc" (with its gains) or "feedforward"
+    base_law = None  # a residual run's base, as the C law that computes it: "smc", "kanayama" (with its gains) or
+    # "feedforward"
     mlp = ""
     if isinstance(policy, ClassicalPolicy):
         kind = classical_kind(policy)
@@ -241,7 +242,8 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
     # the laws' gains: the exported controller's own, or (for a residual run) the SMC it corrects
     smc = policy.controller if kind == "smc" else getattr(policy, "base", None)
     smc = smc if isinstance(smc, SlidingModeController) else SlidingModeController()  # (unused by a feedforward base)
-    kanayama = policy.controller if kind == "kanayama" else KanayamaController()
+    kanayama = policy.controller if kind == "kanayama" else getattr(policy, "base", None)
+    kanayama = kanayama if isinstance(kanayama, KanayamaController) else KanayamaController()  # (unused elsewhere)
     obs_dim = len(feature_names(extras))
     exported = {name: f for name, f in feature_registry().items() if f.c_values is not None}  # in registry order
     missing = [name for name in extras if name not in exported]
@@ -316,7 +318,7 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
         residual = policy.residual
         compose, view_input = "", "obs"
         if residual:
-            base = "feedforward_act" if base_law == "feedforward" else "smc_act"
+            base = {"feedforward": "feedforward_act", "kanayama": "kanayama_act"}.get(str(base_law), "smc_act")
             frames = (bool(residual.get("travel_frame")), bool(residual.get("speed_frame")))
             if any(frames):
                 mlp += frames_c(policy.observation_features, *frames)
@@ -371,7 +373,8 @@ void wmr_policy_act(const float *obs, float *action)
         body_policy = "void wmr_policy_act(const float *obs, float *action) { kanayama_act(obs, action); }\n"
 
     uses_smc = kind == "smc" or base_law == "smc"
-    laws = SIN_COS_C + (ARCTAN_C + SMC_C if uses_smc else "") + (KANAYAMA_C if kind == "kanayama" else "")
+    uses_kanayama = kind == "kanayama" or base_law == "kanayama"
+    laws = SIN_COS_C + (ARCTAN_C + SMC_C if uses_smc else "") + (KANAYAMA_C if uses_kanayama else "")
     laws += FEEDFORWARD_C if base_law == "feedforward" else ""
     arithmetic = "float32, the network in integers (--fixed-point)" if fixed_network and kind == "mlp" else "float32"
     if fixed_network and kind == "mlp":

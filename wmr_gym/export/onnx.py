@@ -3,7 +3,8 @@
 * ``policy.onnx``: the env's observation ``obs`` (batch, WMR_OBS_DIM) to the env's action ``action`` (batch, 2), as
   ``policy.predict`` gives it: the agent's travel and speed frames, the observation normalisation, the network and
   its output squash, the action back in the env's frame and, for a residual agent, the composition with its base law
-  (the SMC with its gains, or the kinematic feedforward, at the nominal robot's command limits) and its fade;
+  (the SMC or Kanayama's law with its gains, or the kinematic feedforward, at the nominal robot's command limits)
+  and its fade;
 * ``network.onnx``: the network alone, from the observation as the agent sees it (in its frames) to its own
   action (before the residual composition): what a user who composes it by hand needs.
 """
@@ -16,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from wmr_gym.controllers import FeedforwardController, SlidingModeController
+from wmr_gym.controllers import FeedforwardController, KanayamaController, SlidingModeController
 from wmr_gym.envs.observation import (
     SPEED_FRAME_FLOOR_M_PER_S,
     SPEED_FRAME_NOMINAL_M_PER_S,
@@ -123,6 +124,9 @@ def env_policy_module(actor: Any, policy: SB3Policy) -> Any:
             xe, ye, te, vr, wr = (obs[:, i : i + 1] for i in range(5))
             if isinstance(base, FeedforwardController):
                 v, w = vr * torch.cos(te), wr
+            elif isinstance(base, KanayamaController):
+                v = vr * torch.cos(te) + base.kx * xe
+                w = wr + vr * base.ky * ye + torch.abs(vr) * base.ktheta * torch.sin(te)
             else:
                 assert isinstance(base, SlidingModeController)
                 s = torch.where(vr >= 0.0, torch.ones_like(vr), -torch.ones_like(vr))

@@ -33,9 +33,16 @@ class WMRTrackSB3VecEnv(VecEnv):
     such as ``max_linear_speed_m_per_s`` or ``params``) once for each robot asked for, and ``env_method`` calls the
     vector env's method once and returns its result for each robot asked for. ``set_attr`` sets an attribute of
     the vector env, for every robot at once.
+
+    ``stagger_episodes=True`` cuts each robot's first episode after a random number of steps (uniform from 1 to
+    ``max_episode_steps``, drawn from the seed given to ``seed()``; a truncation, which PPO bootstraps). Robots
+    started together would otherwise stay in step: with 256 robots a 1 M-step run sees two episodes a robot, and
+    every rollout would hold the same few tenths of a second of all of them (the first of them only the start
+    transients), so that each update fits one phase of the episode. Staggered, every rollout holds every phase.
+    Later episodes have the full length; without the flag nothing changes.
     """
 
-    def __init__(self, vector_env: gym.vector.VectorEnv) -> None:
+    def __init__(self, vector_env: gym.vector.VectorEnv, stagger_episodes: bool = False) -> None:
         native = vector_env.unwrapped
         if not isinstance(native, WMRTrackVectorEnv):
             raise ValueError(f"vector_env must be (a wrapper of) a WMRTrackVectorEnv, got {type(native).__name__}")
@@ -45,10 +52,22 @@ class WMRTrackSB3VecEnv(VecEnv):
         self.native = native
         super().__init__(vector_env.num_envs, vector_env.single_observation_space, vector_env.single_action_space)
         self._actions: np.ndarray | None = None
+        if not isinstance(stagger_episodes, (bool, np.bool_)):
+            raise TypeError(f"stagger_episodes must be True or False, got {stagger_episodes!r}")
+        if stagger_episodes and not native.time_limited:
+            raise ValueError("stagger_episodes needs a time limit: the vector env has max_episode_steps=-1")
+        self.stagger_episodes = bool(stagger_episodes)
+        self._stagger_rng: np.random.Generator | None = None
 
     def reset(self) -> VecEnvObs:
         seeds = self._seeds if any(s is not None for s in self._seeds) else None
         options = self._options[0] if self._options and self._options[0] else None
+        if self.stagger_episodes:
+            if self._stagger_rng is None or seeds is not None:  # its own stream: the robots' draws stay as they were
+                first = None if seeds is None else seeds[0]
+                self._stagger_rng = np.random.default_rng(None if first is None else [int(first), 0x57A6])
+            most = self.native.max_episode_steps
+            options = {**(options or {}), "episode_steps": self._stagger_rng.integers(1, most + 1, self.num_envs)}
         obs, info = self.venv.reset(seed=seeds, options=options)  # type: ignore[arg-type]  # the native vector env takes a list of seeds
         self.reset_infos = self._split(info, range(self.num_envs))
         self._reset_seeds()
@@ -114,18 +133,20 @@ def make_sb3_vec_env(
     n_envs: int = 1,
     seed: int | None = None,
     residual: dict[str, Any] | None = None,
+    stagger_episodes: bool = False,
     **env_kwargs: Any,
 ):
     """The native vector env of ``env_id`` with ``n_envs`` robots, as an SB3 VecEnv (seeded if ``seed`` is given).
 
-    ``residual`` (keyword arguments of ``ResidualControlVector``: scale, fade_m) wraps it for residual RL on the SMC.
+    ``residual`` (keyword arguments of ``ResidualControlVector``: scale, fade_m) wraps it for residual RL on the SMC;
+    ``stagger_episodes`` staggers the robots' first episodes (see ``WMRTrackSB3VecEnv``).
     """
     vector_env = gym.make_vec(env_id, num_envs=n_envs, autoreset_mode=AutoresetMode.SAME_STEP, **env_kwargs)
     if residual is not None:
         from wmr_gym.rl.residual import ResidualControlVector
 
         vector_env = ResidualControlVector(vector_env, **residual)
-    venv = WMRTrackSB3VecEnv(vector_env)
+    venv = WMRTrackSB3VecEnv(vector_env, stagger_episodes=stagger_episodes)
     if seed is not None:
         venv.seed(seed)
     return venv

@@ -39,7 +39,8 @@ from wmr_gym.rl.run_files import ACTIVATIONS, write_safe_files
 PACKAGES = ("wmr-gym", "gymnasium", "numpy", "pymunk", "stable-baselines3", "torch", "rl-zoo3")
 ALGORITHMS = ("ppo", "sac")
 DEFAULT_EVAL_FREQ = 100_000  # env steps between evaluations, for budgets of 500,000 steps and more
-RUN_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "env_wrapper")  # not the algorithm's
+RUN_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "env_wrapper",  # not the algorithm's
+            "stagger_episodes")  # wmr-gym's own: the training robots' first episodes staggered (wmr_gym.rl.sb3)
 
 
 @dataclass(frozen=True)
@@ -184,25 +185,31 @@ def base_gains(residual: dict[str, Any] | None) -> dict[str, float] | None:
     agent's base); {} for the feedforward, which has none; None for a plain agent."""
     if residual is None:
         return None
-    from wmr_gym.controllers import SlidingModeController
+    from wmr_gym.controllers import KanayamaController, SlidingModeController
     from wmr_gym.rl.residual import base_law
 
     law = base_law(residual.get("controller", "smc"))
-    if not isinstance(law, SlidingModeController):
+    if isinstance(law, SlidingModeController):
+        names: tuple[str, ...] = ("c1", "eta1", "eta2", "delta1", "delta2", "min_denominator")
+    elif isinstance(law, KanayamaController):
+        names = ("kx", "ky", "ktheta")
+    else:
         return {}  # the feedforward has no gains
-    return {name: float(getattr(law, name)) for name in ("c1", "eta1", "eta2", "delta1", "delta2", "min_denominator")}
+    return {name: float(getattr(law, name)) for name in names}
 
 
 def make_envs(
-    env_id: str, n_envs: int, seed: int, env_kwargs: dict, residual: Any, normalize: Any, gamma: float = 0.99
+    env_id: str, n_envs: int, seed: int, env_kwargs: dict, residual: Any, normalize: Any, gamma: float = 0.99,
+    stagger_episodes: bool = False,
 ):
-    """(training env, validation env) as SB3 VecEnvs, with VecNormalize if ``normalize``."""
+    """(training env, validation env) as SB3 VecEnvs, with VecNormalize if ``normalize``; ``stagger_episodes``
+    staggers the training robots' first episodes (``wmr_gym.rl.sb3.WMRTrackSB3VecEnv``)."""
     from stable_baselines3.common.vec_env import VecEnvWrapper, VecMonitor, VecNormalize
 
     from wmr_gym.rl.sb3 import make_sb3_vec_env
 
     train_env: VecEnvWrapper = VecMonitor(make_sb3_vec_env(env_id, n_envs=n_envs, seed=seed, residual=residual,
-                                                          **env_kwargs))
+                                                          stagger_episodes=stagger_episodes, **env_kwargs))
     evaluation: VecEnvWrapper = VecMonitor(
         make_sb3_vec_env(VALIDATION_ENV_ID, n_envs=VALIDATION_EPISODES, residual=residual, **env_kwargs)
     )
@@ -305,7 +312,7 @@ def build_model(config: TrainConfig, plan: dict[str, Any] | None = None, tensorb
     torch.set_num_threads(config.threads)
     train_env, eval_env = make_envs(config.env_id, plan["n_envs"], config.seed, dict(run.get("env_kwargs") or {}),
                                     plan["residual"], run.get("normalize", False),
-                                    algo_kwargs.get("gamma", 0.99))  # fmt: skip
+                                    algo_kwargs.get("gamma", 0.99), run.get("stagger_episodes", False))  # fmt: skip
     algo_cls = {"ppo": PPO, "sac": SAC}[config.algo]
     model = algo_cls(run.get("policy", "MlpPolicy"), train_env, seed=config.seed, verbose=0, device="cpu",
                      tensorboard_log=tensorboard_log, **algo_kwargs)  # fmt: skip
