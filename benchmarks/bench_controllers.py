@@ -57,12 +57,12 @@ def time_controller(name: str, policy) -> dict:
     return result
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results",
                         help="folder for controllers.json and controllers.md (default benchmarks/results)")  # fmt: skip
     parser.add_argument("--no-ipopt", action="store_true", help="skip the IPOPT variant (about a minute)")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     runs = [("mpc (RTI, qrqp)", MPCPolicy())]
     if not args.no_ipopt:
         runs.append(("mpc (IPOPT)", MPCPolicy(solver="ipopt")))

@@ -138,7 +138,7 @@ def plot(result: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--seconds", type=real_number(0.0, 3600.0, low_open=True, unit="s"), default=2.0,
                         help="duration of each vector-env measurement (x 1/2)")
@@ -150,7 +150,7 @@ def main() -> None:
     parser.add_argument("--profile", action="store_true")
     parser.add_argument("--out", type=Path, default=RESULTS, help="folder for bench_env.json and bench_env.png "
                         "(default benchmarks/results)")  # fmt: skip
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
 
     wmr, pendulum = [], []
     for _ in range(args.rounds):

@@ -215,11 +215,11 @@ def static_counts(elf: Path) -> list[int | None]:
     return counts
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--policies", nargs="+", default=DEFAULT, help="anything wmr_gym.export takes")
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results", help="folder for the table")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     missing = missing_tools()
     if missing:
         parser.exit(2, f"mcu_cost.py: error: missing {', '.join(missing)}; install them with: "

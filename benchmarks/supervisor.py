@@ -40,6 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from wmr_gym.envs.splits import VALIDATION_SEED  # noqa: E402
+from wmr_gym.experiments.cli import whole_number  # noqa: E402
 from wmr_gym.experiments.rollouts import run_vector_episodes  # noqa: E402
 from wmr_gym.rl.policies import PRETRAINED, agent_seeds, load_policy, shipped_agents  # noqa: E402
 from wmr_gym.rl.supervisor import DEFAULT_FALLBACK, Monitor, Supervised  # noqa: E402
@@ -157,14 +158,14 @@ def validation_runs(specs: list[tuple[str, int]], episodes: int, monitor: Monito
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--agents", nargs="+", help="shipped agents by name (default: every one)")
-    parser.add_argument("--seeds", type=int, default=1, help="the first N training seeds of each agent (default 1)")
-    parser.add_argument("--episodes", type=int, default=20, help="validation episodes a cell (default 20)")
+    parser.add_argument("--seeds", type=whole_number(1, 100), default=1,
+                        help="the first N training seeds of each agent (default 1)")
+    parser.add_argument("--episodes", type=whole_number(1, 10_000), default=20,
+                        help="validation episodes a cell (default 20)")
     parser.add_argument("--quick", action="store_true", help="one agent, one seed, 2 episodes: the CI smoke mode")
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "supervisor")
     parser.add_argument("--figure", type=Path, default=ROOT / "docs" / "safety" / "takeovers.png")
     args = parser.parse_args(argv)
-    if args.seeds < 1 or args.episodes < 1:
-        parser.error("--seeds and --episodes must be at least 1")
     import torch
 
     torch.set_num_threads(1)

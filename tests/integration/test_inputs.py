@@ -7,6 +7,7 @@ ValueError or TypeError (or gymnasium's ResetNeeded for a call-order mistake) wh
 from __future__ import annotations
 
 import math
+import sys
 
 import gymnasium as gym
 import numpy as np
@@ -343,7 +344,50 @@ CLIS = {
             lambda a: 0 < a.seconds <= 3600 and a.seed >= 0 and 1 <= a.video_every and 1 <= a.video_shrink),
     "compare": ("benchmarks", "compare", ("--episodes", "--workers", "--seconds"), ["--policies", "smc"],
                 lambda a: 1 <= a.episodes <= 1000 and 1 <= a.workers and 0 < a.seconds <= 3600),
+    # the scripts whose parser lives inside main(argv): read by _parsed, which stops main after parsing
+    "tune": ("baselines", "tune", ("--trials", "--seed", "--concurrent"), [],
+             lambda a: 1 <= a.trials <= 100_000 and a.seed >= 0 and 1 <= a.concurrent <= 256),
+    "bench_env": ("benchmarks", "bench_env", ("--seconds", "--rounds", "--round-seconds"), [],
+                  lambda a: 0 < a.seconds <= 3600 and 1 <= a.rounds and 0 < a.round_seconds <= 600),
+    "bench_training": ("benchmarks", "bench_training", ("--steps", "--threads"), [],
+                       lambda a: a.steps >= 1 and 1 <= a.threads <= 256),
+    "bench_sweep": ("benchmarks", "bench_sweep", ("--timesteps",), [], lambda a: a.timesteps >= 1),
+    "bench_trees": ("benchmarks", "bench_trees", ("--rounds", "--seconds"), [".", "."],
+                    lambda a: 1 <= a.rounds and 0 < a.seconds <= 3600),
+    "supervisor": ("benchmarks", "supervisor", ("--seeds", "--episodes"), [],
+                   lambda a: 1 <= a.seeds <= 100 and 1 <= a.episodes),
 }  # fmt: skip
+
+
+class _Parsed(Exception):
+    def __init__(self, namespace):
+        super().__init__("parsed")
+        self.namespace = namespace
+
+
+def _parsed(script, argv: list[str]):
+    """The namespace ``script``'s parser makes of ``argv``: its parse_args(argv), or its main(argv) stopped right
+    after its parser accepted them (SystemExit 2 where the parser refuses)."""
+    import argparse
+
+    if hasattr(script, "parse_args"):
+        return script.parse_args(argv)
+    original = argparse.ArgumentParser.parse_args
+
+    def parse_then_stop(self, args=None, namespace=None):
+        raise _Parsed(original(self, args, namespace))
+
+    argparse.ArgumentParser.parse_args = parse_then_stop  # type: ignore[method-assign]
+    program = sys.argv[0]
+    sys.argv[0] = script.__file__  # the parser's prog, as ``python script.py`` gives it
+    try:
+        script.main(argv)
+    except _Parsed as parsed:
+        return parsed.namespace
+    finally:
+        argparse.ArgumentParser.parse_args = original  # type: ignore[method-assign]
+        sys.argv[0] = program
+    raise AssertionError(f"{script.__name__}.main returned without parsing its arguments")
 
 
 @pytest.mark.parametrize("cli", list(CLIS))
@@ -360,10 +404,40 @@ def test_every_clis_numbers_parse_or_exit_2_in_one_line(cli, data):
     stderr = io.StringIO()
     try:
         with contextlib.redirect_stderr(stderr):
-            args = script.parse_args(argv)
+            args = _parsed(script, argv)
     except SystemExit as stop:
         assert stop.code == 2
         lines = stderr.getvalue().strip().splitlines()
         assert lines[-1].startswith(f"{module}.py: error: ") and "Traceback" not in stderr.getvalue()
     else:
         assert accepted(args)
+
+
+POLICY_TEXT = st.one_of(st.text(max_size=12), st.sampled_from(["", " ", "smc ", "SMC", "mpc", "ppo/seed_99", "/",
+                                                                "agents", "../x", "smc\x00", "residual_ppo:9"]))
+
+
+@SETTINGS
+@given(policy=POLICY_TEXT, fixed=st.booleans(), onnx=st.booleans())
+def test_the_exports_command_line_refuses_any_odd_policy_in_one_line(policy, fixed, onnx, tmp_path_factory):
+    """python -m wmr_gym.export with a policy that is not one: exit status 2, one line naming it, nothing written."""
+    import contextlib
+    import io
+
+    from wmr_gym.export.api import main
+
+    if policy in ("smc", "kanayama", "smc_tuned", "kanayama_tuned"):
+        return  # real policies (exported elsewhere)
+    out = tmp_path_factory.mktemp("export") / "out"
+    argv = ["--out", str(out), *(["--fixed-point"] if fixed else []), *(["--onnx"] if onnx else []), "--", policy]
+    stderr = io.StringIO()
+    with contextlib.redirect_stderr(stderr), contextlib.redirect_stdout(io.StringIO()):
+        try:
+            main(argv)
+        except SystemExit as stop:
+            assert stop.code == 2, stderr.getvalue()
+        else:
+            raise AssertionError(f"accepted {policy!r}")
+    lines = stderr.getvalue().strip().splitlines()
+    assert lines[-1].startswith("python -m wmr_gym.export: error: ") and "Traceback" not in stderr.getvalue()
+    assert not out.exists() or not any(out.iterdir())
