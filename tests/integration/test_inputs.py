@@ -270,6 +270,7 @@ def test_references_refuse_what_is_not_a_path():
         ({"seeds": [-1]}, r"seeds\[0\] must be a whole number >= 0"),
         ({"max_steps": -1}, "max_steps must be a whole number >= 1"),
         ({"max_steps": 0}, "max_steps must be a whole number >= 1"),
+        ({"seeds": []}, "seeds must hold at least one seed"),
     ],
 )
 def test_evaluate_refuses_bad_arguments_by_name(kwargs, message):
@@ -441,3 +442,24 @@ def test_the_exports_command_line_refuses_any_odd_policy_in_one_line(policy, fix
     lines = stderr.getvalue().strip().splitlines()
     assert lines[-1].startswith("python -m wmr_gym.export: error: ") and "Traceback" not in stderr.getvalue()
     assert not out.exists() or not any(out.iterdir())
+
+
+def test_an_agents_seed_is_a_whole_number_named_as_such():
+    from wmr_gym.rl.policies import load_policy
+
+    assert load_policy("residual_ppo_tuned_frames", seed=1.0).name == load_policy("residual_ppo_tuned_frames", seed=1).name
+    with pytest.raises(TypeError, match="seed must be a whole number >= 0"):
+        load_policy("residual_ppo_tuned_frames", seed=True)
+    with pytest.raises(ValueError, match="seed must be a whole number >= 0, got 1.5"):
+        load_policy("residual_ppo_tuned_frames", seed=1.5)
+
+
+@pytest.mark.parametrize("config_file", [None, 3, "agents/configs/no_such.yml"])
+def test_a_distillation_or_training_without_a_config_file_is_refused_by_name(config_file):
+    from wmr_gym.rl.distill import DistillConfig
+    from wmr_gym.rl.training import TrainConfig, resolve
+
+    with pytest.raises(ValueError, match="config_file must be the path of an rl-zoo3 YAML file"):
+        DistillConfig(config_file=config_file)
+    with pytest.raises(REFUSALS, match="config_file must be|cannot read the config"):
+        resolve(TrainConfig(config_file=config_file))

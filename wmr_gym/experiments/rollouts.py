@@ -263,6 +263,8 @@ def evaluate(
         raise ValueError(f"seeds must be a sequence of whole numbers >= 0 (a list, tuple, range or 1-D array), "
                          f"got {seeds!r}")
     seed_values = [whole(f"seeds[{k}]", seed, 0) for k, seed in enumerate(seeds)]
+    if not seed_values:
+        raise ValueError("seeds must hold at least one seed (an evaluation of no episode has no result), got []")
     kwargs = {**dict(getattr(policy, "env_kwargs", None) or {}), **env_kwargs}
     if max_steps is not None:
         kwargs["max_episode_steps"] = whole("max_steps", max_steps, 1)

@@ -84,6 +84,8 @@ class DistillConfig:
     verbose: bool = True
 
     def __post_init__(self) -> None:
+        if not isinstance(self.config_file, (str, Path)) or not Path(self.config_file).is_file():
+            raise ValueError(f"config_file must be the path of an rl-zoo3 YAML file, got {self.config_file!r}")
         if self.expert not in EXPERTS:
             raise ValueError(f"expert must be one of {list(EXPERTS)}, got {self.expert!r}")
         for name, low in (("seed", 0), ("rounds", 1), ("states_per_round", 1), ("n_envs", 1), ("epochs", 1),

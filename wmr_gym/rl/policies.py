@@ -28,6 +28,7 @@ from wmr_gym.controllers.base import env_command_limits
 from wmr_gym.controllers.registry import REGISTRY, ControllerEntry, controller_entry
 from wmr_gym.controllers.tuned import TUNED_GAINS, tuned_controller  # noqa: F401  (re-exported)
 from wmr_gym.envs.observation import feature_names
+from wmr_gym.model.checks import whole
 from wmr_gym.model.params import RobotParams
 from wmr_gym.rl.manifest import DATA_FILES, RUN_FILES, RunManifest, file_sha256, run_record  # noqa: F401
 from wmr_gym.rl.residual import agent_observation, base_law, compose, env_action
@@ -349,7 +350,7 @@ def shipped_agents() -> list[str]:
 def _agent_run(folder: Path, seed: int | None) -> Path:
     """The run folder of ``seed`` (the default seed if None) of an agent folder."""
     seeds = agent_seeds(folder)
-    chosen = DEFAULT_SEED if seed is None else seed
+    chosen = DEFAULT_SEED if seed is None else whole("seed", seed, 0)  # 3.0 is seed 3, as evaluate's seeds
     if chosen not in seeds:
         raise ValueError(f"seed must be one of the agent {folder.name}'s training seeds {seeds}, got {seed!r}")
     return folder / f"seed_{chosen}"

@@ -84,6 +84,8 @@ class TrainConfig:
     init_from: Path | None = None
 
     def __post_init__(self) -> None:
+        if not isinstance(self.config_file, (str, Path)):
+            raise TypeError(f"config_file must be the path of an rl-zoo3 YAML file, got {self.config_file!r}")
         if self.algo not in ALGORITHMS:
             raise ValueError(f"algo must be one of {list(ALGORITHMS)}, got {self.algo!r}")
         for name, low in (("timesteps", 1), ("n_envs", 1), ("threads", 1), ("eval_freq", 0), ("seed", 0)):
