@@ -21,7 +21,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 # the later folder wins for a policy in both: docs/comparison, the whole comparison, now holds the distilled agents too
-DEFAULT_COMPARISONS = [ROOT / "benchmarks" / "results" / "deployment" / "comparison", ROOT / "docs" / "comparison"]
+DEFAULT_COMPARISONS = [ROOT / "benchmarks" / "results" / "deployment" / "comparison", ROOT / "docs" / "comparison",
+                       ROOT / "benchmarks" / "results" / "deployment" / "comparison_kanayama"]  # the students on Kanayama
 FIXED_SUFFIX = " (fixed point)"
 
 
@@ -70,7 +71,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--comparison", type=Path, nargs="+", default=DEFAULT_COMPARISONS)
     parser.add_argument("--mcu", type=Path, nargs="+",
                         default=[ROOT / "benchmarks" / "results" / "mcu_cost.json",
-                                 ROOT / "benchmarks" / "results" / "mpc_mcu" / "mcu_cost.json"])  # fmt: skip
+                                 ROOT / "benchmarks" / "results" / "mpc_mcu" / "mcu_cost.json",
+                                 ROOT / "benchmarks" / "results" / "deployment" / "mcu" / "mcu_cost.json"])  # fmt: skip
     parser.add_argument("--out", type=Path, default=ROOT / "docs" / "deployment")
     args = parser.parse_args(argv)
     missing = [str(p) for p in [*args.comparison, *args.mcu] if not p.exists()]

@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-UNSUPERVISED = [ROOT / "benchmarks" / "results" / "deployment" / "comparison", ROOT / "docs" / "comparison"]
+UNSUPERVISED = [ROOT / "benchmarks" / "results" / "deployment" / "comparison", ROOT / "docs" / "comparison",
+                ROOT / "benchmarks" / "results" / "deployment" / "comparison_kanayama"]
 SUFFIX = "+supervisor"
 SCORES = {"rms": ("transient", "rms_position_error_m"), "steady_state": ("steady", "mean_position_error_last_5s_m")}
 
@@ -53,18 +54,19 @@ def main(argv: list[str] | None = None) -> int:
     from wmr_gym.experiments.statistics import normalised_score
 
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--supervised", type=Path,
-                        default=ROOT / "benchmarks" / "results" / "supervisor" / "comparison")
+    parser.add_argument("--supervised", type=Path, nargs="+",
+                        default=[ROOT / "benchmarks" / "results" / "supervisor" / "comparison",
+                                 ROOT / "benchmarks" / "results" / "supervisor" / "comparison_rest"],
+                        help="the supervised comparisons' folders (default: the two of docs/safety.md)")  # fmt: skip
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "supervisor")
     args = parser.parse_args(argv)
-    missing = [str(p / "episodes.csv") for p in [args.supervised, *UNSUPERVISED]
-               if not (p / "episodes.csv").exists()]  # fmt: skip
+    missing = [str(p / "episodes.csv") for p in args.supervised if not (p / "episodes.csv").exists()]
     if missing:
         parser.error(f"missing {', '.join(missing)}: run benchmarks/compare.py first (see --help)")
-    supervised = read_rows(args.supervised)
+    supervised = [r for folder in args.supervised for r in read_rows(folder)]
     agents = sorted({r["policy"].removesuffix(SUFFIX) for r in supervised if r["policy"].endswith(SUFFIX)})
     plain: list[dict] = []
-    for folder in UNSUPERVISED:  # an agent from the folder that has it (the later one wins, as deployment.py's)
+    for folder in (f for f in UNSUPERVISED if (f / "episodes.csv").exists()):  # the later one wins, as deployment's
         rows = read_rows(folder)
         have = {r["policy"] for r in rows}
         plain = [r for r in plain if r["policy"] not in have] + rows
@@ -74,6 +76,9 @@ def main(argv: list[str] | None = None) -> int:
     for agent in agents:
         mine = [r for r in supervised if r["policy"] == agent + SUFFIX]
         before = [r for r in plain if r["policy"] == agent]
+        if not before:
+            parser.error(f"no unsupervised episodes of {agent} in {', '.join(str(f) for f in UNSUPERVISED)}: run "
+                         "benchmarks/compare.py on it without --supervised first")  # fmt: skip
         entry = {"episodes": len(mine), "training_seeds": len({r["training_seed"] for r in mine}),
                  "lost_unsupervised": sum(r["terminated"] == "True" for r in before),
                  "lost_supervised": sum(r["terminated"] == "True" for r in mine),

@@ -47,6 +47,9 @@ DESCRIPTIONS = {
     "sac": "SAC on the error state and the extra features",
     "mpc_student": "the MPC distilled by DAgger: the feedforward plus a 64-64 correction, in the frames",
     "mpc_student_ppo": "mpc_student fine-tuned by PPO on the simulated plant",
+    "mpc_student_kanayama": "the MPC distilled by DAgger onto the tuned Kanayama law: the law plus a 64-64 "
+    "correction, in the frames",
+    "mpc_student_kanayama_ppo": "mpc_student_kanayama fine-tuned by PPO on the simulated plant",
     "residual_ppo_tuned_frames_fast": "residual_ppo_tuned_frames trained with the fast configuration (1 M steps)",
     "residual_ppo_tuned_frames_fast_3m": "residual_ppo_tuned_frames trained with the fast configuration (3 M steps)",
     "residual_ppo_tuned_frames_fast_wide": "residual_ppo_tuned_frames_fast trained on wider references (random_wide: "

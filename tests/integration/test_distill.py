@@ -90,3 +90,35 @@ def test_a_distilled_folder_fine_tunes_from_its_own_weights(tmp_path):
                           student.model.policy.predict(normalised, deterministic=True)[0])  # fmt: skip
     manifest = train(config)
     assert manifest.timesteps >= 1024 and load_policy(str(tmp_path / "tuned")).name == manifest.name
+
+
+def test_a_critic_warmup_holds_the_actor_still_then_lets_it_learn(tmp_path):
+    """critic_warmup_steps: for the first steps the actor (weights and log_std) takes no gradient while the critic
+    learns, at the warm-up rate; after them both learn, at the config's rate; the run folder saves and loads."""
+    from wmr_gym.rl.training import WARMUP_LEARNING_RATE, TrainConfig, build_model, frozen_actor_callback
+
+    config = TrainConfig(config_file=CONFIG, n_envs=16, timesteps=2048, eval_freq=0, verbose=False,
+                         hyperparameters={"n_steps": 64, "batch_size": 256})  # fmt: skip
+    model, _, _ = build_model(config)
+    policy = model.policy
+
+    def snapshot():
+        actor = [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters(), policy.log_std]
+        return [p.detach().clone() for p in actor], [p.detach().clone() for p in policy.value_net.parameters()]
+
+    def moved(before, after):
+        return max(float((a - b).abs().max()) for a, b in zip(before, after, strict=True))
+
+    actor0, critic0 = snapshot()
+    callback = frozen_actor_callback(2048)
+    model.learn(2048, callback=callback)  # two rollouts of 1,024, both inside the warm-up
+    actor1, critic1 = snapshot()
+    assert moved(actor0, actor1) == 0.0 and moved(critic0, critic1) > 0.0
+    assert policy.optimizer.param_groups[0]["lr"] == WARMUP_LEARNING_RATE
+    model.learn(1024, callback=callback, reset_num_timesteps=False)  # past it: the actor learns, at 5e-5
+    actor2, _ = snapshot()
+    assert moved(actor1, actor2) > 0.0 and policy.optimizer.param_groups[0]["lr"] == 5e-5
+    assert all(p.requires_grad for p in policy.parameters())
+    model.save(tmp_path / "model.zip")  # the schedule it leaves behind pickles
+    with pytest.raises(ValueError, match="critic_warmup_steps must be a whole number >= 0"):
+        frozen_actor_callback(-1)

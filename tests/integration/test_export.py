@@ -84,13 +84,16 @@ RESIDUAL_ON_TUNED = str(ROOT / "agents/pretrained/residual_ppo_tuned/seed_0")  #
 # the feedforward in the travel frame alone
 IN_FRAMES = [str(ROOT / "agents/pretrained" / name / "seed_0")
              for name in ("residual_ppo_tuned_frames", "ppo_feedforward_speed", "ppo_feedforward")]  # fmt: skip
-ALL = [(spec, False) for spec in POLICIES + IN_FRAMES] + [("kanayama_tuned", False), (RESIDUAL_ON_TUNED, False)]
+# the MPC distilled onto the tuned Kanayama law, in the frames: the C and ONNX compose it with that law's gains
+ON_KANAYAMA = str(ROOT / "agents/pretrained/mpc_student_kanayama/seed_0")
+ALL = [(spec, False) for spec in POLICIES + IN_FRAMES] + [("kanayama_tuned", False), (RESIDUAL_ON_TUNED, False),
+                                                          (ON_KANAYAMA, False)]  # fmt: skip
 ALL += FIXED_POINT
 # every shipped network family in fixed point (wmr_gym.export.quantize): PPO; residual on the SMC, the tuned SMC and
 # the feedforward; the travel and speed frames; SAC with its Hardtanh
 FIXED_NETWORKS = [(str(ROOT / "agents/legacy/ppo"), True), (str(ROOT / "agents/legacy/residual_ppo"), True),
                   (RESIDUAL_ON_TUNED, True), *((spec, True) for spec in IN_FRAMES),
-                  (str(ROOT / "agents/pretrained/sac/seed_0"), True)]  # fmt: skip
+                  (str(ROOT / "agents/pretrained/sac/seed_0"), True), (ON_KANAYAMA, True)]  # fmt: skip
 ALL += FIXED_NETWORKS
 FIXED_NETWORK_BOUND = 2e-3  # |C - Python| per action component, the issue's target; measured 4e-5 to 1.1e-3 (SAC)
 
@@ -130,7 +133,7 @@ def test_the_c_policy_matches_python_on_10000_observations(case, tmp_path):
     lib = build(spec, tmp_path, fixed)
     policy = load_policy(spec)
     observations = episode_observations(policy, 10_000)
-    if spec in IN_FRAMES:  # half of them driving backwards and faster, where the frames act
+    if spec in (*IN_FRAMES, ON_KANAYAMA):  # half of them driving backwards and faster, where the frames act
         observations[5_000:7_500] = episode_observations(policy, 2_500, reference="random_reverse")
         observations[7_500:] = episode_observations(policy, 2_500, reference="random_fast")
     worst = float(np.abs(c_act_batch(lib, observations) - policy.predict(observations)[0]).max())
@@ -144,7 +147,7 @@ def test_the_c_policy_matches_python_on_10000_observations(case, tmp_path):
 
 @needs_compiler
 @pytest.mark.parametrize("case", [("smc", False), (str(ROOT / "agents/legacy/residual_ppo"), False),
-                                  ("smc", True), (IN_FRAMES[0], True), (IN_FRAMES[1], True)],
+                                  ("smc", True), (IN_FRAMES[0], True), (IN_FRAMES[1], True), (ON_KANAYAMA, True)],
                          ids=variant_id)  # fmt: skip
 def test_a_20_s_episode_driven_by_the_c_stays_within_1_mm_of_python(case, tmp_path):
     spec, fixed = case
@@ -178,7 +181,7 @@ def test_the_firmware_step_gives_the_envs_voltages(case, tmp_path):
     spec, fixed = case
     lib = build(spec, tmp_path, fixed)
     policy = load_policy(spec)
-    env = gym.make("WMRTrackReverse-v0" if spec in IN_FRAMES else "WMRTrack-v0", **policy.env_kwargs)
+    env = gym.make("WMRTrackReverse-v0" if spec in (*IN_FRAMES, ON_KANAYAMA) else "WMRTrack-v0", **policy.env_kwargs)
     worst, info = firmware_voltage_error(lib, policy, env, 2000, seed=0, options={"start": "paper"})
     assert abs(info["pose"][2]) > 2 * np.pi
     # V, over 20 s of PI integration (measured: float 8e-5; fixed point 7e-6 Kanayama to 2.5e-4 tuned SMC)
@@ -222,7 +225,8 @@ ONNX_BOUND = 1e-4  # |ONNX - predict| per action component: the residual's base 
 
 
 @pytest.mark.parametrize("spec", [str(ROOT / "agents/legacy/ppo"), str(ROOT / "agents/legacy/residual_ppo"),
-                                  RESIDUAL_ON_TUNED, *IN_FRAMES], ids=lambda s: variant_id((s, False)))  # fmt: skip
+                                  RESIDUAL_ON_TUNED, *IN_FRAMES, ON_KANAYAMA],
+                         ids=lambda s: variant_id((s, False)))  # fmt: skip
 def test_onnx_of_the_envs_observation_matches_predict_and_the_network_graph_its_view(spec, tmp_path):
     """policy.onnx takes the env's observation and gives the env's action (frames, network, residual composition);
     network.onnx takes the agent's view. Real observations, half of them backwards and fast for the agents in the
@@ -234,7 +238,7 @@ def test_onnx_of_the_envs_observation_matches_predict_and_the_network_graph_its_
     assert {p.name for p in written} >= {"policy.onnx", "network.onnx"}
     policy = load_policy(spec)
     observations = episode_observations(policy, 2000)
-    if spec in IN_FRAMES:
+    if spec in (*IN_FRAMES, ON_KANAYAMA):
         observations[1000:1500] = episode_observations(policy, 500, reference="random_reverse")
         observations[1500:] = episode_observations(policy, 500, reference="random_fast")
     whole = ort.InferenceSession(str(tmp_path / "policy.onnx")).run(None, {"obs": observations})[0]

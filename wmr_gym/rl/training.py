@@ -32,6 +32,7 @@ import numpy as np
 
 from wmr_gym.envs.observation import feature_names
 from wmr_gym.envs.splits import VALIDATION_ENV_ID, VALIDATION_EPISODES, VALIDATION_SEED
+from wmr_gym.model.checks import whole
 from wmr_gym.rl.manifest import BASE_FEATURES, RunManifest, run_record
 from wmr_gym.rl.policies import residual_options
 from wmr_gym.rl.run_files import ACTIVATIONS, write_safe_files
@@ -40,7 +41,9 @@ PACKAGES = ("wmr-gym", "gymnasium", "numpy", "pymunk", "stable-baselines3", "tor
 ALGORITHMS = ("ppo", "sac")
 DEFAULT_EVAL_FREQ = 100_000  # env steps between evaluations, for budgets of 500,000 steps and more
 RUN_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "env_wrapper",  # not the algorithm's
-            "stagger_episodes")  # wmr-gym's own: the training robots' first episodes staggered (wmr_gym.rl.sb3)
+            # wmr-gym's own: the training robots' first episodes staggered (wmr_gym.rl.sb3); the actor held still
+            # for the first steps of a fine-tuning run, while its critic learns (FrozenActor)
+            "stagger_episodes", "critic_warmup_steps")
 
 
 @dataclass(frozen=True)
@@ -222,6 +225,59 @@ def make_envs(
     return train_env, evaluation
 
 
+WARMUP_LEARNING_RATE = 3e-4  # the critic's alone while the actor is held still: PPO's usual rate
+
+
+class WarmupSchedule:
+    """A learning-rate schedule that gives ``WARMUP_LEARNING_RATE`` while ``frozen``, else the wrapped one's
+    (a class, not a closure, so that the model that holds it pickles)."""
+
+    def __init__(self, schedule: Any) -> None:
+        self.schedule = schedule
+        self.frozen = False
+
+    def __call__(self, progress_remaining: float) -> float:
+        return WARMUP_LEARNING_RATE if self.frozen else float(self.schedule(progress_remaining))
+
+
+def frozen_actor_callback(steps: int):
+    """An SB3 callback that holds a PPO actor still (its weights and log_std take no gradient) for the first
+    ``steps`` environment steps, so that a critic that starts untrained (a distilled student's: imitation fits the
+    actor alone) learns the actor's values before the first policy update moves it on them. Meanwhile the
+    optimiser runs at ``WARMUP_LEARNING_RATE`` (it moves the critic alone), then at the config's rate, which a
+    fine-tuning run keeps small for the actor's sake."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    steps = whole("critic_warmup_steps", steps, 0)
+
+    class FrozenActor(BaseCallback):
+        schedule: WarmupSchedule
+
+        def _actor_parameters(self) -> list:
+            policy = self.model.policy
+            return [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters(), policy.log_std]
+
+        def _set(self, trainable: bool) -> None:
+            self.schedule.frozen = not trainable
+            for parameter in self._actor_parameters():
+                parameter.requires_grad_(trainable)
+
+        def _on_training_start(self) -> None:
+            schedule = self.model.lr_schedule
+            self.schedule = schedule if isinstance(schedule, WarmupSchedule) else WarmupSchedule(schedule)
+            self.model.lr_schedule = self.schedule
+            self._set(self.model.num_timesteps > steps)
+
+        def _on_rollout_end(self) -> None:  # before the update of the rollout just collected
+            if self.num_timesteps > steps:  # a rollout that ends within the first ``steps`` updates the critic alone
+                self._set(True)
+
+        def _on_step(self) -> bool:
+            return True
+
+    return FrozenActor()
+
+
 def build_callbacks(evaluation, out: Path, eval_freq: int, n_envs: int, verbose: bool = True):
     """The validation callback (EvalCallback on the same episodes every time, one printed line and a row of
     validation.csv per evaluation) and a checkpoint every ten evaluations; [] when ``eval_freq`` is 0."""
@@ -363,6 +419,10 @@ def train(config: TrainConfig) -> RunManifest:
         initialise_from(model, train_env, Path(config.init_from))
     model.set_logger(configure(str(out), ["csv"] + (["tensorboard"] if tensorboard_log else [])))  # progress.csv
     callbacks = build_callbacks(eval_env, out, plan["eval_freq"], plan["n_envs"], config.verbose)
+    if run.get("critic_warmup_steps"):
+        if config.algo != "ppo":
+            raise ValueError("critic_warmup_steps is for PPO (its actor held still while its critic learns)")
+        callbacks.callbacks.append(frozen_actor_callback(run["critic_warmup_steps"]))  # learn() initialises it
     commit = git_commit(Path(config.config_file).resolve().parent)  # the code the run starts from
     started = time.perf_counter()
     interrupted = False
