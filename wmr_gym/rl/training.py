@@ -254,7 +254,7 @@ def frozen_actor_callback(steps: int):
         schedule: WarmupSchedule
 
         def _actor_parameters(self) -> list:
-            policy = self.model.policy
+            policy: Any = self.model.policy
             return [*policy.mlp_extractor.policy_net.parameters(), *policy.action_net.parameters(), policy.log_std]
 
         def _set(self, trainable: bool) -> None:
