@@ -447,7 +447,8 @@ def test_the_exports_command_line_refuses_any_odd_policy_in_one_line(policy, fix
 def test_an_agents_seed_is_a_whole_number_named_as_such():
     from wmr_gym.rl.policies import load_policy
 
-    assert load_policy("residual_ppo_tuned_frames", seed=1.0).name == load_policy("residual_ppo_tuned_frames", seed=1).name
+    one = load_policy("residual_ppo_tuned_frames", seed=1)
+    assert load_policy("residual_ppo_tuned_frames", seed=1.0).name == one.name
     with pytest.raises(TypeError, match="seed must be a whole number >= 0"):
         load_policy("residual_ppo_tuned_frames", seed=True)
     with pytest.raises(ValueError, match="seed must be a whole number >= 0, got 1.5"):
