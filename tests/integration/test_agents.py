@@ -106,7 +106,13 @@ def test_a_residual_run_records_and_reloads_its_base(tmp_path):
 
     source = (export(str(tmp_path / "run"), tmp_path / "c")[1]).read_text()  # the C composes it as recorded
     assert "feedforward_act(obs, base);" in source and "agent_view(obs, view);" in source and "smc_act" not in source
-    manifest["residual"]["controller"] = "kanayama"
+    manifest["residual"]["controller"] = "kanayama_tuned"  # Kanayama's law, its recorded gains
+    manifest["residual_base_gains"] = {"kx": 2.0, "ky": 30.0, "ktheta": 9.0}
+    manifest_path.write_text(json.dumps(manifest))
+    assert load_policy(tmp_path / "run").base.ky == 30.0
+    source = (export(str(tmp_path / "run"), tmp_path / "c")[1]).read_text()
+    assert "kanayama_act(obs, base);" in source and "#define KAN_KY 30.0f" in source.replace("30.0000000f", "30.0f") and "smc_act" not in source
+    manifest["residual"]["controller"] = "mpc"  # a planner, not a base a residual corrects
     manifest_path.write_text(json.dumps(manifest))
     with pytest.raises(ValueError, match="bad residual base.*controller must be"):
         load_policy(tmp_path / "run")
@@ -139,7 +145,7 @@ def test_residual_fade_arguments_are_checked():
     for kwargs, name in (({"fade_m": -1.0}, "fade_m"), ({"fade_m": 0.05, "fade_start_m": 0.05}, "fade_start_m"),
                          ({"fade_start_m": 0.01}, "fade_start_m"), ({"scale": 0.0}, "scale"),
                          ({"travel_frame": "yes"}, "travel_frame"), ({"speed_frame": 2}, "speed_frame"),
-                         ({"controller": "kanayama"}, "controller")):  # fmt: skip
+                         ({"controller": "mpc"}, "controller")):  # fmt: skip
         with pytest.raises((ValueError, TypeError), match=name):
             ResidualControl(gym.make("WMRTrack-v0"), **kwargs)
 
