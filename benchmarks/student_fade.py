@@ -37,7 +37,7 @@ from wmr_gym.experiments.rollouts import run_vector_episodes  # noqa: E402
 from wmr_gym.rl.policies import load_policy  # noqa: E402
 
 AGENT = "mpc_student_kanayama"
-FADES = (None, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5)
+FADES = (None, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0)
 RMS_TOLERANCE = 1.01  # the chosen fade's RMS error at most 1 % above the unfaded student's
 
 
@@ -65,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--agent", default=AGENT, help=f"a shipped residual agent (default {AGENT})")
     parser.add_argument("--seeds", type=whole_number(0, 99), nargs="+", default=[0], help="training seeds (0)")
     parser.add_argument("--fades", type=real_number(0.0, 1.0, low_open=True, unit="m"), nargs="+",
-                        help="candidate fade_m values (default 0.005 to 0.5, and none)")
+                        help="candidate fade_m values (default 0.005 to 1, and none)")
     parser.add_argument("--episodes", type=whole_number(1, 256), default=8, help="episodes a cell and start (8)")
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "deployment")
     parser.add_argument("--write-agent", type=Path, metavar="FOLDER",

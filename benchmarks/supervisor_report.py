@@ -24,7 +24,8 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 UNSUPERVISED = [ROOT / "benchmarks" / "results" / "deployment" / "comparison", ROOT / "docs" / "comparison",
-                ROOT / "benchmarks" / "results" / "deployment" / "comparison_kanayama"]
+                ROOT / "benchmarks" / "results" / "deployment" / "comparison_kanayama",
+                ROOT / "benchmarks" / "results" / "training_speed" / "comparison_ppo_3m"]
 SUFFIX = "+supervisor"
 SCORES = {"rms": ("transient", "rms_position_error_m"), "steady_state": ("steady", "mean_position_error_last_5s_m")}
 
@@ -55,8 +56,8 @@ def main(argv: list[str] | None = None) -> int:
 
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--supervised", type=Path, nargs="+",
-                        default=[ROOT / "benchmarks" / "results" / "supervisor" / "comparison",
-                                 ROOT / "benchmarks" / "results" / "supervisor" / "comparison_rest"],
+                        default=[ROOT / "benchmarks" / "results" / "supervisor" / name
+                                 for name in ("comparison", "comparison_rest", "comparison_students")],
                         help="the supervised comparisons' folders (default: the two of docs/safety.md)")  # fmt: skip
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "supervisor")
     args = parser.parse_args(argv)

@@ -1,6 +1,6 @@
 """The README's figure: the headline agents, the paper's and the tuned SMC, Kanayama and the MPC on the test set.
 
-    python scripts/headline_figure.py       # reads docs/comparison/aggregate.json, writes docs/figures/headline.png
+    python scripts/headline_figure.py       # reads the comparisons' aggregate.json, writes docs/figures/headline.png
 
 Two panels, the RMS score on the transient cells and the steady-state score on the near starts (the paper's SMC
 scores 1, higher is better), each the IQM over training seeds and cells with its 95 % stratified-bootstrap interval
@@ -18,7 +18,11 @@ POLICIES = {
     "smc": "the paper's SMC", "smc_tuned": "tuned SMC", "kanayama": "Kanayama", "kanayama_tuned": "tuned Kanayama",
     "mpc": "nonlinear MPC", "ppo_feedforward_speed": "PPO on the feedforward, in frames (10 seeds)",
     "residual_ppo_tuned_frames": "residual PPO on the tuned SMC, in frames (10 seeds)",
+    "mpc_student_kanayama_faded": "the MPC distilled onto tuned Kanayama, faded (5 seeds)",
 }  # fmt: skip
+# docs/comparison (the whole comparison), then the distilled students' (docs/deployment.md): the same test set and
+# the same SMC, so the scores compare
+COMPARISONS = [ROOT / "docs" / "comparison", ROOT / "benchmarks" / "results" / "deployment" / "comparison_kanayama"]
 
 
 def main() -> None:
@@ -28,7 +32,11 @@ def main() -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    aggregate = json.loads((ROOT / "docs" / "comparison" / "aggregate.json").read_text())
+    aggregate: dict = {"rms": {"aggregate": {}}, "steady_state": {"aggregate": {}}}
+    for folder in COMPARISONS:
+        found = json.loads((folder / "aggregate.json").read_text())
+        for score in aggregate:
+            aggregate[score]["aggregate"].update(found[score]["aggregate"])
     colours = plt.get_cmap("tab10")
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.6))
     for ax, (score, title) in zip(axes, (("rms", "RMS error, 20 s from random starts"),
@@ -45,7 +53,7 @@ def main() -> None:
         ax.set_title(title, fontsize=9)
         ax.set_xlabel("score (the paper's SMC = 1; higher is better)", fontsize=8)
     handles, labels = axes[0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=8, frameon=False, bbox_to_anchor=(0.5, -0.08))
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=8, frameon=False, bbox_to_anchor=(0.5, -0.04))
     fig.tight_layout(rect=(0, 0.12, 1, 1))
     path = ROOT / "docs" / "figures" / "headline.png"
     fig.savefig(path, dpi=120, bbox_inches="tight")
