@@ -16,7 +16,8 @@ def test_every_shipped_agent_loads_by_name_at_its_default_seed():
     assert {"residual_ppo_tuned_frames", "ppo_feedforward_speed", "ppo", "sac"} <= set(agents)
     for name in agents:
         policy = load_policy(name)
-        assert policy.manifest.seed == 0 and policy.manifest.source in ("agents/train.py", "agents/distill.py"), name
+        assert policy.manifest.seed == 0 and policy.manifest.source in ("agents/train.py", "agents/distill.py",
+                                                                  "benchmarks/student_fade.py"), name
 
 
 def test_a_seed_and_an_agent_folder():
