@@ -1,4 +1,5 @@
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -111,7 +112,8 @@ def test_a_residual_run_records_and_reloads_its_base(tmp_path):
     manifest_path.write_text(json.dumps(manifest))
     assert load_policy(tmp_path / "run").base.ky == 30.0
     source = (export(str(tmp_path / "run"), tmp_path / "c")[1]).read_text()
-    assert "kanayama_act(obs, base);" in source and "#define KAN_KY 30.0f" in source.replace("30.0000000f", "30.0f") and "smc_act" not in source
+    assert "kanayama_act(obs, base);" in source and "smc_act" not in source
+    assert re.search(r"#define KAN_KY 30\.0*f", source), "the recorded gains, not the tuned file's"
     manifest["residual"]["controller"] = "mpc"  # a planner, not a base a residual corrects
     manifest_path.write_text(json.dumps(manifest))
     with pytest.raises(ValueError, match="bad residual base.*controller must be"):
