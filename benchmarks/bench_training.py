@@ -36,6 +36,11 @@ FAST = {
     "n128_s64_b2048_e10": {"n_envs": 128, "n_steps": 64, "batch_size": 2048, "n_epochs": 10, "learning_rate": 6e-4},
     "n256_s64_b4096_e4": {"n_envs": 256, "n_steps": 64, "batch_size": 4096, "n_epochs": 4},
     "n256_s64_b8192_e2": {"n_envs": 256, "n_steps": 64, "batch_size": 8192, "n_epochs": 2},
+    # past 3.5 x (docs/results.md): 256 robots x 32 steps, the first episodes staggered
+    "n256_s32_b2048_e10_stagger": {"n_envs": 256, "n_steps": 32, "batch_size": 2048, "n_epochs": 10,
+                                   "learning_rate": 6e-4, "stagger_episodes": True},
+    "n256_s32_b1024_e5_stagger": {"n_envs": 256, "n_steps": 32, "batch_size": 1024, "n_epochs": 5,
+                                  "learning_rate": 6e-4, "stagger_episodes": True},
 }
 HEADLINE = ("ppo_feedforward_speed", "residual_ppo_tuned_frames")
 FIELDS = ("setup", "config", "n_envs", "n_steps", "batch_size", "n_epochs", "gradient_steps_per_rollout",
