@@ -76,13 +76,18 @@ def main(argv: list[str] | None = None) -> int:
 
     torch.set_num_threads(1)
     fades = [None, *args.fades] if args.fades else list(FADES)
+    students = {}
+    for seed in args.seeds:  # every one loaded before anything runs
+        try:
+            students[seed] = load_policy(args.agent, seed=seed)
+        except ValueError as exc:
+            parser.error(f"--agent {args.agent!r} --seeds {seed}: {exc}")
+        if not getattr(students[seed], "residual", None):
+            parser.error(f"--agent {args.agent} is not a residual agent: it has no correction to fade")
     results: dict = {"cells": list(CELLS), "episodes_per_cell_and_start": args.episodes, "seeds": {}}
     results["kanayama_tuned"] = measure(load_policy("kanayama_tuned"), args.episodes)
     print(f"kanayama_tuned: {results['kanayama_tuned']}", flush=True)
-    for seed in args.seeds:
-        student = load_policy(args.agent, seed=seed)
-        if not student.residual:
-            parser.error(f"{args.agent} is not a residual agent: it has no correction to fade")
+    for seed, student in students.items():
         rows = {}
         for fade in fades:
             rows[str(fade)] = measure(with_fade(student, fade), args.episodes)

@@ -357,6 +357,8 @@ CLIS = {
                     lambda a: 1 <= a.rounds and 0 < a.seconds <= 3600),
     "supervisor": ("benchmarks", "supervisor", ("--seeds", "--episodes"), [],
                    lambda a: 1 <= a.seeds <= 100 and 1 <= a.episodes),
+    "student_fade": ("benchmarks", "student_fade", ("--episodes", "--fades"), [],
+                     lambda a: 1 <= a.episodes <= 256 and all(0 < f <= 1 for f in a.fades)),
 }  # fmt: skip
 
 
@@ -464,3 +466,16 @@ def test_a_distillation_or_training_without_a_config_file_is_refused_by_name(con
         DistillConfig(config_file=config_file)
     with pytest.raises(REFUSALS, match="config_file must be|cannot read the config"):
         resolve(TrainConfig(config_file=config_file))
+
+
+@pytest.mark.parametrize(("entries", "message"), [
+    ({"stagger_episodes": "maybe"}, "stagger_episodes must be true or false"),
+    ({"critic_warmup_steps": -1}, "critic_warmup_steps must be a whole number >= 0"),
+    ({"critic_warmup_steps": "x"}, "critic_warmup_steps must be a whole number >= 0"),
+    ({"critic_warmup_steps": True}, "critic_warmup_steps must be a whole number >= 0"),
+])  # fmt: skip
+def test_wmr_gyms_own_config_keys_are_checked_by_name_before_training(entries, message):
+    from wmr_gym.rl.training import TrainConfig, resolve
+
+    with pytest.raises(ValueError, match=message):
+        resolve(TrainConfig(config_file="agents/configs/ppo.yml", hyperparameters=entries))

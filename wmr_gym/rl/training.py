@@ -341,6 +341,13 @@ def resolve(config: TrainConfig) -> dict[str, Any]:
     section = load_config(config.config_file, config.env_id)
     section.update(config.hyperparameters)
     run, algo_kwargs = split_config(section)
+    if not isinstance(run.get("stagger_episodes", False), bool):
+        raise ValueError(f"stagger_episodes must be true or false, got {run['stagger_episodes']!r}")
+    warmup = run.get("critic_warmup_steps", 0)
+    if isinstance(warmup, bool) or not isinstance(warmup, (int, float)) or warmup < 0 or warmup != int(warmup):
+        raise ValueError(f"critic_warmup_steps must be a whole number >= 0, got {warmup!r}")
+    if warmup and config.algo != "ppo":
+        raise ValueError("critic_warmup_steps is for PPO (its actor held still while its critic learns)")
     residual = residual_options(run)
     if config.residual is True and residual is None:
         residual = {"scale": 0.3}
@@ -419,9 +426,7 @@ def train(config: TrainConfig) -> RunManifest:
         initialise_from(model, train_env, Path(config.init_from))
     model.set_logger(configure(str(out), ["csv"] + (["tensorboard"] if tensorboard_log else [])))  # progress.csv
     callbacks = build_callbacks(eval_env, out, plan["eval_freq"], plan["n_envs"], config.verbose)
-    if run.get("critic_warmup_steps"):
-        if config.algo != "ppo":
-            raise ValueError("critic_warmup_steps is for PPO (its actor held still while its critic learns)")
+    if run.get("critic_warmup_steps"):  # checked by resolve
         callbacks.callbacks.append(frozen_actor_callback(run["critic_warmup_steps"]))  # learn() initialises it
     commit = git_commit(Path(config.config_file).resolve().parent)  # the code the run starts from
     started = time.perf_counter()
