@@ -49,6 +49,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--timesteps", type=whole_number(1), default=300_000, help="training steps per trial")
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results", help="output folder")
     args = parser.parse_args(argv)
+    if not args.config.is_file():
+        parser.error(f"--config {args.config} does not exist")
     with tempfile.TemporaryDirectory() as tmp:
         one = run_sweep(args.config, [0], args.timesteps, Path(tmp) / "one")
         two = run_sweep(args.config, [1, 2], args.timesteps, Path(tmp) / "two")

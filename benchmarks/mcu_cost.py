@@ -66,7 +66,9 @@ def build(spec: str, folder: Path) -> Path:
     supervised = policy.endswith(SUPERVISED)
     command = ["python", "-m", "wmr_gym.export", policy.removesuffix(SUPERVISED), "--out", str(folder)]
     command += (["--fixed-point"] if fixed else []) + (["--supervised"] if supervised else [])
-    subprocess.run(command, check=True, capture_output=True)
+    done = subprocess.run(command, capture_output=True, text=True)
+    if done.returncode != 0:  # the export's own one-line error (a policy it cannot export in this mode, say)
+        raise SystemExit(f"mcu_cost.py: error: {spec}: {done.stderr.strip().splitlines()[-1]}")
     elf = folder / "controller.elf"
     subprocess.run(["arm-none-eabi-gcc", "-mcpu=cortex-m3", "-mthumb", "-O2", "-std=c99", "-Wall", "-Werror",
                     "-ffreestanding", "-nostartfiles", "-T", str(MCU / "link.ld"), "-I", str(folder), "-o", str(elf),
@@ -224,6 +226,18 @@ def main(argv: list[str] | None = None) -> None:
     if missing:
         parser.exit(2, f"mcu_cost.py: error: missing {', '.join(missing)}; install them with: "
                        f"sudo apt-get install {' '.join(missing)}\n")
+    for spec in args.policies:  # every one checked before anything is built
+        if spec == MPC or spec.startswith(MPC + ":"):
+            horizon_text = spec.split(":", 1)[1] if ":" in spec else "15"
+            if not (horizon_text.isdigit() and 1 <= int(horizon_text) <= 200):
+                parser.error(f"--policies {spec!r}: the MPC's horizon after 'mpc:' must be a whole number in [1, 200]")
+            continue
+        from wmr_gym.rl.policies import load_policy
+
+        try:
+            load_policy(spec.removesuffix(FIXED).removesuffix(SUPERVISED))
+        except ValueError as exc:
+            parser.error(f"--policies {spec!r}: {exc}")
     results = []
     with tempfile.TemporaryDirectory() as tmp:
         for spec in args.policies:

@@ -479,3 +479,10 @@ def test_wmr_gyms_own_config_keys_are_checked_by_name_before_training(entries, m
 
     with pytest.raises(ValueError, match=message):
         resolve(TrainConfig(config_file="agents/configs/ppo.yml", hyperparameters=entries))
+
+
+def test_the_sweep_benchmark_refuses_a_missing_config_before_starting_ray(capsys):
+    script = _script("benchmarks", "bench_sweep")
+    with pytest.raises(SystemExit) as stop:
+        script.main(["--config", "/nonexistent/wmr.yml"])
+    assert stop.value.code == 2 and "--config /nonexistent/wmr.yml does not exist" in capsys.readouterr().err
