@@ -8,8 +8,9 @@ is dropped.
 
 Run as a script (``python tests/docs_commands.py < commands.json``) it parses each command with the script's own
 argparse parser, in one process: ``ArgumentParser.parse_args`` is wrapped so that it parses, then stops the script
-before it does any work; a parser error (exit status 2) is reported with its message. It prints one JSON line per
-command: {"command", "status": "parsed" | "error", "message"}.
+before it does any work; a parser error (exit status 2) is reported with its message. With ``--run`` it runs each
+to its end instead, in the same process (one import of torch and the package for them all). It prints one JSON
+line per command: {"command", "status": "parsed" | "ran" | "error", "message"}.
 """
 
 from __future__ import annotations
@@ -99,22 +100,39 @@ def read_paths(argv: list[str]) -> list[str]:
     return paths
 
 
-class _Parsed(Exception):
-    """Raised right after a parser accepted the command line, so that the script does no work."""
+class Parsed(Exception):
+    """Raised right after a parser accepted the command line, so that the script does no work; ``namespace`` is
+    what the parser made of it."""
+
+    def __init__(self, namespace: argparse.Namespace) -> None:
+        super().__init__("parsed")
+        self.namespace = namespace
 
 
-def _check(argv: list[str]) -> dict:
+@contextlib.contextmanager
+def stopping_after_parsing():
+    """Within it, every ``ArgumentParser.parse_args`` parses (exiting with status 2 on an error, as always), then
+    raises ``Parsed`` with the namespace instead of returning it."""
     original = argparse.ArgumentParser.parse_args
 
     def parse_then_stop(self, args=None, namespace=None):
-        original(self, args, namespace)
-        raise _Parsed
+        raise Parsed(original(self, args, namespace))
 
     argparse.ArgumentParser.parse_args = parse_then_stop  # type: ignore[method-assign]
+    try:
+        yield
+    finally:
+        argparse.ArgumentParser.parse_args = original  # type: ignore[method-assign]
+
+
+def _check(argv: list[str], run: bool = False) -> dict:
+    """Parse ``argv`` with its script's parser and stop ({"status": "parsed"}), or with ``run`` run the script to
+    its end ({"status": "ran"}); {"status": "error", "message"} where it fails."""
     sys.argv = list(argv)
     errors = io.StringIO()
     try:
-        with contextlib.redirect_stderr(errors), contextlib.redirect_stdout(io.StringIO()):
+        with (contextlib.nullcontext() if run else stopping_after_parsing(), contextlib.redirect_stderr(errors),
+              contextlib.redirect_stdout(io.StringIO())):  # fmt: skip
             if argv[0] == "-m":
                 sys.argv = [argv[1], *argv[2:]]
                 runpy.run_module(argv[1], run_name="__main__", alter_sys=True)
@@ -125,22 +143,27 @@ def _check(argv: list[str]) -> dict:
                     runpy.run_path(str(script), run_name="__main__")
                 finally:
                     sys.path.remove(str(script.parent))
-    except _Parsed:
+    except Parsed:
         return {"status": "parsed", "message": ""}
     except SystemExit as exc:
+        if run and exc.code in (0, None):
+            return {"status": "ran", "message": ""}
         return {"status": "error", "message": f"exit {exc.code}: {errors.getvalue().strip()[-400:]}"}
     except Exception as exc:  # noqa: BLE001 - reported, not hidden: the test fails on it
         return {"status": "error", "message": f"{type(exc).__name__}: {exc}"}
-    finally:
-        argparse.ArgumentParser.parse_args = original  # type: ignore[method-assign]
+    if run:
+        return {"status": "ran", "message": ""}
     return {"status": "error", "message": "the script ran to the end without parsing a command line"}
 
 
 def main() -> int:
+    """stdin: a JSON list of commands (to parse), or with ``--run`` of [command, argv] pairs (to run argv, the
+    command with its outputs moved); one JSON line out for each."""
     sys.path.insert(0, str(ROOT))
-    for command in json.load(sys.stdin):
-        result = _check(argv_of(command))
-        print(json.dumps({"command": command, **result}), flush=True)
+    run = "--run" in sys.argv[1:]
+    for item in json.load(sys.stdin):
+        command, argv = (item[0], item[1]) if run else (item, argv_of(item))
+        print(json.dumps({"command": command, **_check(argv, run)}), flush=True)
     return 0
 
 

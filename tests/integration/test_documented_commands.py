@@ -8,11 +8,10 @@ tests/integration/test_agents.py and test_benchmarks.py run each of them on a ti
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
-
-import pytest
 
 from tests.docs_commands import ROOT, argv_of, documented_commands, read_paths
 
@@ -27,12 +26,17 @@ def test_the_docs_document_commands():
     assert len(COMMANDS) >= 60 and len(scripts) >= 20, (len(COMMANDS), sorted(scripts))
 
 
+def _harness(items: list, *options: str) -> list[dict]:
+    done = subprocess.run([sys.executable, str(ROOT / "tests" / "docs_commands.py"), *options],
+                          input=json.dumps(items), capture_output=True, text=True, timeout=600, cwd=ROOT,
+                          env={**os.environ, "SDL_VIDEODRIVER": "dummy"})  # fmt: skip
+    assert done.returncode == 0, done.stderr[-3000:]
+    return [json.loads(line) for line in done.stdout.splitlines()]
+
+
 def test_every_documented_command_parses():
     checked = [c for c in COMMANDS if c not in BARE_NAMES]
-    done = subprocess.run([sys.executable, str(ROOT / "tests" / "docs_commands.py")], input=json.dumps(checked),
-                          capture_output=True, text=True, timeout=600, cwd=ROOT)  # fmt: skip
-    assert done.returncode == 0, done.stderr[-3000:]
-    results = [json.loads(line) for line in done.stdout.splitlines()]
+    results = _harness(checked)
     assert [r["command"] for r in results] == checked
     failures = [f"{r['command']}\n    {r['message']}" for r in results if r["status"] != "parsed"]
     assert not failures, "\n".join(failures)
@@ -52,14 +56,18 @@ def _with_outputs_in(argv: list[str], folder: Path) -> list[str]:
     return [word.replace("OUTPUT", str(folder / "output")) for word in out]
 
 
-@pytest.mark.parametrize("command", [c for c in COMMANDS if c not in BARE_NAMES and " ".join(argv_of(c)).startswith(
-    CHEAP)])  # fmt: skip
-def test_a_cheap_documented_command_runs_as_written(command, tmp_path):
-    argv = _with_outputs_in(argv_of(command), tmp_path)
-    if argv[0] == "baselines/smc.py" and "--out" not in argv:
-        argv += ["--out", str(tmp_path / "smc")]  # its default, out/smc/, is the clone's
-    if "--video" in argv:
-        argv += ["--seconds", "1"]  # a GIF of the 20 s takes most of a minute: the same command on 1 s
-    done = subprocess.run([sys.executable, *argv], capture_output=True, text=True, timeout=300, cwd=ROOT,
-                          env={**__import__("os").environ, "SDL_VIDEODRIVER": "dummy"})  # fmt: skip
-    assert done.returncode == 0, f"{command}\n{done.stderr[-2000:]}"
+def test_the_cheap_documented_commands_run_as_written(tmp_path):
+    cheap = [c for c in COMMANDS if c not in BARE_NAMES and " ".join(argv_of(c)).startswith(CHEAP)]
+    assert len(cheap) >= 6, cheap
+    items = []
+    for k, command in enumerate(cheap):
+        argv = _with_outputs_in(argv_of(command), tmp_path / str(k))
+        if argv[0] == "baselines/smc.py" and "--out" not in argv:
+            argv += ["--out", str(tmp_path / str(k) / "smc")]  # its default, out/smc/, is the clone's
+        if "--video" in argv:
+            argv += ["--seconds", "1"]  # a GIF of the 20 s takes most of a minute: the same command on 1 s
+        items.append([command, argv])
+    results = _harness(items, "--run")  # one process: the imports once for all of them
+    assert [r["command"] for r in results] == cheap
+    failures = [f"{r['command']}\n    {r['message']}" for r in results if r["status"] != "ran"]
+    assert not failures, "\n".join(failures)

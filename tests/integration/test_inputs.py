@@ -362,33 +362,21 @@ CLIS = {
 }  # fmt: skip
 
 
-class _Parsed(Exception):
-    def __init__(self, namespace):
-        super().__init__("parsed")
-        self.namespace = namespace
-
-
 def _parsed(script, argv: list[str]):
     """The namespace ``script``'s parser makes of ``argv``: its parse_args(argv), or its main(argv) stopped right
     after its parser accepted them (SystemExit 2 where the parser refuses)."""
-    import argparse
+    from tests.docs_commands import Parsed, stopping_after_parsing
 
     if hasattr(script, "parse_args"):
         return script.parse_args(argv)
-    original = argparse.ArgumentParser.parse_args
-
-    def parse_then_stop(self, args=None, namespace=None):
-        raise _Parsed(original(self, args, namespace))
-
-    argparse.ArgumentParser.parse_args = parse_then_stop  # type: ignore[method-assign]
     program = sys.argv[0]
     sys.argv[0] = script.__file__  # the parser's prog, as ``python script.py`` gives it
     try:
-        script.main(argv)
-    except _Parsed as parsed:
+        with stopping_after_parsing():
+            script.main(argv)
+    except Parsed as parsed:
         return parsed.namespace
     finally:
-        argparse.ArgumentParser.parse_args = original  # type: ignore[method-assign]
         sys.argv[0] = program
     raise AssertionError(f"{script.__name__}.main returned without parsing its arguments")
 
