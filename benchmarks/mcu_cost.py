@@ -78,6 +78,13 @@ def build(spec: str, folder: Path) -> Path:
 
 
 MPC = "mpc"  # the spec of the MPC's real-time iteration (wmr_gym.export.c_mpc), measured by mcu/mpc_harness.c
+
+
+def mpc_horizon(spec: str) -> int | None:
+    """The horizon of an MPC spec: "mpc" is the comparison's 15 intervals, "mpc:N" N of them (1 to 200); None
+    where N is not such a whole number."""
+    text = spec.split(":", 1)[1] if ":" in spec else "15"
+    return int(text) if text.isdigit() and 1 <= int(text) <= 200 else None
 MPC_SAMPLE_STEP = 150  # the period of the paper's scenario whose plan, parameters and duals the harness starts from
 
 
@@ -226,14 +233,13 @@ def main(argv: list[str] | None = None) -> None:
     if missing:
         parser.exit(2, f"mcu_cost.py: error: missing {', '.join(missing)}; install them with: "
                        f"sudo apt-get install {' '.join(missing)}\n")
+    from wmr_gym.rl.policies import load_policy
+
     for spec in args.policies:  # every one checked before anything is built
         if spec == MPC or spec.startswith(MPC + ":"):
-            horizon_text = spec.split(":", 1)[1] if ":" in spec else "15"
-            if not (horizon_text.isdigit() and 1 <= int(horizon_text) <= 200):
+            if mpc_horizon(spec) is None:
                 parser.error(f"--policies {spec!r}: the MPC's horizon after 'mpc:' must be a whole number in [1, 200]")
             continue
-        from wmr_gym.rl.policies import load_policy
-
         try:
             load_policy(spec.removesuffix(FIXED).removesuffix(SUPERVISED))
         except ValueError as exc:
@@ -242,7 +248,8 @@ def main(argv: list[str] | None = None) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for spec in args.policies:
             if spec == MPC or spec.startswith(MPC + ":"):  # "mpc:10": a horizon of 10 intervals (0.1 s each)
-                horizon = int(spec.split(":")[1]) if ":" in spec else 15
+                horizon = mpc_horizon(spec)
+                assert horizon is not None  # checked above
                 entry = mpc_entry(Path(tmp) / f"mpc{horizon}", horizon)
                 results.append(entry)
                 print(f"{entry['controller']}: {entry['controller_step_instructions']:,} instructions "

@@ -21,11 +21,10 @@ from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
+from deployment import DEFAULT_COMPARISONS
 
 ROOT = Path(__file__).resolve().parents[1]
-UNSUPERVISED = [ROOT / "benchmarks" / "results" / "deployment" / "comparison", ROOT / "docs" / "comparison",
-                ROOT / "benchmarks" / "results" / "deployment" / "comparison_kanayama",
-                ROOT / "benchmarks" / "results" / "training_speed" / "comparison_ppo_3m"]
+UNSUPERVISED = DEFAULT_COMPARISONS  # the unsupervised runs: the comparisons the deployment table joins
 SUFFIX = "+supervisor"
 SCORES = {"rms": ("transient", "rms_position_error_m"), "steady_state": ("steady", "mean_position_error_last_5s_m")}
 

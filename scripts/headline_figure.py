@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -20,9 +21,10 @@ POLICIES = {
     "residual_ppo_tuned_frames": "residual PPO on the tuned SMC, in frames (10 seeds)",
     "mpc_student_kanayama_faded": "the MPC distilled onto tuned Kanayama, faded (5 seeds)",
 }  # fmt: skip
-# docs/comparison (the whole comparison), then the distilled students' (docs/deployment.md): the same test set and
-# the same SMC, so the scores compare
-COMPARISONS = [ROOT / "docs" / "comparison", ROOT / "benchmarks" / "results" / "deployment" / "comparison_kanayama"]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+# the comparisons the deployment table joins (docs/comparison and the distilled students' among them): the same test
+# set and the same SMC, so the scores compare
+from deployment import DEFAULT_COMPARISONS as COMPARISONS  # noqa: E402
 
 
 def main() -> None:

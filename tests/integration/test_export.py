@@ -86,6 +86,7 @@ IN_FRAMES = [str(ROOT / "agents/pretrained" / name / "seed_0")
              for name in ("residual_ppo_tuned_frames", "ppo_feedforward_speed", "ppo_feedforward")]  # fmt: skip
 # the MPC distilled onto the tuned Kanayama law, in the frames: the C and ONNX compose it with that law's gains
 ON_KANAYAMA = str(ROOT / "agents/pretrained/mpc_student_kanayama/seed_0")
+FRAMED = (*IN_FRAMES, ON_KANAYAMA)  # the networks in the frames: tested driving backwards and fast too
 ALL = [(spec, False) for spec in POLICIES + IN_FRAMES] + [("kanayama_tuned", False), (RESIDUAL_ON_TUNED, False),
                                                           (ON_KANAYAMA, False)]  # fmt: skip
 ALL += FIXED_POINT
@@ -133,7 +134,7 @@ def test_the_c_policy_matches_python_on_10000_observations(case, tmp_path):
     lib = build(spec, tmp_path, fixed)
     policy = load_policy(spec)
     observations = episode_observations(policy, 10_000)
-    if spec in (*IN_FRAMES, ON_KANAYAMA):  # half of them driving backwards and faster, where the frames act
+    if spec in FRAMED:  # half of them driving backwards and faster, where the frames act
         observations[5_000:7_500] = episode_observations(policy, 2_500, reference="random_reverse")
         observations[7_500:] = episode_observations(policy, 2_500, reference="random_fast")
     worst = float(np.abs(c_act_batch(lib, observations) - policy.predict(observations)[0]).max())
@@ -181,7 +182,7 @@ def test_the_firmware_step_gives_the_envs_voltages(case, tmp_path):
     spec, fixed = case
     lib = build(spec, tmp_path, fixed)
     policy = load_policy(spec)
-    env = gym.make("WMRTrackReverse-v0" if spec in (*IN_FRAMES, ON_KANAYAMA) else "WMRTrack-v0", **policy.env_kwargs)
+    env = gym.make("WMRTrackReverse-v0" if spec in FRAMED else "WMRTrack-v0", **policy.env_kwargs)
     worst, info = firmware_voltage_error(lib, policy, env, 2000, seed=0, options={"start": "paper"})
     assert abs(info["pose"][2]) > 2 * np.pi
     # V, over 20 s of PI integration (measured: float 8e-5; fixed point 7e-6 Kanayama to 2.5e-4 tuned SMC)
@@ -238,7 +239,7 @@ def test_onnx_of_the_envs_observation_matches_predict_and_the_network_graph_its_
     assert {p.name for p in written} >= {"policy.onnx", "network.onnx"}
     policy = load_policy(spec)
     observations = episode_observations(policy, 2000)
-    if spec in (*IN_FRAMES, ON_KANAYAMA):
+    if spec in FRAMED:
         observations[1000:1500] = episode_observations(policy, 500, reference="random_reverse")
         observations[1500:] = episode_observations(policy, 500, reference="random_fast")
     whole = ort.InferenceSession(str(tmp_path / "policy.onnx")).run(None, {"obs": observations})[0]

@@ -343,9 +343,10 @@ def resolve(config: TrainConfig) -> dict[str, Any]:
     run, algo_kwargs = split_config(section)
     if not isinstance(run.get("stagger_episodes", False), bool):
         raise ValueError(f"stagger_episodes must be true or false, got {run['stagger_episodes']!r}")
-    warmup = run.get("critic_warmup_steps", 0)
-    if isinstance(warmup, bool) or not isinstance(warmup, (int, float)) or warmup < 0 or warmup != int(warmup):
-        raise ValueError(f"critic_warmup_steps must be a whole number >= 0, got {warmup!r}")
+    try:  # a config's error, one line (ValueError) however it is wrong
+        warmup = whole("critic_warmup_steps", run.get("critic_warmup_steps", 0), 0)
+    except TypeError as exc:
+        raise ValueError(str(exc)) from exc
     if warmup and config.algo != "ppo":
         raise ValueError("critic_warmup_steps is for PPO (its actor held still while its critic learns)")
     residual = residual_options(run)
