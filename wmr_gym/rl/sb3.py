@@ -21,6 +21,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices,
 
 import wmr_gym  # noqa: F401  (registers the ids)
 from wmr_gym.envs.vector import INFO_KEYS, WMRTrackVectorEnv
+from wmr_gym.model.checks import boolean
 
 # scalar info values SB3 users read per robot (the rest stays in the native env's batched infos)
 PER_ROBOT_INFO = ("position_error", "time", "reward_position", "reward_heading", "reward_action_rate")
@@ -52,11 +53,9 @@ class WMRTrackSB3VecEnv(VecEnv):
         self.native = native
         super().__init__(vector_env.num_envs, vector_env.single_observation_space, vector_env.single_action_space)
         self._actions: np.ndarray | None = None
-        if not isinstance(stagger_episodes, (bool, np.bool_)):
-            raise TypeError(f"stagger_episodes must be True or False, got {stagger_episodes!r}")
-        if stagger_episodes and not native.time_limited:
+        self.stagger_episodes = boolean("stagger_episodes", stagger_episodes)
+        if self.stagger_episodes and not native.time_limited:
             raise ValueError("stagger_episodes needs a time limit: the vector env has max_episode_steps=-1")
-        self.stagger_episodes = bool(stagger_episodes)
         self._stagger_rng: np.random.Generator | None = None
 
     def reset(self) -> VecEnvObs:
