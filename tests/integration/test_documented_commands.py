@@ -62,10 +62,10 @@ def test_the_cheap_documented_commands_run_as_written(tmp_path):
     items = []
     for k, command in enumerate(cheap):
         argv = _with_outputs_in(argv_of(command), tmp_path / str(k))
-        if argv[0] == "baselines/smc.py" and "--out" not in argv:
-            argv += ["--out", str(tmp_path / str(k) / "smc")]  # its default, out/smc/, is the clone's
-        if "--video" in argv:
-            argv += ["--seconds", "1"]  # a GIF of the 20 s takes most of a minute: the same command on 1 s
+        if argv[0] == "baselines/smc.py":
+            if "--out" not in argv:
+                argv += ["--out", str(tmp_path / str(k) / "smc")]  # its default, out/smc/, is the clone's
+            argv += ["--seconds", "0.2"]  # the same command on 0.2 s of the scenario (a GIF of 20 s takes a minute)
         items.append([command, argv])
     results = _harness(items, "--run")  # one process: the imports once for all of them
     assert [r["command"] for r in results] == cheap
