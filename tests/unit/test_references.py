@@ -99,3 +99,48 @@ def test_random_reference_feasibility_is_checked_on_its_worst_case():
         RandomReference(0.30, 0.08, 3.2).check_feasible(RobotParams())  # drew 13.3 rad/s against 12.3 at times
     with pytest.raises(ValueError, match="motors cannot follow"):
         gym.make("WMRTrackRandom-v0", supply_voltage_v=6.0)
+
+
+def test_random_circles_cover_the_speed_range_within_the_wheel_bound():
+    from wmr_gym.model.references import RandomCircleReference
+
+    reference = RandomCircleReference()
+    rng = np.random.default_rng(7)
+    draws = []
+    for _ in range(2000):
+        reference.reset(rng)
+        draws.append(reference.velocities)
+    v, w = np.array(draws).T
+    assert v.min() >= 0.08 and v.max() <= 0.36 and v.min() < 0.09 and v.max() > 0.35  # the whole range, no more
+    assert np.abs(w).max() <= 1.8 and np.abs(w).max() > 1.7
+    # the rim speed of the faster wheel, (8) inverted: |v| + |w| R / 2 with R = 0.09 m, never past the bound
+    assert np.max(v + np.abs(w) * 0.045) <= 0.368 + 1e-12
+    # each draw is a constant-velocity reference: a circle of radius v / w about its centre
+    reference.reset(np.random.default_rng(1))
+    rows = reference.tabulate(np.linspace(0.0, 20.0, 50))
+    v_r, w_r = reference.velocities
+    centre = rows[0, :2] + v_r / w_r * np.array([-np.sin(rows[0, 2]), np.cos(rows[0, 2])])
+    assert np.linalg.norm(rows[:, :2] - centre, axis=1) == pytest.approx(abs(v_r / w_r), abs=1e-9)
+    with pytest.raises(ValueError, match="v_max_m_per_s"):
+        RandomCircleReference(v_min_m_per_s=0.3, v_max_m_per_s=0.2)
+
+
+def test_the_mixed_reference_draws_each_kind_from_the_env_seed():
+    def kinds(seed):
+        env = gym.make("WMRTrackRandom-v0", reference="random_mixed")
+        out = []
+        for episode in range(40):
+            env.reset(seed=seed if episode == 0 else None)
+            out.append(type(env.unwrapped.reference.active).__name__)
+        return out
+
+    first = kinds(5)
+    assert first == kinds(5)  # reproducible from the seed
+    assert 10 < first.count("RandomCircleReference") < 30 and set(first) == {"RandomCircleReference",
+                                                                                "RandomReference"}
+    from wmr_gym.model.references import MixedReference, paper_circle, random_reference
+
+    with pytest.raises(ValueError, match="weights must sum to 1"):
+        MixedReference([paper_circle(), random_reference()], [0.5, 0.6])
+    with pytest.raises(ValueError, match="all drive forwards or all backwards"):
+        MixedReference([paper_circle(), random_reference(reverse=True)], [0.5, 0.5])

@@ -350,6 +350,111 @@ class RandomReference(Reference):
                 )
 
 
+class RandomCircleReference(Reference):
+    """A constant-velocity reference (a circle or a line) whose (v_r, w_r) is drawn at every reset with the env's
+    ``np_random``: |v_r| uniform in [v_min, v_max], then w_r uniform in [-w_lim(v_r), w_lim(v_r)] with
+    w_lim(v) = min(w_max, (wheel_speed_bound - |v|) / (R / 2)), so that the wheel speed |v_r| + |w_r| R / 2 of the
+    inverse of (8) never passes ``wheel_speed_bound_m_per_s`` (for the nominal robot's R = 0.09 m). q_r(0) =
+    (0, 0, theta_0), theta_0 uniform in [-pi, pi). Steady tracking over the whole (v, w) range, which smooth random
+    references visit only in passing: the distilled student's training distribution (docs/deployment.md).
+
+    Args:
+        v_min_m_per_s, v_max_m_per_s: the range of |v_r| (0 < v_min <= v_max).
+        w_max_rad_per_s: the largest |w_r| at any speed.
+        wheel_speed_bound_m_per_s: the largest wheel rim speed a draw may need, m/s.
+        reverse: drive backwards (v_r < 0).
+    """
+
+    NOMINAL_SEPARATION_M = 0.09  # RobotParams().wheel_separation_m: the R of w_lim
+    deterministic = False
+
+    def __init__(self, v_min_m_per_s: float = 0.08, v_max_m_per_s: float = 0.36, w_max_rad_per_s: float = 1.8,
+                 wheel_speed_bound_m_per_s: float = 0.368, reverse: bool = False,
+                 name: str = "random_circle") -> None:  # fmt: skip
+        real("v_min_m_per_s", v_min_m_per_s, 0.0, MAX_SPEED_M_PER_S, unit="m/s", low_open=True)
+        real("v_max_m_per_s", v_max_m_per_s, v_min_m_per_s, MAX_SPEED_M_PER_S, unit="m/s")
+        real("w_max_rad_per_s", w_max_rad_per_s, 0.0, MAX_TURN_RATE_RAD_PER_S, unit="rad/s")
+        real("wheel_speed_bound_m_per_s", wheel_speed_bound_m_per_s, v_max_m_per_s, MAX_SPEED_M_PER_S, unit="m/s")
+        self.v_min, self.v_max, self.w_max = float(v_min_m_per_s), float(v_max_m_per_s), float(w_max_rad_per_s)
+        self.wheel_speed_bound = float(wheel_speed_bound_m_per_s)
+        self.reverse, self.name = boolean("reverse", reverse), name
+        self.reset(np.random.default_rng(0))
+
+    def turn_limit(self, speed_m_per_s: float) -> float:
+        """w_lim(|v_r|), rad/s."""
+        return min(self.w_max, (self.wheel_speed_bound - speed_m_per_s) / (self.NOMINAL_SEPARATION_M / 2.0))
+
+    def reset(self, np_random: np.random.Generator) -> None:
+        speed = float(np_random.uniform(self.v_min, self.v_max))
+        w_lim = self.turn_limit(speed)
+        turn = float(np_random.uniform(-w_lim, w_lim))
+        theta0 = float(np_random.uniform(-math.pi, math.pi))
+        self._circle = ConstantVelocityReference(-speed if self.reverse else speed, turn, (0.0, 0.0, theta0),
+                                                 name=self.name)  # fmt: skip
+
+    @property
+    def velocities(self) -> tuple[float, float]:
+        """This episode's (v_r, w_r), m/s and rad/s."""
+        return self._circle.v_r, self._circle.w_r
+
+    def tabulate(self, times_s: np.ndarray) -> np.ndarray:
+        return self._circle.tabulate(times_s)
+
+    def check_feasible(self, params: RobotParams, horizon_s: float = FEASIBILITY_HORIZON_S) -> None:
+        """Every draw: the worst wheel demand over the speed range (on a fine grid; w_lim is piecewise linear)."""
+        speeds = np.linspace(self.v_min, self.v_max, 201)
+        turns = np.array([self.turn_limit(float(v)) for v in speeds])
+        worst = int(np.argmax(speeds + turns * params.wheel_separation_m / 2.0))
+        ConstantVelocityReference(float(speeds[worst]), float(turns[worst]), name=self.name).check_feasible(params)
+        ConstantVelocityReference(float(speeds[-1]), float(turns[-1]), name=self.name).check_feasible(params)
+        ConstantVelocityReference(float(speeds[0]), float(turns[0]), name=self.name).check_feasible(params)
+
+
+class MixedReference(Reference):
+    """At every reset, one of ``references`` drawn with probabilities ``weights`` (then reset itself): a training
+    distribution of several kinds of reference."""
+
+    deterministic = False
+
+    def __init__(self, references: list[Reference], weights: list[float], name: str = "mixed") -> None:
+        if not references or len(references) != len(weights):
+            raise ValueError(f"references and weights must be non-empty and of one length, got {len(references)} "
+                             f"and {len(weights)}")  # fmt: skip
+        for i, w in enumerate(weights):
+            real(f"weights[{i}]", w, 0.0, 1.0)
+        if abs(sum(weights) - 1.0) > 1e-9:
+            raise ValueError(f"weights must sum to 1, got {sum(weights)!r}")
+        reverses = {r.reverse for r in references}
+        if len(reverses) != 1:
+            raise ValueError("references of a mixture must all drive forwards or all backwards")
+        self.references, self.weights = list(references), np.asarray(weights, dtype=np.float64)
+        self.reverse, self.name = reverses.pop(), name
+        self.active = self.references[0]
+
+    def reset(self, np_random: np.random.Generator) -> None:
+        self.active = self.references[int(np_random.choice(len(self.references), p=self.weights))]
+        self.active.reset(np_random)
+
+    def tabulate(self, times_s: np.ndarray) -> np.ndarray:
+        return self.active.tabulate(times_s)
+
+    def check_feasible(self, params: RobotParams, horizon_s: float = FEASIBILITY_HORIZON_S) -> None:
+        for reference in self.references:
+            reference.check_feasible(params, horizon_s)
+
+
+def random_circle_reference(reverse: bool = False) -> RandomCircleReference:
+    """Random constant circles over the whole feasible (v, w) range, slightly past the training references' edges
+    (|v_r| 0.08 to 0.36 m/s, |w_r| to 1.8 rad/s where the wheels allow it)."""
+    return RandomCircleReference(reverse=reverse, name="random_circle_reverse" if reverse else "random_circle")
+
+
+def random_mixed_reference(reverse: bool = False) -> MixedReference:
+    """Half the episodes a random smooth reference (``random``), half a random circle (``random_circle``)."""
+    return MixedReference([random_reference(reverse), random_circle_reference(reverse)], [0.5, 0.5],
+                          "random_mixed_reverse" if reverse else "random_mixed")  # fmt: skip
+
+
 def paper_circle(reverse: bool = False) -> ConstantVelocityReference:
     """The circle of Section 5.1: v_r = 0.25 m/s, w_r = 0.5 rad/s, q_r(0) = (0, 0, pi/4)."""
     if reverse:
@@ -408,6 +513,8 @@ _FACTORIES = {
     "random_fast": random_fast_reference,
     "circle_tight": tight_circle,
     "random_wide": random_wide_reference,
+    "random_circle": random_circle_reference,
+    "random_mixed": random_mixed_reference,
 }
 REFERENCES: dict[str, Callable[[], Reference]] = {}
 for _name, _factory in _FACTORIES.items():
