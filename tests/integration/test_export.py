@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import ctypes
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -14,10 +13,10 @@ import pytest
 
 import wmr_gym  # noqa: F401
 from wmr_gym.export import export
+from wmr_gym.export.native import COMPILER, FLOATS, NativePolicy, compile_library  # noqa: F401
 from wmr_gym.rl.policies import load_policy
 
 ROOT = Path(__file__).resolve().parents[2]
-COMPILER = shutil.which("cc") or shutil.which("gcc")
 
 
 def needs_compiler(test):
@@ -26,7 +25,6 @@ def needs_compiler(test):
 
 
 POLICIES = ["smc", "kanayama", str(ROOT / "agents/legacy/ppo"), str(ROOT / "agents/legacy/residual_ppo")]
-FLOATS = ctypes.POINTER(ctypes.c_float)
 ACT_BOUND = 1e-5  # float32 against float64 arithmetic: |C - Python| per action component
 # In the speed frame v_r / k is nearly constant (0.2 m/s to within an ULP), so VecNormalize divides it by a std of
 # about 1e-4: one ULP of it (the C's 1 / k against the wrapper's powf(k, -1), 0.05 % of speeds) moves the network's
@@ -40,24 +38,11 @@ class State(ctypes.Structure):  # wmr_state of wmr_policy.h
 
 
 def build(spec: str, folder: Path, fixed_point: bool = False) -> ctypes.CDLL:
-    export(spec, folder, fixed_point=fixed_point)
-    return compile_library(folder)
-
-
-def compile_library(folder: Path) -> ctypes.CDLL:
-    """The folder's wmr_policy.c as a shared library, compiled as strictly as the docs promise."""
-    library = folder / "libwmr.so"
-    flags = ["-std=c99", "-Wall", "-Wextra", "-pedantic", "-Werror", "-O2", "-shared", "-fPIC"]
-    subprocess.run([COMPILER, *flags, "-o", str(library), str(folder / "wmr_policy.c"), "-lm"], check=True,
-                   capture_output=True)  # fmt: skip
-    return ctypes.CDLL(str(library))
+    return NativePolicy.build(spec, folder, fixed_point).library
 
 
 def c_act(lib: ctypes.CDLL, obs: np.ndarray) -> np.ndarray:
-    obs = np.ascontiguousarray(obs, dtype=np.float32)
-    action = np.zeros(2, np.float32)
-    lib.wmr_policy_act(obs.ctypes.data_as(FLOATS), action.ctypes.data_as(FLOATS))
-    return action
+    return NativePolicy(lib).act(obs)
 
 
 def c_act_batch(lib: ctypes.CDLL, observations: np.ndarray) -> np.ndarray:

@@ -12,10 +12,11 @@ import pytest
 
 import wmr_gym  # noqa: F401
 from wmr_gym.experiments.rollouts import evaluate, run_episode, run_vector_episodes
+from wmr_gym.export.native import FLOATS, compile_library
 from wmr_gym.rl.policies import load_policy
 from wmr_gym.rl.supervisor import Monitor, Supervised
 
-from .test_export import FLOATS, compile_library, needs_compiler
+from .test_export import needs_compiler
 
 AGENT = "residual_ppo_tuned_frames"
 

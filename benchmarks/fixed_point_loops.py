@@ -1,0 +1,129 @@
+"""The fixed-point firmware in closed loop: how far the C's robot drifts from Python's, and how far the loop itself
+amplifies a millionth of an action.
+
+    python benchmarks/fixed_point_loops.py                     # every shipped network family, four cells
+    python benchmarks/fixed_point_loops.py --agents agents/pretrained/sac/seed_0 --out /tmp/loops.json
+
+For each network family of the fixed-point export (``python -m wmr_gym.export RUN --fixed-point``; PPO, the
+residuals on the SMC, the tuned SMC and the feedforward, the travel and speed frames, SAC, the distilled students)
+the export is compiled for this machine and drives the robot in place of the Python policy: on the paper's 20 s
+and on one cell of each kind of the test set (a transient cell of the held-out, the in-distribution and the
+out-of-distribution references, and a steady-state cell), nominal robot, the test set's first env seed. The drift
+is the largest distance between the two robots' positions over the episode (the issue's target: 1 mm). Beside
+it, the same Python loop with every action moved by uniform noise of +-1e-6 (two noise seeds): a loop that
+amplifies a millionth of an action past 1 mm cannot be reproduced to 1 mm by any arithmetic other than the very
+same, whether fixed point or float32 C. Writes benchmarks/results/deployment/fixed_point_loops.json and .md. Needs
+a C compiler; a benchmark, not part of CI.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import wmr_gym  # noqa: F401
+from wmr_gym.envs.splits import TEST_SEED
+from wmr_gym.experiments.testset import TEST_REFERENCES
+from wmr_gym.export.native import COMPILER, NativePolicy
+from wmr_gym.rl.policies import load_policy
+
+ROOT = Path(__file__).resolve().parents[1]
+AGENTS = [f"agents/legacy/{name}" for name in ("ppo", "residual_ppo")] + [
+    f"agents/pretrained/{name}/seed_0"
+    for name in ("residual_ppo_tuned", "residual_ppo_tuned_frames", "ppo_feedforward_speed", "ppo_feedforward",
+                 "sac", "mpc_student_kanayama", "mpc_student_kanayama_faded")
+]  # fmt: skip
+# (label, reference of TEST_REFERENCES, start, seconds): the paper's scenario, then one cell of each kind
+CELLS = [("paper", "circle", "paper", 20.0), ("transient, held out", "figure8", "random", 20.0),
+         ("transient, in distribution", "random", "random", 20.0),
+         ("transient, out of distribution", "random_reverse", "random", 20.0),
+         ("steady state", "circle_tight", "near", 10.0)]  # fmt: skip
+NOISE = 1e-6
+DEFAULT_OUT = ROOT / "benchmarks" / "results" / "deployment" / "fixed_point_loops.json"
+
+
+def positions(policy, reference: str, start: str, seconds: float, act=None, noise: float = 0.0,
+              noise_seed: int = 0) -> np.ndarray:  # fmt: skip
+    """The robot's (x, y) at every control instant (steps + 1, 2) under ``act`` (default: the Python policy),
+    each action moved by uniform noise of +-``noise``; shorter if the episode ends early."""
+    env_id, kwargs = TEST_REFERENCES[reference]
+    env = gym.make(env_id, **kwargs, **policy.env_kwargs)
+    policy.bind(env)
+    rng = np.random.default_rng(noise_seed)
+    obs, info = env.reset(seed=TEST_SEED, options={"start": start})
+    out = [info["pose"][:2]]
+    for _ in range(int(round(seconds / 0.01))):
+        action = policy.predict(obs)[0] if act is None else act(obs)
+        if noise:
+            action = np.clip(action + rng.uniform(-noise, noise, np.shape(action)), -1.0, 1.0).astype(np.float32)
+        obs, _, terminated, truncated, info = env.step(action)
+        out.append(info["pose"][:2])
+        if terminated or truncated:
+            break
+    env.close()
+    return np.array(out)
+
+
+def drift_m(a: np.ndarray, b: np.ndarray) -> float:
+    n = min(len(a), len(b))
+    return float(np.linalg.norm(a[:n] - b[:n], axis=1).max())
+
+
+def measure(agent: str) -> dict:
+    policy = load_policy(str(ROOT / agent) if (ROOT / agent).exists() else agent)
+    with tempfile.TemporaryDirectory() as folder:
+        native = NativePolicy.build(str(ROOT / agent) if (ROOT / agent).exists() else agent, Path(folder),
+                                    fixed_point=True)  # fmt: skip
+        cells = {}
+        for label, reference, start, seconds in CELLS:
+            python = positions(policy, reference, start, seconds)
+            firmware = positions(policy, reference, start, seconds, act=native.act)
+            noisy = [drift_m(python, positions(policy, reference, start, seconds, noise=NOISE, noise_seed=s))
+                     for s in (1, 2)]  # fmt: skip
+            cells[label] = {"reference": reference, "start": start, "seconds": seconds,
+                            "fixed_point_drift_m": drift_m(python, firmware),
+                            "noise_1e-6_drift_m": max(noisy)}  # fmt: skip
+            print(f"{agent:55s} {label:32s} fixed point {1000 * cells[label]['fixed_point_drift_m']:8.3f} mm   "
+                  f"Python, 1e-6 noise {1000 * max(noisy):8.3f} mm", flush=True)
+    return cells
+
+
+def write_table(results: dict, path: Path) -> None:
+    labels = [label for label, *_ in CELLS]
+    lines = ["| agent (seed 0) | " + " | ".join(labels) + " |", "|---|" + "---|" * len(labels)]
+    for agent, cells in results.items():
+        lines.append(f"| {agent} | " + " | ".join(
+            f"{1000 * cells[k]['fixed_point_drift_m']:.3f} ({1000 * cells[k]['noise_1e-6_drift_m']:.3f})"
+            for k in labels) + " |")  # fmt: skip
+    path.write_text("Largest distance (mm) between the fixed-point firmware's robot and Python's; in brackets, "
+                    "between Python's and Python's with +-1e-6 noise on every action. `python "
+                    "benchmarks/fixed_point_loops.py`.\n\n" + "\n".join(lines) + "\n")  # fmt: skip
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--agents", nargs="+", default=AGENTS, help="run folders (default: every shipped family)")
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="the JSON (and the .md beside it)")
+    args = parser.parse_args(argv)
+    if COMPILER is None:
+        parser.error("no C compiler (cc or gcc) found: the export is compiled for this machine")
+    results = {}
+    for agent in args.agents:
+        try:
+            results[agent] = measure(agent)
+        except (ValueError, FileNotFoundError) as exc:
+            parser.error(f"--agents {agent}: {exc}")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps({"noise": NOISE, "test_seed": TEST_SEED, "agents": results}, indent=2) + "\n")
+    write_table(results, args.out.with_suffix(".md"))
+    print(f"wrote {args.out} and {args.out.with_suffix('.md')}")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
