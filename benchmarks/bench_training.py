@@ -41,6 +41,11 @@ FAST = {
                                    "learning_rate": 6e-4, "stagger_episodes": True},
     "n256_s32_b1024_e5_stagger": {"n_envs": 256, "n_steps": 32, "batch_size": 1024, "n_epochs": 5,
                                   "learning_rate": 6e-4, "stagger_episodes": True},
+    # the shipped minibatch and rollout size, 3 epochs at twice the learning rate (agents/configs/*_e3.yml)
+    "n128_s32_b512_e3": {"n_envs": 128, "n_steps": 32, "batch_size": 512, "n_epochs": 3, "learning_rate": 6e-4},
+    # Adam fused into one kernel (fused_optimizer: the same update): alone, and with half the epochs
+    "fused": {"fused_optimizer": True},
+    "n128_s32_b512_e5_fused": {"n_envs": 128, "n_steps": 32, "batch_size": 512, "n_epochs": 5, "fused_optimizer": True},
 }
 HEADLINE = ("ppo_feedforward_speed", "residual_ppo_tuned_frames")
 FIELDS = ("setup", "config", "n_envs", "n_steps", "batch_size", "n_epochs", "gradient_steps_per_rollout",

@@ -381,3 +381,40 @@ def test_every_shipped_config_resolves_and_makes_its_training_env(config):
     env = gym.make("WMRTrackRandom-v0", **dict(plan["run"].get("env_kwargs") or {}))
     obs, _ = env.reset(seed=0)
     assert env.observation_space.contains(env.step(env.action_space.sample())[0])
+
+
+def test_rl_zoos_linear_schedules_decay_to_zero_and_bad_ones_are_refused():
+    """``learning_rate: lin_6e-4`` (rl-zoo3's format) falls linearly from 6e-4 at the start to 0 at the end."""
+    from wmr_gym.rl.training import split_config
+
+    _, algo = split_config({"learning_rate": "lin_6e-4", "clip_range": "lin_0.2", "n_steps": 32})
+    assert algo["learning_rate"](1.0) == pytest.approx(6e-4) and algo["learning_rate"](0.25) == pytest.approx(1.5e-4)
+    assert algo["clip_range"](0.0) == 0.0 and algo["n_steps"] == 32
+    for text in ("lin_", "lin_-1", "lin_nan", "cos_3e-4", "3e-4x"):
+        with pytest.raises(ValueError, match="learning_rate must be a positive number or 'lin_<positive number>'"):
+            split_config({"learning_rate": text})
+
+
+def test_a_fused_optimizer_takes_the_same_steps_as_sb3s_adam():
+    """``fused_optimizer: true`` fuses Adam into one kernel: the same update (SB3's eps = 1e-5 for PPO kept), to
+    float rounding, after a few gradient steps; a value that is not a boolean is refused by name."""
+    import torch
+
+    from tests.conftest import CONFIGS
+    from wmr_gym.rl.training import TrainConfig, build_model, resolve
+
+    weights = {}
+    for fused in (False, True):
+        config = TrainConfig(config_file=CONFIGS / "ppo.yml", timesteps=256, eval_freq=0, verbose=False,
+                             hyperparameters={"n_envs": 2, "n_steps": 64, "batch_size": 64, "n_epochs": 2,
+                                              "fused_optimizer": fused})  # fmt: skip
+        model, train_env, eval_env = build_model(config, resolve(config))
+        assert model.policy.optimizer.defaults["eps"] == 1e-5
+        assert bool(model.policy.optimizer.defaults.get("fused")) is fused
+        model.learn(256)
+        weights[fused] = torch.cat([p.detach().flatten() for p in model.policy.parameters()])
+        train_env.close()
+        eval_env.close()
+    assert (weights[True] - weights[False]).abs().max() < 1e-6
+    with pytest.raises(ValueError, match="fused_optimizer must be true or false"):
+        resolve(TrainConfig(config_file=CONFIGS / "ppo.yml", hyperparameters={"fused_optimizer": "yes"}))

@@ -151,7 +151,7 @@ def test_a_20_s_episode_driven_by_the_c_stays_within_1_mm_of_python(case, tmp_pa
             poses.append(info["pose"])
         runs[driver] = np.array(poses)
     # measured: 6e-9 m float, 3e-8 m the fixed-point SMC; fixed-point networks in the frames 0.02-0.07 mm (SAC's
-    # 128-128 ReLU actor, with actions within 1.1e-3, drifts 2.3 mm: docs/deployment.md)
+    # 128-128 ReLU actor, with actions within 1.1e-3, drifts 1.5 mm, as 1e-6 of action noise does: docs/deployment.md)
     assert np.abs(runs["c"][:, :2] - runs["python"][:, :2]).max() < 1e-3
 
 

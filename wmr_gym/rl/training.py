@@ -43,7 +43,9 @@ DEFAULT_EVAL_FREQ = 100_000  # env steps between evaluations, for budgets of 500
 RUN_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "env_wrapper",  # not the algorithm's
             # wmr-gym's own: the training robots' first episodes staggered (wmr_gym.rl.sb3); the actor held still
             # for the first steps of a fine-tuning run, while its critic learns (FrozenActor)
-            "stagger_episodes", "critic_warmup_steps")
+            "stagger_episodes", "critic_warmup_steps",
+            # Adam as one fused kernel (torch's fused=True, on the CPU since 2.4): the same update, faster
+            "fused_optimizer")
 
 
 @dataclass(frozen=True)
@@ -162,7 +164,29 @@ def split_config(config: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]
         algo["policy_kwargs"] = parse_config_value(algo["policy_kwargs"], "policy_kwargs")
     if isinstance(run.get("normalize"), str):  # rl-zoo3 writes options as a string, "{'norm_obs': True, ...}"
         run["normalize"] = parse_config_value(run["normalize"], "normalize")
+    for key in SCHEDULED:
+        if isinstance(algo.get(key), str):
+            algo[key] = linear_schedule(algo[key], key)
     return run, algo
+
+
+SCHEDULED = ("learning_rate", "clip_range")  # the entries rl-zoo3 lets decay linearly: "lin_<initial value>"
+
+
+def linear_schedule(text: str, key: str) -> Any:
+    """rl-zoo3's ``lin_<x>``: a value that falls linearly from x at the start of training to 0 at its end
+    (SB3's ``LinearSchedule`` of the progress)."""
+    from stable_baselines3.common.utils import LinearSchedule
+
+    initial = text[4:] if text.startswith("lin_") else None
+    try:
+        value = float(initial) if initial is not None else float("nan")
+    except ValueError:
+        value = float("nan")
+    if not (np.isfinite(value) and value > 0):
+        raise ValueError(f"{key} must be a positive number or 'lin_<positive number>' (rl-zoo3's linear "
+                         f"schedule), got {text!r}")  # fmt: skip
+    return LinearSchedule(value, 0.0, 1.0)
 
 
 def git_commit(where: Path) -> str | None:
@@ -341,8 +365,9 @@ def resolve(config: TrainConfig) -> dict[str, Any]:
     section = load_config(config.config_file, config.env_id)
     section.update(config.hyperparameters)
     run, algo_kwargs = split_config(section)
-    if not isinstance(run.get("stagger_episodes", False), bool):
-        raise ValueError(f"stagger_episodes must be true or false, got {run['stagger_episodes']!r}")
+    for key in ("stagger_episodes", "fused_optimizer"):
+        if not isinstance(run.get(key, False), bool):
+            raise ValueError(f"{key} must be true or false, got {run[key]!r}")
     try:  # a config's error, one line (ValueError) however it is wrong
         warmup = whole("critic_warmup_steps", run.get("critic_warmup_steps", 0), 0)
     except TypeError as exc:
@@ -380,9 +405,22 @@ def build_model(config: TrainConfig, plan: dict[str, Any] | None = None, tensorb
                                     plan["residual"], run.get("normalize", False),
                                     algo_kwargs.get("gamma", 0.99), run.get("stagger_episodes", False))  # fmt: skip
     algo_cls = {"ppo": PPO, "sac": SAC}[config.algo]
+    if run.get("fused_optimizer", False):
+        fused = fused_policy_kwargs(config.algo, algo_kwargs.get("policy_kwargs"))
+        algo_kwargs = {**algo_kwargs, "policy_kwargs": fused}
     model = algo_cls(run.get("policy", "MlpPolicy"), train_env, seed=config.seed, verbose=0, device="cpu",
                      tensorboard_log=tensorboard_log, **algo_kwargs)  # fmt: skip
     return model, train_env, eval_env
+
+
+def fused_policy_kwargs(algo: str, policy_kwargs: dict[str, Any] | None) -> dict[str, Any]:
+    """``policy_kwargs`` with Adam fused into one kernel: SB3's own optimizer arguments otherwise (its PPO policies
+    give Adam eps = 1e-5 when they are given none, so that is kept), plus ``fused=True``."""
+    policy_kwargs = dict(policy_kwargs or {})
+    default = {"eps": 1e-5} if algo == "ppo" else {}  # ActorCriticPolicy's default; SAC's is Adam's own
+    optimizer_kwargs = policy_kwargs.get("optimizer_kwargs")
+    policy_kwargs["optimizer_kwargs"] = {**(default if optimizer_kwargs is None else optimizer_kwargs), "fused": True}
+    return policy_kwargs
 
 
 def initialise_from(model: Any, train_env: Any, run_dir: Path) -> None:
