@@ -46,6 +46,9 @@ FAST = {
     # Adam fused into one kernel (fused_optimizer: the same update): alone, and with half the epochs
     "fused": {"fused_optimizer": True},
     "n128_s32_b512_e5_fused": {"n_envs": 128, "n_steps": 32, "batch_size": 512, "n_epochs": 5, "fused_optimizer": True},
+    # what keeps the residual agent learning (docs/results.md): all 10 epochs, or longer rollouts
+    "n128_s32_b512_e10_fused": {"n_envs": 128, "n_steps": 32, "batch_size": 512, "fused_optimizer": True},
+    "n32_s128_b512_e5_fused": {"n_envs": 32, "n_steps": 128, "batch_size": 512, "n_epochs": 5, "fused_optimizer": True},
 }
 HEADLINE = ("ppo_feedforward_speed", "residual_ppo_tuned_frames")
 FIELDS = ("setup", "config", "n_envs", "n_steps", "batch_size", "n_epochs", "gradient_steps_per_rollout",

@@ -23,7 +23,8 @@ ROOT = Path(__file__).resolve().parents[1]
 # the later folder wins for a policy in both: docs/comparison, the whole comparison, now holds the distilled agents too
 DEFAULT_COMPARISONS = [ROOT / "benchmarks" / "results" / "deployment" / "comparison", ROOT / "docs" / "comparison",
                        ROOT / "benchmarks" / "results" / "deployment" / "comparison_kanayama",  # students on Kanayama
-                       ROOT / "benchmarks" / "results" / "training_speed" / "comparison_ppo_3m"]  # plain PPO, 3 M
+                       ROOT / "benchmarks" / "results" / "training_speed" / "comparison_ppo_3m",  # plain PPO, 3 M
+                       ROOT / "benchmarks" / "results" / "training_speed" / "comparison_e3"]  # 3 epochs, 1 M
 FIXED_SUFFIX = " (fixed point)"
 
 

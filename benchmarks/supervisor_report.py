@@ -56,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--supervised", type=Path, nargs="+",
                         default=[ROOT / "benchmarks" / "results" / "supervisor" / name
-                                 for name in ("comparison", "comparison_rest", "comparison_students")],
+                                 for name in ("comparison", "comparison_rest", "comparison_students", "comparison_e3")],
                         help="the supervised comparisons' folders (default: the two of docs/safety.md)")  # fmt: skip
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "supervisor")
     args = parser.parse_args(argv)

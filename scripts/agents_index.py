@@ -60,6 +60,8 @@ DESCRIPTIONS = {
     "|v_r| to 0.34 m/s), the supervisor's training-time mechanism",
     "ppo_feedforward_speed_fast": "ppo_feedforward_speed trained with the fast configuration (1 M steps)",
     "ppo_feedforward_speed_fast_3m": "ppo_feedforward_speed trained with the fast configuration (3 M steps)",
+    "ppo_feedforward_speed_e3": "ppo_feedforward_speed with 128 robots and 3 epochs at lr 6e-4 (1 M steps, 3.1-3.9 x "
+                                "the shipped steps/s)",
 }
 
 

@@ -151,8 +151,9 @@ def cached(task: tuple, cache: Path | None):
 
 def run(specs: list[str], episodes: int, out: Path, workers: int = 1, use_ray: bool = False,
         address: str | None = None, max_seconds: float | None = None, cells: list[Cell] | None = None,
-        cache: Path | None = None, bootstrap_reps: int = 2000) -> list[dict]:  # fmt: skip
-    """Evaluate every policy (every seed of every agent) on the test set, or on ``cells``, and write the outputs."""
+        cache: Path | None = None, bootstrap_reps: int = 2000, figures: bool = True) -> list[dict]:  # fmt: skip
+    """Evaluate every policy (every seed of every agent) on the test set, or on ``cells``, and write the outputs
+    (``figures=False``: the tables alone)."""
     one_thread()
     entries = expand_policies(specs)
     cells = cells if cells is not None else scenario_cells(max_seconds)
@@ -179,12 +180,14 @@ def run(specs: list[str], episodes: int, out: Path, workers: int = 1, use_ray: b
     rows = [row for cell_rows, _ in results for row in cell_rows]
     examples = {(task[0], task[3].preset): example for task, (_, example) in zip(tasks, results, strict=True)
                 if example is not None}  # fmt: skip
-    write_outputs(rows, examples, entries, out, bootstrap_reps)
+    write_outputs(rows, examples, entries, out, bootstrap_reps, figures)
     return rows
 
 
-def write_outputs(rows: list[dict], examples: dict, entries: list, out: Path, bootstrap_reps: int = 2000) -> None:
-    """episodes.csv, summary.csv, aggregate.json (``bootstrap_reps`` resamples), table.md and the figures."""
+def write_outputs(rows: list[dict], examples: dict, entries: list, out: Path, bootstrap_reps: int = 2000,
+                  figures: bool = True) -> None:  # fmt: skip
+    """episodes.csv, summary.csv, aggregate.json (``bootstrap_reps`` resamples), table.md and (``figures``) the
+    figures."""
     out.mkdir(parents=True, exist_ok=True)
     write_csv(out / "episodes.csv", rows)
     summary = summarise(rows)
@@ -193,13 +196,15 @@ def write_outputs(rows: list[dict], examples: dict, entries: list, out: Path, bo
     (out / "aggregate.json").write_text(json.dumps(aggregates, indent=2))
     observed = {agent: _policy(spec).observed for agent, _, spec in entries}
     (out / "table.md").write_text(markdown_tables(summary, aggregates, observed))
-    plot_all(rows, examples, aggregates, out)
+    if figures:
+        plot_all(rows, examples, aggregates, out)
     agent_folders = {agent: Path(spec.removeprefix(SUPERVISED)).parent for agent, seed, spec in entries
                      if seed is not None}  # fmt: skip
     if agent_folders:
-        plot_learning_curves(agent_folders, out / "learning_curves.png")
+        if figures:
+            plot_learning_curves(agent_folders, out / "learning_curves.png")
         costs = training_costs(agent_folders)
         (out / "training.json").write_text(json.dumps(costs, indent=2))
         with open(out / "table.md", "a") as f:
             f.write("\n" + training_table(costs))
-    print(f"wrote episodes.csv, summary.csv, aggregate.json, table.md and the figures to {out}/")
+    print(f"wrote episodes.csv, summary.csv, aggregate.json, table.md{' and the figures' if figures else ''} to {out}/")
