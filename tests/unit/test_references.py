@@ -144,3 +144,7 @@ def test_the_mixed_reference_draws_each_kind_from_the_env_seed():
         MixedReference([paper_circle(), random_reference()], [0.5, 0.6])
     with pytest.raises(ValueError, match="all drive forwards or all backwards"):
         MixedReference([paper_circle(), random_reference(reverse=True)], [0.5, 0.5])
+    with pytest.raises(TypeError, match=r"references\[0\] must be a Reference"):
+        MixedReference(["circle"], [1.0])
+    with pytest.raises(TypeError, match="weights must be a list"):
+        MixedReference([paper_circle()], "1")

@@ -417,6 +417,13 @@ class MixedReference(Reference):
     deterministic = False
 
     def __init__(self, references: list[Reference], weights: list[float], name: str = "mixed") -> None:
+        for what, value in (("references", references), ("weights", weights)):
+            if isinstance(value, (str, bytes)) or not hasattr(value, "__len__"):
+                raise TypeError(f"{what} must be a list, got {value!r} of type {type(value).__name__}")
+        for i, reference in enumerate(references):
+            if not isinstance(reference, Reference):
+                raise TypeError(f"references[{i}] must be a Reference, got {reference!r} of type "
+                                f"{type(reference).__name__}")  # fmt: skip
         if not references or len(references) != len(weights):
             raise ValueError(f"references and weights must be non-empty and of one length, got {len(references)} "
                              f"and {len(weights)}")  # fmt: skip
