@@ -14,6 +14,11 @@ it, the same Python loop with every action moved by uniform noise of +-1e-6 (two
 amplifies a millionth of an action past 1 mm cannot be reproduced to 1 mm by any arithmetic other than the very
 same, whether fixed point or float32 C. Writes benchmarks/results/deployment/fixed_point_loops.json and .md. Needs
 a C compiler; a benchmark, not part of CI.
+
+``--error-sources`` instead splits each network's fixed-point error into its sources, in float64 on 4,000 real
+observations (the network's output layer before the squash): the integer network (the NumPy twin, bit for bit the
+C's) against the float network, and the float network with only the inputs (Q14), only the weights (their int16
+formats) or only the hidden activations (Q14) rounded.
 """
 
 from __future__ import annotations
@@ -94,6 +99,48 @@ def measure(agent: str) -> dict:
     return cells
 
 
+def error_sources(agent: str, count: int = 4000) -> dict[str, float]:
+    """The largest |output - float output| over ``count`` real observations, each source of rounding alone."""
+    from wmr_gym.export.c_float import mlp_layers
+    from wmr_gym.export.quantize import INPUT_FRACTION, TANH_FRACTION, FixedPointNetwork
+    from wmr_gym.rl.policies import agent_observation
+
+    policy = load_policy(str(ROOT / agent) if (ROOT / agent).exists() else agent)
+    layers, activation, _, _ = mlp_layers(policy)
+    env = gym.make_vec("WMRTrackRandom-v0", num_envs=32, **policy.env_kwargs)
+    policy.bind(env)
+    obs, _ = env.reset(seed=0)
+    batches = []
+    while len(batches) * 32 < count:
+        batches.append(obs)
+        obs, *_ = env.step(policy.predict(obs)[0])
+    env.close()
+    seen = agent_observation(np.concatenate(batches)[:count].astype(np.float32), policy.observation_features,
+                             *policy._frames)  # fmt: skip
+    x = policy.normalizer.normalize_obs(seen).astype(np.float64) if policy.normalizer is not None else seen
+    clip = float(policy.normalizer.clip_obs) if policy.normalizer is not None else 1e30
+    fixed = FixedPointNetwork(layers, activation, clip)
+
+    def forward(inputs: bool = False, weights: bool = False, activations: bool = False) -> np.ndarray:
+        h = np.trunc(x.astype(np.float32) * np.float32(2**INPUT_FRACTION)) / 2**INPUT_FRACTION if inputs else x
+        for k, (w, b) in enumerate(layers):
+            q = fixed.layers[k]
+            if weights:
+                w, b = q.weights / np.exp2(q.weight_fraction)[:, None], q.bias / np.exp2(q.accumulator_fraction)
+            h = h @ np.asarray(w, np.float64).T + np.asarray(b, np.float64)
+            if k < len(layers) - 1:
+                h = np.tanh(h) if activation == "Tanh" else np.maximum(h, 0.0)
+                if activations:
+                    h = np.round(h * 2**TANH_FRACTION) / 2**TANH_FRACTION
+        return h
+
+    exact = forward()
+    return {"integer_network": float(np.abs(fixed.forward(x.astype(np.float32)) - exact).max()),
+            "inputs_alone": float(np.abs(forward(inputs=True) - exact).max()),
+            "weights_alone": float(np.abs(forward(weights=True) - exact).max()),
+            "activations_alone": float(np.abs(forward(activations=True) - exact).max())}  # fmt: skip
+
+
 def write_table(results: dict, path: Path) -> None:
     labels = [label for label, *_ in CELLS]
     lines = ["| agent (seed 0) | " + " | ".join(labels) + " |", "|---|" + "---|" * len(labels)]
@@ -110,7 +157,17 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--agents", nargs="+", default=AGENTS, help="run folders (default: every shipped family)")
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="the JSON (and the .md beside it)")
+    parser.add_argument("--error-sources", action="store_true",
+                        help="instead, each network's fixed-point error split into its sources (prints only)")
     args = parser.parse_args(argv)
+    if args.error_sources:
+        for agent in args.agents:
+            try:
+                sources = error_sources(agent)
+            except (ValueError, FileNotFoundError) as exc:
+                parser.error(f"--agents {agent}: {exc}")
+            print(f"{agent:55s} " + "   ".join(f"{k} {v:.2e}" for k, v in sources.items()), flush=True)
+        return None
     if COMPILER is None:
         parser.error("no C compiler (cc or gcc) found: the export is compiled for this machine")
     results = {}
