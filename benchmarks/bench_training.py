@@ -83,6 +83,40 @@ def measure(config_name: str, overrides: dict, steps: int, threads: int) -> dict
             "torch_threads": torch.get_num_threads()}  # fmt: skip
 
 
+OPTIMIZERS = {"default": {}, "foreach": {"foreach": True}, "fused": {"fused": True}}  # torch's Adam, three kernels
+
+
+def gradient_step_ms(config_name: str, threads: int, repeats: int = 7) -> dict[str, float]:
+    """Milliseconds per PPO gradient step of ``model.train()`` (SB3's whole update: minibatches, loss, backward,
+    clip, Adam) for a config, on one filled rollout, with each of Adam's kernels (``OPTIMIZERS``; SB3's eps kept):
+    the best of ``repeats`` updates, the kernels alternating."""
+    import torch
+
+    from wmr_gym.rl.training import TrainConfig, build_model, resolve
+
+    models, envs = {}, []
+    for name, optimizer in OPTIMIZERS.items():
+        config = TrainConfig(config_file=CONFIGS / f"{config_name}.yml", threads=threads, eval_freq=0, verbose=False)
+        plan = resolve(config)
+        kw = plan["algo_kwargs"]
+        kw["policy_kwargs"] = {**(kw.get("policy_kwargs") or {}), "optimizer_kwargs": {"eps": 1e-5, **optimizer}}
+        model, train_env, eval_env = build_model(config, plan)
+        rollout = plan["n_envs"] * kw["n_steps"]
+        model.learn(rollout)  # one rollout collected and one update (the warm-up)
+        models[name] = (model, kw["n_epochs"] * -(-rollout // kw["batch_size"]))
+        envs += [train_env, eval_env]
+    torch.set_num_threads(threads)
+    best = dict.fromkeys(models, float("inf"))
+    for _ in range(repeats):  # the same rollout each time: the update's cost, not its data
+        for name, (model, steps_per_update) in models.items():
+            started = time.perf_counter()
+            model.train()
+            best[name] = min(best[name], 1000 * (time.perf_counter() - started) / steps_per_update)
+    for env in envs:
+        env.close()
+    return best
+
+
 def setups(small: bool) -> list[tuple[str, str, dict]]:
     """(setup name, config, overrides): each shipped config as it is, then the faster setups of the headline ones."""
     shipped = [("shipped", name, {}) for name in (HEADLINE if small else SHIPPED)]
@@ -110,9 +144,24 @@ def main(argv: list[str] | None = None) -> int:
                         help="timed steps per setup (default 65536; small 4096)")
     parser.add_argument("--threads", type=whole_number(1, 256), default=1, help="torch threads (default 1)")
     parser.add_argument("--out", type=Path, default=RESULTS, help="folder for bench_training.json and .md")
+    parser.add_argument("--gradient-step", action="store_true",
+                        help="instead, the cost of one PPO gradient step with each Adam kernel (gradient_step.json)")
     args = parser.parse_args(argv)
     steps = args.steps if args.steps is not None else (4096 if args.small else 65536)
     import wmr_gym  # noqa: F401
+
+    if args.gradient_step:
+        config_name = "ppo_feedforward_speed"  # no target_kl: every update takes all its gradient steps
+        costs = gradient_step_ms(config_name, args.threads)
+        for name, ms in costs.items():
+            print(f"{config_name}: one gradient step (minibatch of 512), Adam {name:8s} {ms:.2f} ms", flush=True)
+        args.out.mkdir(parents=True, exist_ok=True)
+        (args.out / "gradient_step.json").write_text(json.dumps(
+            {"config": config_name, "torch_threads": args.threads, "ms_per_gradient_step": costs,
+             "command": " ".join(["python benchmarks/bench_training.py", *(sys.argv[1:] if argv is None else argv)])},
+            indent=2))  # fmt: skip
+        print(f"wrote {args.out / 'gradient_step.json'}")
+        return 0
 
     rows = []
     for label, config_name, overrides in setups(args.small):

@@ -1,8 +1,8 @@
 # ppo_feedforward_speed in a faster setup ("n128_s32_b512_e3" of benchmarks/bench_training.py): 128 robots of the native
 # vector env, rollouts of 32 steps (the same 4,096 transitions as agents/configs/ppo_feedforward_speed.yml), the same
 # minibatches of 512, 3 epochs instead of 10 at twice the learning rate (6e-4): 24 gradient steps per rollout against
-# 80, and a rollout 8 times cheaper per transition. Everything else is that config's. Pilots and the five-seed check
-# are in docs/results.md, "Training speed".
+# 80, and a rollout cheaper per transition (more robots a step). Everything else is that config's. Pilots and the
+# five-seed check are in docs/results.md, "Training speed".
 WMRTrackRandom-v0: &wmrtrack
   n_envs: 128
   n_timesteps: !!float 1e6
