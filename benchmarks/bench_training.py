@@ -117,6 +117,30 @@ def gradient_step_ms(config_name: str, threads: int, repeats: int = 7) -> dict[s
     return best
 
 
+def sac_gradient_step_ms(threads: int, steps: int = 200) -> dict[str, float]:
+    """Milliseconds per SAC gradient step (agents/configs/sac.yml: 128-128, gSDE, minibatch 256) with SB3's Adam
+    and with the fused one, after 2,000 steps in the buffer; best of two rounds, alternating."""
+    from wmr_gym.rl.training import TrainConfig, build_model, resolve
+
+    models, envs = {}, []
+    for name, fused in (("default", False), ("fused", True)):
+        config = TrainConfig(config_file=CONFIGS / "sac.yml", algo="sac", threads=threads, eval_freq=0, verbose=False,
+                             hyperparameters={"learning_starts": 1000, "fused_optimizer": fused})  # fmt: skip
+        model, train_env, eval_env = build_model(config, resolve(config))
+        model.learn(2000)
+        models[name] = model
+        envs += [train_env, eval_env]
+    best = dict.fromkeys(models, float("inf"))
+    for _ in range(2):
+        for name, model in models.items():
+            started = time.perf_counter()
+            model.train(gradient_steps=steps, batch_size=model.batch_size)
+            best[name] = min(best[name], 1000 * (time.perf_counter() - started) / steps)
+    for env in envs:
+        env.close()
+    return best
+
+
 def setups(small: bool) -> list[tuple[str, str, dict]]:
     """(setup name, config, overrides): each shipped config as it is, then the faster setups of the headline ones."""
     shipped = [("shipped", name, {}) for name in (HEADLINE if small else SHIPPED)]
@@ -154,10 +178,14 @@ def main(argv: list[str] | None = None) -> int:
         config_name = "ppo_feedforward_speed"  # no target_kl: every update takes all its gradient steps
         costs = gradient_step_ms(config_name, args.threads)
         for name, ms in costs.items():
-            print(f"{config_name}: one gradient step (minibatch of 512), Adam {name:8s} {ms:.2f} ms", flush=True)
+            print(f"{config_name}: one PPO gradient step (minibatch of 512), Adam {name:8s} {ms:.2f} ms", flush=True)
+        sac = sac_gradient_step_ms(args.threads)
+        for name, ms in sac.items():
+            print(f"sac: one gradient step (minibatch of 256), Adam {name:8s} {ms:.2f} ms", flush=True)
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "gradient_step.json").write_text(json.dumps(
             {"config": config_name, "torch_threads": args.threads, "ms_per_gradient_step": costs,
+             "sac_ms_per_gradient_step": sac,
              "command": " ".join(["python benchmarks/bench_training.py", *(sys.argv[1:] if argv is None else argv)])},
             indent=2))  # fmt: skip
         print(f"wrote {args.out / 'gradient_step.json'}")
