@@ -416,5 +416,11 @@ def test_a_fused_optimizer_takes_the_same_steps_as_sb3s_adam():
         train_env.close()
         eval_env.close()
     assert (weights[True] - weights[False]).abs().max() < 1e-6
+    from wmr_gym.rl.training import fused_policy_kwargs
+
+    # SB3's own defaults where none are given (PPO's eps, SAC's none), a config's own arguments kept
+    assert fused_policy_kwargs("sac", None) == {"optimizer_kwargs": {"fused": True}}
+    assert fused_policy_kwargs("ppo", {"net_arch": [8], "optimizer_kwargs": {"eps": 1e-7}}) == {
+        "net_arch": [8], "optimizer_kwargs": {"eps": 1e-7, "fused": True}}
     with pytest.raises(ValueError, match="fused_optimizer must be true or false"):
         resolve(TrainConfig(config_file=CONFIGS / "ppo.yml", hyperparameters={"fused_optimizer": "yes"}))
