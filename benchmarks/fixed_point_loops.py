@@ -35,7 +35,7 @@ import numpy as np
 import wmr_gym  # noqa: F401
 from wmr_gym.envs.splits import TEST_SEED
 from wmr_gym.experiments.testset import TEST_REFERENCES
-from wmr_gym.export.native import COMPILER, NativePolicy
+from wmr_gym.export.native import COMPILER, NativePolicy, episode_observations
 from wmr_gym.rl.policies import load_policy
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -107,16 +107,7 @@ def error_sources(agent: str, count: int = 4000) -> dict[str, float]:
 
     policy = load_policy(str(ROOT / agent) if (ROOT / agent).exists() else agent)
     layers, activation, _, _ = mlp_layers(policy)
-    env = gym.make_vec("WMRTrackRandom-v0", num_envs=32, **policy.env_kwargs)
-    policy.bind(env)
-    obs, _ = env.reset(seed=0)
-    batches = []
-    while len(batches) * 32 < count:
-        batches.append(obs)
-        obs, *_ = env.step(policy.predict(obs)[0])
-    env.close()
-    seen = agent_observation(np.concatenate(batches)[:count].astype(np.float32), policy.observation_features,
-                             *policy._frames)  # fmt: skip
+    seen = agent_observation(episode_observations(policy, count), policy.observation_features, *policy._frames)
     x = policy.normalizer.normalize_obs(seen).astype(np.float64) if policy.normalizer is not None else seen
     clip = float(policy.normalizer.clip_obs) if policy.normalizer is not None else 1e30
     fixed = FixedPointNetwork(layers, activation, clip)

@@ -13,7 +13,7 @@ import pytest
 
 import wmr_gym  # noqa: F401
 from wmr_gym.export import export
-from wmr_gym.export.native import COMPILER, FLOATS, NativePolicy, compile_library  # noqa: F401
+from wmr_gym.export.native import COMPILER, FLOATS, NativePolicy, compile_library, episode_observations  # noqa: F401
 from wmr_gym.rl.policies import load_policy
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -47,20 +47,6 @@ def c_act(lib: ctypes.CDLL, obs: np.ndarray) -> np.ndarray:
 
 def c_act_batch(lib: ctypes.CDLL, observations: np.ndarray) -> np.ndarray:
     return np.array([c_act(lib, obs) for obs in observations])
-
-
-def episode_observations(policy, count: int, robots: int = 32, **env_kwargs) -> np.ndarray:
-    """``count`` observations from real episodes of the training env (with ``env_kwargs``), driven by the policy
-    itself: ``robots`` of them at once in the vector env, one batched predict per step."""
-    env = gym.make_vec("WMRTrackRandom-v0", num_envs=robots, **env_kwargs, **policy.env_kwargs)
-    policy.bind(env)
-    obs, _ = env.reset(seed=0)
-    observations = []
-    while len(observations) * robots < count:
-        observations.append(obs)
-        obs, *_ = env.step(policy.predict(obs)[0])
-    env.close()
-    return np.concatenate(observations)[:count].astype(np.float32)
 
 
 FIXED_POINT = [("smc", True), ("kanayama", True), ("smc_tuned", True)]  # wmr_gym.export.c_fixed

@@ -13,6 +13,7 @@ import ctypes
 import shutil
 import subprocess
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -53,4 +54,20 @@ class NativePolicy:
         return action
 
 
-__all__ = ["COMPILER", "FLOATS", "NativePolicy", "compile_library"]
+def episode_observations(policy: Any, count: int, robots: int = 32, **env_kwargs) -> np.ndarray:
+    """``count`` observations (float32) from real episodes of the training env (with ``env_kwargs``), driven by the
+    policy itself: ``robots`` of them at once in the vector env, one batched predict per step."""
+    import gymnasium as gym
+
+    env = gym.make_vec("WMRTrackRandom-v0", num_envs=robots, **env_kwargs, **policy.env_kwargs)
+    policy.bind(env)
+    obs, _ = env.reset(seed=0)
+    observations: list[np.ndarray] = []
+    while len(observations) * robots < count:
+        observations.append(obs)
+        obs, *_ = env.step(policy.predict(obs)[0])
+    env.close()
+    return np.concatenate(observations)[:count].astype(np.float32)
+
+
+__all__ = ["COMPILER", "FLOATS", "NativePolicy", "compile_library", "episode_observations"]
