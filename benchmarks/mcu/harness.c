@@ -9,7 +9,8 @@
 int main(void)
 {
     float obs[WMR_OBS_DIM], action[2], volts[2];
-    const float pose[3] = {-0.2f, -0.3f, 0.0f}, ref[5] = {0.0f, 0.0f, 0.785398f, 0.25f, 0.5f};
+    /* the reference sample, and v_r and w_r 0.2 s ahead for an agent that observes them (WMR_REF_DIM 7) */
+    const float pose[3] = {-0.2f, -0.3f, 0.0f}, ref[7] = {0.0f, 0.0f, 0.785398f, 0.25f, 0.5f, 0.25f, 0.5f};
     const float speeds[2] = {3.0f, 2.5f};
     wmr_state state;
     int i;

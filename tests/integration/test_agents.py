@@ -58,6 +58,55 @@ def test_residual_with_zero_correction_is_the_smc():
     assert np.array_equal(obs, plain_obs)
 
 
+def test_a_base_fed_the_reference_ahead_reads_v_r_and_w_r_0_2_s_later():
+    """base_ahead: the law's v_r and w_r are the reference_ahead entries; with the current ones it would differ."""
+    from wmr_gym.controllers.registry import controller_entry
+    from wmr_gym.rl.residual import ResidualControl, ResidualControlVector
+
+    kwargs = {"extra_observations": ("wheel_speeds", "reference_ahead")}
+    env = ResidualControl(gym.make("WMRTrackRandom-v0", **kwargs), controller="kanayama_tuned", base_ahead=True)
+    vector = ResidualControlVector(gym.make_vec("WMRTrackRandom-v0", num_envs=1, **kwargs), controller="kanayama_tuned",
+                                   base_ahead=True)  # fmt: skip
+    law = controller_entry("kanayama_tuned").build()
+    law.with_limits(env.unwrapped.max_linear_speed_m_per_s, env.unwrapped.max_angular_speed_rad_per_s)
+    obs, _ = env.reset(seed=2)
+    vector.reset(seed=2)
+    differs = 0
+    for _ in range(200):
+        ahead = obs.copy()
+        ahead[3:5] = obs[7:9]  # after x_e, y_e, theta_e, v_r, w_r and the two wheel speeds
+        expected = law.predict(ahead)[0]
+        differs += not np.array_equal(expected, law.predict(obs)[0])
+        obs, *_, info = env.step(np.zeros(2, np.float32))
+        assert np.array_equal(info["base_action"], expected)
+        vector_obs, *_ = vector.step(np.zeros((1, 2), np.float32))
+        assert vector_obs[0].tobytes() == obs.tobytes()
+    assert differs > 100
+    with pytest.raises(ValueError, match="base_ahead needs the env's reference_ahead feature"):
+        ResidualControl(gym.make("WMRTrack-v0"), controller="kanayama_tuned", base_ahead=True)
+    with pytest.raises(TypeError, match="base_ahead must be True or False"):
+        ResidualControl(gym.make("WMRTrack-v0", **kwargs), base_ahead="yes")
+
+
+def test_the_tuned_kanayama_law_fed_the_reference_ahead_holds_a_changing_reference_closer():
+    """kanayama_tuned_ahead reads v_r and w_r 0.2 s ahead (its env observes them, by its env_kwargs): on the
+    figure-eight from a near start it anticipates the motors' lag, so its error over the last 5 s is below the
+    same law's fed the current velocities; on a circle (constant velocities) the two are the same law."""
+    from wmr_gym.experiments.rollouts import evaluate
+
+    ahead, plain = load_policy("kanayama_tuned_ahead"), load_policy("kanayama_tuned")
+    assert ahead.env_kwargs == {"extra_observations": ("reference_ahead",)} and plain.env_kwargs == {}
+    rows = {name: evaluate(name, "WMRTrack-v0", seeds=[0], max_steps=1000, reference="figure8", start="near")[0]
+            for name in ("kanayama_tuned_ahead", "kanayama_tuned")}  # fmt: skip
+    last = {name: row["mean_position_error_last_5s_m"] for name, row in rows.items()}
+    assert last["kanayama_tuned_ahead"] < 0.7 * last["kanayama_tuned"]  # measured 0.90 mm against 2.23 mm
+    circle = {name: evaluate(name, "WMRTrack-v0", seeds=[0], max_steps=300)[0]["rms_position_error_m"]
+              for name in ("kanayama_tuned_ahead", "kanayama_tuned")}  # fmt: skip
+    assert circle["kanayama_tuned_ahead"] == circle["kanayama_tuned"]
+    with pytest.raises(ValueError, match="kanayama_tuned_ahead needs the env's reference_ahead feature"):
+        ahead.bind(gym.make("WMRTrack-v0"))
+
+
 def test_residual_on_the_tuned_smc_is_the_tuned_smc_with_zero_correction():
     """controller="smc_tuned": the base is the SMC with baselines/tune.py's gains, single and vector env alike."""
     from wmr_gym.controllers.tuned import tuned_controller

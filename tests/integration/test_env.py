@@ -244,3 +244,31 @@ def test_fine_error_feature_at_hand_worked_values_and_in_the_env():
         expected = np.tanh(info["error"][:2] / 0.005).astype(np.float32)
         assert np.array_equal(obs[-2:], expected) and np.all(np.abs(obs[-2:]) <= 1.0)
         obs, _, _, _, info = env.step(np.array([0.2, 0.0], np.float32))
+
+
+def test_reference_ahead_feature_is_the_reference_0_2_s_later_in_both_envs_to_the_episode_end():
+    from wmr_gym.controllers.base import env_command_limits
+    from wmr_gym.controllers.registry import controller_entry
+
+    kwargs = {"extra_observations": ("reference_ahead",), "max_episode_steps": 120}
+    for env_id in ("WMRTrackRandom-v0", "WMRTrack-v0"):
+        venv = gym.make_vec(env_id, num_envs=2, **kwargs)
+        singles = [gym.make(env_id, **kwargs) for _ in range(2)]
+        assert venv.single_observation_space.shape == (7,)
+        high = venv.single_observation_space.high
+        assert high[5:].tolist() == high[3:5].tolist()  # bounded as v_r and w_r
+        law = controller_entry("kanayama_tuned").build().with_limits(*env_command_limits(venv))
+        obs, _ = venv.reset(seed=4)
+        assert obs.tobytes() == np.stack([e.reset(seed=4 + i)[0] for i, e in enumerate(singles)]).tobytes()
+        for step in range(119):  # the last 20 steps read past the tabulated episode
+            preview = venv.unwrapped.reference_preview(21)  # 20 periods of 10 ms ahead: row 20
+            assert np.array_equal(obs[:, 5:], preview[:, 20, 3:5].astype(np.float32)), step
+            assert np.array_equal(obs[:, 3:5], preview[:, 0, 3:5].astype(np.float32))
+            action = law.predict(obs)[0]
+            obs, _, terminated, truncated, _ = venv.step(action)
+            single = np.stack([e.step(action[i])[0] for i, e in enumerate(singles)])
+            assert not terminated.any() and (step == 118 or not truncated.any())
+            if step < 118:
+                assert obs.tobytes() == single.tobytes(), step
+        if env_id == "WMRTrackRandom-v0":  # a random reference changes speed within 0.2 s somewhere
+            assert np.any(preview[:, 20, 3] != preview[:, 0, 3])

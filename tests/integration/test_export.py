@@ -61,6 +61,8 @@ FRAMED = (*IN_FRAMES, ON_KANAYAMA)  # the networks in the frames: tested driving
 ALL = [(spec, False) for spec in POLICIES + IN_FRAMES] + [("kanayama_tuned", False), (RESIDUAL_ON_TUNED, False),
                                                           (ON_KANAYAMA, False)]  # fmt: skip
 ALL += FIXED_POINT
+AHEAD = [("kanayama_tuned_ahead", False), ("kanayama_tuned_ahead", True)]  # the law fed v_r and w_r 0.2 s ahead
+ALL += AHEAD
 # every shipped network family in fixed point (wmr_gym.export.quantize): PPO; residual on the SMC, the tuned SMC and
 # the feedforward; the travel and speed frames; SAC with its Hardtanh
 FIXED_NETWORKS = [(str(ROOT / "agents/legacy/ppo"), True), (str(ROOT / "agents/legacy/residual_ppo"), True),
@@ -78,18 +80,21 @@ def variant_id(case: tuple[str, bool]) -> str:
 
 
 def firmware_voltage_error(lib: ctypes.CDLL, policy, env, steps: int, **reset) -> tuple[float, dict]:
-    """Drive ``env`` with the Python policy and feed the C firmware step the same pose, reference sample and
-    (ideal-encoder) wheel speeds each period: the largest difference of its voltages from the env's, and the last
-    info."""
+    """Drive ``env`` with the Python policy and feed the C firmware step the same pose, reference sample (with the
+    velocities ahead where the agent observes them) and (ideal-encoder) wheel speeds each period: the largest
+    difference of its voltages from the env's, and the last info."""
     policy.bind(env)
     obs, info = env.reset(**reset)
     state = State()
     lib.wmr_controller_reset(ctypes.byref(state))
     voltages = np.zeros(2, np.float32)
     worst = 0.0
+    features = tuple(env.unwrapped.observation_features)
+    ahead = [features.index("v_r_ahead"), features.index("w_r_ahead")] if "v_r_ahead" in features else []
     for _ in range(steps):
         pose = np.ascontiguousarray(info["pose"], np.float32)
-        ref = np.ascontiguousarray(np.r_[info["reference_pose"], obs[3:5]], np.float32)
+        # the reference sample, and v_r and w_r 0.2 s ahead for an agent that observes them (WMR_REF_DIM = 7)
+        ref = np.ascontiguousarray(np.r_[info["reference_pose"], obs[3:5], obs[ahead]], np.float32)
         speeds = np.ascontiguousarray(info["wheel_speeds"], np.float32)  # ideal encoders: the PI loops' input
         lib.wmr_controller_step(ctypes.byref(state), pose.ctypes.data_as(FLOATS), ref.ctypes.data_as(FLOATS),
                                 speeds.ctypes.data_as(FLOATS), voltages.ctypes.data_as(FLOATS))  # fmt: skip
@@ -158,6 +163,20 @@ def test_the_firmware_step_gives_the_envs_voltages(case, tmp_path):
     assert abs(info["pose"][2]) > 2 * np.pi
     # V, over 20 s of PI integration (measured: float 8e-5; fixed point 7e-6 Kanayama to 2.5e-4 tuned SMC)
     assert worst < 1e-3
+
+
+@needs_compiler
+@pytest.mark.parametrize("case", AHEAD, ids=variant_id)
+def test_the_firmware_step_reads_the_reference_ahead_from_ref_5_and_6(case, tmp_path):
+    """A law fed v_r and w_r 0.2 s ahead, on the figure-eight (whose speed and turn change): the firmware step
+    takes the seven-float reference sample and gives the env's voltages."""
+    spec, fixed = case
+    lib = build(spec, tmp_path, fixed)
+    policy = load_policy(spec)
+    assert "#define WMR_REF_DIM 7" in (tmp_path / "wmr_policy.h").read_text()
+    env = gym.make("WMRTrack-v0", reference="figure8", **policy.env_kwargs)
+    worst, _ = firmware_voltage_error(lib, policy, env, 1000, seed=0, options={"start": "paper"})
+    assert worst < 1e-3  # V (measured: float 4e-5, fixed point 9e-5 on the reversed circle)
 
 
 def test_the_export_is_self_contained_c99(tmp_path):

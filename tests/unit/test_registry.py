@@ -39,7 +39,9 @@ def toy_law():
 
 
 def test_the_shipped_names_and_their_roles():
-    assert list(REGISTRY) == ["smc", "smc_tuned", "kanayama", "kanayama_tuned", "mpc", "feedforward"]
+    assert list(REGISTRY) == ["smc", "smc_tuned", "kanayama", "kanayama_tuned", "kanayama_tuned_ahead", "mpc",
+                              "feedforward"]  # fmt: skip
+    assert controller_names(reads_ahead=True) == ("kanayama_tuned_ahead",)
     assert controller_names(residual_base=True) == ("smc", "smc_tuned", "kanayama", "kanayama_tuned", "feedforward")
     assert controller_names(in_comparison=True) == ("smc", "smc_tuned", "kanayama", "kanayama_tuned", "mpc")
     assert controller_entry("smc_tuned").build().eta2 != controller_entry("smc").build().eta2  # the tuned gains

@@ -47,6 +47,8 @@ class ControllerEntry:
         c_law: the law the C export writes for it ("smc", "kanayama", "feedforward"), or None if it has none.
         fixed_point: the fixed-point C export has it too.
         search_space: what baselines/tune.py searches for this law (on the paper-gains entry), or None.
+        reads_ahead: it reads v_r and w_r 0.2 s ahead (the env's ``reference_ahead`` feature) in place of the
+            current ones, so that its feedforward anticipates the motors' lag.
     """
 
     name: str
@@ -60,6 +62,7 @@ class ControllerEntry:
     c_law: str | None = None
     fixed_point: bool = False
     search_space: SearchSpace | None = field(default=None, compare=False)
+    reads_ahead: bool = False
 
     def __post_init__(self) -> None:
         if self.gains not in GAIN_SOURCES:
@@ -129,6 +132,11 @@ register_controller(ControllerEntry(
 register_controller(ControllerEntry(
     "kanayama_tuned", KanayamaController, "tuned Kanayama", "kanayama", gains="tuned", residual_base=True,
     c_law="kanayama", fixed_point=True,
+))  # fmt: skip
+# the tuned law fed the reference 0.2 s ahead (docs/deployment.md): the same gains, a preview of the reference
+register_controller(ControllerEntry(
+    "kanayama_tuned_ahead", KanayamaController, "tuned Kanayama, 0.2 s ahead", "kanayama", gains="tuned",
+    in_comparison=False, c_law="kanayama", fixed_point=True, reads_ahead=True,
 ))  # fmt: skip
 register_controller(ControllerEntry("mpc", MPCController, "the MPC", "mpc", planner=True))
 register_controller(ControllerEntry(

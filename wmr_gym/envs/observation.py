@@ -31,6 +31,10 @@ ERROR_INTEGRAL_LIMIT_METRE_SECONDS = 1.0  # the integrals of x_e and y_e (m s) a
 # the fine_error feature's scale: tanh(x_e / 5 mm) resolves millimetres, where the running normalisation of x_e
 # (sigma of about 6-10 cm over training) leaves 1 mm at 0.01-0.016 sigma
 FINE_ERROR_SCALE_M = 0.005
+# the reference_ahead feature's lead: the reference's velocities 0.2 s ahead. The command reaches the body through
+# the PI loops and the motors' lag, so a law fed the velocities of 0.2 s later anticipates a turn instead of
+# following it (chosen on the validation cells, the tuned Kanayama law's steady state: docs/deployment.md)
+REFERENCE_AHEAD_S = 0.2
 DOMAIN_C1 = 0.6  # c1 of Table 2, for the in-domain flag (15) in info
 
 
@@ -54,14 +58,16 @@ OBSERVATION_FEATURES = (
 class FeatureInputs(NamedTuple):
     """What an optional feature's value is computed from, for one robot (floats) or a batch ((N,) arrays):
     ``base`` the first five entries of the observation (x_e and y_e as observed, clipped; theta_e; v_r; w_r),
-    ``wheel_speeds`` measured (right, left) in rad/s, ``last_action`` (v, w), ``error_integral`` (x, y) in m s, and
-    ``max_wheel_speed`` the no-load top speed in rad/s."""
+    ``wheel_speeds`` measured (right, left) in rad/s, ``last_action`` (v, w), ``error_integral`` (x, y) in m s,
+    ``max_wheel_speed`` the no-load top speed in rad/s and ``reference_ahead`` the reference's (v_r, w_r)
+    ``REFERENCE_AHEAD_S`` ahead in m/s and rad/s."""
 
     base: Any  # sequences of floats or of (N,) arrays, or (k, N) arrays
     wheel_speeds: Any
     last_action: Any
     error_integral: Any
     max_wheel_speed: float
+    reference_ahead: Any = None  # (v_r, w_r) REFERENCE_AHEAD_S ahead, where the env observes them
 
 
 @dataclass(frozen=True)
@@ -166,6 +172,16 @@ register_feature(ObservationFeature(
     c_comment="tanh(x_e / 5 mm), tanh(y_e / 5 mm)",
     c_constants=lambda top: {"INV_FINE_SCALE": 1.0 / FINE_ERROR_SCALE_M},
 ))  # fmt: skip
+register_feature(ObservationFeature(
+    "reference_ahead",
+    (Feature("v_r_ahead", "m/s: v_r 0.2 s ahead", "+-max_linear_speed_m_per_s"),
+     Feature("w_r_ahead", "rad/s: w_r 0.2 s ahead", "+-max_angular_speed_rad_per_s")),
+    lambda inputs, ops: list(inputs.reference_ahead),
+    travel=(("v_r_ahead", -1.0), ("w_r_ahead", 1.0)), speed_power=(-1, -1),  # as v_r and w_r
+    # ref[5] and ref[6]: WMR_REF_DIM is 7 where the policy observes the feature (elsewhere the branch never runs)
+    c_values=("obs[k++] = ref[WMR_REF_DIM - 2];", "obs[k++] = ref[WMR_REF_DIM - 1];"),
+    c_comment="v_r and w_r 0.2 s ahead: the caller's ref[5] and ref[6]",
+))  # fmt: skip
 # 0.1's view: name -> its entries (for the shipped features)
 EXTRA_OBSERVATIONS = {name: feature.entries for name, feature in _FEATURES.items()}
 
@@ -208,8 +224,11 @@ def observation_high(
     """The observation space's upper bound (float32, the lower is its negative), features in the env's order."""
     bound = POSITION_BOUND_LOST_DISTANCES * lost_distance_m
     high = [bound, bound, math.pi, max_linear_speed_m_per_s, max_angular_speed_rad_per_s]
+    configured = {"+-max_linear_speed_m_per_s": max_linear_speed_m_per_s,
+                  "+-max_angular_speed_rad_per_s": max_angular_speed_rad_per_s}  # fmt: skip
     for name in extras:
-        high += [float(entry.limit) for entry in _FEATURES[name].entries if entry.limit is not None]
+        high += [float(configured[entry.bound] if entry.limit is None else entry.limit)
+                 for entry in _FEATURES[name].entries]  # fmt: skip
     return np.array(high, dtype=np.float32)
 
 
@@ -365,6 +384,7 @@ __all__ = [
     "ERROR_INTEGRAL_LIMIT_METRE_SECONDS",
     "EXTRA_OBSERVATIONS",
     "FINE_ERROR_SCALE_M",
+    "REFERENCE_AHEAD_S",
     "INFO_KEYS",
     "INFO_NAMES",
     "MAX_ACTION_CHANGE",

@@ -16,6 +16,7 @@ from wmr_gym.envs.observation import (
     DOMAIN_C1,
     EXTRA_OBSERVATIONS,
     POSITION_BOUND_LOST_DISTANCES,
+    REFERENCE_AHEAD_S,
     FeatureInputs,
     action_rate,
     extra_feature_values,
@@ -35,6 +36,11 @@ from wmr_gym.registration import EPISODE_STEPS_LIMIT, MAX_EPISODE_STEPS
 
 RESET_OPTIONS = ("start",)  # the keys reset(options=...) takes
 PREVIEW_LIMIT = 100_000  # reference_preview's num_samples and stride (a planner looks seconds ahead, not days)
+
+
+def reference_ahead_steps(control_dt_s: float) -> int:
+    """The reference_ahead feature's lead in control periods (REFERENCE_AHEAD_S rounded, at least one)."""
+    return max(1, round(REFERENCE_AHEAD_S / control_dt_s))
 
 
 def preview_rows(
@@ -91,8 +97,9 @@ class WMRTrackEnv(ConfiguredEnv, gym.Env):
     `extra_observations` appends, in the order given: `"wheel_speeds"` (measured right, left over the no-load top
     speed, +-1.5), `"last_action"` (+-1), `"error_integral"` (integrals of x_e and y_e, m s, +-1), `"fine_error"`
     (tanh(x_e / 5 mm), tanh(y_e / 5 mm): millimetres resolved where the running normalisation of x_e and y_e does
-    not). With `pose_source="odometry"` the error is the one the robot believes (its odometry's); `info` keeps
-    the truth.
+    not), `"reference_ahead"` (v_r and w_r 0.2 s ahead, bounded as v_r and w_r: a preview for laws that anticipate
+    the motors' lag). With `pose_source="odometry"` the error is the one the robot believes (its odometry's);
+    `info` keeps the truth.
 
     ## Rewards
     `reward = 1 - (w_p c_p + w_h tanh(|theta_e| / 0.5 rad) + w_u |a_t - a_(t-1)| / (2 sqrt 2))` with the position
@@ -128,7 +135,8 @@ class WMRTrackEnv(ConfiguredEnv, gym.Env):
     values raise ValueError.
 
     ## Version History
-    * v0: initial release.
+    * v0: initial release; the optional `"reference_ahead"` feature added later (the default observation is
+      unchanged).
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 100}
@@ -165,6 +173,7 @@ class WMRTrackEnv(ConfiguredEnv, gym.Env):
         # constants of the step, read once (the dataclass' derived properties are recomputed on every access)
         self._setpoint_limit = p.wheel_setpoint_limit_rad_per_s
         self._max_wheel_speed = p.max_wheel_speed_rad_per_s
+        self._ahead_steps = reference_ahead_steps(p.control_dt_s) if "reference_ahead" in self.extra_observations else 0
         self._pi_constants = (p.pi_kp_v_per_rev_s, p.pi_ki_v_per_rev, p.control_dt_s, p.supply_voltage_v)
         self._renderer = None
         self._trail: list[tuple[float, float]] = []
@@ -350,8 +359,14 @@ class WMRTrackEnv(ConfiguredEnv, gym.Env):
             if integrate:
                 self._error_integral = integrate_error(*self._error_integral, values[0], values[1],
                                                        self.params.control_dt_s)  # fmt: skip
+            ahead = None
+            if self._ahead_steps:
+                j = self._steps + self._ahead_steps
+                row = (self._reference_table[j] if j < len(self._reference_table)
+                       else self.reference.tabulate(np.array([j * self.params.control_dt_s]))[0])  # fmt: skip
+                ahead = (float(row[3]), float(row[4]))
             inputs = FeatureInputs(values, self._measured_speeds, self._last_action, self._error_integral,
-                                   self._max_wheel_speed)
+                                   self._max_wheel_speed, ahead)
             values += extra_feature_values(self.extra_observations, inputs)
         obs = np.array(values, dtype=np.float32)
         info = {
@@ -422,5 +437,6 @@ __all__ = [
     "STARTS",
     "WMRTrackEnv",
     "preview_rows",
+    "reference_ahead_steps",
     "tracking_reward",
 ]

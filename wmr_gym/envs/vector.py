@@ -24,7 +24,7 @@ from wmr_gym.envs.observation import (
     tracking_reward,
 )
 from wmr_gym.envs.scenario import EpisodeSource, check_start
-from wmr_gym.envs.track import preview_rows
+from wmr_gym.envs.track import preview_rows, reference_ahead_steps
 from wmr_gym.model.actuators import limit_wheel_setpoints, pi_step
 from wmr_gym.model.checks import REAL_TYPES, options_dict, refuse_masked, whole
 from wmr_gym.model.kinematics import domain_15, error_in_robot_frame, error_state
@@ -112,6 +112,7 @@ class WMRTrackVectorEnv(ConfiguredEnv, VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, n)
         self._action_scale = np.array([self.max_linear_speed_m_per_s, self.max_angular_speed_rad_per_s])
         self.physics = BatchRobotPhysics(p, n)
+        self._ahead_steps = reference_ahead_steps(p.control_dt_s) if "reference_ahead" in self.extra_observations else 0
 
         # one episode source per robot (its own reference) and one generator, seeded as the single env seeds its own
         first = EpisodeSource(config.reference, config.disturbance_model, p.control_dt_s)
@@ -368,6 +369,20 @@ class WMRTrackVectorEnv(ConfiguredEnv, VectorEnv):
             ))  # fmt: skip
             self._odometry = np.where(self._uses_odometry[:, None], updated, self._odometry)
 
+    def _reference_ahead(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(v_r, w_r) of ``rows`` reference_ahead_steps ahead: from the tables, past their end from the reference
+        (as the single env does)."""
+        ahead = self._steps[rows] + self._ahead_steps
+        inside = np.minimum(ahead, self.max_episode_steps)
+        table = self._shared_table[inside] if self._shared_table is not None else self._tables[rows, inside]
+        beyond = np.flatnonzero(ahead > self.max_episode_steps)
+        if len(beyond):
+            table = table.copy()
+            for late in beyond:
+                t = np.array([int(ahead[late]) * self.params.control_dt_s])
+                table[late] = self.episode_sources[rows[late]].reference.tabulate(t)[0]
+        return table[:, 3], table[:, 4]
+
     def _observe(self, rate_cost: np.ndarray, rows: np.ndarray | None = None, integrate: Any = True):
         """Observations, infos and rewards of all robots, or only of ``rows`` (index array).
 
@@ -420,7 +435,8 @@ class WMRTrackVectorEnv(ConfiguredEnv, VectorEnv):
                 keep = np.asarray(integrate, dtype=bool)
                 self._error_integral[rows] = np.where(keep[..., None], updated, self._error_integral[rows])
             inputs = FeatureInputs(columns, self._measured[rows].T, self._last_action[rows].T,
-                                   self._error_integral[rows].T, self.params.max_wheel_speed_rad_per_s)
+                                   self._error_integral[rows].T, self.params.max_wheel_speed_rad_per_s,
+                                   self._reference_ahead(rows) if self._ahead_steps else None)  # fmt: skip
             columns += extra_feature_values(self.extra_observations, inputs, ArrayOps)
         obs = np.empty((n, len(columns)), dtype=np.float32)
         for j, column in enumerate(columns):

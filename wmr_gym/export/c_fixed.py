@@ -56,6 +56,9 @@ def generate_fixed_c(policy: Any, params: RobotParams | None = None, lost_distan
         )
     p = params or RobotParams()
     kind = classical_kind(policy)
+    # a law that reads the reference 0.2 s ahead: the observation's reference_ahead entries and ref[5], ref[6]
+    ahead = getattr(policy, "ahead", None)
+    v_obs, v_ref, obs_dim = (3, 3, 5) if ahead is None else (ahead, 5, 7)
     constants = {
         **command_and_pi_constants(p, lost_distance_m),
         "HALF_TRACK_OVER_R": p.wheel_separation_m / (2.0 * p.wheel_radius_m), "INV_R": 1.0 / p.wheel_radius_m,
@@ -74,7 +77,8 @@ def generate_fixed_c(policy: Any, params: RobotParams | None = None, lost_distan
 
 #include <stdint.h>
 
-#define WMR_OBS_DIM 5
+#define WMR_OBS_DIM {obs_dim}
+#define WMR_REF_DIM {obs_dim}
 #define WMR_POLICY_{kind.upper()} 1
 #define WMR_FIXED_POINT 1
 
@@ -206,7 +210,7 @@ void wmr_policy_act(const float *obs, float *action)
 {{
     int32_t v, w;
     law_q(float_to_q24(obs[0]), float_to_q24(obs[1]), float_to_angle(obs[2]), float_to_q24(obs[2]),
-          float_to_q24(obs[3]), float_to_q24(obs[4]), &v, &w);
+          float_to_q24(obs[{v_obs}]), float_to_q24(obs[{v_obs + 1}]), &v, &w);
     action[0] = q24_to_float(clamp_q(ROUND_SHIFT((int64_t)v * INV_MAX_V_Q, 24), -ONE_Q, ONE_Q));
     action[1] = q24_to_float(clamp_q(ROUND_SHIFT((int64_t)w * INV_MAX_W_Q, 24), -ONE_Q, ONE_Q));
 }}
@@ -227,7 +231,7 @@ static int32_t pi_step_q(int32_t setpoint, int32_t measured, int32_t *integral_q
 }}
 
 {reset_c("pi_integral_q28", "0")}
-void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[5], const float wheel_speeds[2],
+void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[WMR_REF_DIM], const float wheel_speeds[2],
                          float voltages[2])
 {{
     int32_t dx = float_to_q24(ref[0] - pose[0]), dy = float_to_q24(ref[1] - pose[1]);
@@ -237,7 +241,8 @@ void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[5], 
     sin_cos_q30(heading, &sn, &c);
     xe = clamp_q(ROUND_SHIFT((int64_t)c * dx + (int64_t)sn * dy, 30), -POSITION_BOUND_Q, POSITION_BOUND_Q); /* (10) */
     ye = clamp_q(ROUND_SHIFT((int64_t)c * dy - (int64_t)sn * dx, 30), -POSITION_BOUND_Q, POSITION_BOUND_Q);
-    law_q(xe, ye, heading_error, angle_to_q24(heading_error), float_to_q24(ref[3]), float_to_q24(ref[4]), &v, &w);
+    law_q(xe, ye, heading_error, angle_to_q24(heading_error), float_to_q24(ref[{v_ref}]),
+          float_to_q24(ref[{v_ref + 1}]), &v, &w);
     s->started = 1;
     /* the inverse of (8) with steering priority: the turn is kept whole, the speed gets the headroom left */
     half = clamp_q(ROUND_SHIFT((int64_t)w * HALF_TRACK_OVER_R_Q, 24), -SETPOINT_LIMIT_Q, SETPOINT_LIMIT_Q);

@@ -230,6 +230,7 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
     mlp = ""
     if isinstance(policy, ClassicalPolicy):
         kind = classical_kind(policy)
+        extras = tuple(policy.env_kwargs.get("extra_observations", ()))  # a law that reads the reference ahead
     elif isinstance(policy, SB3Policy):
         kind = "mlp"
         residual = policy.residual or {}
@@ -253,6 +254,7 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
     feature_constants = {k: v for f in exported.values() for k, v in f.c_constants(p.max_wheel_speed_rad_per_s).items()}
     defines = [
         f"#define WMR_OBS_DIM {obs_dim}",
+        f"#define WMR_REF_DIM {7 if 'reference_ahead' in extras else 5}",
         f"#define WMR_POLICY_{kind.upper()} 1",
     ]
     constants = {
@@ -331,10 +333,16 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
                 gain = (f"clampf((sqrtf(obs[0] * obs[0] + obs[1] * obs[1]) - {float_literal(fade_start)}) * "
                         f"{float_literal(1.0 / (fade_m - fade_start))}, 0.0f, 1.0f)")  # fmt: skip
             in_env_frame = "        env_action(obs, action);\n" if any(frames) else ""
+            base_input, ahead = "obs", ""
+            if policy.base_ahead is not None:  # the law reads v_r and w_r 0.2 s ahead (the reference_ahead entries)
+                i = policy.base_ahead
+                base_input = "ahead"
+                ahead = (f"        float ahead[5];\n        ahead[0] = obs[0]; ahead[1] = obs[1]; ahead[2] = obs[2]; "
+                         f"ahead[3] = obs[{i}]; ahead[4] = obs[{i + 1}];\n")  # fmt: skip
             compose = f"""    {{ /* residual: clip(base(obs) + scale * a * fade, -1, 1), a in the env's frame */
         float base[2];
         float gain = {gain};
-{in_env_frame}        {base}(obs, base);
+{ahead}{in_env_frame}        {base}({base_input}, base);
         action[0] = clampf(base[0] + action[0] * {float_literal(sv)} * gain, -1.0f, 1.0f);
         action[1] = clampf(base[1] + action[1] * {float_literal(sw)} * gain, -1.0f, 1.0f);
     }}
@@ -369,6 +377,15 @@ void wmr_policy_act(const float *obs, float *action)
 """
     elif kind == "smc":
         body_policy = "void wmr_policy_act(const float *obs, float *action) { smc_act(obs, action); }\n"
+    elif getattr(policy, "ahead", None) is not None:  # v_r and w_r 0.2 s ahead in place of the current ones
+        i = policy.ahead
+        body_policy = f"""void wmr_policy_act(const float *obs, float *action)
+{{
+    float ahead[5];
+    ahead[0] = obs[0]; ahead[1] = obs[1]; ahead[2] = obs[2]; ahead[3] = obs[{i}]; ahead[4] = obs[{i + 1}];
+    kanayama_act(ahead, action);
+}}
+"""
     else:
         body_policy = "void wmr_policy_act(const float *obs, float *action) { kanayama_act(obs, action); }\n"
 
@@ -456,7 +473,7 @@ static float pi_step(float setpoint, float measured, float *integral)
 }}
 
 {reset_c("pi_integral", "0.0f")}
-void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[5], const float wheel_speeds[2],
+void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[WMR_REF_DIM], const float wheel_speeds[2],
                          float voltages[2])
 {{
     float obs[WMR_OBS_DIM], action[2], right, left;

@@ -14,9 +14,10 @@ from wmr_gym.rl.policies import ClassicalPolicy, SB3Policy
 API_DECLARATIONS = """/* The policy: one observation in the env's layout (WMR_OBS_DIM floats) to the action in
    [-1, 1]^2. */
 void wmr_policy_act(const float *obs, float *action);
-/* One control period: pose estimate (x, y, theta), reference (x_r, y_r, theta_r, v_r, w_r), measured wheel
-   speeds (right, left; rad/s) to the motor voltages (right, left; V). */
-void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[5], const float wheel_speeds[2],
+/* One control period: pose estimate (x, y, theta), reference (x_r, y_r, theta_r, v_r, w_r; a policy that
+   observes reference_ahead reads two more, v_r and w_r 0.2 s ahead: WMR_REF_DIM floats), measured wheel speeds
+   (right, left; rad/s) to the motor voltages (right, left; V). */
+void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[WMR_REF_DIM], const float wheel_speeds[2],
                          float voltages[2]);
 void wmr_controller_reset(wmr_state *s);
 """  # the header's functions, the same for the float and the fixed-point export

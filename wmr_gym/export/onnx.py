@@ -94,6 +94,8 @@ def env_policy_module(actor: Any, policy: SB3Policy) -> Any:
     signs, powers = torch.tensor(sign, dtype=torch.float32), torch.tensor(power, dtype=torch.float32)
     scales, inv_limits = torch.tensor(scale, dtype=torch.float32), torch.tensor(inverse, dtype=torch.float32)
     fade_m, fade_start = residual.get("fade_m"), float(residual.get("fade_start_m", 0.0) or 0.0)
+    # where the base law reads v_r and w_r: the current ones, or those 0.2 s ahead (base_ahead)
+    ahead = (3, 4) if policy.base_ahead is None else (policy.base_ahead, policy.base_ahead + 1)
 
     class EnvPolicy(torch.nn.Module):
         def __init__(self) -> None:
@@ -121,7 +123,7 @@ def env_policy_module(actor: Any, policy: SB3Policy) -> Any:
             return torch.clamp(self._base(obs) + residual_action, -1.0, 1.0)
 
         def _base(self, obs: torch.Tensor) -> torch.Tensor:
-            xe, ye, te, vr, wr = (obs[:, i : i + 1] for i in range(5))
+            xe, ye, te, vr, wr = (obs[:, i : i + 1] for i in (0, 1, 2, *ahead))
             if isinstance(base, FeedforwardController):
                 v, w = vr * torch.cos(te), wr
             elif isinstance(base, KanayamaController):

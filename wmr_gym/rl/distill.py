@@ -130,6 +130,13 @@ class Student:
     def normalise(self, view: np.ndarray) -> np.ndarray:
         return self.normalizer.normalize_obs(view)
 
+    def base_action(self, obs: np.ndarray) -> np.ndarray:
+        """The base law's action on the env's observation(s), reading the velocities ahead with ``base_ahead``."""
+        from wmr_gym.rl.residual import ahead_index, base_observation
+
+        index = ahead_index(self.features, self.residual.get("base_ahead", False))
+        return self.base.predict(base_observation(obs, index))[0]
+
     def output(self, normalised: Any) -> Any:
         """The actor's mean for normalised views (a torch tensor (N, d) -> (N, 2))."""
         features = self.policy.extract_features(normalised, self.policy.pi_features_extractor)
@@ -145,8 +152,7 @@ class Student:
         residual = self.residual
         action = env_action(np.clip(raw, -1.0, 1.0), obs, bool(residual.get("travel_frame")),
                             bool(residual.get("speed_frame")))  # fmt: skip
-        base_action, _ = self.base.predict(obs)
-        return compose(base_action, action, residual.get("scale", 1.0))
+        return compose(self.base_action(obs), action, residual.get("scale", 1.0))
 
 
 def _expert(name: str, env: Any) -> Any:
@@ -169,7 +175,7 @@ def rollout(env: Any, expert: Any, student: Student, states: int, seed: int,
     views, targets, lost, steps = [], [], 0, -(-states // env.num_envs)
     for _ in range(steps):
         expert_action, _ = expert.predict(obs)
-        base_action, _ = student.base.predict(obs)
+        base_action = student.base_action(obs)
         targets.append(residual_target(expert_action, base_action, obs, student.residual))
         views.append(student.view(obs))
         action = student.env_actions(obs) if student_drives else expert_action

@@ -31,7 +31,7 @@ from wmr_gym.envs.observation import feature_names
 from wmr_gym.model.checks import whole
 from wmr_gym.model.params import RobotParams
 from wmr_gym.rl.manifest import DATA_FILES, RUN_FILES, RunManifest, file_sha256, run_record  # noqa: F401
-from wmr_gym.rl.residual import agent_observation, base_law, compose, env_action
+from wmr_gym.rl.residual import agent_observation, ahead_index, base_law, base_observation, compose, env_action
 from wmr_gym.rl.run_files import read_safe_files
 
 OBSERVATION_KWARGS = ("extra_observations",)  # the env arguments a trained agent's observation layout depends on
@@ -56,14 +56,30 @@ class ClassicalPolicy:
         self.controller = controller.with_limits(*_nominal_limits())
         self.env_kwargs: dict[str, Any] = {}
         self.observed = "error state (10) + reference velocities"
+        # a law that reads the reference ahead (ControllerEntry.reads_ahead) needs the env to observe it
+        self.ahead: int | None = None
+        if self.entry is not None and self.entry.reads_ahead:
+            self.env_kwargs = {"extra_observations": ("reference_ahead",)}
+            self.ahead = len(feature_names(()))  # right after the default observation
+            self.observed += " + v_r and w_r 0.2 s ahead"
 
     def bind(self, env: Any) -> ClassicalPolicy:
         """Use ``env``'s command limits (what action +-1 stands for on its robot); returns self."""
         self.controller.with_limits(*env_command_limits(env))
+        if self.ahead is not None:
+            target = getattr(env, "unwrapped", env)
+            features = getattr(target, "observation_features", None)
+            if features is None and hasattr(env, "get_attr"):
+                features = env.get_attr("observation_features")[0]
+            if features is not None:
+                try:
+                    self.ahead = ahead_index(tuple(features), True, self.name)
+                except ValueError as exc:
+                    raise ValueError(f"{exc}: make the env with **policy.env_kwargs") from exc
         return self
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        return self.controller.predict(observation, state, episode_start, deterministic)
+        return self.controller.predict(base_observation(observation, self.ahead), state, episode_start, deterministic)
 
 
 class MPCPolicy:
@@ -189,6 +205,7 @@ class SB3Policy:
                              f"describes {len(self.observation_features)} features")  # fmt: skip
         self.residual = manifest.residual
         self.base = None
+        self.base_ahead: int | None = None  # where the base law reads the velocities ahead (residual.ahead_index)
         if self.residual:
             recorded = manifest.residual_base_gains  # agents/train.py records the gains it trained on
             try:
@@ -198,6 +215,10 @@ class SB3Policy:
             except (TypeError, ValueError) as exc:
                 raise ValueError(f"{run_dir / 'manifest.json'}: bad residual base: {exc}") from exc
             self.base = law.with_limits(*_nominal_limits())
+            try:
+                self.base_ahead = ahead_index(self.observation_features, self.residual.get("base_ahead", False))
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"{run_dir / 'manifest.json'}: bad residual base: {exc}") from exc
         inputs = ", ".join(manifest.observation)
         residual = self.residual or {}
         self._frames = (bool(residual.get("travel_frame")), bool(residual.get("speed_frame")))  # the agent's frames
@@ -296,7 +317,8 @@ class SB3Policy:
         if self.base is not None:
             action = env_action(action, obs, *self._frames)
             fade_m, fade_start_m = self.residual.get("fade_m"), self.residual.get("fade_start_m", 0.0)
-            action = compose(self.base.predict(obs)[0], action, self.residual["scale"], obs, fade_m, fade_start_m)
+            base = self.base.predict(base_observation(obs, self.base_ahead))[0]
+            action = compose(base, action, self.residual["scale"], obs, fade_m, fade_start_m)
         return np.asarray(action, dtype=np.float32), state
 
 

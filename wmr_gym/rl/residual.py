@@ -6,7 +6,9 @@
 The applied (normalised) action is ``clip(base(obs) + scale * a, -1, 1)`` (optionally faded near the
 reference, ``fade_m`` and ``fade_start_m``), where ``base`` is the controller's ``predict`` on the env's own
 observation (the paper's SMC, the tuned SMC or the kinematic feedforward) and ``a`` in [-1, 1]^2 the agent's,
-optionally chosen in the travel and speed frames (``travel_frame``, ``speed_frame``). With ``a = 0`` the env
+optionally chosen in the travel and speed frames (``travel_frame``, ``speed_frame``); with ``base_ahead`` the
+controller reads the reference's velocities 0.2 s ahead (the ``reference_ahead`` feature) in place of v_r and w_r,
+so that it anticipates the motors' lag. With ``a = 0`` the env
 behaves exactly as under the controller, so the agent starts from its law and learns what to change. Rewards and
 episodes are the env's, observations too unless a frame is asked for. ``info["base_action"]`` (single env) reports
 the controller's part.
@@ -101,6 +103,30 @@ def base_controller(controller: TrackingController | str | None, env: Any) -> Tr
     return base_law("smc" if controller is None else controller).with_limits(*env_command_limits(env))
 
 
+def ahead_index(features: tuple[str, ...], base_ahead: Any, what: str = "base_ahead") -> int | None:
+    """Where the base law finds the reference's velocities ahead (the index of ``v_r_ahead`` in ``features``) if
+    ``base_ahead``, else None; ``what`` names the law in the error."""
+    if not boolean("base_ahead", base_ahead):
+        return None
+    if "v_r_ahead" not in features:
+        raise ValueError(f"{what} needs the env's reference_ahead feature (extra_observations=[..., "
+                         f"'reference_ahead']); the observation is {list(features)}")  # fmt: skip
+    return tuple(features).index("v_r_ahead")
+
+
+def base_observation(obs: Any, index: int | None) -> Any:
+    """What the base law reads of the env's observation(s): the observation itself, or with ``index`` (from
+    ``ahead_index``) v_r and w_r replaced by the velocities ahead at ``index`` and ``index + 1``."""
+    if index is None:
+        return obs
+    seen = np.array(obs, copy=True)
+    if seen.ndim == 0 or seen.shape[-1] < index + 2:
+        raise ValueError(f"the base law reads v_r and w_r ahead at entries {index} and {index + 1} of the "
+                         f"observation, which has shape {seen.shape}")  # fmt: skip
+    seen[..., 3:5] = seen[..., index : index + 2]
+    return seen
+
+
 def _check_fade(fade_m: float | None, fade_start_m: float) -> tuple[float | None, float]:
     if fade_m is not None and not (np.isfinite(fade_m) and fade_m > 0):
         raise ValueError(f"fade_m must be None or a finite distance > 0 in m, got {fade_m!r}")
@@ -122,19 +148,21 @@ class _Residual:
 
     travel_frame: bool
     speed_frame: bool
+    base_ahead: int | None  # where the base law reads the velocities ahead (ahead_index), or None
     _features: tuple[str, ...]
 
     def _agent_view(self, obs: np.ndarray) -> np.ndarray:
         return agent_observation(obs, self._features, self.travel_frame, self.speed_frame)
 
     def _setup(self, controller: Any, scale: Any, fade_m: Any, fade_start_m: Any, travel_frame: Any,
-               speed_frame: Any, env: Any) -> None:
+               speed_frame: Any, base_ahead: Any, env: Any) -> None:
         """What both wrappers' __init__ do after the base class's: the base law for ``env``, the scale, the fade
         and the frames."""
         self.controller = base_controller(controller, env)
         self.scale = _check_scale(scale)
         self.fade_m, self.fade_start_m = _check_fade(fade_m, fade_start_m)
         self._setup_frames(travel_frame, speed_frame)
+        self.base_ahead = ahead_index(self._features, base_ahead)
         self._obs: np.ndarray | None = None
 
     def _setup_frames(self, travel_frame: Any, speed_frame: Any) -> None:
@@ -157,7 +185,7 @@ class _Residual:
     def _residual_step(self, action: Any):
         if self._obs is None:
             raise RuntimeError("call reset() before step()")
-        base, _ = self.controller.predict(self._obs)
+        base, _ = self.controller.predict(base_observation(self._obs, self.base_ahead))
         action = env_action(action, self._obs, self.travel_frame, self.speed_frame)
         applied = compose(base, action, self.scale, self._obs, self.fade_m, self.fade_start_m)
         obs, reward, terminated, truncated, info = self.env.step(applied)
@@ -191,6 +219,8 @@ class ResidualControl(_Residual, gym.Wrapper):  # type: ignore[misc]  # gymnasiu
             divided and time integrals multiplied by k = |v_r| / 0.2 m/s, its action multiplied by k, so every
             reference looks to it like one at 0.2 m/s with the same curvature. Its observation space is then
             unbounded (the rescaled entries leave the env's bounds).
+        base_ahead: the base controller reads v_r and w_r 0.2 s ahead (the env's ``reference_ahead`` feature, which
+            it must observe) in place of the current ones: a law that anticipates the motors' lag.
     """
 
     def __init__(
@@ -202,9 +232,10 @@ class ResidualControl(_Residual, gym.Wrapper):  # type: ignore[misc]  # gymnasiu
         fade_start_m: float = 0.0,
         travel_frame: bool = False,
         speed_frame: bool = False,
+        base_ahead: bool = False,
     ) -> None:
         gym.Wrapper.__init__(self, env)
-        self._setup(controller, scale, fade_m, fade_start_m, travel_frame, speed_frame, env)
+        self._setup(controller, scale, fade_m, fade_start_m, travel_frame, speed_frame, base_ahead, env)
 
     def step(self, action: Any):
         base, result = self._residual_step(action)
@@ -224,9 +255,10 @@ class ResidualControlVector(_Residual, gym.vector.VectorWrapper):  # type: ignor
         fade_start_m: float = 0.0,
         travel_frame: bool = False,
         speed_frame: bool = False,
+        base_ahead: bool = False,
     ) -> None:
         gym.vector.VectorWrapper.__init__(self, env)
-        self._setup(controller, scale, fade_m, fade_start_m, travel_frame, speed_frame, env.unwrapped)
+        self._setup(controller, scale, fade_m, fade_start_m, travel_frame, speed_frame, base_ahead, env.unwrapped)
 
     def step(self, actions: Any):
         return self._residual_step(actions)[1]
