@@ -3,6 +3,9 @@
     python benchmarks/student_fade.py                    # seed 0 of mpc_student_kanayama, every candidate fade
     python benchmarks/student_fade.py --seeds 0 1 --fades 0.01 0.02
     python benchmarks/student_fade.py --seeds 0 1 2 --write-agent agents/pretrained/mpc_student_kanayama_faded
+    python benchmarks/student_fade.py --agent mpc_student_kanayama_ahead --law kanayama_tuned_ahead --seeds 0 \
+        --fades 0.7 --out benchmarks/results/deployment/ahead \
+        --write-agent agents/pretrained/mpc_student_kanayama_ahead_faded
 
 The student on the tuned Kanayama law (agents/pretrained/mpc_student_kanayama) imitates the MPC's large
 corrections well and its millimetre ones badly: at steady state its network leaves an offset, most of all on the
@@ -66,6 +69,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seeds", type=whole_number(0, 99), nargs="+", default=[0], help="training seeds (0)")
     parser.add_argument("--fades", type=real_number(0.0, 1.0, low_open=True, unit="m"), nargs="+",
                         help="candidate fade_m values (default 0.005 to 1, and none)")
+    parser.add_argument("--law", default="kanayama_tuned",
+                        help="the student's base law, measured alone beside it (default kanayama_tuned)")  # fmt: skip
     parser.add_argument("--episodes", type=whole_number(1, 256), default=8, help="episodes a cell and start (8)")
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "deployment")
     parser.add_argument("--write-agent", type=Path, metavar="FOLDER",
@@ -85,8 +90,12 @@ def main(argv: list[str] | None = None) -> int:
         if not getattr(students[seed], "residual", None):
             parser.error(f"--agent {args.agent} is not a residual agent: it has no correction to fade")
     results: dict = {"cells": list(CELLS), "episodes_per_cell_and_start": args.episodes, "seeds": {}}
-    results["kanayama_tuned"] = measure(load_policy("kanayama_tuned"), args.episodes)
-    print(f"kanayama_tuned: {results['kanayama_tuned']}", flush=True)
+    try:
+        law = load_policy(args.law)
+    except ValueError as exc:
+        parser.error(f"--law {args.law!r}: {exc}")
+    results[args.law] = measure(law, args.episodes)
+    print(f"{args.law}: {results[args.law]}", flush=True)
     for seed, student in students.items():
         rows = {}
         for fade in fades:
