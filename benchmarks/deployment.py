@@ -24,7 +24,8 @@ ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_COMPARISONS = [ROOT / "benchmarks" / "results" / "deployment" / "comparison", ROOT / "docs" / "comparison",
                        ROOT / "benchmarks" / "results" / "deployment" / "comparison_kanayama",  # students on Kanayama
                        ROOT / "benchmarks" / "results" / "training_speed" / "comparison_ppo_3m",  # plain PPO, 3 M
-                       ROOT / "benchmarks" / "results" / "training_speed" / "comparison_e3"]  # 3 epochs, 1 M
+                       ROOT / "benchmarks" / "results" / "training_speed" / "comparison_e3",  # 3 epochs, 1 M
+                       ROOT / "benchmarks" / "results" / "deployment" / "comparison_ahead"]  # the reference 0.2 s ahead
 FIXED_SUFFIX = " (fixed point)"
 
 
@@ -74,7 +75,8 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--mcu", type=Path, nargs="+",
                         default=[ROOT / "benchmarks" / "results" / "mcu_cost.json",
                                  ROOT / "benchmarks" / "results" / "mpc_mcu" / "mcu_cost.json",
-                                 ROOT / "benchmarks" / "results" / "deployment" / "mcu" / "mcu_cost.json"])  # fmt: skip
+                                 ROOT / "benchmarks" / "results" / "deployment" / "mcu" / "mcu_cost.json",
+                                 ROOT / "benchmarks" / "results" / "deployment" / "mcu_ahead" / "mcu_cost.json"])  # fmt: skip
     parser.add_argument("--out", type=Path, default=ROOT / "docs" / "deployment")
     args = parser.parse_args(argv)
     missing = [str(p) for p in [*args.comparison, *args.mcu] if not p.exists()]

@@ -44,10 +44,11 @@ FADES = (None, 0.005, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 1.0)
 RMS_TOLERANCE = 1.01  # the chosen fade's RMS error at most 1 % above the unfaded student's
 
 
-def with_fade(policy, fade_m: float | None):
-    """A copy of the SB3Policy ``policy`` whose residual fades over ``fade_m`` (None: no fade)."""
+def with_fade(policy, fade_m: float | None, fade_start_m: float = 0.0):
+    """A copy of the SB3Policy ``policy`` whose residual fades over ``fade_m`` (None: no fade), to zero at
+    ``fade_start_m``."""
     faded = copy.copy(policy)
-    faded.residual = {**policy.residual, "fade_m": fade_m, "fade_start_m": 0.0}
+    faded.residual = {**policy.residual, "fade_m": fade_m, "fade_start_m": fade_start_m if fade_m else 0.0}
     return faded
 
 
@@ -71,6 +72,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="candidate fade_m values (default 0.005 to 1, and none)")
     parser.add_argument("--law", default="kanayama_tuned",
                         help="the student's base law, measured alone beside it (default kanayama_tuned)")  # fmt: skip
+    parser.add_argument("--fade-start-m", type=real_number(0.0, 0.5, unit="m"), default=0.0,
+                        help="where every candidate fade reaches zero: below it the law acts alone (default 0)")
     parser.add_argument("--episodes", type=whole_number(1, 256), default=8, help="episodes a cell and start (8)")
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "deployment")
     parser.add_argument("--write-agent", type=Path, metavar="FOLDER",
@@ -81,6 +84,8 @@ def main(argv: list[str] | None = None) -> int:
 
     torch.set_num_threads(1)
     fades = [None, *args.fades] if args.fades else list(FADES)
+    if any(fade is not None and fade <= args.fade_start_m for fade in fades):
+        parser.error(f"--fade-start-m {args.fade_start_m:g} must lie below every candidate fade ({fades[1:]})")
     students = {}
     for seed in args.seeds:  # every one loaded before anything runs
         try:
@@ -99,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
     for seed, student in students.items():
         rows = {}
         for fade in fades:
-            rows[str(fade)] = measure(with_fade(student, fade), args.episodes)
+            rows[str(fade)] = measure(with_fade(student, fade, args.fade_start_m), args.episodes)
             print(f"{args.agent} seed {seed}, fade_m {fade}: {rows[str(fade)]}", flush=True)
         results["seeds"][str(seed)] = rows
     plain = {s: rows["None"] for s, rows in results["seeds"].items()}
@@ -115,11 +120,11 @@ def main(argv: list[str] | None = None) -> int:
     print(f"chosen fade_m: {results['chosen_fade_m']}; wrote {args.out / 'fade_selection.json'}")
     if args.write_agent is not None:
         chosen = results["chosen_fade_m"]
-        write_faded_agent(args.agent, None if chosen == "None" else float(chosen), args.write_agent)
+        write_faded_agent(args.agent, None if chosen == "None" else float(chosen), args.write_agent, args.fade_start_m)
     return 0
 
 
-def write_faded_agent(agent: str, fade_m: float | None, folder: Path) -> None:
+def write_faded_agent(agent: str, fade_m: float | None, folder: Path, fade_start_m: float = 0.0) -> None:
     """Every seed of ``agent`` with its residual's fade set to ``fade_m``: the same files (the same network and
     normaliser, their checksums unchanged) and a manifest that records the fade and where it came from."""
     import shutil
@@ -137,13 +142,14 @@ def write_faded_agent(agent: str, fade_m: float | None, folder: Path) -> None:
         shutil.copytree(source / f"seed_{seed}", target, ignore=shutil.ignore_patterns("checkpoints", "best",
                                                                                         "tensorboard"))  # fmt: skip
         manifest = json.loads((target / "manifest.json").read_text())
-        manifest["residual"] = {**manifest["residual"], "fade_m": fade_m, "fade_start_m": 0.0}
+        manifest["residual"] = {**manifest["residual"], "fade_m": fade_m,
+                                "fade_start_m": fade_start_m if fade_m else 0.0}  # fmt: skip
         manifest["name"] = f"{folder.name}_seed{seed}"
         manifest["source"] = "benchmarks/student_fade.py"
         manifest["command"] = " ".join(["python", *sys.argv])
         manifest["date"] = time.strftime("%Y-%m-%d %H:%M:%S")
         (target / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")
-        print(f"wrote {target} (fade_m {fade_m})")
+        print(f"wrote {target} (fade_m {fade_m}, fade_start_m {fade_start_m if fade_m else 0.0})")
 
 
 if __name__ == "__main__":

@@ -32,7 +32,8 @@ DOCS = ROOT / "docs" / "agents.md"
 PACKAGE = ROOT / "wmr_gym" / "agents"
 SCORES = ROOT / "docs" / "deployment" / "deployment.json"
 DATA_FILES = ("manifest.json", "policy.json", "policy.pt", "normalizer.npz")
-PACKAGED = ("residual_ppo_tuned_frames", "ppo_feedforward_speed", "mpc_student", "mpc_student_kanayama_faded")
+PACKAGED = ("residual_ppo_tuned_frames", "ppo_feedforward_speed", "mpc_student", "mpc_student_kanayama_faded",
+            "mpc_student_kanayama_ahead_faded")
 
 DESCRIPTIONS = {
     "residual_ppo_tuned_frames": "PPO correcting the tuned SMC, in the travel and speed frames (a headline agent)",
@@ -53,6 +54,10 @@ DESCRIPTIONS = {
     "mpc_student_kanayama_ppo_warmup": "mpc_student_kanayama fine-tuned by PPO after a critic warm-up (200k steps)",
     "mpc_student_kanayama_faded": "mpc_student_kanayama with its correction faded out within 0.7 m of the reference "
     "(chosen on validation: benchmarks/student_fade.py)",
+    "mpc_student_kanayama_ahead": "the MPC distilled by DAgger onto the tuned Kanayama law fed the reference 0.2 s "
+    "ahead (reference_ahead, base_ahead): the law plus a 64-64 correction, in the frames",
+    "mpc_student_kanayama_ahead_faded": "mpc_student_kanayama_ahead with its correction faded out within 0.7 m of the "
+    "reference",
     "ppo_fast_3m": "plain PPO in the fast configuration at 3 M steps",
     "residual_ppo_tuned_frames_fast": "residual_ppo_tuned_frames trained with the fast configuration (1 M steps)",
     "residual_ppo_tuned_frames_fast_3m": "residual_ppo_tuned_frames trained with the fast configuration (3 M steps)",

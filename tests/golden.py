@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = Path(__file__).parent / "data" / "golden.json"
 PRETRAINED = ROOT / "agents" / "pretrained"
 LEGACY = ROOT / "agents" / "legacy"  # the single runs of the first comparison
-CLASSICAL_LAWS = ("smc", "smc_tuned", "kanayama", "kanayama_tuned")
+CLASSICAL_LAWS = ("smc", "smc_tuned", "kanayama", "kanayama_tuned", "kanayama_tuned_ahead")
 # the comparison pin: one cell of each kind, two seed-matched episodes, 2 s each
 PIN_SECONDS = 2.0
 PIN_EPISODES = 2

@@ -57,17 +57,22 @@ IN_FRAMES = [str(ROOT / "agents/pretrained" / name / "seed_0")
              for name in ("residual_ppo_tuned_frames", "ppo_feedforward_speed", "ppo_feedforward")]  # fmt: skip
 # the MPC distilled onto the tuned Kanayama law, in the frames: the C and ONNX compose it with that law's gains
 ON_KANAYAMA = str(ROOT / "agents/pretrained/mpc_student_kanayama/seed_0")
-FRAMED = (*IN_FRAMES, ON_KANAYAMA)  # the networks in the frames: tested driving backwards and fast too
+# the same on the law fed the reference 0.2 s ahead, which the network observes too (WMR_REF_DIM 7)
+ON_KANAYAMA_AHEAD = str(ROOT / "agents/pretrained/mpc_student_kanayama_ahead/seed_0")
+FRAMED = (*IN_FRAMES, ON_KANAYAMA, ON_KANAYAMA_AHEAD)  # the networks in the frames: tested backwards and fast too
 ALL = [(spec, False) for spec in POLICIES + IN_FRAMES] + [("kanayama_tuned", False), (RESIDUAL_ON_TUNED, False),
                                                           (ON_KANAYAMA, False)]  # fmt: skip
 ALL += FIXED_POINT
 AHEAD = [("kanayama_tuned_ahead", False), ("kanayama_tuned_ahead", True)]  # the law fed v_r and w_r 0.2 s ahead
+# and the student on it, in float32 (its fixed point is among FIXED_NETWORKS)
 ALL += AHEAD
+AHEAD_FIRMWARE = [*AHEAD, (ON_KANAYAMA_AHEAD, False)]
 # every shipped network family in fixed point (wmr_gym.export.quantize): PPO; residual on the SMC, the tuned SMC and
 # the feedforward; the travel and speed frames; SAC with its Hardtanh
 FIXED_NETWORKS = [(str(ROOT / "agents/legacy/ppo"), True), (str(ROOT / "agents/legacy/residual_ppo"), True),
                   (RESIDUAL_ON_TUNED, True), *((spec, True) for spec in IN_FRAMES),
-                  (str(ROOT / "agents/pretrained/sac/seed_0"), True), (ON_KANAYAMA, True)]  # fmt: skip
+                  (str(ROOT / "agents/pretrained/sac/seed_0"), True), (ON_KANAYAMA, True),
+                  (ON_KANAYAMA_AHEAD, True)]  # fmt: skip
 ALL += FIXED_NETWORKS
 FIXED_NETWORK_BOUND = 2e-3  # |C - Python| per action component, the issue's target; measured 4e-5 to 1.1e-3 (SAC)
 
@@ -124,7 +129,8 @@ def test_the_c_policy_matches_python_on_10000_observations(case, tmp_path):
 
 @needs_compiler
 @pytest.mark.parametrize("case", [("smc", False), (str(ROOT / "agents/legacy/residual_ppo"), False),
-                                  ("smc", True), (IN_FRAMES[0], True), (IN_FRAMES[1], True), (ON_KANAYAMA, True)],
+                                  ("smc", True), (IN_FRAMES[0], True), (IN_FRAMES[1], True), (ON_KANAYAMA, True),
+                                  (ON_KANAYAMA_AHEAD, True)],
                          ids=variant_id)  # fmt: skip
 def test_a_20_s_episode_driven_by_the_c_stays_within_1_mm_of_python(case, tmp_path):
     spec, fixed = case
@@ -166,7 +172,7 @@ def test_the_firmware_step_gives_the_envs_voltages(case, tmp_path):
 
 
 @needs_compiler
-@pytest.mark.parametrize("case", AHEAD, ids=variant_id)
+@pytest.mark.parametrize("case", AHEAD_FIRMWARE, ids=variant_id)
 def test_the_firmware_step_reads_the_reference_ahead_from_ref_5_and_6(case, tmp_path):
     """A law fed v_r and w_r 0.2 s ahead, on the figure-eight (whose speed and turn change): the firmware step
     takes the seven-float reference sample and gives the env's voltages."""
@@ -216,7 +222,7 @@ ONNX_BOUND = 1e-4  # |ONNX - predict| per action component: the residual's base 
 
 
 @pytest.mark.parametrize("spec", [str(ROOT / "agents/legacy/ppo"), str(ROOT / "agents/legacy/residual_ppo"),
-                                  RESIDUAL_ON_TUNED, *IN_FRAMES, ON_KANAYAMA],
+                                  RESIDUAL_ON_TUNED, *IN_FRAMES, ON_KANAYAMA, ON_KANAYAMA_AHEAD],
                          ids=lambda s: variant_id((s, False)))  # fmt: skip
 def test_onnx_of_the_envs_observation_matches_predict_and_the_network_graph_its_view(spec, tmp_path):
     """policy.onnx takes the env's observation and gives the env's action (frames, network, residual composition);
