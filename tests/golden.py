@@ -1,11 +1,15 @@
 """Golden files that pin the generated C of every shipped policy and the comparison's numbers across refactors.
 
-    python tests/golden.py      # re-record tests/data/golden.json (only when a change is meant to alter the
-                                # generated C or the comparison's numbers, and say so in the commit)
+    python tests/golden.py          # re-record this platform's pins in tests/data/golden.json, keep the others'
+    python tests/golden.py --fresh  # drop the other platforms' rows too (a change meant to alter the numbers)
 
-``test_golden.py`` recomputes these and compares. The C is text, so its hash is platform-independent up to
-NumPy's float formatting (``repr``); the comparison rows are pinned on the platform they were recorded on (as the
-trajectory pins are) and to 1e-9 elsewhere.
+Re-record only when a change is meant to alter the generated C or the comparison's numbers (then with ``--fresh``,
+and say so in the commit), or to pin new agents (without it: the other platforms' rows stay, for the agents they
+have). ``test_golden.py`` recomputes these and compares. The C is text, so its hash is platform-independent up to
+NumPy's float formatting (``repr``). The comparison rows are pinned per platform (``platform_fingerprint``: NumPy's
+SIMD paths and torch's kernels change the last bits, and a learned agent's closed loop grows them to percent in
+its chattering metrics): bit for bit on a platform with a recording, for the rows recorded there; on one without,
+the classical laws' rows (float64 NumPy, no network) to 1e-9 against any recording.
 """
 
 from __future__ import annotations
@@ -84,10 +88,24 @@ def comparison_specs() -> list[str]:
     return [*CLASSICAL_LAWS, *(str(p) for p in agents)]
 
 
-def record() -> dict:
+def recorded_rows(data: dict) -> dict[str, list[dict]]:
+    """platform fingerprint -> its recorded comparison rows, from golden.json's data (either layout)."""
+    if "comparison_rows_by_platform" in data:
+        return dict(data["comparison_rows_by_platform"])
+    return {data["platform"]: data["comparison_rows"]} if "comparison_rows" in data else {}
+
+
+def row_identity(row: dict) -> tuple:
+    """What names a row: the policy, its training seed, the cell and the episode's env seed."""
+    return tuple(row.get(k) for k in ("policy", "training_seed", "kind", "reference", "disturbance", "start", "seed"))
+
+
+def record(platform: str, previous: dict | None = None) -> dict:
+    """The pins of this ``platform``, beside the other platforms' rows of ``previous`` (golden.json's data)."""
     runs = [str(p) for p in shipped_runs()]
-    rows = comparison_rows(comparison_specs())
-    return {"c": c_digests([*CLASSICAL_LAWS, *runs]), "comparison_rows": rows}
+    rows = json.loads(json.dumps(comparison_rows(comparison_specs()), default=float))
+    by_platform = {k: v for k, v in recorded_rows(previous or {}).items() if k != platform}
+    return {"c": c_digests([*CLASSICAL_LAWS, *runs]), "comparison_rows_by_platform": {platform: rows, **by_platform}}
 
 
 def rows_equal(recorded: list[dict], now: list[dict], atol: float = 0.0) -> list[str]:
@@ -118,10 +136,13 @@ if __name__ == "__main__":
     import wmr_gym  # noqa: F401
 
     torch.set_num_threads(1)
-    data = record()
     sys.path.insert(0, str(ROOT))
     from tests.trajectory_pins import platform_fingerprint
 
-    data["platform"] = platform_fingerprint()
+    previous = None if "--fresh" in sys.argv[1:] or not GOLDEN.exists() else json.loads(GOLDEN.read_text())
+    here = platform_fingerprint()
+    data = record(here, previous)
     GOLDEN.write_text(json.dumps(data, indent=1, default=float) + "\n")
-    print(f"wrote {GOLDEN}: {len(data['c'])} C digests, {len(data['comparison_rows'])} comparison rows")
+    rows = data["comparison_rows_by_platform"]
+    print(f"wrote {GOLDEN}: {len(data['c'])} C digests, {len(rows[here])} comparison rows on {here}; "
+          f"kept {', '.join(f'{len(v)} on {k}' for k, v in rows.items() if k != here) or 'no other platform'}")

@@ -6,7 +6,18 @@ import json
 
 import pytest
 
-from tests.golden import CLASSICAL_LAWS, GOLDEN, c_digests, comparison_rows, comparison_specs, rows_equal, shipped_runs
+from tests.golden import (
+    CLASSICAL_LAWS,
+    GOLDEN,
+    ROOT,
+    c_digests,
+    comparison_rows,
+    comparison_specs,
+    recorded_rows,
+    row_identity,
+    rows_equal,
+    shipped_runs,
+)
 from tests.trajectory_pins import platform_fingerprint
 
 
@@ -25,7 +36,33 @@ def test_the_generated_c_of_every_shipped_policy_is_unchanged(recorded):
 
 @pytest.mark.slow
 def test_the_comparisons_rows_are_unchanged(recorded):
-    same_platform = recorded["platform"] == platform_fingerprint()
-    now = json.loads(json.dumps(comparison_rows(comparison_specs()), default=float))  # as recorded
-    problems = rows_equal(recorded["comparison_rows"], now, atol=0.0 if same_platform else 1e-9)
+    """Bit for bit where this platform has a recording (its rows: the agents pinned there), else the classical
+    laws' rows to 1e-9 against any recording."""
+    by_platform = recorded_rows(recorded)
+    here = platform_fingerprint()
+    now = {row_identity(row): row for row in json.loads(json.dumps(comparison_rows(comparison_specs()),
+                                                                     default=float))}  # as recorded; fmt: skip
+    if here in by_platform:
+        pinned, atol = by_platform[here], 0.0
+    else:
+        pinned, atol = [row for row in next(iter(by_platform.values())) if row["policy"] in CLASSICAL_LAWS], 1e-9
+    missing = [row_identity(row) for row in pinned if row_identity(row) not in now]
+    assert not missing, f"pinned rows no longer computed: {missing[:5]}"
+    problems = rows_equal(pinned, [now[row_identity(row)] for row in pinned], atol=atol)
     assert not problems, "\n".join(problems[:20])
+
+
+def test_every_platforms_recording_agrees_with_the_shipped_agents(recorded):
+    """Each platform's rows name only policies that still ship, and the classical laws' rows agree across
+    platforms to 1e-9 (the platforms differ in the last bits, not in what was run)."""
+    by_platform = recorded_rows(recorded)
+    specs = {str(p) for p in comparison_specs()} | set(CLASSICAL_LAWS)
+    names = {spec.replace(str(ROOT) + "/", "") for spec in specs}
+    classical = {}
+    for platform, rows in by_platform.items():
+        assert {row["policy"] for row in rows} <= names, platform
+        classical[platform] = {row_identity(row): row for row in rows if row["policy"] in CLASSICAL_LAWS}
+    first, *others = classical.values()
+    for other in others:
+        shared = sorted(set(first) & set(other), key=str)
+        assert shared and not rows_equal([first[k] for k in shared], [other[k] for k in shared], atol=1e-9)
