@@ -25,7 +25,8 @@ DEFAULT_COMPARISONS = [ROOT / "benchmarks" / "results" / "deployment" / "compari
                        ROOT / "benchmarks" / "results" / "deployment" / "comparison_kanayama",  # students on Kanayama
                        ROOT / "benchmarks" / "results" / "training_speed" / "comparison_ppo_3m",  # plain PPO, 3 M
                        ROOT / "benchmarks" / "results" / "training_speed" / "comparison_e3",  # 3 epochs, 1 M
-                       ROOT / "benchmarks" / "results" / "deployment" / "comparison_ahead"]  # the reference 0.2 s ahead
+                       ROOT / "benchmarks" / "results" / "deployment" / "comparison_ahead",  # the reference 0.2 s ahead
+                       ROOT / "benchmarks" / "results" / "training_speed" / "comparison_sac_gs4"]  # SAC, 4 x the ratio
 FIXED_SUFFIX = " (fixed point)"
 
 

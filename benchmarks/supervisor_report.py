@@ -56,8 +56,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--supervised", type=Path, nargs="+",
                         default=[ROOT / "benchmarks" / "results" / "supervisor" / name
-                                 for name in ("comparison", "comparison_rest", "comparison_students", "comparison_e3")],
-                        help="the supervised comparisons' folders (default: the two of docs/safety.md)")  # fmt: skip
+                                 for name in ("comparison", "comparison_rest", "comparison_students", "comparison_e3",
+                                              "comparison_ahead", "comparison_sac_gs4")],
+                        help="the supervised comparisons' folders (default: those of docs/safety.md)")  # fmt: skip
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "supervisor")
     args = parser.parse_args(argv)
     missing = [str(p / "episodes.csv") for p in args.supervised if not (p / "episodes.csv").exists()]
