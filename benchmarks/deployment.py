@@ -77,7 +77,8 @@ def main(argv: list[str] | None = None) -> None:
                         default=[ROOT / "benchmarks" / "results" / "mcu_cost.json",
                                  ROOT / "benchmarks" / "results" / "mpc_mcu" / "mcu_cost.json",
                                  ROOT / "benchmarks" / "results" / "deployment" / "mcu" / "mcu_cost.json",
-                                 ROOT / "benchmarks" / "results" / "deployment" / "mcu_ahead" / "mcu_cost.json"])  # fmt: skip
+                                 ROOT / "benchmarks" / "results" / "deployment" / "mcu_ahead" / "mcu_cost.json",
+                                 ])  # fmt: skip
     parser.add_argument("--out", type=Path, default=ROOT / "docs" / "deployment")
     args = parser.parse_args(argv)
     missing = [str(p) for p in [*args.comparison, *args.mcu] if not p.exists()]

@@ -46,7 +46,8 @@ DESCRIPTIONS = {
     "residual_ppo_fine": "PPO correcting the paper's SMC, with the fine-error features",
     "residual_ppo_tuned": "PPO correcting the tuned SMC",
     "sac": "SAC on the error state and the extra features",
-    "sac_gs4": "sac at four times the update ratio (a gradient step per 4 transitions, fused Adam; 2 of 5 seeds so far)",
+    "sac_gs4": "sac at four times the update ratio (a gradient step per 4 transitions, fused Adam; 2 of 5 seeds so "
+    "far)",
     "mpc_student": "the MPC distilled by DAgger: the feedforward plus a 64-64 correction, in the frames",
     "mpc_student_ppo": "mpc_student fine-tuned by PPO on the simulated plant",
     "mpc_student_kanayama": "the MPC distilled by DAgger onto the tuned Kanayama law: the law plus a 64-64 "

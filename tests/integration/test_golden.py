@@ -34,20 +34,33 @@ def test_the_generated_c_of_every_shipped_policy_is_unchanged(recorded):
     assert not changed, f"the generated C changed for {changed}"
 
 
+def _name(spec: str) -> str:
+    return spec.replace(str(ROOT) + "/", "")
+
+
 @pytest.mark.slow
-def test_the_comparisons_rows_are_unchanged(recorded):
-    """Bit for bit where this platform has a recording (its rows: the agents pinned there), else the classical
-    laws' rows to 1e-9 against any recording."""
+@pytest.mark.parametrize("spec", comparison_specs(), ids=lambda spec: _name(spec).replace("agents/pretrained/", ""))
+def test_the_comparisons_rows_are_unchanged(recorded, spec):
+    """Bit for bit where this platform has a recording (the latest recording pins every agent; an older one, on
+    another platform, the agents it had), else the classical laws' rows to 1e-9 against the latest recording. One
+    test per policy, so that the workers share them."""
     by_platform = recorded_rows(recorded)
-    here = platform_fingerprint()
-    now = {row_identity(row): row for row in json.loads(json.dumps(comparison_rows(comparison_specs()),
-                                                                     default=float))}  # as recorded; fmt: skip
+    here, latest = platform_fingerprint(), next(iter(by_platform))
+    name = _name(spec)
     if here in by_platform:
-        pinned, atol = by_platform[here], 0.0
+        pinned, atol = [row for row in by_platform[here] if row["policy"] == name], 0.0
+        if not pinned and here != latest:
+            pytest.skip(f"{name} was added after this platform's recording")
+        assert pinned, f"{name} has no pinned rows: run python tests/golden.py"
+    elif name in CLASSICAL_LAWS:
+        pinned, atol = [row for row in by_platform[latest] if row["policy"] == name], 1e-9
     else:
-        pinned, atol = [row for row in next(iter(by_platform.values())) if row["policy"] in CLASSICAL_LAWS], 1e-9
+        pytest.skip("a learned agent's rows are pinned per platform, and this one has no recording")
+    now = {row_identity(row): row for row in json.loads(json.dumps(comparison_rows([spec]), default=float))}
     missing = [row_identity(row) for row in pinned if row_identity(row) not in now]
     assert not missing, f"pinned rows no longer computed: {missing[:5]}"
+    if here == latest:
+        assert len(now) == len(pinned), f"{len(now)} rows computed, {len(pinned)} pinned"
     problems = rows_equal(pinned, [now[row_identity(row)] for row in pinned], atol=atol)
     assert not problems, "\n".join(problems[:20])
 
