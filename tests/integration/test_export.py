@@ -64,15 +64,14 @@ ALL = [(spec, False) for spec in POLICIES + IN_FRAMES] + [("kanayama_tuned", Fal
                                                           (ON_KANAYAMA, False)]  # fmt: skip
 ALL += FIXED_POINT
 AHEAD = [("kanayama_tuned_ahead", False), ("kanayama_tuned_ahead", True)]  # the law fed v_r and w_r 0.2 s ahead
-# and the student on it, in float32 (its fixed point is among FIXED_NETWORKS)
+# and the student on it, in float32 (its fixed point, the distilled student's family, drives the 20 s loop below)
 ALL += AHEAD
 AHEAD_FIRMWARE = [*AHEAD, (ON_KANAYAMA_AHEAD, False)]
 # every shipped network family in fixed point (wmr_gym.export.quantize): PPO; residual on the SMC, the tuned SMC and
 # the feedforward; the travel and speed frames; SAC with its Hardtanh
 FIXED_NETWORKS = [(str(ROOT / "agents/legacy/ppo"), True), (str(ROOT / "agents/legacy/residual_ppo"), True),
                   (RESIDUAL_ON_TUNED, True), *((spec, True) for spec in IN_FRAMES),
-                  (str(ROOT / "agents/pretrained/sac/seed_0"), True), (ON_KANAYAMA, True),
-                  (ON_KANAYAMA_AHEAD, True)]  # fmt: skip
+                  (str(ROOT / "agents/pretrained/sac/seed_0"), True), (ON_KANAYAMA, True)]  # fmt: skip
 ALL += FIXED_NETWORKS
 FIXED_NETWORK_BOUND = 2e-3  # |C - Python| per action component, the target; measured 4e-5 to 1.1e-3 (SAC)
 
