@@ -18,6 +18,7 @@ PRETRAINED_PPO = LEGACY / "ppo"
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("tiny_runs")  # one worker trains the session's tiny runs once
 def test_tiny_pipeline_trains_and_evaluates(tiny_runs, tmp_path):
     """Tiny runs (plain, residual, SAC) write whole run folders; the comparison harness evaluates two of them."""
     from wmr_gym.experiments.runner import run

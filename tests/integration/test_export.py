@@ -267,6 +267,7 @@ def test_the_export_computes_every_extra_feature_as_the_env_does(tmp_path):
 
 @needs_compiler
 @pytest.mark.slow
+@pytest.mark.xdist_group("tiny_runs")  # one worker trains the session's tiny runs once
 def test_a_sac_actor_with_gsde_exports_with_its_clipped_mean(tiny_runs, tmp_path):
     """SAC with gSDE (the shipped config) keeps its actor's mean within +-2 (a Hardtanh) before the tanh. The mean
     layer's bias is shifted here so that the clip acts on most observations; the C must still match SB3."""

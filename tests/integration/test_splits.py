@@ -53,6 +53,7 @@ def test_the_out_of_distribution_references_leave_the_training_range():
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("tiny_runs")  # one worker trains the session's tiny runs once
 def test_training_writes_its_validation_curve(tiny_runs):
     import json
 
@@ -67,6 +68,7 @@ def test_training_writes_its_validation_curve(tiny_runs):
 
 @pytest.mark.slow
 @pytest.mark.ray
+@pytest.mark.xdist_group("tiny_runs")  # one worker trains the session's tiny runs once
 def test_compare_on_ray_equals_the_serial_run(tiny_runs, tmp_path):
     pytest.importorskip("ray")
     pytest.importorskip("rliable")
