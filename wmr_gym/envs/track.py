@@ -294,8 +294,7 @@ class WMRTrackEnv(ConfiguredEnv, gym.Env):
         rate_cost = action_rate(a0 - last0, a1 - last1)
         self._last_action = (a0, a1)
         k = self._steps
-        ref = self._reference_table[k].tolist() if k < len(self._reference_table) else self.reference.sample(k * dt)
-        obs, info, reward = self._observe(ref, rate_cost)
+        obs, info, reward = self._observe(self._reference_at(k), rate_cost)
         terminated = bool(info["position_error"] > self.lost_distance_m)
         if self.render_mode is not None:
             self._trail.append(tuple(info["pose"][:2]))
@@ -340,6 +339,13 @@ class WMRTrackEnv(ConfiguredEnv, gym.Env):
             raise ValueError(f"action must be finite, got {a0!r}, {a1!r}")
         return min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0)
 
+    def _reference_at(self, k: int) -> list[float]:
+        """(x_r, y_r, theta_r, v_r, w_r) at control step ``k``: from the episode's table, past its end from the
+        reference itself."""
+        if k < len(self._reference_table):
+            return self._reference_table[k].tolist()
+        return list(self.reference.sample(k * self.params.control_dt_s))
+
     def _observe(self, ref, rate_cost: float, integrate: bool = True):
         physics = self.physics
         pose = physics.pose()
@@ -359,12 +365,7 @@ class WMRTrackEnv(ConfiguredEnv, gym.Env):
             if integrate:
                 self._error_integral = integrate_error(*self._error_integral, values[0], values[1],
                                                        self.params.control_dt_s)  # fmt: skip
-            ahead = None
-            if self._ahead_steps:
-                j = self._steps + self._ahead_steps
-                row = (self._reference_table[j] if j < len(self._reference_table)
-                       else self.reference.tabulate(np.array([j * self.params.control_dt_s]))[0])  # fmt: skip
-                ahead = (float(row[3]), float(row[4]))
+            ahead = self._reference_at(self._steps + self._ahead_steps)[3:] if self._ahead_steps else None
             inputs = FeatureInputs(values, self._measured_speeds, self._last_action, self._error_integral,
                                    self._max_wheel_speed, ahead)
             values += extra_feature_values(self.extra_observations, inputs)

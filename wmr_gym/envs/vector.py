@@ -369,18 +369,21 @@ class WMRTrackVectorEnv(ConfiguredEnv, VectorEnv):
             ))  # fmt: skip
             self._odometry = np.where(self._uses_odometry[:, None], updated, self._odometry)
 
-    def _reference_ahead(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(v_r, w_r) of ``rows`` reference_ahead_steps ahead: from the tables, past their end from the reference
-        (as the single env does)."""
-        ahead = self._steps[rows] + self._ahead_steps
-        inside = np.minimum(ahead, self.max_episode_steps)
+    def _reference_rows(self, rows: np.ndarray, steps: np.ndarray) -> np.ndarray:
+        """The reference of ``rows`` at control steps ``steps``, (n, 5): from the tables, past their end from the
+        reference itself (as the single env does)."""
+        inside = np.minimum(steps, self.max_episode_steps)
         table = self._shared_table[inside] if self._shared_table is not None else self._tables[rows, inside]
-        beyond = np.flatnonzero(ahead > self.max_episode_steps)
-        if len(beyond):
+        if np.any(steps > self.max_episode_steps):
             table = table.copy()
-            for late in beyond:
-                t = np.array([int(ahead[late]) * self.params.control_dt_s])
+            for late in np.flatnonzero(steps > self.max_episode_steps):
+                t = np.array([int(steps[late]) * self.params.control_dt_s])
                 table[late] = self.episode_sources[rows[late]].reference.tabulate(t)[0]
+        return table
+
+    def _reference_ahead(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(v_r, w_r) of ``rows`` reference_ahead_steps ahead."""
+        table = self._reference_rows(rows, self._steps[rows] + self._ahead_steps)
         return table[:, 3], table[:, 4]
 
     def _observe(self, rate_cost: np.ndarray, rows: np.ndarray | None = None, integrate: Any = True):
@@ -400,14 +403,7 @@ class WMRTrackVectorEnv(ConfiguredEnv, VectorEnv):
                 return array[rows]
 
         n = len(rows)
-        k = np.minimum(self._steps[rows], self.max_episode_steps)
-        ref = self._shared_table[k] if self._shared_table is not None else self._tables[rows, k]
-        if not self.time_limited and np.any(self._steps[rows] > self.max_episode_steps):  # past the table
-            beyond = np.flatnonzero(self._steps[rows] > self.max_episode_steps)
-            ref = ref.copy()
-            for late in beyond:
-                t = np.array([int(self._steps[rows[late]]) * self.params.control_dt_s])
-                ref[late] = self.episode_sources[rows[late]].reference.tabulate(t)[0]
+        ref = self._reference_rows(rows, self._steps[rows])  # past the table only without a time limit
         odometry = self._odometry[rows]
         uses_odometry = self._uses_odometry[rows]
         error = stack_columns(

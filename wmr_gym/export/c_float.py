@@ -150,6 +150,13 @@ static void feedforward_act(const float *obs, float *action)
 """
 
 
+def ahead_copy_c(index: int, indent: str) -> str:
+    """C lines that copy the observation's error state into ``ahead[5]`` with v_r and w_r taken from
+    ``obs[index]`` and ``obs[index + 1]`` (the reference_ahead entries), for a law that reads them."""
+    return (f"{indent}float ahead[5];\n{indent}ahead[0] = obs[0]; ahead[1] = obs[1]; ahead[2] = obs[2]; "
+            f"ahead[3] = obs[{index}]; ahead[4] = obs[{index + 1}];\n")
+
+
 def extra_branches(features: list) -> str:
     """The firmware step's if-chain over ``EXTRAS[i]`` that appends each feature's entries to ``obs``: one branch
     per feature of the C export, in registry order (its code is its position), the last one the else."""
@@ -335,10 +342,7 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
             in_env_frame = "        env_action(obs, action);\n" if any(frames) else ""
             base_input, ahead = "obs", ""
             if policy.base_ahead is not None:  # the law reads v_r and w_r 0.2 s ahead (the reference_ahead entries)
-                i = policy.base_ahead
-                base_input = "ahead"
-                ahead = (f"        float ahead[5];\n        ahead[0] = obs[0]; ahead[1] = obs[1]; ahead[2] = obs[2]; "
-                         f"ahead[3] = obs[{i}]; ahead[4] = obs[{i + 1}];\n")  # fmt: skip
+                base_input, ahead = "ahead", ahead_copy_c(policy.base_ahead, "        ")
             compose = f"""    {{ /* residual: clip(base(obs) + scale * a * fade, -1, 1), a in the env's frame */
         float base[2];
         float gain = {gain};
@@ -375,19 +379,13 @@ void wmr_policy_act(const float *obs, float *action)
 {squash_code}
 {compose}}}
 """
-    elif kind == "smc":
-        body_policy = "void wmr_policy_act(const float *obs, float *action) { smc_act(obs, action); }\n"
-    elif getattr(policy, "ahead", None) is not None:  # v_r and w_r 0.2 s ahead in place of the current ones
-        i = policy.ahead
-        body_policy = f"""void wmr_policy_act(const float *obs, float *action)
-{{
-    float ahead[5];
-    ahead[0] = obs[0]; ahead[1] = obs[1]; ahead[2] = obs[2]; ahead[3] = obs[{i}]; ahead[4] = obs[{i + 1}];
-    kanayama_act(ahead, action);
-}}
-"""
     else:
-        body_policy = "void wmr_policy_act(const float *obs, float *action) { kanayama_act(obs, action); }\n"
+        act = "smc_act" if kind == "smc" else "kanayama_act"
+        if getattr(policy, "ahead", None) is None:
+            body_policy = f"void wmr_policy_act(const float *obs, float *action) {{ {act}(obs, action); }}\n"
+        else:  # v_r and w_r 0.2 s ahead in place of the current ones
+            body_policy = (f"void wmr_policy_act(const float *obs, float *action)\n{{\n"
+                           f"{ahead_copy_c(policy.ahead, '    ')}    {act}(ahead, action);\n}}\n")  # fmt: skip
 
     uses_smc = kind == "smc" or base_law == "smc"
     uses_kanayama = kind == "kanayama" or base_law == "kanayama"

@@ -117,6 +117,9 @@ class Student:
 
     def __init__(self, policy: Any, residual: dict[str, Any], features: tuple[str, ...], base: Any) -> None:
         self.policy, self.residual, self.features, self.base = policy, residual, features, base
+        from wmr_gym.rl.residual import ahead_index
+
+        self.base_ahead = ahead_index(features, residual.get("base_ahead", False))  # where the base reads ahead
         # VecNormalize's arithmetic (as SB3Policy applies it), on the statistics of the labelled data
         self.normalizer = ObservationNormalizer(np.zeros(len(features)), np.ones(len(features)), 1e-8, 10.0, True)
 
@@ -132,10 +135,9 @@ class Student:
 
     def base_action(self, obs: np.ndarray) -> np.ndarray:
         """The base law's action on the env's observation(s), reading the velocities ahead with ``base_ahead``."""
-        from wmr_gym.rl.residual import ahead_index, base_observation
+        from wmr_gym.rl.residual import base_observation
 
-        index = ahead_index(self.features, self.residual.get("base_ahead", False))
-        return self.base.predict(base_observation(obs, index))[0]
+        return self.base.predict(base_observation(obs, self.base_ahead))[0]
 
     def output(self, normalised: Any) -> Any:
         """The actor's mean for normalised views (a torch tensor (N, d) -> (N, 2))."""

@@ -47,6 +47,14 @@ def _nominal_limits() -> tuple[float, float]:
     return params.max_linear_speed_m_per_s, params.max_angular_speed_rad_per_s
 
 
+def env_features(env: Any) -> tuple[str, ...] | None:
+    """The names of the observation entries a WMRTrack env (single, vector or SB3 VecEnv) makes, or None."""
+    features = getattr(getattr(env, "unwrapped", env), "observation_features", None)
+    if features is None and hasattr(env, "get_attr"):
+        features = env.get_attr("observation_features")[0]
+    return None if features is None else tuple(features)
+
+
 class ClassicalPolicy:
     """A TrackingController, normalising its actions with the command limits of the env it is bound to."""
 
@@ -67,10 +75,7 @@ class ClassicalPolicy:
         """Use ``env``'s command limits (what action +-1 stands for on its robot); returns self."""
         self.controller.with_limits(*env_command_limits(env))
         if self.ahead is not None:
-            target = getattr(env, "unwrapped", env)
-            features = getattr(target, "observation_features", None)
-            if features is None and hasattr(env, "get_attr"):
-                features = env.get_attr("observation_features")[0]
+            features = env_features(env)
             if features is not None:
                 try:
                     self.ahead = ahead_index(tuple(features), True, self.name)
@@ -275,10 +280,7 @@ class SB3Policy:
     def bind(self, env: Any) -> SB3Policy:
         """Use ``env``'s command limits for the SMC a residual agent corrects, after checking that ``env`` makes
         the observations this agent was trained on; returns self."""
-        target = getattr(env, "unwrapped", env)
-        features = getattr(target, "observation_features", None)
-        if features is None and hasattr(env, "get_attr"):
-            features = env.get_attr("observation_features")[0]
+        features = env_features(env)
         if features is not None and tuple(features) != self.observation_features:
             raise ValueError(
                 f"the env's observation is {list(features)}, but {self.name} was trained on "
