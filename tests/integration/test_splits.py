@@ -52,6 +52,37 @@ def test_the_out_of_distribution_references_leave_the_training_range():
         env.reset(seed=0)
 
 
+def test_no_training_rollout_meets_the_held_out_seeds():
+    """The distillation's rounds draw env seeds past both held-out blocks; the rule it replaced (1000 seed + 100
+    round) put seed 1's first round on the test seeds 1000-1015, whose first episodes are the test cells' own."""
+    from wmr_gym.envs.splits import TEST_SEEDS, VALIDATION_SEEDS, check_training_seeds
+    from wmr_gym.rl.distill import distill_round_seed
+    from wmr_gym.rl.training import TrainConfig, build_model
+
+    first = gym.make("WMRTrackRandom-v0").reset(seed=1000)[0]
+    test_episode = gym.make("WMRTrackRandom-v0", disturbance="randomized").reset(seed=TEST_SEEDS.start)[0]
+    assert np.array_equal(first, test_episode)  # why the rule matters: the same seed is the same episode
+    used: set[int] = set()
+    for n_envs, rounds in ((16, 4), (128, 6)):
+        for seed in range(10):
+            for k in range(rounds):
+                block = set(range(distill_round_seed(seed, k, rounds, n_envs), distill_round_seed(seed, k, rounds,
+                                                                                                  n_envs) + n_envs))
+                assert not block & set(TEST_SEEDS) and not block & set(VALIDATION_SEEDS)
+                assert not block & used  # every round of every seed its own episodes
+                used |= block
+        used.clear()
+    with pytest.raises(ValueError, match="test seeds 1000 to 1999"):
+        check_training_seeds("the distillation's rollout", 1 * 1000 + 0 * 100, 16)  # the old rule's seed 1
+    check_training_seeds("a run", 1000 - 16, 16)  # the last robots just below the block
+    with pytest.raises(ValueError, match="validation seeds"):
+        check_training_seeds("a run", 19_990, 16)
+    config = TrainConfig(config_file=ROOT / "agents" / "configs" / "ppo.yml", seed=990, n_envs=16, timesteps=64,
+                         eval_freq=0, out=Path("/nonexistent"), verbose=False)  # fmt: skip
+    with pytest.raises(ValueError, match="the run's seed would train on env seeds 990 to 1005"):
+        build_model(config)
+
+
 @pytest.mark.slow
 @pytest.mark.xdist_group("tiny_runs")  # one worker trains the session's tiny runs once
 def test_training_writes_its_validation_curve(tiny_runs):

@@ -37,7 +37,13 @@ from typing import Any
 import numpy as np
 
 from wmr_gym.envs.observation import feature_names
-from wmr_gym.envs.splits import VALIDATION_ENV_ID, VALIDATION_EPISODES, VALIDATION_SEED
+from wmr_gym.envs.splits import (
+    DISTILL_SEED_BASE,
+    VALIDATION_ENV_ID,
+    VALIDATION_EPISODES,
+    VALIDATION_SEED,
+    check_training_seeds,
+)
 from wmr_gym.model.checks import real, whole
 from wmr_gym.rl.manifest import BASE_FEATURES, RunManifest, run_record
 from wmr_gym.rl.run_files import ObservationNormalizer, write_safe_files
@@ -157,6 +163,15 @@ class Student:
         return compose(self.base_action(obs), action, residual.get("scale", 1.0))
 
 
+def distill_round_seed(seed: int, round_index: int, rounds: int, n_envs: int) -> int:
+    """The env seed of round ``round_index``'s first robot: a fresh block of ``n_envs`` seeds for every (seed,
+    round), all from ``DISTILL_SEED_BASE`` on, so that no rollout meets the test or validation seeds (runs before
+    this rule used ``1000 seed + 100 round``, which put seed 1's round 0 on the test seeds: docs/deployment.md)."""
+    first = DISTILL_SEED_BASE + (seed * rounds + round_index) * n_envs
+    check_training_seeds("the distillation's rollout", first, n_envs)
+    return first
+
+
 def _expert(name: str, env: Any) -> Any:
     from wmr_gym.rl.policies import load_policy
 
@@ -261,7 +276,7 @@ def distill(config: DistillConfig) -> RunManifest:
     commit = git_commit(Path(config.config_file).resolve().parent)
     validation = None
     for round_index in range(config.rounds):
-        round_seed = config.seed * 1000 + round_index * 100  # a fresh set of episodes each round
+        round_seed = distill_round_seed(config.seed, round_index, config.rounds, config.n_envs)
         v, t, stats = rollout(env, expert, student, config.states_per_round, round_seed, round_index > 0)
         held = generator.random(len(v)) < config.holdout_fraction
         views.append(v[~held])

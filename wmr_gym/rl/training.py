@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from wmr_gym.envs.observation import feature_names
-from wmr_gym.envs.splits import VALIDATION_ENV_ID, VALIDATION_EPISODES, VALIDATION_SEED
+from wmr_gym.envs.splits import VALIDATION_ENV_ID, VALIDATION_EPISODES, VALIDATION_SEED, check_training_seeds
 from wmr_gym.model.checks import whole
 from wmr_gym.rl.manifest import BASE_FEATURES, RunManifest, run_record
 from wmr_gym.rl.policies import residual_options
@@ -237,6 +237,7 @@ def make_envs(
 
     from wmr_gym.rl.sb3 import make_sb3_vec_env
 
+    check_training_seeds("the run's seed", seed, n_envs)
     train_env: VecEnvWrapper = VecMonitor(make_sb3_vec_env(env_id, n_envs=n_envs, seed=seed, residual=residual,
                                                           stagger_episodes=stagger_episodes, **env_kwargs))
     evaluation: VecEnvWrapper = VecMonitor(
