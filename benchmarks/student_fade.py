@@ -32,11 +32,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
+from student_validation import measure_cells  # noqa: E402
 from supervisor import CELLS  # noqa: E402
 
-from wmr_gym.envs.splits import VALIDATION_SEED  # noqa: E402
 from wmr_gym.experiments.cli import real_number, whole_number  # noqa: E402
-from wmr_gym.experiments.rollouts import run_vector_episodes  # noqa: E402
 from wmr_gym.rl.policies import load_policy  # noqa: E402
 
 AGENT = "mpc_student_kanayama"
@@ -53,15 +52,10 @@ def with_fade(policy, fade_m: float | None, fade_start_m: float = 0.0):
 
 
 def measure(policy, episodes: int) -> dict[str, float]:
-    rms, last = [], []
-    for k, (env_id, kwargs) in enumerate(CELLS.values()):
-        seed = VALIDATION_SEED + 100 * k
-        kwargs = {**kwargs, **getattr(policy, "env_kwargs", {})}
-        for record in run_vector_episodes(env_id, policy, seed, episodes, start="random", max_steps=2000, **kwargs):
-            rms.append(float(np.sqrt(np.mean(record.position_error ** 2))))
-        for record in run_vector_episodes(env_id, policy, seed, episodes, start="near", max_steps=1000, **kwargs):
-            last.append(float(np.mean(record.position_error[-500:])))
-    return {"rms_m": float(np.mean(rms)), "last_5s_m": float(np.mean(last))}
+    """The two errors' means over the validation cells (each cell's mean over its ``episodes``)."""
+    cells = measure_cells(policy, episodes).values()
+    return {"rms_m": float(np.mean([c["rms_m"] for c in cells])),
+            "last_5s_m": float(np.mean([c["last_5s_m"] for c in cells]))}  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> int:

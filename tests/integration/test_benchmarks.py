@@ -17,3 +17,29 @@ def test_mcu_cost_without_its_tools_says_what_to_install_and_installs_nothing(tm
     assert done.returncode == 2 and "Traceback" not in done.stderr
     assert "sudo apt-get install gcc-arm-none-eabi qemu-system-arm libnewlib-arm-none-eabi" in done.stderr
     assert len(done.stderr.strip().splitlines()) == 1 and done.stdout == "" and not any(tmp_path.iterdir())
+
+
+def test_the_validation_cells_table_measures_every_cell_and_ranks_the_tuned_law_above_the_papers(tmp_path):
+    """benchmarks/student_validation.py on one episode of two cells and starts: each cell measured, finite and positive,
+    the tuned SMC's mean RMS error below the paper's gains', and a bad policy name one line."""
+    import json
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from student_validation import main
+
+    cells = ["random/randomized", "circle_tight/randomized"]
+    assert main(["--policies", "smc", "smc_tuned", "--episodes", "1", "--cells", *cells, "--out", str(tmp_path)]) == 0
+    result = json.loads((tmp_path / "validation.json").read_text())
+    assert result["validation_seed"] == 20_000 and result["cells"] == cells
+    means = {}
+    for name in ("smc", "smc_tuned"):
+        cells = result["policies"][name]
+        assert list(cells) == result["cells"]
+        values = [v for cell in cells.values() for v in (cell["rms_m"], cell["last_5s_m"])]
+        assert all(0.0 < v < 1.0 for v in values)
+        means[name] = sum(cell["rms_m"] for cell in cells.values())
+    assert means["smc_tuned"] < means["smc"]
+    assert "| mean |" in (tmp_path / "validation.md").read_text()
+    done = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "student_validation.py"), "--policies", "nope",
+                           "--out", str(tmp_path / "x")], capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert done.returncode == 2 and "Traceback" not in done.stderr and "--policies 'nope'" in done.stderr

@@ -52,6 +52,27 @@ def test_the_out_of_distribution_references_leave_the_training_range():
         env.reset(seed=0)
 
 
+def test_the_envelope_mixes_both_directions_and_both_speed_ranges():
+    """random_envelope: a quarter each of random, random_reverse, random_wide and random_wide_reverse; its
+    direction is the drawn reference's, and every draw is one a nominal robot can follow."""
+    envelope = make_reference("random_envelope")
+    rng = np.random.default_rng(0)
+    times = np.arange(0, 30, 0.05)
+    kinds = {}
+    for _ in range(400):
+        envelope.reset(rng)
+        v = envelope.tabulate(times)[:, 3]
+        assert envelope.reverse == bool(v[0] < 0) and (np.all(v < 0) or np.all(v > 0))
+        kinds[envelope.active.name] = kinds.get(envelope.active.name, 0) + 1
+        if envelope.active.name.startswith("random_wide"):
+            assert np.abs(v).max() <= 0.34 + 1e-9
+    assert set(kinds) == {"random", "random_reverse", "random_wide", "random_wide_reverse"}
+    assert all(70 <= n <= 130 for n in kinds.values())  # a quarter of 400 each, within 3 binomial sigmas
+    env = gym.make("WMRTrackRandom-v0", reference="random_envelope", disturbance="none")
+    for seed in range(8):
+        env.reset(seed=seed)
+
+
 def test_no_training_rollout_meets_the_held_out_seeds():
     """The distillation's rounds draw env seeds past both held-out blocks; the rule it replaced (1000 seed + 100
     round) put seed 1's first round on the test seeds 1000-1015, whose first episodes are the test cells' own."""

@@ -431,16 +431,15 @@ class MixedReference(Reference):
             real(f"weights[{i}]", w, 0.0, 1.0)
         if abs(sum(weights) - 1.0) > 1e-9:
             raise ValueError(f"weights must sum to 1, got {sum(weights)!r}")
-        reverses = {r.reverse for r in references}
-        if len(reverses) != 1:
-            raise ValueError("references of a mixture must all drive forwards or all backwards")
         self.references, self.weights = list(references), np.asarray(weights, dtype=np.float64)
-        self.reverse, self.name = reverses.pop(), name
+        self.name = name
         self.active = self.references[0]
+        self.reverse = self.active.reverse  # the active reference's direction (a mixture may hold both)
 
     def reset(self, np_random: np.random.Generator) -> None:
         self.active = self.references[int(np_random.choice(len(self.references), p=self.weights))]
         self.active.reset(np_random)
+        self.reverse = self.active.reverse
 
     def tabulate(self, times_s: np.ndarray) -> np.ndarray:
         return self.active.tabulate(times_s)
@@ -460,6 +459,16 @@ def random_mixed_reference(reverse: bool = False) -> MixedReference:
     """Half the episodes a random smooth reference (``random``), half a random circle (``random_circle``)."""
     return MixedReference([random_reference(reverse), random_circle_reference(reverse)], [0.5, 0.5],
                           "random_mixed_reverse" if reverse else "random_mixed")  # fmt: skip
+
+
+def random_envelope_reference() -> MixedReference:
+    """The robot's whole operating envelope of smooth references, in equal shares: forwards and backwards, at the
+    training speeds (``random``, 0.1 to 0.3 m/s) and over the wider range (``random_wide``, 0.10 to 0.34 m/s, up
+    to the fast test references' speeds). A training distribution for a controller meant for every reference the
+    robot can follow; the test set's backward and fast cells are then in its distribution (their env seeds stay
+    held out)."""
+    return MixedReference([random_reference(), random_reference(reverse=True), random_wide_reference(),
+                           random_wide_reference(reverse=True)], [0.25, 0.25, 0.25, 0.25], "random_envelope")  # fmt: skip
 
 
 def paper_circle(reverse: bool = False) -> ConstantVelocityReference:
@@ -527,6 +536,7 @@ REFERENCES: dict[str, Callable[[], Reference]] = {}
 for _name, _factory in _FACTORIES.items():
     REFERENCES[_name] = _factory
     REFERENCES[f"{_name}_reverse"] = (lambda f: lambda: f(reverse=True))(_factory)
+REFERENCES["random_envelope"] = random_envelope_reference  # both directions already: no "_reverse" of it
 
 
 def make_reference(spec: str | Reference) -> Reference:
