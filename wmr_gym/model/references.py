@@ -471,6 +471,12 @@ def random_envelope_reference() -> MixedReference:
                            random_wide_reference(reverse=True)], [0.25, 0.25, 0.25, 0.25], "random_envelope")  # fmt: skip
 
 
+def random_both_reference() -> MixedReference:
+    """Random smooth references at the training speeds, half forwards (``random``) and half backwards
+    (``random_reverse``)."""
+    return MixedReference([random_reference(), random_reference(reverse=True)], [0.5, 0.5], "random_both")
+
+
 def paper_circle(reverse: bool = False) -> ConstantVelocityReference:
     """The circle of Section 5.1: v_r = 0.25 m/s, w_r = 0.5 rad/s, q_r(0) = (0, 0, pi/4)."""
     if reverse:
@@ -536,7 +542,8 @@ REFERENCES: dict[str, Callable[[], Reference]] = {}
 for _name, _factory in _FACTORIES.items():
     REFERENCES[_name] = _factory
     REFERENCES[f"{_name}_reverse"] = (lambda f: lambda: f(reverse=True))(_factory)
-REFERENCES["random_envelope"] = random_envelope_reference  # both directions already: no "_reverse" of it
+for _name, _factory in (("random_envelope", random_envelope_reference), ("random_both", random_both_reference)):
+    REFERENCES[_name] = _factory  # both directions already: no "_reverse" of them
 
 
 def make_reference(spec: str | Reference) -> Reference:
