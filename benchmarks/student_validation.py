@@ -33,20 +33,21 @@ from wmr_gym.rl.policies import load_policy  # noqa: E402
 CELL_SEED_STRIDE = 100  # cell k's episodes: env seeds 20000 + 100 k onwards (as benchmarks/student_fade.py)
 
 
-def measure_cells(policy, episodes: int, cells: list[str] | None = None) -> dict[str, dict[str, float]]:
+def measure_cells(policy, episodes: int, cells: list[str] | None = None) -> dict[str, dict[str, float | int]]:
     """{cell: {"rms_m": mean RMS position error from random starts, "last_5s_m": mean error over the last 5 s from
-    near starts}} on every validation cell (or those named in ``cells``; each keeps its own seeds)."""
+    near starts, "lost": episodes lost of both}} on every validation cell (or those named in ``cells``; each keeps
+    its own seeds)."""
     result = {}
     for k, (cell, (env_id, kwargs)) in enumerate(CELLS.items()):
         if cells is not None and cell not in cells:
             continue
         seed = VALIDATION_SEED + CELL_SEED_STRIDE * k
         kwargs = {**kwargs, **getattr(policy, "env_kwargs", {})}
-        rms = [float(np.sqrt(np.mean(r.position_error**2)))
-               for r in run_vector_episodes(env_id, policy, seed, episodes, start="random", max_steps=2000, **kwargs)]
-        last = [float(np.mean(r.position_error[-500:]))
-                for r in run_vector_episodes(env_id, policy, seed, episodes, start="near", max_steps=1000, **kwargs)]
-        result[cell] = {"rms_m": float(np.mean(rms)), "last_5s_m": float(np.mean(last))}  # fmt: skip
+        transient = run_vector_episodes(env_id, policy, seed, episodes, start="random", max_steps=2000, **kwargs)
+        steady = run_vector_episodes(env_id, policy, seed, episodes, start="near", max_steps=1000, **kwargs)
+        result[cell] = {"rms_m": float(np.mean([np.sqrt(np.mean(r.position_error**2)) for r in transient])),
+                        "last_5s_m": float(np.mean([np.mean(r.position_error[-500:]) for r in steady])),
+                        "lost": sum(int(r.terminated) for r in [*transient, *steady])}  # fmt: skip
     return result
 
 
@@ -72,7 +73,8 @@ def table(results: dict[str, dict[str, dict[str, float]]]) -> str:
                 last = np.mean([v["last_5s_m"] for v in results[name].values()])
             else:
                 rms, last = results[name][cell]["rms_m"], results[name][cell]["last_5s_m"]
-            values.append(f"{1000 * rms:.1f} / {1000 * last:.2f}")
+            lost = sum(v["lost"] for v in results[name].values()) if cell == "mean" else results[name][cell]["lost"]
+            values.append(f"{1000 * rms:.1f} / {1000 * last:.2f}" + (f" ({lost} lost)" if lost else ""))
         lines.append(f"| {cell} | " + " | ".join(values) + " |")
     return "\n".join(lines) + "\n"
 
