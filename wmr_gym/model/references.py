@@ -542,8 +542,8 @@ REFERENCES: dict[str, Callable[[], Reference]] = {}
 for _name, _factory in _FACTORIES.items():
     REFERENCES[_name] = _factory
     REFERENCES[f"{_name}_reverse"] = (lambda f: lambda: f(reverse=True))(_factory)
-for _name, _factory in (("random_envelope", random_envelope_reference), ("random_both", random_both_reference)):
-    REFERENCES[_name] = _factory  # both directions already: no "_reverse" of them
+REFERENCES["random_envelope"] = random_envelope_reference  # both directions already: no "_reverse" of them
+REFERENCES["random_both"] = random_both_reference
 
 
 def make_reference(spec: str | Reference) -> Reference:
