@@ -46,8 +46,7 @@ DESCRIPTIONS = {
     "residual_ppo_fine": "PPO correcting the paper's SMC, with the fine-error features",
     "residual_ppo_tuned": "PPO correcting the tuned SMC",
     "sac": "SAC on the error state and the extra features",
-    "sac_gs4": "sac at four times the update ratio (a gradient step per 4 transitions, fused Adam; 2 of 5 seeds so "
-    "far)",
+    "sac_gs4": "sac at four times the update ratio (a gradient step per 4 transitions, fused Adam)",
     "mpc_student": "the MPC distilled by DAgger: the feedforward plus a 64-64 correction, in the frames",
     "mpc_student_ppo": "mpc_student fine-tuned by PPO on the simulated plant",
     "mpc_student_kanayama": "the MPC distilled by DAgger onto the tuned Kanayama law: the law plus a 64-64 "
@@ -60,6 +59,10 @@ DESCRIPTIONS = {
     "ahead (reference_ahead, base_ahead): the law plus a 64-64 correction, in the frames",
     "mpc_student_kanayama_ahead_faded": "mpc_student_kanayama_ahead with its correction faded out within 0.7 m of the "
     "reference",
+    "mpc_student_kanayama_ahead_envelope": "mpc_student_kanayama_ahead distilled over the robot's whole envelope of "
+    "smooth references (random_envelope: both directions, |v_r| to 0.34 m/s)",
+    "mpc_student_kanayama_ahead_envelope_faded": "mpc_student_kanayama_ahead_envelope with its correction faded out "
+    "within 0.7 m of the reference",
     "ppo_fast_3m": "plain PPO in the fast configuration at 3 M steps",
     "residual_ppo_tuned_frames_fast": "residual_ppo_tuned_frames trained with the fast configuration (1 M steps)",
     "residual_ppo_tuned_frames_fast_3m": "residual_ppo_tuned_frames trained with the fast configuration (3 M steps)",
