@@ -26,7 +26,9 @@ DEFAULT_COMPARISONS = [ROOT / "benchmarks" / "results" / "deployment" / "compari
                        ROOT / "benchmarks" / "results" / "training_speed" / "comparison_ppo_3m",  # plain PPO, 3 M
                        ROOT / "benchmarks" / "results" / "training_speed" / "comparison_e3",  # 3 epochs, 1 M
                        ROOT / "benchmarks" / "results" / "deployment" / "comparison_ahead",  # the reference 0.2 s ahead
-                       ROOT / "benchmarks" / "results" / "training_speed" / "comparison_sac_gs4"]  # SAC, 4 x the ratio
+                       ROOT / "benchmarks" / "results" / "training_speed" / "comparison_sac_gs4",  # SAC, 4 x the ratio
+                       ROOT / "benchmarks" / "results" / "deployment" / "comparison_envelope",  # the whole envelope
+                       ROOT / "benchmarks" / "results" / "deployment" / "comparison_envelope_faded"]
 FIXED_SUFFIX = " (fixed point)"
 
 
@@ -78,6 +80,7 @@ def main(argv: list[str] | None = None) -> None:
                                  ROOT / "benchmarks" / "results" / "mpc_mcu" / "mcu_cost.json",
                                  ROOT / "benchmarks" / "results" / "deployment" / "mcu" / "mcu_cost.json",
                                  ROOT / "benchmarks" / "results" / "deployment" / "mcu_ahead" / "mcu_cost.json",
+                                 ROOT / "benchmarks" / "results" / "deployment" / "mcu_envelope" / "mcu_cost.json",
                                  ])  # fmt: skip
     parser.add_argument("--out", type=Path, default=ROOT / "docs" / "deployment")
     args = parser.parse_args(argv)
