@@ -12,6 +12,7 @@ position error on those cells: had the leak helped, seed 1 would stand out of it
 
 from __future__ import annotations
 
+import argparse
 import csv
 import sys
 from collections import defaultdict
@@ -40,7 +41,8 @@ def per_seed_errors(paths: list[Path]) -> dict[str, dict[str, dict[str, float]]]
                     for preset, seeds in presets.items()} for agent, presets in errors.items()}  # fmt: skip
 
 
-def main() -> int:
+def main(argv: list[str] | None = None) -> int:
+    argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter).parse_args(argv)
     missing = [str(p) for p in EPISODES if not p.is_file()]
     if missing:
         print(f"seed_leak.py: error: missing {', '.join(missing)}: run the comparisons of docs/deployment.md first",
