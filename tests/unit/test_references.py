@@ -142,8 +142,11 @@ def test_the_mixed_reference_draws_each_kind_from_the_env_seed():
 
     with pytest.raises(ValueError, match="weights must sum to 1"):
         MixedReference([paper_circle(), random_reference()], [0.5, 0.6])
-    with pytest.raises(ValueError, match="all drive forwards or all backwards"):
-        MixedReference([paper_circle(), random_reference(reverse=True)], [0.5, 0.5])
+    both = MixedReference([paper_circle(), random_reference(reverse=True)], [0.5, 0.5])  # a mixture of directions
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        both.reset(rng)
+        assert both.reverse == both.active.reverse == (both.tabulate(np.zeros(1))[0, 3] < 0)
     with pytest.raises(TypeError, match=r"references\[0\] must be a Reference"):
         MixedReference(["circle"], [1.0])
     with pytest.raises(TypeError, match="weights must be a list"):
