@@ -467,8 +467,9 @@ def random_envelope_reference() -> MixedReference:
     to the fast test references' speeds). A training distribution for a controller meant for every reference the
     robot can follow; the test set's backward and fast cells are then in its distribution (their env seeds stay
     held out)."""
-    return MixedReference([random_reference(), random_reference(reverse=True), random_wide_reference(),
-                           random_wide_reference(reverse=True)], [0.25, 0.25, 0.25, 0.25], "random_envelope")  # fmt: skip
+    kinds: list[Reference] = [random_reference(), random_reference(reverse=True), random_wide_reference(),
+                              random_wide_reference(reverse=True)]  # fmt: skip
+    return MixedReference(kinds, [0.25, 0.25, 0.25, 0.25], "random_envelope")
 
 
 def random_both_reference() -> MixedReference:
