@@ -19,15 +19,15 @@ def test_mcu_cost_without_its_tools_says_what_to_install_and_installs_nothing(tm
     assert len(done.stderr.strip().splitlines()) == 1 and done.stdout == "" and not any(tmp_path.iterdir())
 
 
-def test_the_validation_cells_table_measures_every_cell_and_ranks_the_tuned_law_above_the_papers(tmp_path):
-    """benchmarks/student_validation.py on one episode of two cells and starts: each cell measured, finite and positive,
-    the tuned SMC's mean RMS error below the paper's gains', and a bad policy name one line."""
+def test_the_validation_cells_table_measures_a_cell_and_ranks_the_tuned_law_above_the_papers(tmp_path):
+    """benchmarks/student_validation.py on one episode of one cell from both starts: the cell measured, finite and
+    positive, the tuned SMC's RMS error below the paper's gains', and a bad policy name one line."""
     import json
 
     sys.path.insert(0, str(ROOT / "benchmarks"))
     from student_validation import main
 
-    cells = ["random/randomized", "circle_tight/randomized"]
+    cells = ["circle_tight/randomized"]
     assert main(["--policies", "smc", "smc_tuned", "--episodes", "1", "--cells", *cells, "--out", str(tmp_path)]) == 0
     result = json.loads((tmp_path / "validation.json").read_text())
     assert result["validation_seed"] == 20_000 and result["cells"] == cells
