@@ -26,13 +26,12 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
+from student_validation import measure_cells  # noqa: E402
 from supervisor import CELLS  # noqa: E402
 
 from wmr_gym.controllers.base import env_command_limits  # noqa: E402
 from wmr_gym.controllers.registry import controller_entry  # noqa: E402
-from wmr_gym.envs.splits import VALIDATION_SEED  # noqa: E402
 from wmr_gym.experiments.cli import whole_number  # noqa: E402
-from wmr_gym.experiments.rollouts import run_vector_episodes  # noqa: E402
 
 LEADS = (0, 5, 10, 15, 20, 25, 30, 45, 60)  # control periods of 10 ms
 NOMINAL = tuple(name for name in CELLS if name.endswith("/none"))
@@ -59,18 +58,9 @@ class LeadLaw:
         return self.law.predict(obs, state)
 
 
-def measure(lead: int, episodes: int) -> dict[str, dict[str, float]]:
+def measure(lead: int, episodes: int) -> dict[str, dict[str, float | int]]:
     """Per nominal validation cell: the mean last-5-s error (near starts) and the RMS error (random starts), m."""
-    out = {}
-    for k, (name, (env_id, kwargs)) in enumerate(CELLS.items()):
-        if name not in NOMINAL:
-            continue
-        seed = VALIDATION_SEED + 100 * k  # as benchmarks/student_fade.py seeds each cell
-        near = run_vector_episodes(env_id, LeadLaw(lead), seed, episodes, start="near", max_steps=1000, **kwargs)
-        far = run_vector_episodes(env_id, LeadLaw(lead), seed, episodes, start="random", max_steps=2000, **kwargs)
-        out[name] = {"last_5s_m": float(np.mean([np.mean(r.position_error[-500:]) for r in near])),
-                     "rms_m": float(np.mean([np.sqrt(np.mean(r.position_error ** 2)) for r in far]))}  # fmt: skip
-    return out
+    return measure_cells(LeadLaw(lead), episodes, list(NOMINAL))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -87,8 +87,8 @@ def test_no_training_rollout_meets_the_held_out_seeds():
     for n_envs, rounds in ((16, 4), (128, 6)):
         for seed in range(10):
             for k in range(rounds):
-                block = set(range(distill_round_seed(seed, k, rounds, n_envs), distill_round_seed(seed, k, rounds,
-                                                                                                  n_envs) + n_envs))
+                first = distill_round_seed(seed, k, rounds, n_envs)
+                block = set(range(first, first + n_envs))
                 assert not block & set(TEST_SEEDS) and not block & set(VALIDATION_SEEDS)
                 assert not block & used  # every round of every seed its own episodes
                 used |= block
