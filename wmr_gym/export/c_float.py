@@ -27,7 +27,6 @@ from wmr_gym.export.common import (
     reset_c,
     residual_base_law,
 )
-from wmr_gym.export.quantize import INPUT_FRACTION
 from wmr_gym.model.params import TWO_PI, RobotParams
 from wmr_gym.rl.policies import ClassicalPolicy, SB3Policy
 
@@ -284,27 +283,26 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
             clip_obs = float(normalizer.clip_obs)
         else:
             mean, inv_std, clip_obs = np.zeros(obs_dim), np.ones(obs_dim), 1e30
-        # the fixed-point network takes its input already in Q14 (quantize.INPUT_FRACTION): the scale by 2^14 is
-        # folded into 1/std and the clip, where it is exact (a power of two), and saves a multiplication an input
-        input_scale = 2.0**INPUT_FRACTION if fixed_network else 1.0
-        mlp += float_array("OBS_MEAN", mean) + float_array("OBS_INV_STD", np.asarray(inv_std) * input_scale)
-        # An input of (nearly) constant value (v_r / k in the speed frame) has a tiny variance, and the float32
-        # rounding of its mean, times its 1/std, would move the network's input (VecNormalize computes it in
-        # float64): where that exceeds 1e-6, the mean's rounding error is kept as a second float and subtracted
-        # after it (the first difference is then exact: Sterbenz).
-        mean_low = (np.asarray(mean, np.float64) - np.asarray(mean, np.float32).astype(np.float64)).astype(np.float32)
-        split_mean = bool(np.max(np.abs(mean_low * inv_std)) > MEAN_SPLIT_THRESHOLD)
-        if split_mean:
-            mlp += float_array("OBS_MEAN_LOW", mean_low)
-        mlp += f"#define OBS_CLIP {float_literal(clip_obs * input_scale)}\n"
         sizes = [layers[0][0].shape[1]] + [w.shape[0] for w, _ in layers]
         if sizes[0] != obs_dim:
             raise ValueError(f"the network takes {sizes[0]} inputs, the observation has {obs_dim}")
-        if fixed_network:
+        split_mean = False
+        if fixed_network:  # the network normalises its input itself, in integers (wmr_gym.export.quantize)
             from wmr_gym.export.quantize import FixedPointNetwork
 
-            mlp += "\n" + FixedPointNetwork(layers, activation, clip_obs).c_source()
+            mlp += "\n" + FixedPointNetwork(layers, activation, clip_obs, mean=mean, inv_std=inv_std).c_source()
         else:
+            mlp += float_array("OBS_MEAN", mean) + float_array("OBS_INV_STD", inv_std)
+            # An input of (nearly) constant value (v_r / k in the speed frame) has a tiny variance, and the float32
+            # rounding of its mean, times its 1/std, would move the network's input (VecNormalize computes it in
+            # float64): where that exceeds 1e-6, the mean's rounding error is kept as a second float and subtracted
+            # after it (the first difference is then exact: Sterbenz).
+            mean_low = (np.asarray(mean, np.float64)
+                        - np.asarray(mean, np.float32).astype(np.float64)).astype(np.float32)  # fmt: skip
+            split_mean = bool(np.max(np.abs(mean_low * inv_std)) > MEAN_SPLIT_THRESHOLD)
+            if split_mean:
+                mlp += float_array("OBS_MEAN_LOW", mean_low)
+            mlp += f"#define OBS_CLIP {float_literal(clip_obs)}\n"
             for k, (w, b) in enumerate(layers):
                 mlp += float_array(f"W{k}", w) + float_array(f"B{k}", b)
         widest = max(sizes)
@@ -316,7 +314,7 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
             calls.append(f"    dense(W{k}, B{k}, {src}, {dst}, {sizes[k]}, {sizes[k + 1]}, {0 if last else 1});")
         out = "net" if fixed_network else ("b" if len(layers) % 2 == 1 else "a")
         if fixed_network:
-            calls = ["    fixed_network(a, net);"]
+            calls = ["    fixed_network(VIEW_INPUT, net);"]
         bound = None if output_clip is None else (float_literal(-output_clip), float_literal(output_clip))
         clipped = [f"{out}[{i}]" if bound is None else f"clampf({out}[{i}], {bound[0]}, {bound[1]})" for i in (0, 1)]
         squash_code = (
@@ -366,16 +364,17 @@ static void dense(const float *w, const float *bias, const float *in, float *out
     }}
 }}
 """
-        arrays = f"a[{obs_dim}], net[2]" if fixed_network else f"a[{widest}], b[{widest}]"
+        arrays = "net[2]" if fixed_network else f"a[{widest}], b[{widest}]"
+        normalise = "" if fixed_network else f"""    int i;
+    for (i = 0; i < WMR_OBS_DIM; ++i)
+        a[i] = clampf({difference} * OBS_INV_STD[i], -OBS_CLIP, OBS_CLIP);
+"""
+        calls = [call.replace("VIEW_INPUT", view_input) for call in calls]
         body_policy = f"""{mlp}{dense}
 void wmr_policy_act(const float *obs, float *action)
 {{
     float {arrays}{view_declaration};
-    int i;
-{view_call}\
-    for (i = 0; i < WMR_OBS_DIM; ++i)
-        a[i] = clampf({difference} * OBS_INV_STD[i], -OBS_CLIP, OBS_CLIP);
-{chr(10).join(calls)}
+{view_call}{normalise}{chr(10).join(calls)}
 {squash_code}
 {compose}}}
 """
