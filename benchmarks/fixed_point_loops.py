@@ -15,10 +15,12 @@ amplifies a millionth of an action past 1 mm cannot be reproduced to 1 mm by any
 same, whether fixed point or float32 C. Writes benchmarks/results/deployment/fixed_point_loops.json and .md. Needs
 a C compiler; a benchmark, not part of CI.
 
-``--error-sources`` instead splits each network's fixed-point error into its sources, in float64 on 4,000 real
-observations (the network's output layer before the squash): the integer network (the NumPy twin, bit for bit the
-C's) against the float network, and the float network with only the inputs (Q14), only the weights (their int16
-formats) or only the hidden activations (Q14) rounded.
+``--actions`` instead gives each network's largest action error, C against Python, on 10,000 real observations
+(benchmarks/results/deployment/fixed_point_actions.json). ``--error-sources`` instead splits each network's
+fixed-point error into its sources, in float64 on 4,000 real observations (the network's output layer before the
+squash): the integer network (the NumPy twin, bit for bit the C's, from the observation through its input stage)
+against the float network, and the float network with only the inputs (their input format), only the weights (their
+int16 formats) or only the hidden activations (Q14) rounded.
 """
 
 from __future__ import annotations
@@ -42,7 +44,8 @@ ROOT = Path(__file__).resolve().parents[1]
 AGENTS = [f"agents/legacy/{name}" for name in ("ppo", "residual_ppo")] + [
     f"agents/pretrained/{name}/seed_0"
     for name in ("residual_ppo_tuned", "residual_ppo_tuned_frames", "ppo_feedforward_speed", "ppo_feedforward",
-                 "sac", "mpc_student_kanayama", "mpc_student_kanayama_faded")
+                 "sac", "mpc_student_kanayama", "mpc_student_kanayama_faded",
+                 "mpc_student_kanayama_ahead_envelope_faded")
 ]  # fmt: skip
 # (label, reference of TEST_REFERENCES, start, seconds): the paper's scenario, then one cell of each kind
 CELLS = [("paper", "circle", "paper", 20.0), ("transient, held out", "figure8", "random", 20.0),
@@ -99,21 +102,41 @@ def measure(agent: str) -> dict:
     return cells
 
 
+def action_errors(agent: str, count: int = 10_000) -> dict[str, float]:
+    """The largest |C - Python| per action component over ``count`` real observations: half from the agent's own
+    training references, a quarter each from reversed and fast ones (where the frames act), as
+    tests/integration/test_export.py draws them."""
+    spec = str(ROOT / agent) if (ROOT / agent).exists() else agent
+    policy = load_policy(spec)
+    observations = episode_observations(policy, count)
+    quarter = count // 4
+    observations[2 * quarter : 3 * quarter] = episode_observations(policy, quarter, reference="random_reverse")
+    observations[3 * quarter :] = episode_observations(policy, count - 3 * quarter, reference="random_fast")
+    with tempfile.TemporaryDirectory() as folder:
+        native = NativePolicy.build(spec, Path(folder), fixed_point=True)
+        firmware = np.array([native.act(obs) for obs in observations])
+    error = float(np.abs(firmware - policy.predict(observations)[0]).max())
+    return {"observations": count, "largest_action_error": error}
+
+
 def error_sources(agent: str, count: int = 4000) -> dict[str, float]:
     """The largest |output - float output| over ``count`` real observations, each source of rounding alone."""
     from wmr_gym.export.c_float import mlp_layers
-    from wmr_gym.export.quantize import INPUT_FRACTION, TANH_FRACTION, FixedPointNetwork
+    from wmr_gym.export.quantize import TANH_FRACTION, FixedPointNetwork
     from wmr_gym.rl.policies import agent_observation
 
     policy = load_policy(str(ROOT / agent) if (ROOT / agent).exists() else agent)
     layers, activation, _, _ = mlp_layers(policy)
     seen = agent_observation(episode_observations(policy, count), policy.observation_features, *policy._frames)
     x = policy.normalizer.normalize_obs(seen).astype(np.float64) if policy.normalizer is not None else seen
-    clip = float(policy.normalizer.clip_obs) if policy.normalizer is not None else 1e30
-    fixed = FixedPointNetwork(layers, activation, clip)
+    normalizer = policy.normalizer
+    clip = float(normalizer.clip_obs) if normalizer is not None else 1e30
+    mean = normalizer.obs_rms.mean if normalizer is not None else None
+    inv_std = 1.0 / np.sqrt(normalizer.obs_rms.var + normalizer.epsilon) if normalizer is not None else None
+    fixed = FixedPointNetwork(layers, activation, clip, mean=mean, inv_std=inv_std)
 
     def forward(inputs: bool = False, weights: bool = False, activations: bool = False) -> np.ndarray:
-        h = np.trunc(x.astype(np.float32) * np.float32(2**INPUT_FRACTION)) / 2**INPUT_FRACTION if inputs else x
+        h = fixed.quantize_observation(seen) / 2**fixed.input_fraction if inputs else x
         for k, (w, b) in enumerate(layers):
             q = fixed.layers[k]
             if weights:
@@ -126,7 +149,7 @@ def error_sources(agent: str, count: int = 4000) -> dict[str, float]:
         return h
 
     exact = forward()
-    return {"integer_network": float(np.abs(fixed.forward(x.astype(np.float32)) - exact).max()),
+    return {"integer_network": float(np.abs(fixed.forward_observation(seen) - exact).max()),
             "inputs_alone": float(np.abs(forward(inputs=True) - exact).max()),
             "weights_alone": float(np.abs(forward(weights=True) - exact).max()),
             "activations_alone": float(np.abs(forward(activations=True) - exact).max())}  # fmt: skip
@@ -150,7 +173,25 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="the JSON (and the .md beside it)")
     parser.add_argument("--error-sources", action="store_true",
                         help="instead, each network's fixed-point error split into its sources (prints only)")
+    parser.add_argument("--actions", action="store_true",
+                        help="instead, the largest |C - Python| action on 10,000 real observations an agent "
+                             "(writes fixed_point_actions.json beside --out)")  # fmt: skip
     args = parser.parse_args(argv)
+    if args.actions:
+        if COMPILER is None:
+            parser.error("no C compiler (cc or gcc) found: the export is compiled for this machine")
+        errors = {}
+        for agent in args.agents:
+            try:
+                errors[agent] = action_errors(agent)
+            except (ValueError, FileNotFoundError) as exc:
+                parser.error(f"--agents {agent}: {exc}")
+            print(f"{agent:70s} largest |C - Python| {errors[agent]['largest_action_error']:.2e}", flush=True)
+        path = args.out.with_name("fixed_point_actions.json")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(errors, indent=2) + "\n")
+        print(f"wrote {path}")
+        return None
     if args.error_sources:
         for agent in args.agents:
             try:

@@ -96,19 +96,20 @@ def test_a_first_layer_too_wide_for_q14_takes_a_coarser_input_and_keeps_int32():
 
 
 def test_the_input_stage_normalises_clips_and_holds_a_nan_at_a_bound():
-    """quantize_observation (the C's input stage) against (x - mean) / std clipped, in Q14: within two units where
-    the float32 product rounds, the clip exact, a NaN at the bound of its sign."""
+    """quantize_observation (the C's input stage) against (x - mean) / std clipped, in the input format: within two
+    units where the float32 product rounds, the clip exact, a NaN at the bound of its sign."""
     rng = np.random.default_rng(3)
     mean, std = rng.normal(0, 3, 6), np.exp(rng.normal(-1, 2, 6))
     network = FixedPointNetwork(random_net([6, 8, 2]), "Tanh", clip_obs=10.0, mean=mean, inv_std=1 / std)
     x = (mean + std * rng.normal(0, 4, (4000, 6))).astype(np.float32)
-    exact = np.clip((x.astype(np.float64) - mean) / std, -10, 10) * 2**14
+    f = network.input_fraction  # the first layer's format (Q14 or coarser)
+    exact = np.clip((x.astype(np.float64) - mean) / std, -10, 10) * 2**f
     assert np.abs(network.quantize_observation(x) - exact).max() <= 2
+    bound = np.array([[10 << f] * 6, [-(10 << f)] * 6])
     far = np.array([mean + 1e4 * std, mean - 1e4 * std], np.float32)
-    assert np.array_equal(network.quantize_observation(far), np.array([[10 << 14] * 6, [-(10 << 14)] * 6]))
+    assert np.array_equal(network.quantize_observation(far), bound)
     nan = np.float32(np.nan)
-    held = network.quantize_observation(np.array([[nan] * 6, [-nan] * 6], np.float32))
-    assert np.array_equal(held, np.array([[10 << 14] * 6, [-(10 << 14)] * 6]))
+    assert np.array_equal(network.quantize_observation(np.array([[nan] * 6, [-nan] * 6], np.float32)), bound)
 
 
 def test_a_normaliser_beyond_the_input_stage_is_refused_with_its_input_named():

@@ -10,8 +10,9 @@ The formats are chosen per layer, in powers of two (``Q<f>``: value * 2^f in an 
 * a layer's weights in int16, each output row with as many fraction bits as both int16 and the accumulator allow:
   the accumulator, sum_j W_ij x_j + b_i, is an int32 whose worst case (every input at its format's bound, every
   product of one sign) is checked to fit, so it can never overflow, whatever the observation; where that would
-  leave a row fewer than 12 fraction bits, the first layer takes its input in a coarser format (Q13 to Q11, the
-  finest that gives every row 12 bits), and where even Q11 does not, the layer's accumulators are int64 instead
+  leave a row fewer than 12 fraction bits, the layer's accumulators are int64 instead; the first layer takes its
+  input in a coarser format where that gives its rows more bits (Q13 to Q11: the finest that gives every row 13
+  bits, else 12), and only where even Q11 does not give 12 are its accumulators int64
   (one SMLAL per product, and 8 accumulators in 16 registers: about 3,500 more instructions for a 15-64 layer);
 * tanh's output in Q14 (+-1 with a bit of headroom for the next accumulator); tanh itself by a table of 1,025 Q14
   values over [-8, 8] in steps of 1/64, interpolated linearly on the argument in Q14 (error below 1.3e-4), held at
@@ -52,6 +53,10 @@ MAX_FRACTION = 24  # a row of tiny weights gets no more than this
 OBSERVATION_FRACTION = 14  # the normalised observation's format as converted from float: Q14 in an int32
 INPUT_FRACTION = OBSERVATION_FRACTION  # the network's input format, unless the first layer needs a coarser one
 MIN_INPUT_FRACTION = 11  # the coarsest input format tried before an int64 first layer (int16's at clip 10)
+# the first layer's rows get this many weight fraction bits where a coarser input allows it: its weights' rounding,
+# not the input's, dominated the closed loop's error (the envelope student out of distribution: 1.23 mm at 12 bits
+# and Q13, 0.13 mm at 13 bits and Q12; benchmarks/fixed_point_loops.py)
+FIRST_LAYER_BITS = 13
 
 
 @dataclass(frozen=True)
@@ -80,16 +85,18 @@ def _fraction_for(bound: Any, limit: int = INT16_MAX) -> np.ndarray:
     return np.minimum(np.floor(np.log2(limit / bound)), MAX_FRACTION).astype(np.int64)
 
 
-def _layer_formats(w: np.ndarray, b: np.ndarray, fraction: int, bound: float) -> tuple[np.ndarray, bool]:
-    """(each row's weight fraction bits, whether the layer needs int64 accumulators) for a layer whose input is in
-    Q``fraction`` and within +-``bound``."""
+def _layer_formats(w: np.ndarray, b: np.ndarray, fraction: int, bound: float,
+                   wide_below: int = WIDE_BELOW) -> tuple[np.ndarray, bool]:  # fmt: skip
+    """(each row's weight fraction bits, whether the layer needs int64 accumulators: an int32 one would leave a row
+    fewer than ``wide_below`` bits, or fewer than int16 holds) for a layer whose input is in Q``fraction`` and within
+    +-``bound``."""
     # worst case of each accumulator: every input at the bound of its format, all products of one sign (and the
     # rounding's half unit of Q14 that the C adds to a tanh layer's bias)
     worst = np.abs(w).sum(axis=1) * bound + np.abs(b) + 2.0 ** -(TANH_ARGUMENT_FRACTION + 1)
     int16_fraction = _fraction_for(np.abs(w).max(axis=1))
     accumulator_limited = np.floor(np.log2(INT32_LIMIT / np.maximum(worst, 1e-30))).astype(np.int64) - fraction
     weight_fraction = np.minimum(int16_fraction, accumulator_limited)
-    wide = bool(np.any(weight_fraction < np.minimum(WIDE_BELOW, int16_fraction)))  # int32 costs precision
+    wide = bool(np.any(weight_fraction < np.minimum(wide_below, int16_fraction)))  # int32 costs precision
     return (int16_fraction if wide else weight_fraction), wide
 
 
@@ -132,10 +139,13 @@ class FixedPointNetwork:
         self._input_stage(np.zeros(n_in) if mean is None else mean, np.ones(n_in) if inv_std is None else inv_std)
         rng = np.random.default_rng(calibration_seed)
         probe = np.clip(rng.standard_normal((CALIBRATION_SAMPLES, n_in)), -clip_obs, clip_obs)
-        # the first layer's input format: the finest that keeps its accumulators in int32 at WIDE_BELOW bits a row
+        # the first layer's input format: the finest that gives its rows FIRST_LAYER_BITS fraction bits (or as many
+        # as int16 holds) in an int32 accumulator, else the finest that gives them WIDE_BELOW, else Q14 and int64
         w0, b0 = (np.asarray(v, np.float64) for v in layers[0])
-        self.input_fraction = next((f for f in range(OBSERVATION_FRACTION, MIN_INPUT_FRACTION - 1, -1)
-                                    if not _layer_formats(w0, b0, f, self.clip_obs)[1]), OBSERVATION_FRACTION)
+        self.input_fraction = next((f for bits in (FIRST_LAYER_BITS, WIDE_BELOW)
+                                    for f in range(OBSERVATION_FRACTION, MIN_INPUT_FRACTION - 1, -1)
+                                    if not _layer_formats(w0, b0, f, self.clip_obs, bits)[1]),
+                                   OBSERVATION_FRACTION)  # fmt: skip
         fraction, bound = self.input_fraction, self.clip_obs  # the input's range: the normaliser's clip
         self.layers: list[QuantizedLayer] = []
         for k, (w, b) in enumerate(layers):
