@@ -73,6 +73,29 @@ def test_the_envelope_mixes_both_directions_and_both_speed_ranges():
         env.reset(seed=seed)
 
 
+def test_the_envelope_with_its_top_speeds_mixes_six_kinds():
+    """random_envelope_top: a fifth each of the envelope's four kinds and a tenth each of random_top forwards and
+    backwards, whose |v_r| stays within 0.30 to 0.36 m/s, the fast test references' speeds; every draw feasible."""
+    envelope = make_reference("random_envelope_top")
+    rng = np.random.default_rng(1)
+    times = np.arange(0, 30, 0.05)
+    kinds = {}
+    for _ in range(600):
+        envelope.reset(rng)
+        v = envelope.tabulate(times)[:, 3]
+        assert envelope.reverse == bool(v[0] < 0)
+        kinds[envelope.active.name] = kinds.get(envelope.active.name, 0) + 1
+        if envelope.active.name.startswith("random_top"):
+            assert 0.30 - 1e-9 <= np.abs(v).min() and np.abs(v).max() <= 0.36 + 1e-9
+    expected = {"random": 120, "random_reverse": 120, "random_wide": 120, "random_wide_reverse": 120,
+                "random_top": 60, "random_top_reverse": 60}  # fmt: skip
+    assert set(kinds) == set(expected)
+    assert all(abs(kinds[k] - n) <= 3 * np.sqrt(n) for k, n in expected.items())  # within 3 binomial sigmas
+    env = gym.make("WMRTrackRandom-v0", reference="random_envelope_top", disturbance="none")
+    for seed in range(8):
+        env.reset(seed=seed)
+
+
 def test_no_training_rollout_meets_the_held_out_seeds():
     """The distillation's rounds draw env seeds past both held-out blocks; the rule it replaced (1000 seed + 100
     round) put seed 1's first round on the test seeds 1000-1015, whose first episodes are the test cells' own."""

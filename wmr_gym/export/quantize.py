@@ -137,15 +137,25 @@ class FixedPointNetwork:
                              "clip_obs <= 65536)")  # fmt: skip
         n_in = layers[0][0].shape[1]
         self._input_stage(np.zeros(n_in) if mean is None else mean, np.ones(n_in) if inv_std is None else inv_std)
-        rng = np.random.default_rng(calibration_seed)
-        probe = np.clip(rng.standard_normal((CALIBRATION_SAMPLES, n_in)), -clip_obs, clip_obs)
         # the first layer's input format: the finest that gives its rows FIRST_LAYER_BITS fraction bits (or as many
         # as int16 holds) in an int32 accumulator, else the finest that gives them WIDE_BELOW, else Q14 and int64
         w0, b0 = (np.asarray(v, np.float64) for v in layers[0])
-        self.input_fraction = next((f for bits in (FIRST_LAYER_BITS, WIDE_BELOW)
-                                    for f in range(OBSERVATION_FRACTION, MIN_INPUT_FRACTION - 1, -1)
-                                    if not _layer_formats(w0, b0, f, self.clip_obs, bits)[1]),
-                                   OBSERVATION_FRACTION)  # fmt: skip
+        fraction = next((f for bits in (FIRST_LAYER_BITS, WIDE_BELOW)
+                         for f in range(OBSERVATION_FRACTION, MIN_INPUT_FRACTION - 1, -1)
+                         if not _layer_formats(w0, b0, f, self.clip_obs, bits)[1]), OBSERVATION_FRACTION)  # fmt: skip
+        self._quantize_layers(layers, activation, fraction, calibration_seed)
+        if fraction != OBSERVATION_FRACTION and any(layer.wide for layer in self.layers[1:]):
+            # the network has int64 accumulators anyway (SAC's 128-wide layers): the coarser input would save a
+            # small share of its cost for a larger error (SAC's actions 1.8e-3 off Python's at Q12, 1.1e-3 at Q14)
+            self._quantize_layers(layers, activation, OBSERVATION_FRACTION, calibration_seed)
+
+    def _quantize_layers(self, layers: list[tuple[np.ndarray, np.ndarray]], activation: str, input_fraction: int,
+                         calibration_seed: int) -> None:  # fmt: skip
+        """Every layer's formats and integers, for the input in Q``input_fraction``."""
+        self.input_fraction = input_fraction
+        rng = np.random.default_rng(calibration_seed)
+        probe = np.clip(rng.standard_normal((CALIBRATION_SAMPLES, layers[0][0].shape[1])), -self.clip_obs,
+                        self.clip_obs)  # fmt: skip
         fraction, bound = self.input_fraction, self.clip_obs  # the input's range: the normaliser's clip
         self.layers: list[QuantizedLayer] = []
         for k, (w, b) in enumerate(layers):

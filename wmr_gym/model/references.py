@@ -472,6 +472,16 @@ def random_envelope_reference() -> MixedReference:
     return MixedReference(kinds, [0.25, 0.25, 0.25, 0.25], "random_envelope")
 
 
+def random_envelope_top_reference() -> MixedReference:
+    """The envelope (``random_envelope``) with the top of the robot's speed range added: a fifth each of random
+    and random_wide, forwards and backwards, and a tenth each of ``random_top`` (|v_r| 0.30 to 0.36 m/s) forwards
+    and backwards, which random_wide reaches only where its four ripples align."""
+    kinds: list[Reference] = [random_reference(), random_reference(reverse=True), random_wide_reference(),
+                              random_wide_reference(reverse=True), random_top_reference(),
+                              random_top_reference(reverse=True)]  # fmt: skip
+    return MixedReference(kinds, [0.2, 0.2, 0.2, 0.2, 0.1, 0.1], "random_envelope_top")
+
+
 def random_both_reference() -> MixedReference:
     """Random smooth references at the training speeds, half forwards (``random``) and half backwards
     (``random_reverse``)."""
@@ -520,6 +530,13 @@ def random_wide_reference(reverse: bool = False) -> RandomReference:
     return RandomReference(0.22, 0.12, 0.7, reverse, "random_wide_reverse" if reverse else "random_wide")
 
 
+def random_top_reference(reverse: bool = False) -> RandomReference:
+    """The top of the robot's speed range, for training: |v_r| in [0.30, 0.36] m/s, turns up to 0.5 rad/s (as
+    ``random_fast``, which the test set holds out by its env seeds, not by its speeds, for a controller trained
+    over the envelope)."""
+    return RandomReference(0.33, 0.03, 0.5, reverse, "random_top_reverse" if reverse else "random_top")
+
+
 def tight_circle(reverse: bool = False) -> ConstantVelocityReference:
     """Out of the training distribution, a tight turn: a 10 cm radius at v_r = 0.15 m/s, w_r = 1.5 rad/s (training
     draws |w_r| <= 1 rad/s), from the paper's start pose."""
@@ -536,6 +553,7 @@ _FACTORIES = {
     "random_fast": random_fast_reference,
     "circle_tight": tight_circle,
     "random_wide": random_wide_reference,
+    "random_top": random_top_reference,
     "random_circle": random_circle_reference,
     "random_mixed": random_mixed_reference,
 }
@@ -544,6 +562,7 @@ for _name, _factory in _FACTORIES.items():
     REFERENCES[_name] = _factory
     REFERENCES[f"{_name}_reverse"] = (lambda f: lambda: f(reverse=True))(_factory)
 REFERENCES["random_envelope"] = random_envelope_reference  # both directions already: no "_reverse" of them
+REFERENCES["random_envelope_top"] = random_envelope_top_reference
 REFERENCES["random_both"] = random_both_reference
 
 
