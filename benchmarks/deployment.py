@@ -28,7 +28,9 @@ DEFAULT_COMPARISONS = [ROOT / "benchmarks" / "results" / "deployment" / "compari
                        ROOT / "benchmarks" / "results" / "deployment" / "comparison_ahead",  # the reference 0.2 s ahead
                        ROOT / "benchmarks" / "results" / "training_speed" / "comparison_sac_gs4",  # SAC, 4 x the ratio
                        ROOT / "benchmarks" / "results" / "deployment" / "comparison_envelope",  # the whole envelope
-                       ROOT / "benchmarks" / "results" / "deployment" / "comparison_envelope_faded"]
+                       ROOT / "benchmarks" / "results" / "deployment" / "comparison_envelope_faded",
+                       ROOT / "benchmarks" / "results" / "deployment" / "comparison_envelope_top",  # and its top speeds
+                       ROOT / "benchmarks" / "results" / "deployment" / "comparison_envelope_top_faded"]
 FIXED_SUFFIX = " (fixed point)"
 
 
@@ -81,6 +83,7 @@ def main(argv: list[str] | None = None) -> None:
                                  ROOT / "benchmarks" / "results" / "deployment" / "mcu" / "mcu_cost.json",
                                  ROOT / "benchmarks" / "results" / "deployment" / "mcu_ahead" / "mcu_cost.json",
                                  ROOT / "benchmarks" / "results" / "deployment" / "mcu_envelope" / "mcu_cost.json",
+                                 ROOT / "benchmarks" / "results" / "deployment" / "mcu_envelope_top" / "mcu_cost.json",
                                  ])  # fmt: skip
     parser.add_argument("--out", type=Path, default=ROOT / "docs" / "deployment")
     args = parser.parse_args(argv)

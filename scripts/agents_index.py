@@ -63,6 +63,10 @@ DESCRIPTIONS = {
     "smooth references (random_envelope: both directions, |v_r| to 0.34 m/s)",
     "mpc_student_kanayama_ahead_envelope_faded": "mpc_student_kanayama_ahead_envelope with its correction faded out "
     "within 0.7 m of the reference",
+    "mpc_student_kanayama_ahead_envelope_top": "mpc_student_kanayama_ahead_envelope with the top of the robot's "
+    "speed range in training (random_envelope_top: a tenth each way at |v_r| 0.30 to 0.36 m/s)",
+    "mpc_student_kanayama_ahead_envelope_top_faded": "mpc_student_kanayama_ahead_envelope_top with its correction "
+    "faded out within 0.7 m of the reference",
     "ppo_fast_3m": "plain PPO in the fast configuration at 3 M steps",
     "residual_ppo_tuned_frames_fast": "residual_ppo_tuned_frames trained with the fast configuration (1 M steps)",
     "residual_ppo_tuned_frames_fast_3m": "residual_ppo_tuned_frames trained with the fast configuration (3 M steps)",
