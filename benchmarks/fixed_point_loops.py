@@ -177,42 +177,39 @@ def main(argv: list[str] | None = None) -> None:
                         help="instead, the largest |C - Python| action on 10,000 real observations an agent "
                              "(writes fixed_point_actions.json beside --out)")  # fmt: skip
     args = parser.parse_args(argv)
-    if args.actions:
-        if COMPILER is None:
-            parser.error("no C compiler (cc or gcc) found: the export is compiled for this machine")
-        errors = {}
+    if COMPILER is None and not args.error_sources:
+        parser.error("no C compiler (cc or gcc) found: the export is compiled for this machine")
+
+    def each_agent(measure_one):
+        """{agent: measure_one(agent)} over --agents; a folder that is not a shipped run is the CLI's one-line
+        error."""
+        out = {}
         for agent in args.agents:
             try:
-                errors[agent] = action_errors(agent)
+                out[agent] = measure_one(agent)
             except (ValueError, FileNotFoundError) as exc:
                 parser.error(f"--agents {agent}: {exc}")
-            print(f"{agent:70s} largest |C - Python| {errors[agent]['largest_action_error']:.2e}", flush=True)
+            if measure_one is action_errors:
+                print(f"{agent:70s} largest |C - Python| {out[agent]['largest_action_error']:.2e}", flush=True)
+            elif measure_one is error_sources:
+                print(f"{agent:55s} " + "   ".join(f"{k} {v:.2e}" for k, v in out[agent].items()), flush=True)
+        return out
+
+    if args.error_sources:
+        each_agent(error_sources)
+        return None
+    if args.actions:
         path = args.out.with_name("fixed_point_actions.json")
+        errors = each_agent(action_errors)
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(errors, indent=2) + "\n")
         print(f"wrote {path}")
         return None
-    if args.error_sources:
-        for agent in args.agents:
-            try:
-                sources = error_sources(agent)
-            except (ValueError, FileNotFoundError) as exc:
-                parser.error(f"--agents {agent}: {exc}")
-            print(f"{agent:55s} " + "   ".join(f"{k} {v:.2e}" for k, v in sources.items()), flush=True)
-        return None
-    if COMPILER is None:
-        parser.error("no C compiler (cc or gcc) found: the export is compiled for this machine")
-    results = {}
-    for agent in args.agents:
-        try:
-            results[agent] = measure(agent)
-        except (ValueError, FileNotFoundError) as exc:
-            parser.error(f"--agents {agent}: {exc}")
+    results = each_agent(measure)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps({"noise": NOISE, "test_seed": TEST_SEED, "agents": results}, indent=2) + "\n")
     write_table(results, args.out.with_suffix(".md"))
     print(f"wrote {args.out} and {args.out.with_suffix('.md')}")
-
 
 if __name__ == "__main__":
     sys.exit(main())

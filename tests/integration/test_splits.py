@@ -52,46 +52,37 @@ def test_the_out_of_distribution_references_leave_the_training_range():
         env.reset(seed=0)
 
 
-def test_the_envelope_mixes_both_directions_and_both_speed_ranges():
-    """random_envelope: a quarter each of random, random_reverse, random_wide and random_wide_reverse; its
-    direction is the drawn reference's, and every draw is one a nominal robot can follow."""
-    envelope = make_reference("random_envelope")
+# (reference, draws, the expected count of each kind, |v_r| bounds (m/s) of the kinds that have them)
+ENVELOPES = [
+    ("random_envelope", 400, {"random": 100, "random_reverse": 100, "random_wide": 100, "random_wide_reverse": 100},
+     {"random_wide": (0.10, 0.34)}),
+    ("random_envelope_top", 600, {"random": 120, "random_reverse": 120, "random_wide": 120, "random_wide_reverse": 120,
+                                  "random_top": 60, "random_top_reverse": 60},
+     {"random_wide": (0.10, 0.34), "random_top": (0.30, 0.36)}),
+]
+
+
+@pytest.mark.parametrize(("name", "draws", "expected", "speeds"), ENVELOPES, ids=[e[0] for e in ENVELOPES])
+def test_the_envelopes_mix_both_directions_and_their_speed_ranges(name, draws, expected, speeds):
+    """random_envelope: a quarter each of random and random_wide, forwards and backwards; random_envelope_top: a
+    fifth each of those and a tenth each of random_top (the fast test references' speeds) forwards and backwards.
+    A draw's direction is its kind's, its speeds within the kind's range, and every draw is one a nominal robot can
+    follow."""
+    envelope = make_reference(name)
     rng = np.random.default_rng(0)
     times = np.arange(0, 30, 0.05)
-    kinds = {}
-    for _ in range(400):
+    kinds: dict[str, int] = {}
+    for _ in range(draws):
         envelope.reset(rng)
         v = envelope.tabulate(times)[:, 3]
         assert envelope.reverse == bool(v[0] < 0) and (np.all(v < 0) or np.all(v > 0))
-        kinds[envelope.active.name] = kinds.get(envelope.active.name, 0) + 1
-        if envelope.active.name.startswith("random_wide"):
-            assert np.abs(v).max() <= 0.34 + 1e-9
-    assert set(kinds) == {"random", "random_reverse", "random_wide", "random_wide_reverse"}
-    assert all(70 <= n <= 130 for n in kinds.values())  # a quarter of 400 each, within 3 binomial sigmas
-    env = gym.make("WMRTrackRandom-v0", reference="random_envelope", disturbance="none")
-    for seed in range(8):
-        env.reset(seed=seed)
-
-
-def test_the_envelope_with_its_top_speeds_mixes_six_kinds():
-    """random_envelope_top: a fifth each of the envelope's four kinds and a tenth each of random_top forwards and
-    backwards, whose |v_r| stays within 0.30 to 0.36 m/s, the fast test references' speeds; every draw feasible."""
-    envelope = make_reference("random_envelope_top")
-    rng = np.random.default_rng(1)
-    times = np.arange(0, 30, 0.05)
-    kinds = {}
-    for _ in range(600):
-        envelope.reset(rng)
-        v = envelope.tabulate(times)[:, 3]
-        assert envelope.reverse == bool(v[0] < 0)
-        kinds[envelope.active.name] = kinds.get(envelope.active.name, 0) + 1
-        if envelope.active.name.startswith("random_top"):
-            assert 0.30 - 1e-9 <= np.abs(v).min() and np.abs(v).max() <= 0.36 + 1e-9
-    expected = {"random": 120, "random_reverse": 120, "random_wide": 120, "random_wide_reverse": 120,
-                "random_top": 60, "random_top_reverse": 60}  # fmt: skip
+        kind = envelope.active.name
+        kinds[kind] = kinds.get(kind, 0) + 1
+        low, high = speeds.get(kind.removesuffix("_reverse"), (0.0, np.inf))
+        assert low - 1e-9 <= np.abs(v).min() and np.abs(v).max() <= high + 1e-9
     assert set(kinds) == set(expected)
     assert all(abs(kinds[k] - n) <= 3 * np.sqrt(n) for k, n in expected.items())  # within 3 binomial sigmas
-    env = gym.make("WMRTrackRandom-v0", reference="random_envelope_top", disturbance="none")
+    env = gym.make("WMRTrackRandom-v0", reference=name, disturbance="none")
     for seed in range(8):
         env.reset(seed=seed)
 
