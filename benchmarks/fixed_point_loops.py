@@ -45,7 +45,7 @@ AGENTS = [f"agents/legacy/{name}" for name in ("ppo", "residual_ppo")] + [
     f"agents/pretrained/{name}/seed_0"
     for name in ("residual_ppo_tuned", "residual_ppo_tuned_frames", "ppo_feedforward_speed", "ppo_feedforward",
                  "sac", "mpc_student_kanayama", "mpc_student_kanayama_faded",
-                 "mpc_student_kanayama_ahead_envelope_faded")
+                 "mpc_student_kanayama_ahead_envelope_faded", "mpc_student_kanayama_ahead_envelope_top_faded")
 ]  # fmt: skip
 # (label, reference of TEST_REFERENCES, start, seconds): the paper's scenario, then one cell of each kind
 CELLS = [("paper", "circle", "paper", 20.0), ("transient, held out", "figure8", "random", 20.0),

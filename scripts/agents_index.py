@@ -33,7 +33,8 @@ PACKAGE = ROOT / "wmr_gym" / "agents"
 SCORES = ROOT / "docs" / "deployment" / "deployment.json"
 DATA_FILES = ("manifest.json", "policy.json", "policy.pt", "normalizer.npz")
 PACKAGED = ("residual_ppo_tuned_frames", "ppo_feedforward_speed", "mpc_student", "mpc_student_kanayama_faded",
-            "mpc_student_kanayama_ahead_faded", "mpc_student_kanayama_ahead_envelope_faded")
+            "mpc_student_kanayama_ahead_faded", "mpc_student_kanayama_ahead_envelope_faded",
+            "mpc_student_kanayama_ahead_envelope_top_faded")
 
 DESCRIPTIONS = {
     "residual_ppo_tuned_frames": "PPO correcting the tuned SMC, in the travel and speed frames (a headline agent)",

@@ -365,8 +365,8 @@ static void dense(const float *w, const float *bias, const float *in, float *out
 }}
 """
         arrays = "net[2]" if fixed_network else f"a[{widest}], b[{widest}]"
-        normalise = "" if fixed_network else f"""    int i;
-    for (i = 0; i < WMR_OBS_DIM; ++i)
+        counter = "" if fixed_network else "    int i;\n"
+        normalise = "" if fixed_network else f"""    for (i = 0; i < WMR_OBS_DIM; ++i)
         a[i] = clampf({difference} * OBS_INV_STD[i], -OBS_CLIP, OBS_CLIP);
 """
         calls = [call.replace("VIEW_INPUT", view_input) for call in calls]
@@ -374,7 +374,7 @@ static void dense(const float *w, const float *bias, const float *in, float *out
 void wmr_policy_act(const float *obs, float *action)
 {{
     float {arrays}{view_declaration};
-{view_call}{normalise}{chr(10).join(calls)}
+{counter}{view_call}{normalise}{chr(10).join(calls)}
 {squash_code}
 {compose}}}
 """
