@@ -293,8 +293,9 @@ def test_residual_sac_without_a_config_is_refused_clearly(capsys):
 @pytest.mark.slow
 def test_an_rl_zoo3_run_folder_loads_and_enjoys(tmp_path):
     train = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "WMRTrackRandom-v0", "--gym-packages",
-             "wmr_gym", "--conf-file", str(ROOT / "agents" / "configs" / "ppo.yml"), "-n", "4096", "-f", str(tmp_path),
-             "--eval-freq", "-1", "--seed", "0"]  # fmt: skip
+             "wmr_gym", "--conf-file", str(ROOT / "agents" / "configs" / "ppo.yml"), "-n", "256", "-f", str(tmp_path),
+             "--eval-freq", "-1", "--seed", "0", "-params", "n_steps:16", "batch_size:64", "n_epochs:1"]  # fmt: skip
+    # one tiny rollout and update (16 robots x 16 steps): the run folder's layout, not its training, is under test
     subprocess.run(train, check=True, capture_output=True, timeout=600, cwd=tmp_path)
     folder = tmp_path / "ppo" / "WMRTrackRandom-v0_1"
     with pytest.raises(ValueError, match="trusted=True"):

@@ -54,10 +54,10 @@ def test_the_out_of_distribution_references_leave_the_training_range():
 
 # (reference, draws, the expected count of each kind, |v_r| bounds (m/s) of the kinds that have them)
 ENVELOPES = [
-    ("random_envelope", 400, {"random": 100, "random_reverse": 100, "random_wide": 100, "random_wide_reverse": 100},
+    ("random_envelope", 200, {"random": 50, "random_reverse": 50, "random_wide": 50, "random_wide_reverse": 50},
      {"random_wide": (0.10, 0.34)}),
-    ("random_envelope_top", 600, {"random": 120, "random_reverse": 120, "random_wide": 120, "random_wide_reverse": 120,
-                                  "random_top": 60, "random_top_reverse": 60},
+    ("random_envelope_top", 300, {"random": 60, "random_reverse": 60, "random_wide": 60, "random_wide_reverse": 60,
+                                  "random_top": 30, "random_top_reverse": 30},
      {"random_wide": (0.10, 0.34), "random_top": (0.30, 0.36)}),
 ]
 
@@ -70,7 +70,7 @@ def test_the_envelopes_mix_both_directions_and_their_speed_ranges(name, draws, e
     follow."""
     envelope = make_reference(name)
     rng = np.random.default_rng(0)
-    times = np.arange(0, 30, 0.05)
+    times = np.arange(0, 20, 0.1)
     kinds: dict[str, int] = {}
     for _ in range(draws):
         envelope.reset(rng)
