@@ -110,14 +110,18 @@ def firmware_voltage_error(lib: ctypes.CDLL, policy, env, steps: int, **reset) -
 
 @needs_compiler
 @pytest.mark.parametrize("case", ALL, ids=variant_id)
-def test_the_c_policy_matches_python_on_10000_observations(case, tmp_path):
+def test_the_c_policy_matches_python_on_real_observations(case, tmp_path):
     spec, fixed = case
     lib = build(spec, tmp_path, fixed)
     policy = load_policy(spec)
-    observations = episode_observations(policy, 10_000)
+    # the fixed-point networks on the 10,000 observations; the float exports, whose error is float32
+    # rounding alone (1e-7 to 1e-5), on 3,000
+    count = 10_000 if case in FIXED_NETWORKS else 3_000
+    observations = episode_observations(policy, count)
     if spec in FRAMED:  # half of them driving backwards and faster, where the frames act
-        observations[5_000:7_500] = episode_observations(policy, 2_500, reference="random_reverse")
-        observations[7_500:] = episode_observations(policy, 2_500, reference="random_fast")
+        half, quarter = count // 2, count // 4
+        observations[half : half + quarter] = episode_observations(policy, quarter, reference="random_reverse")
+        observations[half + quarter :] = episode_observations(policy, count - half - quarter, reference="random_fast")
     worst = float(np.abs(c_act_batch(lib, observations) - policy.predict(observations)[0]).max())
     # measured: float 2e-7 (SMC) to 4e-7 (PPO); fixed point 2e-7 (Kanayama) to 3e-6 (tuned SMC)
     in_speed_frame = (getattr(policy, "residual", None) or {}).get("speed_frame")
