@@ -121,7 +121,7 @@ def action_errors(agent: str, count: int = 10_000) -> dict[str, float]:
 
 def error_sources(agent: str, count: int = 4000) -> dict[str, float]:
     """The largest |output - float output| over ``count`` real observations, each source of rounding alone."""
-    from wmr_gym.export.c_float import mlp_layers
+    from wmr_gym.export.common import mlp_layers, normalizer_constants
     from wmr_gym.export.quantize import TANH_FRACTION, FixedPointNetwork
     from wmr_gym.rl.policies import agent_observation
 
@@ -129,10 +129,7 @@ def error_sources(agent: str, count: int = 4000) -> dict[str, float]:
     layers, activation, _, _ = mlp_layers(policy)
     seen = agent_observation(episode_observations(policy, count), policy.observation_features, *policy._frames)
     x = policy.normalizer.normalize_obs(seen).astype(np.float64) if policy.normalizer is not None else seen
-    normalizer = policy.normalizer
-    clip = float(normalizer.clip_obs) if normalizer is not None else 1e30
-    mean = normalizer.obs_rms.mean if normalizer is not None else None
-    inv_std = 1.0 / np.sqrt(normalizer.obs_rms.var + normalizer.epsilon) if normalizer is not None else None
+    mean, inv_std, clip = normalizer_constants(policy)
     fixed = FixedPointNetwork(layers, activation, clip, mean=mean, inv_std=inv_std)
 
     def forward(inputs: bool = False, weights: bool = False, activations: bool = False) -> np.ndarray:
@@ -180,27 +177,27 @@ def main(argv: list[str] | None = None) -> None:
     if COMPILER is None and not args.error_sources:
         parser.error("no C compiler (cc or gcc) found: the export is compiled for this machine")
 
-    def each_agent(measure_one):
-        """{agent: measure_one(agent)} over --agents; a folder that is not a shipped run is the CLI's one-line
-        error."""
+    def each_agent(measure_one, line=None):
+        """{agent: measure_one(agent)} over --agents, each result printed by ``line`` (agent, result) where given;
+        a folder that is not a shipped run is the CLI's one-line error."""
         out = {}
         for agent in args.agents:
             try:
                 out[agent] = measure_one(agent)
             except (ValueError, FileNotFoundError) as exc:
                 parser.error(f"--agents {agent}: {exc}")
-            if measure_one is action_errors:
-                print(f"{agent:70s} largest |C - Python| {out[agent]['largest_action_error']:.2e}", flush=True)
-            elif measure_one is error_sources:
-                print(f"{agent:55s} " + "   ".join(f"{k} {v:.2e}" for k, v in out[agent].items()), flush=True)
+            if line is not None:
+                print(line(agent, out[agent]), flush=True)
         return out
 
     if args.error_sources:
-        each_agent(error_sources)
+        each_agent(error_sources, lambda agent, sources: f"{agent:55s} " + "   ".join(
+            f"{k} {v:.2e}" for k, v in sources.items()))  # fmt: skip
         return None
     if args.actions:
         path = args.out.with_name("fixed_point_actions.json")
-        errors = each_agent(action_errors)
+        errors = each_agent(action_errors, lambda agent, error: f"{agent:70s} largest |C - Python| "
+                                                                f"{error['largest_action_error']:.2e}")  # fmt: skip
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(errors, indent=2) + "\n")
         print(f"wrote {path}")
@@ -210,6 +207,7 @@ def main(argv: list[str] | None = None) -> None:
     args.out.write_text(json.dumps({"noise": NOISE, "test_seed": TEST_SEED, "agents": results}, indent=2) + "\n")
     write_table(results, args.out.with_suffix(".md"))
     print(f"wrote {args.out} and {args.out.with_suffix('.md')}")
+
 
 if __name__ == "__main__":
     sys.exit(main())

@@ -135,7 +135,7 @@ def test_the_c_policy_matches_python_on_real_observations(case, tmp_path):
 def test_the_fixed_point_c_is_its_numpy_twin_bit_for_bit(tmp_path):
     """Plain PPO (no frames, no base law: the action is the network's output clipped): the compiled C's actions
     on real observations, some pushed beyond the normaliser's clip, equal wmr_gym.export.quantize's integers."""
-    from wmr_gym.export.c_float import mlp_layers
+    from wmr_gym.export.common import mlp_layers, normalizer_constants
     from wmr_gym.export.quantize import FixedPointNetwork
 
     spec = str(ROOT / "agents/legacy/ppo")
@@ -143,10 +143,9 @@ def test_the_fixed_point_c_is_its_numpy_twin_bit_for_bit(tmp_path):
     policy = load_policy(spec)
     observations = episode_observations(policy, 600).astype(np.float32)
     observations[::7] *= np.float32(1e3)  # far beyond the clip of every feature
-    normalizer = policy.normalizer
     layers, activation, _, _ = mlp_layers(policy)
-    twin = FixedPointNetwork(layers, activation, normalizer.clip_obs, mean=normalizer.obs_rms.mean,
-                             inv_std=1.0 / np.sqrt(normalizer.obs_rms.var + normalizer.epsilon))  # fmt: skip
+    mean, inv_std, clip_obs = normalizer_constants(policy)
+    twin = FixedPointNetwork(layers, activation, clip_obs, mean=mean, inv_std=inv_std)
     expected = np.clip(twin.forward_observation(observations), np.float32(-1), np.float32(1))
     assert np.array_equal(c_act_batch(lib, observations).astype(np.float32), expected)
 

@@ -24,6 +24,7 @@ from wmr_gym.export.common import (
     float_literal,
     law_constants,
     mlp_layers,
+    normalizer_constants,
     reset_c,
     residual_base_law,
 )
@@ -276,13 +277,7 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
     body_policy = ""
     if kind == "mlp":
         layers, activation, squash, output_clip = mlp_layers(policy)
-        normalizer = policy.normalizer
-        if normalizer is not None:
-            mean = normalizer.obs_rms.mean
-            inv_std = 1.0 / np.sqrt(normalizer.obs_rms.var + normalizer.epsilon)
-            clip_obs = float(normalizer.clip_obs)
-        else:
-            mean, inv_std, clip_obs = np.zeros(obs_dim), np.ones(obs_dim), 1e30
+        mean, inv_std, clip_obs = normalizer_constants(policy)
         sizes = [layers[0][0].shape[1]] + [w.shape[0] for w, _ in layers]
         if sizes[0] != obs_dim:
             raise ValueError(f"the network takes {sizes[0]} inputs, the observation has {obs_dim}")
@@ -313,8 +308,6 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
             last = k == len(layers) - 1
             calls.append(f"    dense(W{k}, B{k}, {src}, {dst}, {sizes[k]}, {sizes[k + 1]}, {0 if last else 1});")
         out = "net" if fixed_network else ("b" if len(layers) % 2 == 1 else "a")
-        if fixed_network:
-            calls = ["    fixed_network(VIEW_INPUT, net);"]
         bound = None if output_clip is None else (float_literal(-output_clip), float_literal(output_clip))
         clipped = [f"{out}[{i}]" if bound is None else f"clampf({out}[{i}], {bound[0]}, {bound[1]})" for i in (0, 1)]
         squash_code = (
@@ -369,7 +362,8 @@ static void dense(const float *w, const float *bias, const float *in, float *out
         normalise = "" if fixed_network else f"""    for (i = 0; i < WMR_OBS_DIM; ++i)
         a[i] = clampf({difference} * OBS_INV_STD[i], -OBS_CLIP, OBS_CLIP);
 """
-        calls = [call.replace("VIEW_INPUT", view_input) for call in calls]
+        if fixed_network:  # the network normalises the agent's view itself
+            calls = [f"    fixed_network({view_input}, net);"]
         body_policy = f"""{mlp}{dense}
 void wmr_policy_act(const float *obs, float *action)
 {{

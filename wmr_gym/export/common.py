@@ -121,3 +121,15 @@ def mlp_layers(policy: SB3Policy) -> tuple[list[tuple[np.ndarray, np.ndarray]], 
     if len(activations) > 1:
         raise ValueError(f"cannot export mixed activations {sorted(activations)}")
     return layers, (activations.pop() if activations else "Tanh"), squash, output_clip
+
+
+def normalizer_constants(policy: SB3Policy) -> tuple[np.ndarray, np.ndarray, float]:
+    """(mean, 1 / std, clip) of the policy's observation normaliser, VecNormalize's float64 values (1 / std is
+    1 / sqrt(var + epsilon)); without a normaliser, zeros, ones and 1e30 (no clip), one per network input."""
+    normalizer = policy.normalizer
+    if normalizer is None:
+        dim = mlp_layers(policy)[0][0][0].shape[1]
+        return np.zeros(dim), np.ones(dim), 1e30
+    return (normalizer.obs_rms.mean, 1.0 / np.sqrt(normalizer.obs_rms.var + normalizer.epsilon),
+            float(normalizer.clip_obs))  # fmt: skip
+

@@ -24,7 +24,7 @@ from wmr_gym.envs.observation import (
     speed_frame_power,
     travel_frame_entry,
 )
-from wmr_gym.export.common import mlp_layers
+from wmr_gym.export.common import mlp_layers, normalizer_constants
 from wmr_gym.rl.policies import SB3Policy
 
 
@@ -34,11 +34,8 @@ def export_onnx(policy: SB3Policy, path: Path) -> list[Path]:
     import torch
 
     layers, activation, squash, output_clip = mlp_layers(policy)
-    normalizer = policy.normalizer
+    mean, inv_std, clip_obs = normalizer_constants(policy)
     dim = layers[0][0].shape[1]
-    mean = normalizer.obs_rms.mean if normalizer is not None else np.zeros(dim)
-    inv_std = 1.0 / np.sqrt(normalizer.obs_rms.var + normalizer.epsilon) if normalizer is not None else np.ones(dim)
-    clip_obs = float(normalizer.clip_obs) if normalizer is not None else 1e30
 
     class Actor(torch.nn.Module):
         def __init__(self) -> None:

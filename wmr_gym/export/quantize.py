@@ -4,9 +4,9 @@ linear interpolation; the C of ``python -m wmr_gym.export RUN --fixed-point`` an
 The formats are chosen per layer, in powers of two (``Q<f>``: value * 2^f in an integer):
 
 * the input: the normalised observation (clipped to +-``clip_obs``, 10) in an int32, Q14 (in int16 at Q11 its
-  rounding was most of the error), or coarser, down to Q11, where the first layer's accumulators would otherwise
-  need int64 (see below): the observation is scaled by 1/std times 2^14 in float (one multiplication), and the
-  mean is subtracted, the clip applied and the format reached by a rounded shift in integers;
+  rounding was most of the error), or coarser, down to Q11, where that gives the first layer's weights more bits
+  (see below): the observation is scaled by 1/std times 2^14 in float (one multiplication), and the mean is
+  subtracted, the clip applied and the format reached by a rounded shift in integers;
 * a layer's weights in int16, each output row with as many fraction bits as both int16 and the accumulator allow:
   the accumulator, sum_j W_ij x_j + b_i, is an int32 whose worst case (every input at its format's bound, every
   product of one sign) is checked to fit, so it can never overflow, whatever the observation; where that would
@@ -51,7 +51,6 @@ CALIBRATION_SAMPLES = 4096
 BLOCK = 8  # outputs per pass in the hidden layers
 MAX_FRACTION = 24  # a row of tiny weights gets no more than this
 OBSERVATION_FRACTION = 14  # the normalised observation's format as converted from float: Q14 in an int32
-INPUT_FRACTION = OBSERVATION_FRACTION  # the network's input format, unless the first layer needs a coarser one
 MIN_INPUT_FRACTION = 11  # the coarsest input format tried before an int64 first layer (int16's at clip 10)
 # the first layer's rows get this many weight fraction bits where a coarser input allows it: its weights' rounding,
 # not the input's, dominated the closed loop's error (the envelope student out of distribution: 1.23 mm at 12 bits
@@ -225,8 +224,7 @@ class FixedPointNetwork:
         return self._to_input_format(q)
 
     def _to_input_format(self, q14: np.ndarray) -> np.ndarray:
-        shift = OBSERVATION_FRACTION - self.input_fraction
-        return _shift_round(q14, shift) if shift else q14
+        return _shift_round(q14, OBSERVATION_FRACTION - self.input_fraction)  # a shift of 0 leaves it as it is
 
     def forward(self, normalised: np.ndarray) -> np.ndarray:
         """The output layer's values (N, n_out) in float32 for normalised observations (N, d) (clipped already)."""

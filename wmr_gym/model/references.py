@@ -476,9 +476,7 @@ def random_envelope_top_reference() -> MixedReference:
     """The envelope (``random_envelope``) with the top of the robot's speed range added: a fifth each of random
     and random_wide, forwards and backwards, and a tenth each of ``random_top`` (|v_r| 0.30 to 0.36 m/s) forwards
     and backwards, which random_wide reaches only where its four ripples align."""
-    kinds: list[Reference] = [random_reference(), random_reference(reverse=True), random_wide_reference(),
-                              random_wide_reference(reverse=True), random_top_reference(),
-                              random_top_reference(reverse=True)]  # fmt: skip
+    kinds = [*random_envelope_reference().references, random_top_reference(), random_top_reference(reverse=True)]
     return MixedReference(kinds, [0.2, 0.2, 0.2, 0.2, 0.1, 0.1], "random_envelope_top")
 
 
