@@ -9,8 +9,20 @@
 int main(void)
 {
     float obs[WMR_OBS_DIM], action[2], volts[2];
-    /* the reference sample, and v_r and w_r 0.2 s ahead for an agent that observes them (WMR_REF_DIM 7) */
-    const float pose[3] = {-0.2f, -0.3f, 0.0f}, ref[7] = {0.0f, 0.0f, 0.785398f, 0.25f, 0.5f, 0.25f, 0.5f};
+    /* the reference sample, and the velocities ahead for an agent that observes them (0.5 s and 1 s ahead, then
+       0.2 s ahead, the last two of WMR_REF_DIM): on the circle, the same v_r and w_r at every lead */
+    const float pose[3] = {-0.2f, -0.3f, 0.0f};
+    const float ref[WMR_REF_DIM] = {0.0f, 0.0f, 0.785398f, 0.25f, 0.5f
+#if WMR_REF_DIM > 5
+        , 0.25f, 0.5f
+#endif
+#if WMR_REF_DIM > 7
+        , 0.25f, 0.5f
+#endif
+#if WMR_REF_DIM > 9
+        , 0.25f, 0.5f
+#endif
+    };
     const float speeds[2] = {3.0f, 2.5f};
     wmr_state state;
     int i;

@@ -95,10 +95,12 @@ def firmware_voltage_error(lib: ctypes.CDLL, policy, env, steps: int, **reset) -
     voltages = np.zeros(2, np.float32)
     worst = 0.0
     features = tuple(env.unwrapped.observation_features)
-    ahead = [features.index("v_r_ahead"), features.index("w_r_ahead")] if "v_r_ahead" in features else []
+    # the velocities ahead that an agent observes, in ref's order: 0.5 s and 1 s ahead, then 0.2 s ahead
+    ahead = [features.index(name) for name in ("v_r_0.5s", "w_r_0.5s", "v_r_1s", "w_r_1s", "v_r_ahead", "w_r_ahead")
+             if name in features]  # fmt: skip
     for _ in range(steps):
         pose = np.ascontiguousarray(info["pose"], np.float32)
-        # the reference sample, and v_r and w_r 0.2 s ahead for an agent that observes them (WMR_REF_DIM = 7)
+        # the reference sample, and the velocities ahead for an agent that observes them (WMR_REF_DIM 5 to 11)
         ref = np.ascontiguousarray(np.r_[info["reference_pose"], obs[3:5], obs[ahead]], np.float32)
         speeds = np.ascontiguousarray(info["wheel_speeds"], np.float32)  # ideal encoders: the PI loops' input
         lib.wmr_controller_step(ctypes.byref(state), pose.ctypes.data_as(FLOATS), ref.ctypes.data_as(FLOATS),
@@ -272,16 +274,20 @@ def test_onnx_of_the_envs_observation_matches_predict_and_the_network_graph_its_
 @needs_compiler
 @pytest.mark.slow
 def test_the_export_computes_every_extra_feature_as_the_env_does(tmp_path):
-    """A tiny run observing all four extras (fine_error's tanh(e / 5 mm) among them): the C policy map on real
-    observations and the firmware step, which builds the extras itself, against Python. Not residual, so that the
-    action depends on every feature at full weight."""
+    """A tiny run observing every extra (fine_error's tanh(e / 5 mm) among them, and the velocities ahead that the
+    firmware step reads from ref): the C policy map on real observations and the firmware step, which builds the
+    extras itself, against Python. Not residual, so that the action depends on every feature at full weight."""
     from tests.conftest import train_tiny
+    from wmr_gym.envs.observation import feature_registry
 
     run = tmp_path / "run"
-    train_tiny(run, "ppo_fine.yml", eval_freq=0)
+    extras = ["wheel_speeds", "last_action", "error_integral", "fine_error", "reference_preview", "reference_ahead"]
+    assert sorted(extras) == sorted(feature_registry())  # every feature the C export has
+    train_tiny(run, "ppo_fine.yml", eval_freq=0, hyperparameters={"env_kwargs": {"extra_observations": extras}})
     lib = build(str(run), tmp_path / "c")
+    assert "#define WMR_REF_DIM 11" in (tmp_path / "c" / "wmr_policy.h").read_text()
     policy = load_policy(str(run))
-    assert policy.observation_features[-2:] == ("fine_x_e", "fine_y_e")
+    assert policy.observation_features[11:13] == ("fine_x_e", "fine_y_e")
     observations = episode_observations(policy, 2000)
     assert np.abs(c_act_batch(lib, observations) - policy.predict(observations)[0]).max() < ACT_BOUND
     env = gym.make("WMRTrack-v0", start="near", **policy.env_kwargs)  # near starts: the fine features unsaturated

@@ -54,6 +54,22 @@ def test_robot_i_reproduces_the_single_env_with_seed_plus_i(env_id):
 def test_equivalence_with_the_extra_observations_the_agents_train_on():
     extras = ("wheel_speeds", "last_action", "error_integral", "fine_error")
     assert lockstep("WMRTrackRandom-v0", n=3, steps=700, extra_observations=extras) == 0.0
+    # the reference's velocities ahead, with episodes short enough that the 1 s lead reads past the episode's table
+    previews = ("reference_preview", "fine_error", "reference_ahead")
+    assert lockstep("WMRTrackRandom-v0", n=2, steps=400, extra_observations=previews, max_episode_steps=150) == 0.0
+
+
+def test_the_reference_preview_is_the_references_velocities_half_a_second_and_a_second_ahead():
+    env = gym.make("WMRTrack-v0", extra_observations=("reference_preview", "reference_ahead"))
+    obs, _ = env.reset(seed=0)
+    reference = env.unwrapped.reference
+    for step in range(3):
+        t = step * 0.01
+        expected = [*reference.sample(t + 0.5)[3:], *reference.sample(t + 1.0)[3:], *reference.sample(t + 0.2)[3:]]
+        assert obs[5:] == pytest.approx(np.array(expected, np.float32), abs=1e-6)
+        obs, *_ = env.step(np.zeros(2, np.float32))
+    # the paper's circle: v_r = 0.25 m/s and w_r = 0.5 rad/s at every lead
+    assert obs[5:] == pytest.approx([0.25, 0.5, 0.25, 0.5, 0.25, 0.5])
 
 
 def test_equivalence_over_whole_episodes_under_a_controller():

@@ -39,11 +39,24 @@ def test_a_packaged_data_only_copy_acts_as_the_repositorys_run_bit_for_bit(name)
         load_policy(PACKAGED / name, seed=seed, trusted=True)
 
 
+def _setuptools_major() -> int:
+    """The major version of this venv's setuptools (0 where it has none)."""
+    from importlib import metadata
+
+    try:
+        return int(metadata.version("setuptools").split(".")[0])
+    except (metadata.PackageNotFoundError, ValueError):
+        return 0
+
+
 @pytest.mark.slow
 def test_the_wheel_carries_the_agents_and_loads_them_by_name_outside_a_clone(tmp_path):
     wheels = tmp_path / "wheels"
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(wheels), str(ROOT)],
-                   check=True, capture_output=True)  # fmt: skip
+    # the build backend of this venv where it meets pyproject's build-system (setuptools >= 77), which saves pip
+    # from building a fresh isolated one (5 of the test's seconds)
+    isolation = ["--no-build-isolation"] if _setuptools_major() >= 77 else []
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", *isolation, "-w", str(wheels),
+                    str(ROOT)], check=True, capture_output=True)  # fmt: skip
     [wheel] = wheels.glob("wmr_gym-*.whl")
     names = zipfile.ZipFile(wheel).namelist()
     assert not any(n.endswith(("model.zip", "vecnormalize.pkl")) for n in names)

@@ -35,6 +35,10 @@ FINE_ERROR_SCALE_M = 0.005
 # the PI loops and the motors' lag, so a law fed the velocities of 0.2 s later anticipates a turn instead of
 # following it (chosen on the validation cells, the tuned Kanayama law's steady state: docs/deployment.md)
 REFERENCE_AHEAD_S = 0.2
+# the reference_preview feature's leads: the reference's velocities 0.5 s and 1 s ahead. The MPC plans 1.5 s ahead,
+# and cut to 0.5 s it tracks the random references 6 % worse (docs/deployment.md, the MPC's horizons), so a student
+# that imitates it needs to see the reference about as far ahead
+REFERENCE_PREVIEW_S = (0.5, 1.0)
 DOMAIN_C1 = 0.6  # c1 of Table 2, for the in-domain flag (15) in info
 
 
@@ -59,8 +63,9 @@ class FeatureInputs(NamedTuple):
     """What an optional feature's value is computed from, for one robot (floats) or a batch ((N,) arrays):
     ``base`` the first five entries of the observation (x_e and y_e as observed, clipped; theta_e; v_r; w_r),
     ``wheel_speeds`` measured (right, left) in rad/s, ``last_action`` (v, w), ``error_integral`` (x, y) in m s,
-    ``max_wheel_speed`` the no-load top speed in rad/s and ``reference_ahead`` the reference's (v_r, w_r)
-    ``REFERENCE_AHEAD_S`` ahead in m/s and rad/s."""
+    ``max_wheel_speed`` the no-load top speed in rad/s, ``reference_ahead`` the reference's (v_r, w_r)
+    ``REFERENCE_AHEAD_S`` ahead in m/s and rad/s and ``reference_preview`` its (v_r, w_r) at each lead of
+    ``REFERENCE_PREVIEW_S``, flat: (v_r at 0.5 s, w_r at 0.5 s, v_r at 1 s, w_r at 1 s)."""
 
     base: Any  # sequences of floats or of (N,) arrays, or (k, N) arrays
     wheel_speeds: Any
@@ -68,6 +73,7 @@ class FeatureInputs(NamedTuple):
     error_integral: Any
     max_wheel_speed: float
     reference_ahead: Any = None  # (v_r, w_r) REFERENCE_AHEAD_S ahead, where the env observes them
+    reference_preview: Any = None  # (v_r, w_r) at each lead of REFERENCE_PREVIEW_S, where the env observes them
 
 
 @dataclass(frozen=True)
@@ -178,9 +184,23 @@ register_feature(ObservationFeature(
      Feature("w_r_ahead", "rad/s: w_r 0.2 s ahead", "+-max_angular_speed_rad_per_s")),
     lambda inputs, ops: list(inputs.reference_ahead),
     travel=(("v_r_ahead", -1.0), ("w_r_ahead", 1.0)), speed_power=(-1, -1),  # as v_r and w_r
-    # ref[5] and ref[6]: WMR_REF_DIM is 7 where the policy observes the feature (elsewhere the branch never runs)
+    # the last two of ref: WMR_REF_DIM is 7, or 11 after reference_preview's four, where the policy observes the
+    # feature (elsewhere the branch never runs)
     c_values=("obs[k++] = ref[WMR_REF_DIM - 2];", "obs[k++] = ref[WMR_REF_DIM - 1];"),
-    c_comment="v_r and w_r 0.2 s ahead: the caller's ref[5] and ref[6]",
+    c_comment="v_r and w_r 0.2 s ahead: the last two of the caller's ref",
+))  # fmt: skip
+register_feature(ObservationFeature(
+    "reference_preview",
+    tuple(entry for lead in REFERENCE_PREVIEW_S for entry in (
+        Feature(f"v_r_{lead:g}s", f"m/s: v_r {lead:g} s ahead", "+-max_linear_speed_m_per_s"),
+        Feature(f"w_r_{lead:g}s", f"rad/s: w_r {lead:g} s ahead", "+-max_angular_speed_rad_per_s"))),
+    lambda inputs, ops: list(inputs.reference_preview),
+    travel=tuple(pair for lead in REFERENCE_PREVIEW_S for pair in ((f"v_r_{lead:g}s", -1.0), (f"w_r_{lead:g}s", 1.0))),
+    speed_power=(-1,) * (2 * len(REFERENCE_PREVIEW_S)),  # as v_r and w_r
+    # ref[5] to ref[8], before the reference_ahead entries (WMR_AHEAD_DIM, the last two of ref where observed);
+    # written from the end of ref so that a policy without the feature indexes inside it where the branch never runs
+    c_values=tuple(f"obs[k++] = ref[WMR_REF_DIM - WMR_AHEAD_DIM - {4 - j}];" for j in range(4)),
+    c_comment="v_r and w_r 0.5 s and 1 s ahead: the caller's ref[5] to ref[8]",
 ))  # fmt: skip
 # 0.1's view: name -> its entries (for the shipped features)
 EXTRA_OBSERVATIONS = {name: feature.entries for name, feature in _FEATURES.items()}

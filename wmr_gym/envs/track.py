@@ -17,6 +17,7 @@ from wmr_gym.envs.observation import (
     EXTRA_OBSERVATIONS,
     POSITION_BOUND_LOST_DISTANCES,
     REFERENCE_AHEAD_S,
+    REFERENCE_PREVIEW_S,
     FeatureInputs,
     action_rate,
     extra_feature_values,
@@ -41,6 +42,14 @@ PREVIEW_LIMIT = 100_000  # reference_preview's num_samples and stride (a planner
 def reference_ahead_steps(control_dt_s: float) -> int:
     """The reference_ahead feature's lead in control periods (REFERENCE_AHEAD_S rounded, at least one)."""
     return max(1, round(REFERENCE_AHEAD_S / control_dt_s))
+
+
+def reference_preview_steps(control_dt_s: float, extra_observations: tuple[str, ...]) -> tuple[int, ...]:
+    """The reference_preview feature's leads in control periods (REFERENCE_PREVIEW_S rounded, at least one each),
+    or () where the observation has no such feature."""
+    if "reference_preview" not in extra_observations:
+        return ()
+    return tuple(max(1, round(lead / control_dt_s)) for lead in REFERENCE_PREVIEW_S)
 
 
 def preview_rows(
@@ -98,8 +107,9 @@ class WMRTrackEnv(ConfiguredEnv, gym.Env):
     speed, +-1.5), `"last_action"` (+-1), `"error_integral"` (integrals of x_e and y_e, m s, +-1), `"fine_error"`
     (tanh(x_e / 5 mm), tanh(y_e / 5 mm): millimetres resolved where the running normalisation of x_e and y_e does
     not), `"reference_ahead"` (v_r and w_r 0.2 s ahead, bounded as v_r and w_r: a preview for laws that anticipate
-    the motors' lag). With `pose_source="odometry"` the error is the one the robot believes (its odometry's);
-    `info` keeps the truth.
+    the motors' lag), `"reference_preview"` (v_r and w_r 0.5 s and 1 s ahead, bounded as v_r and w_r: what a
+    network that imitates the MPC needs of its 1.5 s horizon). With `pose_source="odometry"` the error is the one
+    the robot believes (its odometry's); `info` keeps the truth.
 
     ## Rewards
     `reward = 1 - (w_p c_p + w_h tanh(|theta_e| / 0.5 rad) + w_u |a_t - a_(t-1)| / (2 sqrt 2))` with the position
@@ -135,8 +145,8 @@ class WMRTrackEnv(ConfiguredEnv, gym.Env):
     values raise ValueError.
 
     ## Version History
-    * v0: initial release; the optional `"reference_ahead"` feature added later (the default observation is
-      unchanged).
+    * v0: initial release; the optional `"reference_ahead"` and `"reference_preview"` features added later (the
+      default observation is unchanged).
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 100}
@@ -174,6 +184,7 @@ class WMRTrackEnv(ConfiguredEnv, gym.Env):
         self._setpoint_limit = p.wheel_setpoint_limit_rad_per_s
         self._max_wheel_speed = p.max_wheel_speed_rad_per_s
         self._ahead_steps = reference_ahead_steps(p.control_dt_s) if "reference_ahead" in self.extra_observations else 0
+        self._preview_steps = reference_preview_steps(p.control_dt_s, self.extra_observations)
         self._pi_constants = (p.pi_kp_v_per_rev_s, p.pi_ki_v_per_rev, p.control_dt_s, p.supply_voltage_v)
         self._renderer = None
         self._trail: list[tuple[float, float]] = []
@@ -366,8 +377,9 @@ class WMRTrackEnv(ConfiguredEnv, gym.Env):
                 self._error_integral = integrate_error(*self._error_integral, values[0], values[1],
                                                        self.params.control_dt_s)  # fmt: skip
             ahead = self._reference_at(self._steps + self._ahead_steps)[3:] if self._ahead_steps else None
+            preview = [value for lead in self._preview_steps for value in self._reference_at(self._steps + lead)[3:]]
             inputs = FeatureInputs(values, self._measured_speeds, self._last_action, self._error_integral,
-                                   self._max_wheel_speed, ahead)
+                                   self._max_wheel_speed, ahead, preview)
             values += extra_feature_values(self.extra_observations, inputs)
         obs = np.array(values, dtype=np.float32)
         info = {
@@ -439,5 +451,6 @@ __all__ = [
     "WMRTrackEnv",
     "preview_rows",
     "reference_ahead_steps",
+    "reference_preview_steps",
     "tracking_reward",
 ]

@@ -24,7 +24,7 @@ from wmr_gym.envs.observation import (
     tracking_reward,
 )
 from wmr_gym.envs.scenario import EpisodeSource, check_start
-from wmr_gym.envs.track import preview_rows, reference_ahead_steps
+from wmr_gym.envs.track import preview_rows, reference_ahead_steps, reference_preview_steps
 from wmr_gym.model.actuators import limit_wheel_setpoints, pi_step
 from wmr_gym.model.checks import REAL_TYPES, options_dict, refuse_masked, whole
 from wmr_gym.model.kinematics import domain_15, error_in_robot_frame, error_state
@@ -113,6 +113,7 @@ class WMRTrackVectorEnv(ConfiguredEnv, VectorEnv):
         self._action_scale = np.array([self.max_linear_speed_m_per_s, self.max_angular_speed_rad_per_s])
         self.physics = BatchRobotPhysics(p, n)
         self._ahead_steps = reference_ahead_steps(p.control_dt_s) if "reference_ahead" in self.extra_observations else 0
+        self._preview_steps = reference_preview_steps(p.control_dt_s, self.extra_observations)
 
         # one episode source per robot (its own reference) and one generator, seeded as the single env seeds its own
         first = EpisodeSource(config.reference, config.disturbance_model, p.control_dt_s)
@@ -386,6 +387,11 @@ class WMRTrackVectorEnv(ConfiguredEnv, VectorEnv):
         table = self._reference_rows(rows, self._steps[rows] + self._ahead_steps)
         return table[:, 3], table[:, 4]
 
+    def _reference_preview(self, rows: np.ndarray) -> list[np.ndarray]:
+        """(v_r, w_r) of ``rows`` at each of reference_preview_steps' leads, flat."""
+        tables = [self._reference_rows(rows, self._steps[rows] + lead) for lead in self._preview_steps]
+        return [column for table in tables for column in (table[:, 3], table[:, 4])]
+
     def _observe(self, rate_cost: np.ndarray, rows: np.ndarray | None = None, integrate: Any = True):
         """Observations, infos and rewards of all robots, or only of ``rows`` (index array).
 
@@ -432,7 +438,8 @@ class WMRTrackVectorEnv(ConfiguredEnv, VectorEnv):
                 self._error_integral[rows] = np.where(keep[..., None], updated, self._error_integral[rows])
             inputs = FeatureInputs(columns, self._measured[rows].T, self._last_action[rows].T,
                                    self._error_integral[rows].T, self.params.max_wheel_speed_rad_per_s,
-                                   self._reference_ahead(rows) if self._ahead_steps else None)  # fmt: skip
+                                   self._reference_ahead(rows) if self._ahead_steps else None,
+                                   self._reference_preview(rows) if self._preview_steps else None)  # fmt: skip
             columns += extra_feature_values(self.extra_observations, inputs, ArrayOps)
         obs = np.empty((n, len(columns)), dtype=np.float32)
         for j, column in enumerate(columns):

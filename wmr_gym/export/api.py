@@ -13,7 +13,8 @@ beyond libm; they compile with ``-std=c99 -Wall -Werror``. Two entry points:
 * ``void wmr_controller_step(wmr_state *s, const float pose[3], const float ref[WMR_REF_DIM],
   const float wheel_speeds[2], float voltages[2])``: one 10 ms control period on the robot, from the pose
   estimate (x, y, theta), the reference sample (x_r, y_r, theta_r, v_r, w_r; for an agent that observes
-  ``reference_ahead``, then v_r and w_r 0.2 s ahead: ``WMR_REF_DIM`` floats) and the measured wheel speeds (right,
+  ``reference_preview``, then v_r and w_r 0.5 s and 1 s ahead; for one that observes ``reference_ahead``, then v_r
+  and w_r 0.2 s ahead, always the last two: ``WMR_REF_DIM`` floats) and the measured wheel speeds (right,
   left; rad/s) to the two motor voltages: the error transform (10), the observation (with the extra features the
   agent was trained with), the policy, the command limiter and the PI loops (29). Its state (PI integrals, last
   action, error integral) is the caller's ``wmr_state``; ``wmr_controller_reset(&s)`` starts an episode.

@@ -25,6 +25,7 @@ from wmr_gym.export.common import (
     law_constants,
     mlp_layers,
     normalizer_constants,
+    reference_dim,
     reset_c,
     residual_base_law,
 )
@@ -261,7 +262,10 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
     feature_constants = {k: v for f in exported.values() for k, v in f.c_constants(p.max_wheel_speed_rad_per_s).items()}
     defines = [
         f"#define WMR_OBS_DIM {obs_dim}",
-        f"#define WMR_REF_DIM {7 if 'reference_ahead' in extras else 5}",
+        f"#define WMR_REF_DIM {reference_dim(extras)}" + (
+            " /* ref[5] to ref[8]: v_r and w_r 0.5 s and 1 s ahead (reference_preview) */"
+            if "reference_preview" in extras else ""),
+        f"#define WMR_AHEAD_DIM {2 if 'reference_ahead' in extras else 0} /* the last of ref: reference_ahead */",
         f"#define WMR_POLICY_{kind.upper()} 1",
     ]
     constants = {

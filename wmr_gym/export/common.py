@@ -23,6 +23,13 @@ void wmr_controller_reset(wmr_state *s);
 """  # the header's functions, the same for the float and the fixed-point export
 
 
+def reference_dim(extras: tuple[str, ...] | list[str]) -> int:
+    """WMR_REF_DIM, the floats of ``ref`` the firmware step reads: x_r, y_r, theta_r, v_r, w_r; then, for a policy
+    that observes reference_preview, v_r and w_r 0.5 s and 1 s ahead (ref[5] to ref[8]); then, for one that observes
+    reference_ahead, v_r and w_r 0.2 s ahead (always the last two)."""
+    return 5 + 4 * ("reference_preview" in extras) + 2 * ("reference_ahead" in extras)
+
+
 def reset_c(integral: str, zero: str) -> str:
     """wmr_controller_reset in C, for a wmr_state whose PI integrals are the field ``integral`` (zero: its 0)."""
     return f"""void wmr_controller_reset(wmr_state *s)
