@@ -68,6 +68,10 @@ DESCRIPTIONS = {
     "speed range in training (random_envelope_top: a tenth each way at |v_r| 0.30 to 0.36 m/s)",
     "mpc_student_kanayama_ahead_envelope_top_faded": "mpc_student_kanayama_ahead_envelope_top with its correction "
     "faded out within 0.7 m of the reference",
+    "mpc_student_kanayama_preview_envelope_top": "mpc_student_kanayama_ahead_envelope_top fed the reference 0.5 s and "
+    "1 s ahead as well (reference_preview)",
+    "mpc_student_kanayama_preview_envelope_top_faded": "mpc_student_kanayama_preview_envelope_top with its correction "
+    "faded out within 0.7 m of the reference",
     "ppo_fast_3m": "plain PPO in the fast configuration at 3 M steps",
     "residual_ppo_tuned_frames_fast": "residual_ppo_tuned_frames trained with the fast configuration (1 M steps)",
     "residual_ppo_tuned_frames_fast_3m": "residual_ppo_tuned_frames trained with the fast configuration (3 M steps)",
