@@ -30,7 +30,9 @@ DEFAULT_COMPARISONS = [ROOT / "benchmarks" / "results" / "deployment" / "compari
                        ROOT / "benchmarks" / "results" / "deployment" / "comparison_envelope",  # the whole envelope
                        ROOT / "benchmarks" / "results" / "deployment" / "comparison_envelope_faded",
                        ROOT / "benchmarks" / "results" / "deployment" / "comparison_envelope_top",  # and its top speeds
-                       ROOT / "benchmarks" / "results" / "deployment" / "comparison_envelope_top_faded"]
+                       ROOT / "benchmarks" / "results" / "deployment" / "comparison_envelope_top_faded",
+                       ROOT / "benchmarks" / "results" / "deployment" / "comparison_preview_top",  # 1 s ahead
+                       ROOT / "benchmarks" / "results" / "deployment" / "comparison_preview_top_faded"]
 FIXED_SUFFIX = " (fixed point)"
 
 
@@ -84,6 +86,7 @@ def main(argv: list[str] | None = None) -> None:
                                  ROOT / "benchmarks" / "results" / "deployment" / "mcu_ahead" / "mcu_cost.json",
                                  ROOT / "benchmarks" / "results" / "deployment" / "mcu_envelope" / "mcu_cost.json",
                                  ROOT / "benchmarks" / "results" / "deployment" / "mcu_envelope_top" / "mcu_cost.json",
+                                 ROOT / "benchmarks" / "results" / "deployment" / "mcu_preview_top" / "mcu_cost.json",
                                  ])  # fmt: skip
     parser.add_argument("--out", type=Path, default=ROOT / "docs" / "deployment")
     args = parser.parse_args(argv)

@@ -59,7 +59,8 @@ def main(argv: list[str] | None = None) -> int:
                                  for name in ("comparison", "comparison_rest", "comparison_students", "comparison_e3",
                                               "comparison_ahead", "comparison_sac_gs4", "comparison_envelope",
                                               "comparison_envelope_faded", "comparison_envelope_top",
-                                              "comparison_envelope_top_faded")],
+                                              "comparison_envelope_top_faded", "comparison_preview_top",
+                                              "comparison_preview_top_faded")],
                         help="the supervised comparisons' folders (default: those of docs/safety.md)")  # fmt: skip
     parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "supervisor")
     args = parser.parse_args(argv)
