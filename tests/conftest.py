@@ -47,5 +47,7 @@ def tiny_runs(tmp_path_factory):
     root = tmp_path_factory.mktemp("tiny_runs")
     runs = {"plain": ("ppo.yml", "ppo"), "residual": ("residual_ppo.yml", "ppo"), "sac": ("sac.yml", "sac")}
     for name, (config, algo) in runs.items():
-        train_tiny(root / name, config, algo)
+        # only the plain run's validation curve is tested (two evaluations); the others train without one, which
+        # takes a fifth of the time
+        train_tiny(root / name, config, algo, eval_freq=1024 if name == "plain" else 0)
     return {name: root / name for name in runs}

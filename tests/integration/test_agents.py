@@ -290,13 +290,35 @@ def test_residual_sac_without_a_config_is_refused_clearly(capsys):
     assert stop.value.code == 2 and "no configuration residual_sac.yml" in capsys.readouterr().err
 
 
+def _rl_zoo3(module: str, args: list[str], monkeypatch) -> None:
+    """``python -m rl_zoo3.<module> ARGS`` run in this process: its entry point reads sys.argv as the command line
+    does, and this process has SB3 and torch imported already (a fresh one takes 5 s to import rl-zoo3)."""
+    import importlib
+
+    entry = importlib.import_module(f"rl_zoo3.{module}")
+    monkeypatch.setattr(sys, "argv", [f"rl_zoo3.{module}", *args])
+    getattr(entry, module)()
+
+
 @pytest.mark.slow
-def test_an_rl_zoo3_run_folder_loads_and_enjoys(tmp_path):
-    train = [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "WMRTrackRandom-v0", "--gym-packages",
-             "wmr_gym", "--conf-file", str(ROOT / "agents" / "configs" / "ppo.yml"), "-n", "256", "-f", str(tmp_path),
-             "--eval-freq", "-1", "--seed", "0", "-params", "n_steps:16", "batch_size:64", "n_epochs:1"]  # fmt: skip
+def test_an_rl_zoo3_run_folder_loads_and_enjoys(tmp_path, monkeypatch):
+    import gymnasium
+    import torch
+
+    # importing rl-zoo3 replaces Gymnasium's TimeLimit with its own (rl_zoo3/gym_patches.py, which adds a
+    # "TimeLimit.truncated" info key): the originals are put back when the test ends, for the worker's other tests
+    assert "rl_zoo3" not in sys.modules, "rl-zoo3 was imported before this test could keep Gymnasium's TimeLimit"
+    for owner in (gymnasium.wrappers, gymnasium.wrappers.common, gymnasium.envs.registration):
+        monkeypatch.setattr(owner, "TimeLimit", getattr(owner, "TimeLimit", None), raising=False)
+    pytest.importorskip("rl_zoo3")
+
+    monkeypatch.chdir(tmp_path)
+    threads = torch.get_num_threads()
+    train = ["--algo", "ppo", "--env", "WMRTrackRandom-v0", "--gym-packages", "wmr_gym", "--conf-file",
+             str(ROOT / "agents" / "configs" / "ppo.yml"), "-n", "256", "-f", str(tmp_path), "--eval-freq", "-1",
+             "--seed", "0", "-params", "n_steps:16", "batch_size:64", "n_epochs:1"]  # fmt: skip
     # one tiny rollout and update (16 robots x 16 steps): the run folder's layout, not its training, is under test
-    subprocess.run(train, check=True, capture_output=True, timeout=600, cwd=tmp_path)
+    _rl_zoo3("train", train, monkeypatch)
     folder = tmp_path / "ppo" / "WMRTrackRandom-v0_1"
     with pytest.raises(ValueError, match="trusted=True"):
         load_policy(folder)  # rl-zoo3 writes pickles only: refused unless trusted
@@ -307,10 +329,9 @@ def test_an_rl_zoo3_run_folder_loads_and_enjoys(tmp_path):
 
     (result,) = evaluate(policy, "WMRTrack-v0", seeds=[0], max_steps=50)  # the env made to fit it
     assert result["rms_position_error_m"] > 0
-    enjoy = [sys.executable, "-m", "rl_zoo3.enjoy", "--algo", "ppo", "--env", "WMRTrackRandom-v0", "--gym-packages",
-             "wmr_gym", "-f", str(tmp_path), "--no-render", "-n", "100"]  # fmt: skip
-    done = subprocess.run(enjoy, capture_output=True, text=True, timeout=600, cwd=tmp_path)
-    assert done.returncode == 0, done.stderr
+    _rl_zoo3("enjoy", ["--algo", "ppo", "--env", "WMRTrackRandom-v0", "--gym-packages", "wmr_gym", "-f", str(tmp_path),
+                       "--no-render", "-n", "100"], monkeypatch)  # fmt: skip
+    torch.set_num_threads(threads)  # as the other tests of this worker expect it
 
 
 def test_the_travel_frame_exchanges_front_and_back_where_v_r_is_negative():

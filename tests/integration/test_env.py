@@ -210,24 +210,38 @@ def test_action_command_conversions_round_trip():
     assert env.command_to_action(10.0, -100.0).tolist() == [1.0, -1.0]
 
 
+def _random_and_extreme_action(k: int, rng: np.random.Generator, shape: tuple[int, ...]) -> np.ndarray:
+    """Step k's action: 200 steps of uniform noise, then 200 of the box's corners and edges, flipping sign."""
+    extremes = np.array([[1, 1], [1, -1], [-1, 1], [-1, -1], [1, 0], [0, 1]], np.float32)
+    if (k // 200) % 2:
+        return np.broadcast_to(extremes[(k // 7) % len(extremes)] * (1 if (k // 3) % 2 else -1), shape)
+    return rng.uniform(-1, 1, shape).astype(np.float32)
+
+
 def test_long_run_of_random_and_extreme_actions_stays_finite_and_in_space():
+    """20,000 steps of one env (its checker on), then 100,000 robot-steps of the vector env (bit for bit the single
+    env's: tests/integration/test_vector.py), through many lost robots and resets."""
     env = gym.make("WMRTrack-v0")
     space = env.observation_space
     rng = np.random.default_rng(0)
-    extremes = np.array([[1, 1], [1, -1], [-1, 1], [-1, -1], [1, 0], [0, 1]], np.float32)
     obs, _ = env.reset(seed=0)
     episodes = 0
-    for k in range(100_000):
-        if (k // 200) % 2:
-            action = extremes[(k // 7) % len(extremes)] * (1 if (k // 3) % 2 else -1)
-        else:
-            action = rng.uniform(-1, 1, 2).astype(np.float32)
-        obs, reward, terminated, truncated, info = env.step(action)
+    for k in range(20_000):
+        obs, reward, terminated, truncated, info = env.step(_random_and_extreme_action(k, rng, (2,)))
         assert space.contains(obs) and math.isfinite(reward)
         if terminated or truncated:
             obs, _ = env.reset()
             episodes += 1
-    assert episodes > 20
+    assert episodes > 4
+    venv = gym.make_vec("WMRTrack-v0", num_envs=50)
+    low, high = venv.single_observation_space.low, venv.single_observation_space.high
+    obs, _ = venv.reset(seed=0)
+    ended = 0
+    for k in range(2_000):
+        obs, reward, terminated, truncated, _ = venv.step(_random_and_extreme_action(k, rng, (50, 2)))
+        assert obs.dtype == np.float32 and np.all((obs >= low) & (obs <= high)) and np.all(np.isfinite(reward))
+        ended += int(np.sum(terminated | truncated))
+    assert ended > 20
 
 
 def test_fine_error_feature_at_hand_worked_values_and_in_the_env():

@@ -147,7 +147,7 @@ def test_compare_on_ray_equals_the_serial_run(tiny_runs, tmp_path):
              Cell("transient", "random_fast", "randomized", "random", 0.5),
              Cell("steady", "line", "none", "near", 0.5)]  # fmt: skip
     policies = ["smc", str(agent)]
-    serial = run(policies, 3, tmp_path / "serial", cells=cells, bootstrap_reps=20)
+    serial = run(policies, 3, tmp_path / "serial", cells=cells, bootstrap_reps=20, figures=False)  # tables alone
     distributed = run(policies, 3, tmp_path / "ray", use_ray=True, cells=cells, bootstrap_reps=20, figures=False)
     assert len(serial) == 2 * 3 * 3
     assert serial == distributed  # bit for bit: every metric of every episode
