@@ -199,7 +199,8 @@ register_feature(ObservationFeature(
     speed_power=(-1,) * (2 * len(REFERENCE_PREVIEW_S)),  # as v_r and w_r
     # ref[5] to ref[8], before the reference_ahead entries (WMR_AHEAD_DIM, the last two of ref where observed);
     # written from the end of ref so that a policy without the feature indexes inside it where the branch never runs
-    c_values=tuple(f"obs[k++] = ref[WMR_REF_DIM - WMR_AHEAD_DIM - {4 - j}];" for j in range(4)),
+    c_values=tuple(f"obs[k++] = ref[WMR_REF_DIM - WMR_AHEAD_DIM - {2 * len(REFERENCE_PREVIEW_S) - j}];"
+                   for j in range(2 * len(REFERENCE_PREVIEW_S))),
     c_comment="v_r and w_r 0.5 s and 1 s ahead: the caller's ref[5] to ref[8]",
 ))  # fmt: skip
 # 0.1's view: name -> its entries (for the shipped features)

@@ -377,7 +377,8 @@ class WMRTrackEnv(ConfiguredEnv, gym.Env):
                 self._error_integral = integrate_error(*self._error_integral, values[0], values[1],
                                                        self.params.control_dt_s)  # fmt: skip
             ahead = self._reference_at(self._steps + self._ahead_steps)[3:] if self._ahead_steps else None
-            preview = [value for lead in self._preview_steps for value in self._reference_at(self._steps + lead)[3:]]
+            preview = ([value for lead in self._preview_steps for value in self._reference_at(self._steps + lead)[3:]]
+                       if self._preview_steps else None)  # fmt: skip
             inputs = FeatureInputs(values, self._measured_speeds, self._last_action, self._error_integral,
                                    self._max_wheel_speed, ahead, preview)
             values += extra_feature_values(self.extra_observations, inputs)

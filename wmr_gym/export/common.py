@@ -7,7 +7,7 @@ import numpy as np
 
 from wmr_gym.controllers import KanayamaController, SlidingModeController
 from wmr_gym.controllers.registry import REGISTRY, controller_names
-from wmr_gym.envs.observation import POSITION_BOUND_LOST_DISTANCES
+from wmr_gym.envs.observation import POSITION_BOUND_LOST_DISTANCES, observation_feature
 from wmr_gym.model.params import TWO_PI, RobotParams
 from wmr_gym.rl.policies import ClassicalPolicy, SB3Policy
 
@@ -27,7 +27,8 @@ def reference_dim(extras: tuple[str, ...] | list[str]) -> int:
     """WMR_REF_DIM, the floats of ``ref`` the firmware step reads: x_r, y_r, theta_r, v_r, w_r; then, for a policy
     that observes reference_preview, v_r and w_r 0.5 s and 1 s ahead (ref[5] to ref[8]); then, for one that observes
     reference_ahead, v_r and w_r 0.2 s ahead (always the last two)."""
-    return 5 + 4 * ("reference_preview" in extras) + 2 * ("reference_ahead" in extras)
+    return 5 + sum(len(observation_feature(name).entries) for name in ("reference_preview", "reference_ahead")
+                   if name in extras)
 
 
 def reset_c(integral: str, zero: str) -> str:
