@@ -122,3 +122,21 @@ def test_a_critic_warmup_holds_the_actor_still_then_lets_it_learn(tmp_path):
     model.save(tmp_path / "model.zip")  # the schedule it leaves behind pickles
     with pytest.raises(ValueError, match="critic_warmup_steps must be a whole number >= 0"):
         frozen_actor_callback(-1)
+
+
+def test_an_annealed_log_std_takes_no_gradient_and_follows_its_schedule():
+    """log_std_schedule [start, end]: PPO's log std starts at ``start``, takes no gradient, and before each update
+    is set on the straight line from start to end at the budget's fraction done (SB3's progress before that
+    rollout's update); the rest of the policy still learns."""
+    from wmr_gym.rl.training import TrainConfig, annealed_log_std_callback, build_model
+
+    config = TrainConfig(config_file=CONFIG, n_envs=16, timesteps=4096, eval_freq=0, verbose=False,
+                         hyperparameters={"n_steps": 64, "batch_size": 256, "n_epochs": 1})  # fmt: skip
+    model, _, _ = build_model(config)
+    before = [p.detach().clone() for p in model.policy.action_net.parameters()]
+    model.learn(4096, callback=annealed_log_std_callback(-1.0, -3.0))  # four rollouts of 1,024
+    # the last rollout ends with 3/4 of the budget done (SB3 updates its progress after the rollout callback)
+    assert model.policy.log_std.tolist() == [-1.0 - 2.0 * 0.75] * 2
+    assert not model.policy.log_std.requires_grad
+    after = [p.detach() for p in model.policy.action_net.parameters()]
+    assert max(float((a - b).abs().max()) for a, b in zip(before, after, strict=True)) > 0.0

@@ -461,6 +461,10 @@ def test_a_distillation_or_training_without_a_config_file_is_refused_by_name(con
     ({"critic_warmup_steps": -1}, "critic_warmup_steps must be a whole number >= 0"),
     ({"critic_warmup_steps": "x"}, "critic_warmup_steps must be a whole number >= 0"),
     ({"critic_warmup_steps": True}, "critic_warmup_steps must be a whole number >= 0"),
+    ({"log_std_schedule": -1.0}, "log_std_schedule must be \\[start, end\\], two log"),
+    ({"log_std_schedule": [-1.0, "x"]}, "log_std_schedule must be \\[start, end\\], numbers in \\[-5, 1\\]"),
+    ({"log_std_schedule": [-1.0, float("nan")]}, "log_std_schedule must be \\[start, end\\], numbers in"),
+    ({"log_std_schedule": [-1.0, -9.0]}, "log_std_schedule must be \\[start, end\\], numbers in"),
 ])  # fmt: skip
 def test_wmr_gyms_own_config_keys_are_checked_by_name_before_training(entries, message):
     from wmr_gym.rl.training import TrainConfig, resolve

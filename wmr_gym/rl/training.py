@@ -45,7 +45,9 @@ RUN_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "env_w
             # for the first steps of a fine-tuning run, while its critic learns (FrozenActor)
             "stagger_episodes", "critic_warmup_steps",
             # Adam as one fused kernel (torch's fused=True, on the CPU since 2.4): the same update, faster
-            "fused_optimizer")
+            "fused_optimizer",
+            # PPO's exploration noise annealed on a schedule instead of learnt (AnnealedLogStd)
+            "log_std_schedule")
 
 
 @dataclass(frozen=True)
@@ -303,6 +305,51 @@ def frozen_actor_callback(steps: int):
     return FrozenActor()
 
 
+def log_std_schedule(value: Any) -> tuple[float, float]:
+    """``log_std_schedule`` as (start, end): two finite log standard deviations, each in [-5, 1]; ValueError
+    naming the key otherwise."""
+    if not isinstance(value, (list, tuple)) or len(value) != 2:
+        raise ValueError(f"log_std_schedule must be [start, end], two log standard deviations, got {value!r}")
+    pair = []
+    for item in value:
+        if isinstance(item, bool) or not isinstance(item, (int, float)) or not -5.0 <= float(item) <= 1.0:
+            raise ValueError(f"log_std_schedule must be [start, end], numbers in [-5, 1], got {value!r}")
+        pair.append(float(item))
+    return pair[0], pair[1]
+
+
+def annealed_log_std_callback(start: float, end: float):
+    """An SB3 callback that sets a PPO policy's log standard deviation (both actions) to ``start`` at the
+    beginning of training and moves it linearly to ``end`` over the run's budget, before each update, instead of
+    letting the gradient move it. With few gradient steps per transition the learnt log std falls slower than the
+    shipped run's (0.15 against 0.09 at 1 M steps: docs/results.md), and the noise then limits how precisely the
+    mean is learnt; the schedule gives every setup the same noise at the same step."""
+    import torch
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    start, end = log_std_schedule([start, end])
+
+    class AnnealedLogStd(BaseCallback):
+        def _set(self) -> None:
+            done = min(max(1.0 - float(self.model._current_progress_remaining), 0.0), 1.0)
+            policy: Any = self.model.policy
+            with torch.no_grad():
+                policy.log_std.fill_(start + (end - start) * done)
+
+        def _on_training_start(self) -> None:
+            policy: Any = self.model.policy
+            policy.log_std.requires_grad_(False)
+            self._set()
+
+        def _on_rollout_end(self) -> None:  # before the update of the rollout just collected
+            self._set()
+
+        def _on_step(self) -> bool:
+            return True
+
+    return AnnealedLogStd()
+
+
 def build_callbacks(evaluation, out: Path, eval_freq: int, n_envs: int, verbose: bool = True):
     """The validation callback (EvalCallback on the same episodes every time, one printed line and a row of
     validation.csv per evaluation) and a checkpoint every ten evaluations; [] when ``eval_freq`` is 0."""
@@ -375,6 +422,10 @@ def resolve(config: TrainConfig) -> dict[str, Any]:
         raise ValueError(str(exc)) from exc
     if warmup and config.algo != "ppo":
         raise ValueError("critic_warmup_steps is for PPO (its actor held still while its critic learns)")
+    if "log_std_schedule" in run:
+        if config.algo != "ppo":
+            raise ValueError("log_std_schedule is for PPO (its state-independent exploration noise)")
+        log_std_schedule(run["log_std_schedule"])
     residual = residual_options(run)
     if config.residual is True and residual is None:
         residual = {"scale": 0.3}
@@ -468,6 +519,8 @@ def train(config: TrainConfig) -> RunManifest:
     callbacks = build_callbacks(eval_env, out, plan["eval_freq"], plan["n_envs"], config.verbose)
     if run.get("critic_warmup_steps"):  # checked by resolve
         callbacks.callbacks.append(frozen_actor_callback(run["critic_warmup_steps"]))  # learn() initialises it
+    if "log_std_schedule" in run:  # checked by resolve
+        callbacks.callbacks.append(annealed_log_std_callback(*run["log_std_schedule"]))
     commit = git_commit(Path(config.config_file).resolve().parent)  # the code the run starts from
     started = time.perf_counter()
     interrupted = False
