@@ -22,7 +22,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "agents"))
 
-from wmr_gym.experiments.cli import real_number, whole_number  # noqa: E402
+from wmr_gym.experiments.cli import path_argument, real_number, whole_number  # noqa: E402
 
 _whole = whole_number
 
@@ -36,7 +36,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 
     parser = argparse.ArgumentParser(prog="distill.py", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    parser.add_argument("--config", type=Path, default=ROOT / "agents" / "configs" / "distill_mpc.yml")
+    parser.add_argument("--config", type=path_argument, default=ROOT / "agents" / "configs" / "distill_mpc.yml")
     parser.add_argument("--expert", choices=EXPERTS, default="mpc")
     parser.add_argument("--seeds", type=_whole(0), nargs="+", default=[0])
     parser.add_argument("--rounds", type=_whole(1), default=4, help="DAgger rounds (1: behaviour cloning)")
@@ -47,8 +47,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--learning-rate", type=_rate, default=1e-3)
     parser.add_argument("--holdout", type=_fraction, default=0.05, help="share of states held out (default 0.05)")
     parser.add_argument("--workers", type=_whole(1), default=1, help="seeds run side by side (default 1)")
-    parser.add_argument("--out", type=Path, default=None, help="the run folder (one seed only)")
-    parser.add_argument("--out-dir", type=Path, default=None, help="an agent folder: seed_<k>/ for each seed")
+    parser.add_argument("--out", type=path_argument, default=None, help="the run folder (one seed only)")
+    parser.add_argument("--out-dir", type=path_argument, default=None, help="an agent folder: seed_<k>/ for each seed")
     parser.add_argument("--force", action="store_true", help="distil into a folder that holds a run already")
     args = parser.parse_args(argv)
     if not args.config.exists():

@@ -26,7 +26,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from wmr_gym.experiments.cli import whole_number
+from wmr_gym.experiments.cli import path_argument, whole_number
 from wmr_gym.experiments.cluster import ray_address
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -80,7 +80,8 @@ def run_trial(command: list[str], out: str) -> dict[str, Any]:
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="sweep.py", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    parser.add_argument("--config", type=Path, nargs="+", required=True, help="rl-zoo3 YAML files (one or several)")
+    parser.add_argument("--config", type=path_argument,
+                        nargs="+", required=True, help="rl-zoo3 YAML files (one or several)")
     parser.add_argument("--algo", choices=("ppo", "sac"), default="ppo", help="the configs' algorithm (default ppo)")
     parser.add_argument("--seeds", type=whole_number(0), nargs="+", default=[0], help="training seeds (default 0)")
     parser.add_argument("--timesteps", type=whole_number(1), default=None, help="override each config's n_timesteps")
@@ -88,7 +89,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="timesteps between evaluations (train.py's; 0: none)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="a hyper-parameter override for every trial (repeatable)")  # fmt: skip
-    parser.add_argument("--out", type=Path, default=ROOT / "agents" / "sweeps" / "sweep", help="sweep folder")
+    parser.add_argument("--out", type=path_argument, default=ROOT / "agents" / "sweeps" / "sweep", help="sweep folder")
     parser.add_argument("--address", default=None, type=ray_address,
                         help="join this Ray cluster, HOST:PORT (default: start a local Ray)")
     parser.add_argument("--num-cpus", type=whole_number(1, 4096), default=None,

@@ -29,7 +29,7 @@ import math
 import sys
 from pathlib import Path
 
-from wmr_gym.experiments.cli import whole_number
+from wmr_gym.experiments.cli import path_argument, whole_number
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "agents" / "configs"
@@ -45,7 +45,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--env", default="WMRTrackRandom-v0", help="training env id (default WMRTrackRandom-v0)")
     parser.add_argument("--residual", action="store_true", default=None,
                         help="residual RL (the default config then is configs/residual_<algo>.yml)")  # fmt: skip
-    parser.add_argument("--config", type=Path, default=None, help="rl-zoo3 YAML (default agents/configs/...)")
+    parser.add_argument("--config", type=path_argument, default=None, help="rl-zoo3 YAML (default agents/configs/...)")
     parser.add_argument("--timesteps", type=_whole(1), default=None, help="override n_timesteps (>= 1)")
     parser.add_argument("--n-envs", type=_whole(1), default=None, help="override n_envs (>= 1)")
     parser.add_argument("--seed", type=_whole(0), default=0)
@@ -56,9 +56,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--hyperparameter", action="append", default=[], metavar="KEY=VALUE",
                         help="override an entry of the config's section, e.g. learning_rate=1e-4 (repeatable)")
     parser.add_argument("--name", default=None)
-    parser.add_argument("--out", type=Path, default=None)
+    parser.add_argument("--out", type=path_argument, default=None)
     parser.add_argument("--force", action="store_true", help="train into an --out that holds a run already")
-    parser.add_argument("--init-from", type=Path, default=None,
+    parser.add_argument("--init-from", type=path_argument, default=None,
                         help="start from this run folder's policy and statistics (a distilled student, say)")
     parser.add_argument("--no-progress-bar", dest="progress_bar", action="store_false")
     args = parser.parse_args(argv)

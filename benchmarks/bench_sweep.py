@@ -19,7 +19,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from wmr_gym.experiments.cli import whole_number
+from wmr_gym.experiments.cli import path_argument, whole_number
 
 ROOT = Path(__file__).resolve().parents[1]
 SWEEP = ROOT / "agents" / "sweep.py"
@@ -45,9 +45,9 @@ def run_sweep(config: Path, seeds: list[int], timesteps: int, folder: Path) -> d
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--config", type=Path, default=ROOT / "agents" / "configs" / "ppo.yml")
+    parser.add_argument("--config", type=path_argument, default=ROOT / "agents" / "configs" / "ppo.yml")
     parser.add_argument("--timesteps", type=whole_number(1), default=300_000, help="training steps per trial")
-    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results", help="output folder")
+    parser.add_argument("--out", type=path_argument, default=ROOT / "benchmarks" / "results", help="output folder")
     args = parser.parse_args(argv)
     if not args.config.is_file():
         parser.error(f"--config {args.config} does not exist")

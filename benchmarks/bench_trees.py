@@ -18,7 +18,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from wmr_gym.experiments.cli import real_number, whole_number
+from wmr_gym.experiments.cli import path_argument, real_number, whole_number
 
 RESULTS = Path(__file__).resolve().parent / "results"
 PROBE = r"""
@@ -49,12 +49,12 @@ def measure(tree: Path, seconds: float) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("before", type=Path, help="the source tree before (a git worktree)")
-    parser.add_argument("after", type=Path, help="the source tree after")
+    parser.add_argument("before", type=path_argument, help="the source tree before (a git worktree)")
+    parser.add_argument("after", type=path_argument, help="the source tree after")
     parser.add_argument("--rounds", type=whole_number(1, 10_000), default=5, help="rounds per tree (default 5)")
     parser.add_argument("--seconds", type=real_number(0.0, 3600.0, low_open=True, unit="s"), default=1.0,
                         help="seconds per figure and round (default 1)")
-    parser.add_argument("--out", type=Path, default=RESULTS / "bench_trees.json")
+    parser.add_argument("--out", type=path_argument, default=RESULTS / "bench_trees.json")
     args = parser.parse_args(argv)
     for tree in (args.before, args.after):
         if not (tree / "wmr_gym" / "__init__.py").exists():

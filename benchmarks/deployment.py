@@ -19,6 +19,8 @@ import csv
 import json
 from pathlib import Path
 
+from wmr_gym.experiments.cli import path_argument
+
 ROOT = Path(__file__).resolve().parents[1]
 # the later folder wins for a policy in both: docs/comparison, the whole comparison, now holds the distilled agents too
 DEFAULT_COMPARISONS = [ROOT / "benchmarks" / "results" / "deployment" / "comparison", ROOT / "docs" / "comparison",
@@ -78,8 +80,8 @@ def share_text(share: tuple[float, float] | None) -> str:
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--comparison", type=Path, nargs="+", default=DEFAULT_COMPARISONS)
-    parser.add_argument("--mcu", type=Path, nargs="+",
+    parser.add_argument("--comparison", type=path_argument, nargs="+", default=DEFAULT_COMPARISONS)
+    parser.add_argument("--mcu", type=path_argument, nargs="+",
                         default=[ROOT / "benchmarks" / "results" / "mcu_cost.json",
                                  ROOT / "benchmarks" / "results" / "mpc_mcu" / "mcu_cost.json",
                                  ROOT / "benchmarks" / "results" / "deployment" / "mcu" / "mcu_cost.json",
@@ -88,7 +90,7 @@ def main(argv: list[str] | None = None) -> None:
                                  ROOT / "benchmarks" / "results" / "deployment" / "mcu_envelope_top" / "mcu_cost.json",
                                  ROOT / "benchmarks" / "results" / "deployment" / "mcu_preview_top" / "mcu_cost.json",
                                  ])  # fmt: skip
-    parser.add_argument("--out", type=Path, default=ROOT / "docs" / "deployment")
+    parser.add_argument("--out", type=path_argument, default=ROOT / "docs" / "deployment")
     args = parser.parse_args(argv)
     missing = [str(p) for p in [*args.comparison, *args.mcu] if not p.exists()]
     if missing:

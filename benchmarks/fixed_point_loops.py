@@ -36,6 +36,7 @@ import numpy as np
 
 import wmr_gym  # noqa: F401
 from wmr_gym.envs.splits import TEST_SEED
+from wmr_gym.experiments.cli import path_argument
 from wmr_gym.experiments.testset import TEST_REFERENCES
 from wmr_gym.export.native import COMPILER, NativePolicy, episode_observations
 from wmr_gym.rl.policies import load_policy
@@ -167,7 +168,7 @@ def write_table(results: dict, path: Path) -> None:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--agents", nargs="+", default=AGENTS, help="run folders (default: every shipped family)")
-    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="the JSON (and the .md beside it)")
+    parser.add_argument("--out", type=path_argument, default=DEFAULT_OUT, help="the JSON (and the .md beside it)")
     parser.add_argument("--error-sources", action="store_true",
                         help="instead, each network's fixed-point error split into its sources (prints only)")
     parser.add_argument("--actions", action="store_true",

@@ -34,6 +34,8 @@ import subprocess
 import tempfile
 from pathlib import Path
 
+from wmr_gym.experiments.cli import path_argument
+
 ROOT = Path(__file__).resolve().parents[1]
 MCU = ROOT / "benchmarks" / "mcu"
 CLOCK_HZ = 84e6  # the Arduino Due
@@ -227,7 +229,8 @@ def static_counts(elf: Path) -> list[int | None]:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--policies", nargs="+", default=DEFAULT, help="anything wmr_gym.export takes")
-    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results", help="folder for the table")
+    parser.add_argument("--out", type=path_argument,
+                        default=ROOT / "benchmarks" / "results", help="folder for the table")
     args = parser.parse_args(argv)
     missing = missing_tools()
     if missing:

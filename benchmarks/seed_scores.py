@@ -12,11 +12,11 @@ lost episodes. The comparison's own table gives the IQM over seeds and cells tog
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 
 import numpy as np
 from supervisor_report import SCORES, cell_means, iqm, read_rows
 
+from wmr_gym.experiments.cli import path_argument
 from wmr_gym.experiments.statistics import normalised_score
 from wmr_gym.experiments.testset import SCORE_REFERENCE
 
@@ -45,7 +45,7 @@ def seed_scores(rows: list[dict]) -> dict[str, dict[str, dict[str, float]]]:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("comparison", type=Path, help="a comparison's folder (benchmarks/compare.py --out)")
+    parser.add_argument("comparison", type=path_argument, help="a comparison's folder (benchmarks/compare.py --out)")
     parser.add_argument("--policies", nargs="+", help="only these policies (default: all but the SMC)")
     args = parser.parse_args(argv)
     if not (args.comparison / "episodes.csv").is_file():

@@ -23,6 +23,8 @@ from pathlib import Path
 import numpy as np
 from deployment import DEFAULT_COMPARISONS
 
+from wmr_gym.experiments.cli import path_argument
+
 ROOT = Path(__file__).resolve().parents[1]
 UNSUPERVISED = DEFAULT_COMPARISONS  # the unsupervised runs: the comparisons the deployment table joins
 SUFFIX = "+supervisor"
@@ -54,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
     from wmr_gym.experiments.statistics import normalised_score
 
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--supervised", type=Path, nargs="+",
+    parser.add_argument("--supervised", type=path_argument, nargs="+",
                         default=[ROOT / "benchmarks" / "results" / "supervisor" / name
                                  for name in ("comparison", "comparison_rest", "comparison_students", "comparison_e3",
                                               "comparison_ahead", "comparison_sac_gs4", "comparison_envelope",
@@ -62,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
                                               "comparison_envelope_top_faded", "comparison_preview_top",
                                               "comparison_preview_top_faded")],
                         help="the supervised comparisons' folders (default: those of docs/safety.md)")  # fmt: skip
-    parser.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "supervisor")
+    parser.add_argument("--out", type=path_argument, default=ROOT / "benchmarks" / "results" / "supervisor")
     args = parser.parse_args(argv)
     missing = [str(p / "episodes.csv") for p in args.supervised if not (p / "episodes.csv").exists()]
     if missing:

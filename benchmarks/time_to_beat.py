@@ -20,6 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
+from wmr_gym.experiments.cli import path_argument
+
 RESULTS = Path(__file__).resolve().parent / "results"
 
 
@@ -36,8 +38,8 @@ def first_pass(curve_path: Path, threshold: float) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("agents", type=Path, nargs="+", help="agent folders holding seed_<k>/validation.csv")
-    parser.add_argument("--out", type=Path, default=RESULTS / "time_to_beat.json")
+    parser.add_argument("agents", type=path_argument, nargs="+", help="agent folders holding seed_<k>/validation.csv")
+    parser.add_argument("--out", type=path_argument, default=RESULTS / "time_to_beat.json")
     args = parser.parse_args(argv)
     from wmr_gym.controllers.tuned import TUNED_GAINS
 

@@ -478,3 +478,33 @@ def test_the_sweep_benchmark_refuses_a_missing_config_before_starting_ray(capsys
     with pytest.raises(SystemExit) as stop:
         script.main(["--config", "/nonexistent/wmr.yml"])
     assert stop.value.code == 2 and "--config /nonexistent/wmr.yml does not exist" in capsys.readouterr().err
+
+
+PATH_OPTIONS = [("agents", "train", "--out"), ("agents", "distill", "--out-dir"), ("agents", "sweep", "--out"),
+                ("baselines", "smc", "--out"), ("baselines", "tune", "--out"), ("benchmarks", "compare", "--cache"),
+                ("benchmarks", "mpc_variants", "--out"), ("benchmarks", "student_fade", "--write-agent"),
+                ("benchmarks", "deployment", "--comparison"), ("benchmarks", "mcu_cost", "--out"),
+                ("benchmarks", "bench_trees", "--out"), ("benchmarks", "time_to_beat", "--out")]  # fmt: skip
+
+
+@pytest.mark.parametrize(("folder", "name", "option"), PATH_OPTIONS)
+@pytest.mark.parametrize("value", ["", "  "])
+def test_an_empty_path_is_refused_by_name_rather_than_read_as_the_current_folder(folder, name, option, value, capsys):
+    """Path("") is ".": an empty --out would write into (and an empty input path read from) wherever the script
+    was started. Every path argument of the scripts refuses it in one line, with exit status 2."""
+    script = _script(folder, name)
+    with pytest.raises(SystemExit) as stop:
+        script.main([option, value])
+    err = capsys.readouterr().err
+    assert stop.value.code == 2 and f"argument {option}: must name a file or folder, got an empty path" in err
+
+
+def test_the_path_type_refuses_a_nul_byte_and_keeps_a_real_path():
+    import argparse
+    from pathlib import Path
+
+    from wmr_gym.experiments.cli import path_argument
+
+    assert path_argument("out/x") == Path("out/x")
+    with pytest.raises(argparse.ArgumentTypeError, match="without NUL bytes"):
+        path_argument("a\0b")

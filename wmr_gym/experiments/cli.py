@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import math
 from collections.abc import Callable
+from pathlib import Path
 
 
 def whole_number(low: int, high: int | None = None) -> Callable[[str], int]:
@@ -40,4 +41,14 @@ def real_number(low: float, high: float, low_open: bool = False, unit: str = "")
     return parse
 
 
-__all__ = ["real_number", "whole_number"]
+def path_argument(text: str) -> Path:
+    """An argparse type: a file or folder path, refused when empty (``Path("")`` is the current folder, where no
+    script should write or read by accident) or holding a NUL byte (which no file system takes)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"must name a file or folder, got an empty path {text!r}")
+    if "\0" in text:
+        raise argparse.ArgumentTypeError(f"must be a path without NUL bytes, got {text!r}")
+    return Path(text)
+
+
+__all__ = ["path_argument", "real_number", "whole_number"]
