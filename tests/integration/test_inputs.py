@@ -508,3 +508,29 @@ def test_the_path_type_refuses_a_nul_byte_and_keeps_a_real_path():
     assert path_argument("out/x") == Path("out/x")
     with pytest.raises(argparse.ArgumentTypeError, match="without NUL bytes"):
         path_argument("a\0b")
+
+
+def test_complex_actions_and_observations_are_refused_rather_than_cut_to_their_real_part():
+    env = gym.make("WMRTrack-v0")
+    env.reset(seed=0)
+    with pytest.raises(TypeError, match="action must hold real numbers, got complex"):
+        env.step(np.array([0.5 + 1j, 0.0]))
+    vector = gym.make_vec("WMRTrack-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    vector.reset(seed=0)
+    with pytest.raises(TypeError, match="actions must hold real numbers"):
+        vector.step(np.zeros((2, 2), dtype=complex))
+    with pytest.raises(TypeError, match="observation must hold real numbers"):
+        SlidingModeController().command_from_observation(np.zeros(5, dtype=complex))
+
+
+def test_a_supervisor_is_not_supervised_twice_and_load_policy_and_export_name_a_wrong_type():
+    from wmr_gym.export import export
+    from wmr_gym.rl.policies import load_policy
+    from wmr_gym.rl.supervisor import Supervised
+
+    with pytest.raises(ValueError, match="policy is already Supervised"):
+        Supervised(Supervised("residual_ppo_tuned_frames"))
+    with pytest.raises(TypeError, match="policy must be a name or a run folder .* got 3 of type int"):
+        load_policy(3)
+    with pytest.raises(TypeError, match="fixed_point must be True or False, got 'yes'"):
+        export("ppo", "/tmp/never_written", fixed_point="yes")

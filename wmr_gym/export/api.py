@@ -36,6 +36,7 @@ from wmr_gym.export.c_fixed import generate_fixed_c
 from wmr_gym.export.c_float import generate_c
 from wmr_gym.export.c_supervisor import supervise_c
 from wmr_gym.export.onnx import export_onnx
+from wmr_gym.model.checks import boolean
 from wmr_gym.rl.policies import SB3Policy, load_policy
 from wmr_gym.rl.supervisor import Supervised
 
@@ -48,6 +49,8 @@ def export(spec: str, out: Path, onnx: bool = False, fixed_point: bool = False, 
     generated before anything is written, so a refused export leaves no files."""
     if not str(out).strip():
         raise ValueError("--out must name a folder, got an empty path")
+    onnx, fixed_point, supervised = (boolean(name, value) for name, value in
+                                     (("onnx", onnx), ("fixed_point", fixed_point), ("supervised", supervised)))
     policy = load_policy(spec)
     if onnx and not isinstance(policy, SB3Policy):
         raise ValueError(f"--onnx exports a trained run's network; {getattr(policy, 'name', spec)!r} has none")

@@ -113,10 +113,13 @@ def options_dict(name: str, options: Any, allowed: Iterable[str]) -> dict[str, A
 
 
 def refuse_masked(name: str, value: Any) -> None:
-    """A NumPy masked array is refused: its mask would be ignored by the arithmetic, silently."""
+    """A NumPy masked array is refused: its mask would be ignored by the arithmetic, silently. So is a complex
+    array: converting it to float drops the imaginary part with no more than a warning."""
     if isinstance(value, np.ma.MaskedArray):
         raise TypeError(f"{name} must be a plain array, got a masked array (its mask would be ignored): pass "
                         f"{name}.filled(...) or the values you mean")  # fmt: skip
+    if np.iscomplexobj(value):
+        raise TypeError(f"{name} must hold real numbers, got complex values {value!r}")
 
 
 def check_observation(observation: Any, min_features: int, position_limit_m: float = 1e3):

@@ -391,6 +391,10 @@ def load_policy(
     folder is read from its data files (``wmr_gym.rl.run_files``: nothing is unpickled); ``trusted=True`` reads its
     pickled model.zip and vecnormalize.pkl instead, which can run code: only for folders you trust."""
     policy: ClassicalPolicy | MPCPolicy | SB3Policy
+    if not isinstance(spec, (str, Path)):  # a path-like object too (os.fspath), never a number or a model
+        if not hasattr(spec, "__fspath__"):
+            raise TypeError(f"policy must be a name or a run folder (a str or a path), got {spec!r} of type "
+                            f"{type(spec).__name__}")
     path = Path(spec)
     if isinstance(spec, str) and not path.exists() and agent_folder(spec) is not None:
         path = _agent_run(agent_folder(spec), seed)  # type: ignore[arg-type]  # not None: checked

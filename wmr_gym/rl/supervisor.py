@@ -84,6 +84,9 @@ class Supervised:
         if not callable(getattr(self.policy, "predict", None)):
             raise ValueError(f"policy must be a name or run folder load_policy takes, or an object with SB3's "
                              f"predict, got {policy!r}")  # fmt: skip
+        if isinstance(self.policy, Supervised):  # a second monitor would watch the first one's fallback too
+            raise ValueError("policy is already Supervised: give its inner policy (policy.policy) a new monitor "
+                             "instead of supervising the supervisor")
         fallback_policy = load_policy(fallback)
         if not isinstance(fallback_policy, ClassicalPolicy):
             raise ValueError(f"fallback must be a classical controller's name (a state-feedback law such as "
