@@ -473,6 +473,44 @@ def test_wmr_gyms_own_config_keys_are_checked_by_name_before_training(entries, m
         resolve(TrainConfig(config_file="agents/configs/ppo.yml", hyperparameters=entries))
 
 
+@pytest.mark.parametrize(("algo", "config", "entries", "message"), [
+    ("ppo", "ppo", {"nosuchkey": 1}, "'nosuchkey' is not a PPO argument; PPO takes"),
+    ("ppo", "ppo", {"n_step": 64}, "did you mean 'n_steps'"),
+    ("sac", "ppo", {}, "'gae_lambda' is not a SAC argument \\(it is a PPO one: .* pass --algo ppo"),
+    ("ppo", "ppo", {"seed": 3}, "seed is set by train.py"),
+    ("ppo", "ppo", {"n_steps": -1}, "n_steps must be a whole number >= 1, got -1"),
+    ("ppo", "ppo", {"batch_size": 1}, "batch_size must be a whole number >= 2"),
+    ("ppo", "ppo", {"n_epochs": 0}, "n_epochs must be a whole number >= 1"),
+    ("ppo", "ppo", {"gamma": 1.5}, "gamma must be in \\(0, 1\\], got 1.5"),
+    ("ppo", "ppo", {"gamma": "0.9"}, "gamma must be a real number"),
+    ("ppo", "ppo", {"clip_range": 0}, "clip_range must be in \\(0, 10\\]"),
+    ("ppo", "ppo", {"ent_coef": float("nan")}, "ent_coef must be a finite number"),
+    ("ppo", "ppo", {"target_kl": -0.01}, "target_kl must be in \\(0, 10\\]"),
+    ("sac", "sac", {"gradient_steps": 0}, "gradient_steps must be a whole number >= 1"),
+    ("sac", "sac", {"tau": 0}, "tau must be in \\(0, 1\\]"),
+    ("sac", "sac", {"ent_coef": "auto_x"}, "ent_coef must be a number >= 0, 'auto' or 'auto_<positive number>'"),
+])  # fmt: skip
+def test_the_algorithms_arguments_are_checked_by_name_before_sb3_sees_them(algo, config, entries, message):
+    """Unknown keys and values SB3 would meet with an assertion, a hang or NaN (a discount above 1) are refused
+    when the run is resolved, one ValueError naming the key (train.py's one-line error)."""
+    from wmr_gym.rl.training import TrainConfig, resolve
+
+    with pytest.raises(ValueError, match=message):
+        resolve(TrainConfig(config_file=f"agents/configs/{config}.yml", algo=algo, hyperparameters=entries))
+
+
+def test_whole_valued_arguments_become_ints_and_the_shipped_configs_all_resolve():
+    from pathlib import Path
+
+    from wmr_gym.rl.training import TrainConfig, resolve
+
+    plan = resolve(TrainConfig(config_file="agents/configs/ppo.yml", hyperparameters={"n_steps": 128.0}))
+    assert plan["algo_kwargs"]["n_steps"] == 128 and type(plan["algo_kwargs"]["n_steps"]) is int
+    for config in sorted(Path("agents/configs").glob("*.yml")):
+        algo = "sac" if config.stem.startswith("sac") else "ppo"
+        resolve(TrainConfig(config_file=config, algo=algo))  # every shipped config passes the checks
+
+
 def test_the_sweep_benchmark_refuses_a_missing_config_before_starting_ray(capsys):
     script = _script("benchmarks", "bench_sweep")
     with pytest.raises(SystemExit) as stop:

@@ -19,7 +19,9 @@ The config's ``policy_kwargs`` and ``normalize`` strings are parsed, never evalu
 from __future__ import annotations
 
 import ast
+import difflib
 import importlib.metadata
+import math
 import platform
 import subprocess
 import sys
@@ -32,7 +34,7 @@ import numpy as np
 
 from wmr_gym.envs.observation import feature_names
 from wmr_gym.envs.splits import VALIDATION_ENV_ID, VALIDATION_EPISODES, VALIDATION_SEED, check_training_seeds
-from wmr_gym.model.checks import whole
+from wmr_gym.model.checks import REAL_TYPES, real, whole
 from wmr_gym.rl.manifest import BASE_FEATURES, RunManifest, run_record
 from wmr_gym.rl.policies import residual_options
 from wmr_gym.rl.run_files import ACTIVATIONS, write_safe_files
@@ -173,6 +175,72 @@ def split_config(config: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]
 
 
 SCHEDULED = ("learning_rate", "clip_range")  # the entries rl-zoo3 lets decay linearly: "lin_<initial value>"
+
+SET_BY_TRAIN = ("policy", "env", "seed", "verbose", "device", "tensorboard_log", "_init_setup_model")
+
+
+def check_algo_kwargs(algo: str, kwargs: dict[str, Any], n_envs: int) -> dict[str, Any]:
+    """The algorithm's keyword arguments of a config (and its --hyperparameter overrides) checked before SB3 sees
+    them: every key one of the algorithm's own arguments, and the numbers whose wrong values SB3 would meet with an
+    assertion, a hang or NaN (a discount above 1 diverges) in their ranges. Whole-valued floats become ints.
+    ValueError naming the key otherwise (one line for train.py)."""
+    import inspect
+
+    from stable_baselines3 import PPO, SAC
+
+    def arguments(cls: type) -> list[str]:
+        return sorted(set(inspect.signature(cls).parameters) - {"self", *SET_BY_TRAIN})
+
+    allowed = arguments({"ppo": PPO, "sac": SAC}[algo])
+    other = "sac" if algo == "ppo" else "ppo"
+    for key in kwargs:
+        if key in SET_BY_TRAIN:
+            raise ValueError(f"{key} is set by train.py (--seed, the env, the CPU), not by the config")
+        if key not in allowed:
+            close = difflib.get_close_matches(key, allowed, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else ""
+            if key in arguments({"ppo": PPO, "sac": SAC}[other]):
+                hint = f" (it is a {other.upper()} one: is the config for {other.upper()}? pass --algo {other})"
+            raise ValueError(f"{key!r} is not a {algo.upper()} argument{hint}; {algo.upper()} takes {allowed} and "
+                             f"train.py's own keys {list(RUN_KEYS)}")  # fmt: skip
+    wholes: dict[str, int] = {"ppo": {"n_steps": 1, "batch_size": 2, "n_epochs": 1},
+                              "sac": {"buffer_size": 1, "learning_starts": 0, "batch_size": 1,
+                                      "target_update_interval": 1}}[algo]  # fmt: skip
+    checked = dict(kwargs)
+    try:
+        for key, low in wholes.items():
+            if key in checked:
+                checked[key] = whole(key, checked[key], low)
+        if algo == "ppo" and checked.get("n_steps", 2048) * n_envs < 2:
+            raise ValueError(f"n_steps x n_envs must be at least 2 (a rollout to take advantages over), got "
+                             f"{checked.get('n_steps')} x {n_envs}")  # fmt: skip
+        if "gradient_steps" in checked and checked["gradient_steps"] != -1:
+            checked["gradient_steps"] = whole("gradient_steps", checked["gradient_steps"], 1)
+        for key, bottom, top, low_open in (("gamma", 0.0, 1.0, True), ("gae_lambda", 0.0, 1.0, False),
+                                         ("tau", 0.0, 1.0, True), ("vf_coef", 0.0, 1e3, False),
+                                         ("max_grad_norm", 0.0, 1e6, True)):  # fmt: skip
+            if key in checked:
+                real(key, checked[key], bottom, top, low_open=low_open)
+        for key in ("clip_range", "learning_rate"):  # a number here; a lin_ schedule was parsed already
+            if isinstance(checked.get(key), REAL_TYPES) or isinstance(checked.get(key), bool):
+                real(key, checked[key], 0.0, 10.0, low_open=True)
+        entropy = checked.get("ent_coef")
+        if isinstance(entropy, str) and algo == "sac":  # SAC's learnt coefficient: "auto" or "auto_<initial>"
+            initial = entropy[5:] if entropy.startswith("auto_") else ("1" if entropy == "auto" else "nan")
+            try:
+                number = float(initial)
+            except ValueError:
+                number = float("nan")
+            if not (math.isfinite(number) and number > 0):
+                raise ValueError(f"ent_coef must be a number >= 0, 'auto' or 'auto_<positive number>', got "
+                                 f"{entropy!r}")  # fmt: skip
+        elif "ent_coef" in checked:
+            real("ent_coef", entropy, 0.0, 1e3)
+        if checked.get("target_kl") is not None:
+            real("target_kl", checked["target_kl"], 0.0, 10.0, low_open=True)
+    except TypeError as exc:
+        raise ValueError(str(exc)) from exc
+    return checked
 
 
 def linear_schedule(text: str, key: str) -> Any:
@@ -427,6 +495,7 @@ def resolve(config: TrainConfig) -> dict[str, Any]:
             raise ValueError("log_std_schedule is for PPO (its state-independent exploration noise)")
         log_std_schedule(run["log_std_schedule"])
     residual = residual_options(run)
+    algo_kwargs = check_algo_kwargs(config.algo, algo_kwargs, config.n_envs or int(run.get("n_envs", 16)))
     if config.residual is True and residual is None:
         residual = {"scale": 0.3}
     if config.residual is False and residual is not None:
