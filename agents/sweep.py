@@ -98,6 +98,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="CPUs (and torch threads) per trial")
     parser.add_argument("--ship-code", action="store_true", help="send the repository to the nodes (runtime_env)")
     args = parser.parse_args(argv)
+    if len(set(args.seeds)) != len(args.seeds):  # two trials of one seed would train into the same folder
+        parser.error(f"--seeds must be distinct, got {args.seeds}")
+    if len(set(args.config)) != len(args.config):
+        parser.error(f"--config names a file twice: {[str(c) for c in args.config]}")
     for config in args.config:
         if not config.exists():
             parser.error(f"--config {config} does not exist")
@@ -129,6 +133,14 @@ def main(argv: list[str] | None = None) -> int:
     print(f"{len(trials)} trials to run, {len(skipped)} finished already (skipped) under {args.out}", flush=True)
     if not trials:
         return 0
+    import train  # agents/train.py, beside this script
+
+    for command, out in trials:  # every trial's arguments and config checked before Ray starts
+        try:
+            train.check(command[2:])
+        except ValueError as exc:
+            print(f"sweep.py: error: {Path(out).parent.name}: {exc}", file=sys.stderr)
+            return 2
     runtime_env = {"working_dir": str(ROOT), "excludes": [".git", ".venv", "out", "logs"]} if args.ship_code else None
     if args.address:
         try:

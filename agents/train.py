@@ -94,14 +94,30 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     return args
 
 
+def train_config(args: argparse.Namespace):
+    """The ``TrainConfig`` of parsed arguments."""
+    from wmr_gym.rl.training import TrainConfig
+
+    return TrainConfig(config_file=args.config, algo=args.algo, env_id=args.env, residual=args.residual,
+                       timesteps=args.timesteps, n_envs=args.n_envs, seed=args.seed, eval_freq=args.eval_freq,
+                       threads=args.threads, hyperparameters=args.overrides, name=args.name, out=args.out,
+                       progress_bar=args.progress_bar, init_from=args.init_from)  # fmt: skip
+
+
+def check(argv: list[str]) -> None:
+    """What a run of ``argv`` would check before training, without training: the arguments (SystemExit 2 with
+    argparse's message) and the config and plan (ValueError). agents/sweep.py calls it on every trial before it
+    starts Ray, so that a bad override fails at once, in one line, rather than in every trial's log."""
+    from wmr_gym.rl.training import resolve
+
+    resolve(train_config(parse_args(argv)))
+
+
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    from wmr_gym.rl.training import TrainConfig, resolve, train
+    from wmr_gym.rl.training import resolve, train
 
-    config = TrainConfig(config_file=args.config, algo=args.algo, env_id=args.env, residual=args.residual,
-                         timesteps=args.timesteps, n_envs=args.n_envs, seed=args.seed, eval_freq=args.eval_freq,
-                         threads=args.threads, hyperparameters=args.overrides, name=args.name, out=args.out,
-                         progress_bar=args.progress_bar, init_from=args.init_from)  # fmt: skip
+    config = train_config(args)
     try:
         out = resolve(config)["out"]
         if (out / "manifest.json").exists() and not args.force:

@@ -38,7 +38,7 @@ import wmr_gym  # noqa: F401
 from wmr_gym.controllers.registry import REGISTRY
 from wmr_gym.experiments.cli import path_argument, real_number, whole_number
 from wmr_gym.experiments.cluster import ray_address
-from wmr_gym.experiments.runner import SUPERVISED, default_policies, run
+from wmr_gym.experiments.runner import SUPERVISED, check_distinct, default_policies, run
 from wmr_gym.rl.policies import shipped_agents
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -76,7 +76,14 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         if inner not in REGISTRY and inner not in shipped_agents() and not Path(inner).is_dir():
             parser.error(f"--policies: {spec!r} is neither a controller {list(REGISTRY)}, a shipped agent nor a folder")
     if args.supervised:  # the classical laws stay as they are: they are the fallbacks
+        if all(s in REGISTRY for s in specs):
+            parser.error("--supervised runs the learned agents among --policies under the supervisor, and "
+                         f"{specs} has none")  # fmt: skip
         specs = [s if s in REGISTRY or s.startswith(SUPERVISED) else SUPERVISED + s for s in specs]
+    try:
+        check_distinct(specs)
+    except ValueError as exc:
+        parser.error(f"--policies: {exc}")
     args.specs = specs
     args.parser = parser
     return args

@@ -572,3 +572,36 @@ def test_a_supervisor_is_not_supervised_twice_and_load_policy_and_export_name_a_
         load_policy(3)
     with pytest.raises(TypeError, match="fixed_point must be True or False, got 'yes'"):
         export("ppo", "/tmp/never_written", fixed_point="yes")
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--seeds", "0", "0"], "--seeds must be distinct, got [0, 0]"),
+    (["--set", "nosuch=1"], "ppo-nosuch=1: 'nosuch' is not a PPO argument"),
+    (["--set", "gamma=2"], "ppo-gamma=2: gamma must be in (0, 1], got 2"),
+])  # fmt: skip
+def test_the_sweep_checks_every_trial_before_it_starts_ray(argv, message, tmp_path, capsys, monkeypatch):
+    import ray
+
+    def no_ray(*args, **kwargs):
+        raise AssertionError("Ray was started")
+
+    monkeypatch.setattr(ray, "init", no_ray)
+    script = _script("agents", "sweep")
+    try:
+        status = script.main(["--config", "agents/configs/ppo.yml", "--timesteps", "100", "--out", str(tmp_path),
+                              *argv])  # fmt: skip
+    except SystemExit as stop:
+        status = stop.code
+    assert status == 2 and message in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--policies", "smc", "smc"], "smc comes twice"),
+    (["--policies", "ppo", "agents/pretrained/ppo/seed_0"], "ppo seed 0 comes twice"),
+    (["--policies", "smc", "kanayama", "--supervised"], "--supervised runs the learned agents among --policies"),
+])  # fmt: skip
+def test_the_comparison_refuses_a_policy_given_twice_and_a_supervisor_with_nothing_to_supervise(argv, message, capsys):
+    script = _script("benchmarks", "compare")
+    with pytest.raises(SystemExit) as stop:
+        script.parse_args([*argv, "--out", "/tmp/never_compared"])
+    assert stop.value.code == 2 and message in capsys.readouterr().err

@@ -55,6 +55,19 @@ def expand_policies(specs: list[str]) -> list[tuple[str, int | None, str]]:
     return entries
 
 
+def check_distinct(specs: list[str]) -> list[tuple[str, int | None, str]]:
+    """``expand_policies(specs)``, refused (ValueError) where two of them are the same (agent, training seed): its
+    rows would be counted twice under one name, or two different policies would share one."""
+    entries = expand_policies(specs)
+    seen: dict[tuple[str, int | None], str] = {}
+    for agent, seed, spec in entries:
+        if (agent, seed) in seen:
+            which = agent if seed is None else f"{agent} seed {seed}"
+            raise ValueError(f"{which} comes twice (from {seen[agent, seed]!r} and {spec!r}): give each policy once")
+        seen[agent, seed] = spec
+    return entries
+
+
 def default_policies(pretrained: Path) -> list[str]:
     """The classical side and every agent folder under ``pretrained`` (agents/pretrained/) that holds seeds."""
     agents = sorted(p.parent.parent for p in Path(pretrained).glob("*/seed_*/manifest.json"))
@@ -155,7 +168,7 @@ def run(specs: list[str], episodes: int, out: Path, workers: int = 1, use_ray: b
     """Evaluate every policy (every seed of every agent) on the test set, or on ``cells``, and write the outputs
     (``figures=False``: the tables alone)."""
     one_thread()
-    entries = expand_policies(specs)
+    entries = check_distinct(specs)
     cells = cells if cells is not None else scenario_cells(max_seconds)
     tasks = [(agent, seed, spec, cell, episodes) for agent, seed, spec in entries for cell in cells]
     print(f"{len(entries)} policies x {len(cells)} cells x {episodes} episodes", flush=True)
