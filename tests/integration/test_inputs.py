@@ -605,3 +605,23 @@ def test_the_comparison_refuses_a_policy_given_twice_and_a_supervisor_with_nothi
     with pytest.raises(SystemExit) as stop:
         script.parse_args([*argv, "--out", "/tmp/never_compared"])
     assert stop.value.code == 2 and message in capsys.readouterr().err
+
+
+def test_a_reference_time_a_robot_and_reward_weights_of_the_wrong_kind_are_refused_by_name():
+    from wmr_gym.model.references import paper_circle
+
+    circle = paper_circle()
+    for bad, error in (("a", TypeError), (np.array([1.0, math.nan]), TypeError), (1j, TypeError), (-1.0, ValueError)):
+        with pytest.raises(error, match="t_s must be"):
+            circle.sample(bad)
+    with pytest.raises(TypeError, match="times_s must hold real numbers"):
+        circle.tabulate(np.array([1j]))
+    with pytest.raises(TypeError, match="times_s must be a number or an array of numbers"):
+        circle.tabulate(["a"])
+    assert circle.sample(np.float32(2.0)) == circle.sample(2.0)
+    for make in (lambda **kw: gym.make("WMRTrack-v0", **kw),
+                 lambda **kw: gym.make_vec("WMRTrack-v0", num_envs=2, vectorization_mode="vector_entry_point", **kw)):
+        with pytest.raises(TypeError, match="params must be a wmr_gym.model.params.RobotParams"):
+            make(params=3)
+        with pytest.raises(ValueError, match="reward_weights must weigh at least one cost"):
+            make(reward_weights=(0, 0, 0))

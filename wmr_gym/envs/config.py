@@ -52,6 +52,9 @@ class TrackConfig:
                 f"unknown argument(s) {', '.join(unknown)}; allowed: the env's own, the robot parameters "
                 f"({', '.join(PARAM_NAMES)}) and the disturbances ({', '.join(DISTURBANCE_NAMES)})"
             )
+        if params is not None and not isinstance(params, RobotParams):
+            raise TypeError(f"params must be a wmr_gym.model.params.RobotParams (or None: Table 2's), got "
+                            f"{params!r} of type {type(params).__name__}")  # fmt: skip
         robot = (params or RobotParams()).replace(**param_overrides)
         model = DisturbanceModel(disturbance, **disturbance_overrides)
         lost = real("lost_distance_m", lost_distance_m, 0.0, 100.0, low_open=True, unit="m")
@@ -62,6 +65,9 @@ class TrackConfig:
             raise ValueError(f"reward_weights must be {allowed}, got {reward_weights!r}")
         w0, w1, w2 = (real(f"reward_weights[{i}]", w, 0.0) for i, w in enumerate(reward_weights))
         weights = (w0, w1, w2)
+        if sum(weights) == 0.0:  # the reward would be the same at every step, with nothing to learn from
+            raise ValueError(f"reward_weights must weigh at least one cost (a reward of all-zero weights is "
+                             f"constant), got {reward_weights!r}")  # fmt: skip
         if sum(weights) > 1.0 + 1e-12:
             raise ValueError(f"reward_weights must be {allowed}, got {reward_weights!r} (sum {sum(weights):g})")
         ref = make_reference(reference)

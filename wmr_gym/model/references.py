@@ -42,7 +42,12 @@ def check_times(times_s: ArrayLike) -> np.ndarray:
     size = np.size(times_s)
     if size > MAX_SAMPLES:
         raise ValueError(f"times_s must hold at most {MAX_SAMPLES:,} times, got {size:,}")
-    t = np.asarray(times_s, dtype=np.float64)
+    if np.iscomplexobj(times_s):
+        raise TypeError(f"times_s must hold real numbers, got complex values {times_s!r}")
+    try:
+        t = np.asarray(times_s, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"times_s must be a number or an array of numbers (s), got {times_s!r}") from exc
     if not np.all(np.isfinite(t)):
         raise ValueError("times_s must be finite (no NaN or inf)")
     if size and (t.min() < 0.0 or t.max() > MAX_TIME_S):
@@ -71,7 +76,8 @@ class Reference(ABC):
 
     def sample(self, t_s: float) -> tuple[float, float, float, float, float]:
         """(x_r, y_r, theta_r, v_r, w_r) at time t_s >= 0, in m, rad, m/s and rad/s."""
-        x, y, theta, v, w = (float(c) for c in self.tabulate(np.array([float(t_s)]))[0])
+        t = real("t_s", t_s, 0.0, MAX_TIME_S, unit="s")
+        x, y, theta, v, w = (float(c) for c in self.tabulate(np.array([t]))[0])
         return x, y, theta, v, w
 
     def check_feasible(self, params: RobotParams, horizon_s: float = FEASIBILITY_HORIZON_S) -> None:
