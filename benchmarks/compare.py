@@ -14,7 +14,8 @@ A policy is "smc", "smc_tuned", "kanayama", "kanayama_tuned", "mpc", a run folde
 The MPC alone sees the reference ahead.
 ``--workers K`` or ``--ray`` spread the (policy, cell) tasks; every result is bit for bit the serial run's (torch
 runs one thread everywhere). ``--cache DIR`` keeps each (policy, cell) result and reuses it on the next run
-(keyed by the policy's manifest or tuned gains, the cell and the episodes).
+(keyed by the policy's manifest or tuned gains, the cell and the episodes), as .npz data read without pickle, so a
+cache folder from elsewhere cannot run code.
 
 Aggregation over training seeds (wmr_gym.experiments.statistics, rliable): per (seed, cell) a normalised score, the
 SMC's (paper

@@ -155,7 +155,7 @@ def test_compare_on_ray_equals_the_serial_run(tiny_runs, tmp_path):
     assert {r["training_seed"] for r in serial if r["policy"] == "agent"} == {0}
     first = run(policies, 3, tmp_path / "cached", cells=cells, cache=tmp_path / "cache", bootstrap_reps=20,
                 figures=False)
-    assert len(list((tmp_path / "cache").glob("*.pkl"))) == 2 * 3  # one result per (policy, cell)
+    assert len(list((tmp_path / "cache").glob("*.npz"))) == 2 * 3  # one result per (policy, cell), as data
     again = run(policies, 3, tmp_path / "cached", cells=cells, cache=tmp_path / "cache", bootstrap_reps=20,
                 figures=False)
     assert first == again == serial  # reused from the cache, and what a fresh run gives
@@ -202,3 +202,27 @@ def test_the_preset_scores_take_each_presets_transient_cells_alone():
     assert result["none"]["aggregate"]["agent"]["iqm"] == pytest.approx(1.0)
     assert result["hardware"]["aggregate"]["agent"]["iqm"] == pytest.approx(2.0)
     assert result["hardware"]["aggregate"]["smc"]["iqm"] == pytest.approx(1.0)
+
+
+def test_a_cached_result_is_data_that_round_trips_bit_for_bit_and_a_pickle_is_refused(tmp_path):
+    """The comparison's cache keeps (rows, example record) as an .npz of plain arrays and JSON: read back, every
+    row and every array of the record is the same, bit for bit; a file holding a pickle (which could run code when
+    loaded) is refused rather than unpickled."""
+    import pickle
+
+    from wmr_gym.experiments.runner import load_result, run_cell, save_result
+
+    result = run_cell("smc", None, "smc", Cell("paper", "circle", "none", "paper", 0.3), 2)
+    path = tmp_path / "result.npz"
+    save_result(path, result)
+    rows, example = load_result(path)
+    assert rows == result[0] and example is not None and result[1] is not None
+    for name, value in vars(result[1]).items():
+        if name == "extra":
+            assert example.extra.keys() == value.keys()
+        else:
+            assert np.array_equal(getattr(example, name), value, equal_nan=True), name
+    crafted = tmp_path / "crafted.npz"
+    crafted.write_bytes(pickle.dumps({"rows": []}))
+    with pytest.raises(ValueError, match="is not a cached result .* read without pickle.*pickled"):
+        load_result(crafted)

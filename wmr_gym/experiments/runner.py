@@ -8,6 +8,9 @@ import json
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 from wmr_gym.controllers.registry import controller_names
 from wmr_gym.experiments.metrics import tracking_metrics
@@ -21,7 +24,7 @@ from wmr_gym.experiments.report import (
     training_table,
     write_csv,
 )
-from wmr_gym.experiments.rollouts import run_vector_episodes
+from wmr_gym.experiments.rollouts import EpisodeRecord, run_vector_episodes
 from wmr_gym.experiments.testset import BASE_SEED, TEST_REFERENCES, Cell, scenario_cells
 from wmr_gym.model.params import RobotParams
 from wmr_gym.rl.policies import PRETRAINED, load_policy, shipped_agents
@@ -144,22 +147,73 @@ def fingerprint(spec: str) -> str:
 
 
 def cached(task: tuple, cache: Path | None):
-    """run_cell(*task), read from ``cache`` when a run of the same policy, cell and episodes is there."""
+    """run_cell(*task), read from ``cache`` when a run of the same policy, cell and episodes is there. A cached
+    result is data, not a pickle (``save_result``): reading a cache folder never runs code from it."""
     if cache is None:
         return run_cell(*task)
     import dataclasses
     import hashlib
-    import pickle
 
     agent, seed, spec, cell, episodes = task
     key = json.dumps([agent, seed, fingerprint(spec), dataclasses.asdict(cell), episodes, BASE_SEED])
-    path = cache / f"{hashlib.sha256(key.encode()).hexdigest()}.pkl"
+    path = cache / f"{hashlib.sha256(key.encode()).hexdigest()}.npz"
     if path.exists():
-        return pickle.loads(path.read_bytes())
+        return load_result(path)
     result = run_cell(*task)
     cache.mkdir(parents=True, exist_ok=True)
-    path.write_bytes(pickle.dumps(result))
+    save_result(path, result)
     return result
+
+
+def _plain(value: Any) -> Any:
+    """A NumPy scalar as the Python number it holds (for JSON); anything else refused."""
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"a cached row holds {value!r} of type {type(value).__name__}, which JSON cannot keep")
+
+
+def save_result(path: Path, result: tuple[list[dict], EpisodeRecord | None]) -> None:
+    """One task's (rows, example) as an .npz of plain arrays: the rows as JSON text (Python's float repr, so every
+    number comes back bit for bit), the example record's arrays under ``example.<field>`` and
+    ``example.extra.<key>``."""
+    import dataclasses
+
+    rows, example = result
+    arrays: dict[str, np.ndarray] = {"rows": np.array(json.dumps(rows, default=_plain))}
+    if example is not None:
+        for item in dataclasses.fields(example):
+            value = getattr(example, item.name)
+            if item.name == "extra":
+                arrays.update({f"example.extra.{key}": np.asarray(v) for key, v in value.items()})
+            else:
+                arrays[f"example.{item.name}"] = np.asarray(value)
+    with open(path, "wb") as f:
+        np.savez(f, **arrays)  # type: ignore[arg-type]  # NumPy's stubs
+
+
+def load_result(path: Path) -> tuple[list[dict], EpisodeRecord | None]:
+    """``save_result``'s file read back with ``allow_pickle=False``: nothing in it can run code."""
+    import dataclasses
+
+    try:
+        data = np.load(path, allow_pickle=False)
+    except (ValueError, OSError) as exc:  # a pickle among them: NumPy refuses it unread
+        raise ValueError(f"{path} is not a cached result (an .npz of plain arrays, read without pickle): "
+                         f"{exc}") from exc
+    with data:
+        rows = json.loads(str(data["rows"]))
+        if "example.time" not in data.files:
+            return rows, None
+        fields: dict[str, Any] = {"extra": {}}
+        scalars = {"dt": float, "supply_voltage_v": float, "terminated": bool}
+        for item in dataclasses.fields(EpisodeRecord):
+            if item.name != "extra":
+                value = data[f"example.{item.name}"]
+                fields[item.name] = scalars[item.name](value) if item.name in scalars else value
+        for name in data.files:
+            if name.startswith("example.extra."):
+                fields["extra"][name.removeprefix("example.extra.")] = data[name]
+    return rows, EpisodeRecord(**fields)
 
 
 def run(specs: list[str], episodes: int, out: Path, workers: int = 1, use_ray: bool = False,
