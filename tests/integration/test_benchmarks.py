@@ -7,6 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -19,7 +21,7 @@ def test_mcu_cost_without_its_tools_says_what_to_install_and_installs_nothing(tm
     assert len(done.stderr.strip().splitlines()) == 1 and done.stdout == "" and not any(tmp_path.iterdir())
 
 
-def test_the_validation_cells_table_measures_a_cell_and_ranks_the_tuned_law_above_the_papers(tmp_path):
+def test_the_validation_cells_table_measures_a_cell_and_ranks_the_tuned_law_above_the_papers(tmp_path, capsys):
     """benchmarks/student_validation.py on one episode of one cell from both starts: the cell measured, finite and
     positive, the tuned SMC's RMS error below the paper's gains', and a bad policy name one line."""
     import json
@@ -40,6 +42,6 @@ def test_the_validation_cells_table_measures_a_cell_and_ranks_the_tuned_law_abov
         means[name] = sum(cell["rms_m"] for cell in cells.values())
     assert means["smc_tuned"] < means["smc"]
     assert "| mean |" in (tmp_path / "validation.md").read_text()
-    done = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "student_validation.py"), "--policies", "nope",
-                           "--out", str(tmp_path / "x")], capture_output=True, text=True, timeout=120)  # fmt: skip
-    assert done.returncode == 2 and "Traceback" not in done.stderr and "--policies 'nope'" in done.stderr
+    with pytest.raises(SystemExit) as stop:  # in-process: any exception but argparse's exit would escape
+        main(["--policies", "nope", "--out", str(tmp_path / "x")])
+    assert stop.value.code == 2 and "--policies 'nope'" in capsys.readouterr().err

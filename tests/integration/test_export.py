@@ -329,9 +329,15 @@ def test_a_sac_actor_with_gsde_exports_with_its_clipped_mean(tiny_runs, tmp_path
         (["pid"], "policy must be one of"),
     ],
 )
-def test_the_command_line_refuses_in_one_line_and_writes_nothing(arguments, message, tmp_path):
+def test_the_command_line_refuses_in_one_line_and_writes_nothing(arguments, message, tmp_path, capsys, monkeypatch):
+    """In-process (``python -m wmr_gym.export`` is ``wmr_gym.export.api.main``; test_the_command_line runs the real
+    module): a user error is argparse's exit status 2 with one line, any other exception would escape the test."""
+    from wmr_gym.export.api import main
+
+    monkeypatch.chdir(tmp_path)  # an empty --out must not write here
     out = ["--out", str(tmp_path / "out")] if "--out" not in arguments else []
-    done = subprocess.run([sys.executable, "-m", "wmr_gym.export", *arguments, *out], capture_output=True, text=True,
-                          timeout=120, cwd=tmp_path)  # fmt: skip
-    assert done.returncode == 2 and "Traceback" not in done.stderr and message in done.stderr.splitlines()[-1]
+    with pytest.raises(SystemExit) as stop:
+        main([*arguments, *out])
+    err = capsys.readouterr().err
+    assert stop.value.code == 2 and message in err.strip().splitlines()[-1]
     assert not (tmp_path / "out").exists() and not (tmp_path / "wmr_policy.c").exists()

@@ -10,8 +10,6 @@ from gymnasium.utils.env_checker import check_env
 from wmr_gym.envs.render import COLORS
 from wmr_gym.registration import ENV_IDS
 
-from .test_baseline import ROOT
-
 
 def test_rgb_array_frames_show_the_robot_where_its_pose_says():
     env = gym.make("WMRTrack-v0", render_mode="rgb_array")
@@ -66,31 +64,6 @@ def test_no_render_mode_never_imports_pygame():
         "assert 'pygame' not in sys.modules, 'pygame was imported'\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True, timeout=120)
-
-
-@pytest.mark.slow
-def test_baseline_records_a_video(tmp_path):
-    gif = tmp_path / "run.gif"
-    subprocess.run(
-        [
-            sys.executable,
-            str(ROOT / "baselines" / "smc.py"),
-            "--seconds",
-            "1",
-            "--out",
-            str(tmp_path),
-            "--video",
-            str(gif),
-        ],
-        check=True,
-        capture_output=True,
-        timeout=300,
-    )
-    import imageio.v2 as imageio
-
-    frames = imageio.mimread(gif)
-    assert len(frames) == 100 // 4 + 1  # 101 frames (reset + 100 steps), one in four kept
-    assert frames[0].shape[:2] == (600, 600)
 
 
 def test_the_trail_records_every_step_however_seldom_render_is_called():

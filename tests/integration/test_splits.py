@@ -147,18 +147,19 @@ def test_compare_on_ray_equals_the_serial_run(tiny_runs, tmp_path):
              Cell("transient", "random_fast", "randomized", "random", 0.5),
              Cell("steady", "line", "none", "near", 0.5)]  # fmt: skip
     policies = ["smc", str(agent)]
-    serial = run(policies, 3, tmp_path / "serial", cells=cells, bootstrap_reps=20, figures=False)  # tables alone
+    # the serial run fills the cache as it goes (the tables alone: no figures)
+    serial = run(policies, 3, tmp_path / "serial", cells=cells, cache=tmp_path / "cache", bootstrap_reps=20,
+                 figures=False)  # fmt: skip
     distributed = run(policies, 3, tmp_path / "ray", use_ray=True, cells=cells, bootstrap_reps=20, figures=False)
     assert len(serial) == 2 * 3 * 3
     assert serial == distributed  # bit for bit: every metric of every episode
     assert (tmp_path / "ray" / "episodes.csv").read_text() == (tmp_path / "serial" / "episodes.csv").read_text()
     assert {r["training_seed"] for r in serial if r["policy"] == "agent"} == {0}
-    first = run(policies, 3, tmp_path / "cached", cells=cells, cache=tmp_path / "cache", bootstrap_reps=20,
-                figures=False)
     assert len(list((tmp_path / "cache").glob("*.npz"))) == 2 * 3  # one result per (policy, cell), as data
     again = run(policies, 3, tmp_path / "cached", cells=cells, cache=tmp_path / "cache", bootstrap_reps=20,
                 figures=False)
-    assert first == again == serial  # reused from the cache, and what a fresh run gives
+    assert again == serial == distributed  # reused from the cache: what the fresh runs gave
+    assert (tmp_path / "cached" / "episodes.csv").read_text() == (tmp_path / "serial" / "episodes.csv").read_text()
 
 
 def test_the_millimetre_target_is_each_seeds_mean_then_the_iqm_over_seeds():

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
 import sys
 from pathlib import Path
 
@@ -17,8 +16,13 @@ FIELDS = ("setup", "config", "n_envs", "n_steps", "batch_size", "n_epochs", "gra
 
 @pytest.mark.slow
 def test_the_small_benchmark_writes_every_field(tmp_path):
-    subprocess.run([sys.executable, str(ROOT / "benchmarks" / "bench_training.py"), "--small", "--steps", "2048",
-                    "--out", str(tmp_path)], check=True, capture_output=True, timeout=600)  # fmt: skip
+    # in-process (the worker has torch and SB3 loaded already): what `python benchmarks/bench_training.py --small`
+    # runs, less a fresh interpreter's imports
+    if str(ROOT / "benchmarks") not in sys.path:
+        sys.path.insert(0, str(ROOT / "benchmarks"))
+    import bench_training
+
+    assert bench_training.main(["--small", "--steps", "2048", "--out", str(tmp_path)]) in (0, None)
     result = json.loads((tmp_path / "bench_training_small.json").read_text())
     assert result["machine"]["cpus"] >= 1 and result["command"].startswith("python benchmarks/bench_training.py")
     rows = result["rows"]
