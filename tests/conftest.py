@@ -51,3 +51,4 @@ def tiny_runs(tmp_path_factory):
         # takes a fifth of the time
         train_tiny(root / name, config, algo, eval_freq=1024 if name == "plain" else 0)
     return {name: root / name for name in runs}
+

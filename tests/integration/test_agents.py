@@ -425,6 +425,7 @@ def test_the_speed_frame_rescales_speeds_and_integrals_by_hand():
     assert speed_frame_observation(stopped, features)[4] == pytest.approx(0.6 / 0.25)
 
 
+@pytest.mark.slow
 def test_a_short_run_evaluates_five_times_and_trains_the_budget_its_bar_shows(tmp_path):
     """Without --eval-freq a run evaluates every fifth of its budget (at most every 100,000 steps), and the budget
     is rounded up to whole rollouts, which is what SB3 trains and so what the progress bar counts to."""

@@ -3,9 +3,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
+@pytest.mark.slow
 def test_paper_baseline_runs_end_to_end_and_records_a_video(tmp_path):
     """baselines/smc.py, the paper's reproduction, as a user runs it (a fresh interpreter): its figures, metrics and
     the GIF of --video (one frame in four of the reset and every step)."""

@@ -13,6 +13,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from tests.docs_commands import ROOT, argv_of, documented_commands, read_paths
 
 COMMANDS = documented_commands()
@@ -34,6 +36,7 @@ def _harness(items: list, *options: str) -> list[dict]:
     return [json.loads(line) for line in done.stdout.splitlines()]
 
 
+@pytest.mark.slow
 def test_every_documented_command_parses():
     checked = [c for c in COMMANDS if c not in BARE_NAMES]
     results = _harness(checked)
@@ -56,6 +59,7 @@ def _with_outputs_in(argv: list[str], folder: Path) -> list[str]:
     return [word.replace("OUTPUT", str(folder / "output")) for word in out]
 
 
+@pytest.mark.slow
 def test_the_cheap_documented_commands_run_as_written(tmp_path):
     cheap = [c for c in COMMANDS if c not in BARE_NAMES and " ".join(argv_of(c)).startswith(CHEAP)]
     assert len(cheap) >= 6, cheap

@@ -26,6 +26,7 @@ def recorded():
     return json.loads(GOLDEN.read_text())
 
 
+@pytest.mark.slow
 def test_the_generated_c_of_every_shipped_policy_is_unchanged(recorded):
     specs = [*CLASSICAL_LAWS, *(str(p) for p in shipped_runs())]
     now = c_digests(specs)

@@ -9,6 +9,7 @@ pytest.importorskip("rliable", reason="the aggregation needs the stats extra (rl
 
 from wmr_gym.experiments.statistics import (  # noqa: E402
     aggregate,
+    improvement_probability,
     normalised_score,
     performance_profiles,
     probability_of_improvement,
@@ -40,6 +41,26 @@ def test_probability_of_improvement_by_hand():
     assert result["agent"]["probability"] == pytest.approx(0.9375)
     assert result["half"]["probability"] == pytest.approx(0.5)  # above on two cells of four
     assert "smc" not in result
+
+
+def test_the_vectorised_improvement_probability_is_rliables_bit_for_bit():
+    """improvement_probability replaces rliable's per-task SciPy loop: on random score matrices with ties (scores
+    rounded to one place), identical columns, unequal run counts and NaN (handed to rliable), every value is the
+    same float."""
+    from rliable import metrics
+
+    rng = np.random.default_rng(0)
+    for trial in range(300):
+        runs_x, runs_y, tasks = (int(k) for k in rng.integers(1, 9, size=3))
+        runs_y = runs_x if trial % 3 == 0 else runs_y
+        x = np.round(rng.normal(size=(runs_x, tasks)), 1)
+        y = np.round(rng.normal(size=(runs_y, tasks)), 1)
+        if trial % 3 == 0:
+            y[:, : tasks // 2] = x[:, : tasks // 2]  # identical columns: 0.5 by rliable's rule
+        if trial % 50 == 7:
+            x[0, 0] = np.nan
+        expected, got = metrics.probability_of_improvement(x, y), improvement_probability(x, y)
+        assert (np.isnan(expected) and np.isnan(got)) or expected == got, (trial, expected, got)
 
 
 def test_performance_profile_counts_scores_above_tau():

@@ -71,18 +71,38 @@ def aggregate(
     return out
 
 
+def improvement_probability(scores_x: np.ndarray, scores_y: np.ndarray) -> float:
+    """rliable's ``metrics.probability_of_improvement``, bit for bit, without a SciPy call per task: for each task
+    (column) the Mann-Whitney U of X over Y divided by the number of pairs, that is P(x > y) + P(x = y) / 2 over all
+    (run of X, run of Y) pairs, or 0.5 where the two columns are identical; then the mean over tasks. U is a
+    half-integer, computed exactly here as in SciPy (a sum of ranks), so the one division rounds the same way.
+    Scores with NaN go to rliable's own function (SciPy propagates NaN)."""
+    x, y = np.asarray(scores_x, dtype=np.float64), np.asarray(scores_y, dtype=np.float64)
+    if np.isnan(x).any() or np.isnan(y).any():
+        from rliable import metrics
+
+        return metrics.probability_of_improvement(x, y)
+    above = (x[:, None, :] > y[None, :, :]).sum(axis=(0, 1))
+    ties = (x[:, None, :] == y[None, :, :]).sum(axis=(0, 1))
+    probabilities = (above + 0.5 * ties) / (x.shape[0] * y.shape[0])
+    if x.shape == y.shape:
+        probabilities[np.all(x == y, axis=0)] = 0.5
+    return np.mean(list(probabilities))
+
+
 def probability_of_improvement(
     scores: Mapping[str, np.ndarray], baseline: str, reps: int = 2000, seed: int = 0, confidence: float = 0.95
 ) -> dict[str, dict[str, float]]:
     """P(policy > baseline) per policy (the average over tasks of the Mann-Whitney probability that a run of the
-    policy scores above a run of the baseline), with its stratified-bootstrap interval."""
-    from rliable import library, metrics
+    policy scores above a run of the baseline), with its stratified-bootstrap interval (rliable's; the metric as
+    ``improvement_probability``, its values bit for bit and a SciPy call per task fewer)."""
+    from rliable import library
 
     _check(scores)
     pairs = {name: (scores[name], scores[baseline]) for name in scores if name != baseline}
     with _seeded(seed) as random_state:
         points, intervals = library.get_interval_estimates(
-            pairs, metrics.probability_of_improvement, reps=reps, confidence_interval_size=confidence,
+            pairs, improvement_probability, reps=reps, confidence_interval_size=confidence,
             random_state=random_state,
         )  # fmt: skip
     return {name: {"probability": float(np.ravel(points[name])[0]), "ci_low": float(np.ravel(intervals[name])[0]),
