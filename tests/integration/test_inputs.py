@@ -357,8 +357,14 @@ CLIS = {
                     lambda a: 1 <= a.rounds and 0 < a.seconds <= 3600),
     "supervisor": ("benchmarks", "supervisor", ("--seeds", "--episodes"), [],
                    lambda a: 1 <= a.seeds <= 100 and 1 <= a.episodes),
-    "student_fade": ("benchmarks", "student_fade", ("--episodes", "--fades"), [],
-                     lambda a: 1 <= a.episodes <= 256 and all(0 < f <= 1 for f in a.fades)),
+    "student_fade": ("benchmarks", "student_fade", ("--episodes", "--fades", "--fade-start-m", "--seeds"), [],
+                     lambda a: 1 <= a.episodes <= 256 and all(0 < f <= 1 for f in a.fades)
+                     and 0 <= a.fade_start_m <= 0.5 and all(0 <= k <= 99 for k in a.seeds)),
+    "student_validation": ("benchmarks", "student_validation", ("--episodes",), [],
+                           lambda a: 1 <= a.episodes <= 100),
+    "reference_ahead": ("benchmarks", "reference_ahead", ("--leads", "--episodes"), [],
+                        lambda a: all(0 <= k <= 500 for k in a.leads) and 1 <= a.episodes <= 256),
+    "mpc_variants": ("benchmarks", "mpc_variants", ("--episodes",), [], lambda a: 1 <= a.episodes <= 1000),
 }  # fmt: skip
 
 
@@ -465,6 +471,15 @@ def test_a_distillation_or_training_without_a_config_file_is_refused_by_name(con
     ({"log_std_schedule": [-1.0, "x"]}, "log_std_schedule must be \\[start, end\\], numbers in \\[-5, 1\\]"),
     ({"log_std_schedule": [-1.0, float("nan")]}, "log_std_schedule must be \\[start, end\\], numbers in"),
     ({"log_std_schedule": [-1.0, -9.0]}, "log_std_schedule must be \\[start, end\\], numbers in"),
+    ({"n_envs": None}, "n_envs must be a whole number in \\[1, 65536\\]"),
+    ({"n_timesteps": 2.5}, "n_timesteps must be a whole number"),
+    ({"policy": "CnnPolicy"}, "policy must be 'MlpPolicy'"),
+    ({"normalize": {"nosuch": 1}}, "normalize takes VecNormalize's options"),
+    ({"normalize": 3}, "normalize must be true, false or a mapping"),
+    ({"env_kwargs": [1]}, "env_kwargs must be a mapping"),
+    ({"env_wrapper": 1}, "env_wrapper must be rl-zoo3's list"),
+    ({"env_wrapper": [{"wmr_gym.rl.residual.ResidualControl": {"scale": "x"}}]}, "env_wrapper: the ResidualControl"),
+    ({"policy_kwargs": {"net_arc": [64]}}, "policy_kwargs takes ActorCriticPolicy's arguments"),
 ])  # fmt: skip
 def test_wmr_gyms_own_config_keys_are_checked_by_name_before_training(entries, message):
     from wmr_gym.rl.training import TrainConfig, resolve
@@ -625,3 +640,27 @@ def test_a_reference_time_a_robot_and_reward_weights_of_the_wrong_kind_are_refus
             make(params=3)
         with pytest.raises(ValueError, match="reward_weights must weigh at least one cost"):
             make(reward_weights=(0, 0, 0))
+
+
+HYPERPARAMETER_KEYS = st.sampled_from(["n_steps", "batch_size", "n_epochs", "gamma", "gae_lambda", "clip_range",
+                                       "ent_coef", "vf_coef", "max_grad_norm", "target_kl", "learning_rate",
+                                       "n_envs", "log_std_schedule", "stagger_episodes", "critic_warmup_steps",
+                                       "nosuch", "seed", "tau", "n_timesteps", "normalize", "policy_kwargs",
+                                       "env_kwargs", "policy", "fused_optimizer", "env_wrapper"])  # fmt: skip
+HYPERPARAMETER_VALUES = st.one_of(st.integers(-3, 5000), st.floats(allow_nan=True, allow_infinity=True), st.booleans(),
+                                  st.none(), st.text(max_size=8), st.lists(st.floats(-6, 2), max_size=3))  # fmt: skip
+
+
+@SETTINGS
+@given(overrides=st.dictionaries(HYPERPARAMETER_KEYS, HYPERPARAMETER_VALUES, max_size=4))
+def test_any_hyperparameter_overrides_resolve_or_are_refused_in_one_valueerror(overrides):
+    """train.py's --hyperparameter values, whatever they are: the run resolves (and then SB3 takes the algorithm's
+    arguments), or resolve raises ValueError, train.py's one-line error; never another exception."""
+    from wmr_gym.rl.training import TrainConfig, resolve
+
+    try:
+        plan = resolve(TrainConfig(config_file="agents/configs/ppo.yml", hyperparameters=overrides))
+    except ValueError:
+        return
+    kwargs = plan["algo_kwargs"]
+    assert kwargs.get("n_steps", 2048) * plan["n_envs"] >= 2 and 0 < kwargs.get("gamma", 0.99) <= 1

@@ -243,6 +243,50 @@ def check_algo_kwargs(algo: str, kwargs: dict[str, Any], n_envs: int) -> dict[st
     return checked
 
 
+def check_run_keys(algo: str, run: dict[str, Any], algo_kwargs: dict[str, Any]) -> None:
+    """A config's run entries and policy_kwargs of the wrong shape, refused by name before anything is built (SB3
+    and the env would meet them with a TypeError deep inside): ``policy`` SB3's "MlpPolicy", ``normalize`` true,
+    false or VecNormalize's own options, ``env_kwargs`` a mapping, ``env_wrapper`` rl-zoo3's list of names or
+    {name: options}, ``policy_kwargs`` the policy's own arguments. ValueError naming the key."""
+    import inspect
+
+    if run.get("policy", "MlpPolicy") != "MlpPolicy":
+        raise ValueError(f"policy must be 'MlpPolicy' (the WMRTrack observations are vectors), got {run['policy']!r}")
+    normalize = run.get("normalize", False)
+    if isinstance(normalize, dict):
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        allowed = sorted(set(inspect.signature(VecNormalize).parameters) - {"venv", "training"})
+        unknown = sorted(str(k) for k in normalize if k not in allowed)
+        if unknown:
+            raise ValueError(f"normalize takes VecNormalize's options {allowed}, got {unknown}")
+    elif not isinstance(normalize, bool):
+        raise ValueError(f"normalize must be true, false or a mapping of VecNormalize's options, got {normalize!r}")
+    env_kwargs = run.get("env_kwargs")
+    if env_kwargs is not None and not isinstance(env_kwargs, dict):
+        raise ValueError(f"env_kwargs must be a mapping of the env's arguments, got {env_kwargs!r}")
+    wrappers = run.get("env_wrapper")
+    wrappers = [wrappers] if isinstance(wrappers, (str, dict)) else wrappers
+    if wrappers is not None and not (isinstance(wrappers, list) and all(
+            isinstance(w, str) or (isinstance(w, dict) and len(w) == 1 and all(
+                isinstance(k, str) and (v is None or isinstance(v, dict)) for k, v in w.items())) for w in wrappers)):
+        raise ValueError(f"env_wrapper must be rl-zoo3's list of wrapper names or {{name: options}}, got "
+                         f"{run['env_wrapper']!r}")  # fmt: skip
+    policy_kwargs = algo_kwargs.get("policy_kwargs")
+    if policy_kwargs is not None:
+        if not isinstance(policy_kwargs, dict):
+            raise ValueError(f"policy_kwargs must be a mapping of the policy's arguments, got {policy_kwargs!r}")
+        from stable_baselines3.common.policies import ActorCriticPolicy
+        from stable_baselines3.sac.policies import SACPolicy
+
+        cls = ActorCriticPolicy if algo == "ppo" else SACPolicy
+        allowed = sorted(set(inspect.signature(cls).parameters) - {"observation_space", "action_space",
+                                                                  "lr_schedule"})  # fmt: skip
+        unknown = sorted(str(k) for k in policy_kwargs if k not in allowed)
+        if unknown:
+            raise ValueError(f"policy_kwargs takes {cls.__name__}'s arguments {allowed}, got {unknown}")
+
+
 def linear_schedule(text: str, key: str) -> Any:
     """rl-zoo3's ``lin_<x>``: a value that falls linearly from x at the start of training to 0 at its end
     (SB3's ``LinearSchedule`` of the progress)."""
@@ -494,14 +538,21 @@ def resolve(config: TrainConfig) -> dict[str, Any]:
         if config.algo != "ppo":
             raise ValueError("log_std_schedule is for PPO (its state-independent exploration noise)")
         log_std_schedule(run["log_std_schedule"])
-    residual = residual_options(run)
-    algo_kwargs = check_algo_kwargs(config.algo, algo_kwargs, config.n_envs or int(run.get("n_envs", 16)))
+    check_run_keys(config.algo, run, algo_kwargs)
+    try:
+        residual = residual_options(run)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"env_wrapper: the ResidualControl options must be numbers and flags: {exc}") from exc
+    try:  # the config's budget and robots: whole numbers (1e6 from YAML is a whole-valued float)
+        n_envs = config.n_envs or whole("n_envs", run.get("n_envs", 16), 1, 65536)
+        timesteps = whole("n_timesteps", config.timesteps or run.get("n_timesteps", 1e6), 1, 10**12)
+    except TypeError as exc:
+        raise ValueError(str(exc)) from exc
+    algo_kwargs = check_algo_kwargs(config.algo, algo_kwargs, n_envs)
     if config.residual is True and residual is None:
         residual = {"scale": 0.3}
     if config.residual is False and residual is not None:
         raise ValueError(f"{config.config_file} configures a residual agent (env_wrapper), but residual=False")
-    n_envs = config.n_envs or int(run.get("n_envs", 16))
-    timesteps = int(config.timesteps or run.get("n_timesteps", 1e6))
     name = config.name or f"{Path(config.config_file).stem}_{config.env_id}_seed{config.seed}"
     eval_freq = config.eval_freq if config.eval_freq is not None else max(min(DEFAULT_EVAL_FREQ, timesteps // 5), 1)
     # SB3 trains whole rollouts (PPO: n_envs x n_steps transitions; SAC: n_envs): the budget rounded up to them is
@@ -522,9 +573,12 @@ def build_model(config: TrainConfig, plan: dict[str, Any] | None = None, tensorb
     plan = plan or resolve(config)
     run, algo_kwargs = plan["run"], plan["algo_kwargs"]
     torch.set_num_threads(config.threads)
-    train_env, eval_env = make_envs(config.env_id, plan["n_envs"], config.seed, dict(run.get("env_kwargs") or {}),
-                                    plan["residual"], run.get("normalize", False),
-                                    algo_kwargs.get("gamma", 0.99), run.get("stagger_episodes", False))  # fmt: skip
+    try:  # a config's env_kwargs of the wrong type: the env's own message, as the config's error
+        train_env, eval_env = make_envs(config.env_id, plan["n_envs"], config.seed, dict(run.get("env_kwargs") or {}),
+                                        plan["residual"], run.get("normalize", False),
+                                        algo_kwargs.get("gamma", 0.99), run.get("stagger_episodes", False))  # fmt: skip
+    except TypeError as exc:
+        raise ValueError(f"env_kwargs: {exc}") from exc
     algo_cls = {"ppo": PPO, "sac": SAC}[config.algo]
     if run.get("fused_optimizer", False):
         fused = fused_policy_kwargs(config.algo, algo_kwargs.get("policy_kwargs"))
