@@ -53,6 +53,10 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     args = parser.parse_args(argv)
     if not args.config.exists():
         parser.error(f"--config {args.config} does not exist")
+    if len(set(args.seeds)) != len(args.seeds):  # two seeds of one number would distil into one folder
+        parser.error(f"--seeds must be distinct, got {args.seeds}")
+    if args.out is not None and args.out_dir is not None:
+        parser.error("give --out (one run folder) or --out-dir (an agent folder of seed_<k>/), not both")
     if args.out is not None and len(args.seeds) > 1:
         parser.error("--out names one run folder: with several --seeds pass --out-dir")
     if args.out is not None and not str(args.out).strip():
@@ -63,29 +67,47 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     taken = [str(f) for f in args.folders if (f / "manifest.json").exists()]
     if taken and not args.force:
         parser.error(f"{', '.join(taken)} holds a run already: pass --force to overwrite it")
+    from wmr_gym.rl.distill import student_plan
+
+    for seed, folder in zip(args.seeds, args.folders, strict=True):  # every seed's config checked before any runs
+        try:
+            student_plan(_config(args, seed, folder))
+        except ValueError as exc:
+            parser.error(str(exc))
     return args
 
 
-def _one(args: argparse.Namespace, seed: int, folder: Path) -> str:
-    from wmr_gym.rl.distill import DistillConfig, distill
+def _config(args: argparse.Namespace, seed: int, folder: Path):
+    from wmr_gym.rl.distill import DistillConfig
 
-    manifest = distill(DistillConfig(config_file=args.config, expert=args.expert, seed=seed, rounds=args.rounds,
-                                     states_per_round=args.states_per_round, n_envs=args.n_envs, epochs=args.epochs,
-                                     batch_size=args.batch_size, learning_rate=args.learning_rate,
-                                     holdout_fraction=args.holdout, out=folder))  # fmt: skip
+    return DistillConfig(config_file=args.config, expert=args.expert, seed=seed, rounds=args.rounds,
+                         states_per_round=args.states_per_round, n_envs=args.n_envs, epochs=args.epochs,
+                         batch_size=args.batch_size, learning_rate=args.learning_rate,
+                         holdout_fraction=args.holdout, out=folder)  # fmt: skip
+
+
+def _one(args: argparse.Namespace, seed: int, folder: Path) -> str:
+    from wmr_gym.rl.distill import distill
+
+    manifest = distill(_config(args, seed, folder))
     return f"seed {seed}: {manifest.timesteps} labels in {manifest.wall_time_s:.0f} s -> {folder}"
 
 
-def main(argv: list[str] | None = None) -> None:
+def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    if args.workers == 1 or len(args.seeds) == 1:
-        for seed, folder in zip(args.seeds, args.folders, strict=True):
-            print(_one(args, seed, folder), flush=True)
-        return
-    with ProcessPoolExecutor(max_workers=args.workers) as pool:
-        for line in pool.map(_one, [args] * len(args.seeds), args.seeds, args.folders):
-            print(line, flush=True)
+    try:  # a config's error met once the envs are built (a seed block on the test seeds, say): one line
+        if args.workers == 1 or len(args.seeds) == 1:
+            for seed, folder in zip(args.seeds, args.folders, strict=True):
+                print(_one(args, seed, folder), flush=True)
+            return 0
+        with ProcessPoolExecutor(max_workers=args.workers) as pool:
+            for line in pool.map(_one, [args] * len(args.seeds), args.seeds, args.folders):
+                print(line, flush=True)
+    except ValueError as exc:
+        print(f"distill.py: error: {exc}", file=sys.stderr)
+        return 2
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -93,6 +93,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=path_argument, default=ROOT / "docs" / "deployment")
     args = parser.parse_args(argv)
     missing = [str(p) for p in [*args.comparison, *args.mcu] if not p.exists()]
+    missing += [f"{p}/aggregate.json or {p}/episodes.csv (a folder of benchmarks/compare.py --out)"
+                for p in args.comparison if p.exists() and not ((p / "aggregate.json").is_file()
+                                                                and (p / "episodes.csv").is_file())]  # fmt: skip
+    missing += [f"{p} (a file, mcu_cost.json)" for p in args.mcu if p.is_dir()]
     if missing:
         parser.error(f"missing {', '.join(missing)}: run benchmarks/compare.py and benchmarks/mcu_cost.py first")
     table, shares = scores(args.comparison), mcu_shares(args.mcu)

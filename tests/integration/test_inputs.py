@@ -664,3 +664,24 @@ def test_any_hyperparameter_overrides_resolve_or_are_refused_in_one_valueerror(o
         return
     kwargs = plan["algo_kwargs"]
     assert kwargs.get("n_steps", 2048) * plan["n_envs"] >= 2 and 0 < kwargs.get("gamma", 0.99) <= 1
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["--config", "agents/configs/ppo.yml", "--out", "/tmp/never_distilled"], "configures no residual wrapper"),
+    (["--config", "agents/configs/distill_mpc.yml", "--seeds", "0", "0", "--out-dir", "/tmp/never_distilled"],
+     "--seeds must be distinct, got [0, 0]"),
+    (["--config", "agents/configs/distill_mpc.yml", "--out", "/tmp/a", "--out-dir", "/tmp/b"],
+     "give --out (one run folder) or --out-dir"),
+])  # fmt: skip
+def test_the_distillation_checks_every_seed_before_it_starts(argv, message, capsys):
+    script = _script("agents", "distill")
+    with pytest.raises(SystemExit) as stop:
+        script.parse_args(argv)
+    assert stop.value.code == 2 and message in capsys.readouterr().err
+
+
+def test_the_deployment_table_names_a_folder_that_is_not_a_comparison(capsys):
+    script = _script("benchmarks", "deployment")
+    with pytest.raises(SystemExit) as stop:
+        script.main(["--comparison", "docs", "--out", "/tmp/never_deployed"])
+    assert stop.value.code == 2 and "docs" in capsys.readouterr().err

@@ -237,6 +237,23 @@ def held_out_loss(student: Student, views: np.ndarray, targets: np.ndarray) -> f
     return float(np.mean((out - targets) ** 2))
 
 
+def student_plan(config: DistillConfig) -> tuple[Any, dict[str, Any]]:
+    """(the student's TrainConfig, its resolved plan): what ``distill`` checks before it starts, without starting
+    (agents/distill.py calls it on every seed first). ValueError where the config is not a student's: no
+    residual wrapper, or an entry ``wmr_gym.rl.training.resolve`` refuses."""
+    from wmr_gym.rl.training import TrainConfig, resolve
+
+    train_config = TrainConfig(config_file=Path(config.config_file), env_id=config.env_id, seed=config.seed,
+                               n_envs=config.n_envs, timesteps=1, threads=config.threads, eval_freq=0,
+                               name=config.name or f"{Path(config.config_file).stem}_seed{config.seed}",
+                               out=config.out, verbose=False)  # fmt: skip
+    plan = resolve(train_config)
+    if plan["residual"] is None:
+        raise ValueError(f"{config.config_file} configures no residual wrapper: the student is a residual on "
+                         "a base law (the feedforward, usually), so that its output is the expert's correction")
+    return train_config, plan
+
+
 def distill(config: DistillConfig) -> RunManifest:
     """Distil ``config.expert`` into the student of ``config.config_file`` and write its run folder."""
     import gymnasium as gym
@@ -244,17 +261,10 @@ def distill(config: DistillConfig) -> RunManifest:
     from gymnasium.vector import AutoresetMode
 
     from wmr_gym.rl.residual import base_controller
-    from wmr_gym.rl.training import TrainConfig, base_gains, build_model, git_commit, package_versions, resolve
+    from wmr_gym.rl.training import base_gains, build_model, git_commit, package_versions
 
-    train_config = TrainConfig(config_file=Path(config.config_file), env_id=config.env_id, seed=config.seed,
-                               n_envs=config.n_envs, timesteps=1, threads=config.threads, eval_freq=0,
-                               name=config.name or f"{Path(config.config_file).stem}_seed{config.seed}",
-                               out=config.out, verbose=False)  # fmt: skip
-    plan = resolve(train_config)
+    train_config, plan = student_plan(config)
     residual, out, run = plan["residual"], plan["out"], plan["run"]
-    if residual is None:
-        raise ValueError(f"{config.config_file} configures no residual wrapper: the student is a residual on "
-                         "a base law (the feedforward, usually), so that its output is the expert's correction")
     torch.manual_seed(config.seed)
     model, train_env, _ = build_model(train_config, plan)
     env_kwargs = dict(run.get("env_kwargs") or {})
