@@ -685,3 +685,34 @@ def test_the_deployment_table_names_a_folder_that_is_not_a_comparison(capsys):
     with pytest.raises(SystemExit) as stop:
         script.main(["--comparison", "docs", "--out", "/tmp/never_deployed"])
     assert stop.value.code == 2 and "docs" in capsys.readouterr().err
+
+
+def test_a_policy_without_sb3s_predict_and_a_residual_on_the_wrong_env_are_refused_by_name():
+    from wmr_gym.experiments.rollouts import evaluate
+    from wmr_gym.rl.residual import ResidualControl
+    from wmr_gym.rl.sb3 import make_sb3_vec_env
+    from wmr_gym.rl.supervisor import Supervised
+
+    class ObservationOnly:
+        def predict(self, observation):
+            return np.zeros(2), None
+
+    class ActionAlone:
+        def predict(self, observation, state=None, episode_start=None, deterministic=True):
+            return np.zeros(2)
+
+    for make in (lambda p: evaluate(p, seeds=[0], max_steps=5), Supervised):
+        with pytest.raises(ValueError, match="policy.predict must take SB3's arguments .* its signature is"):
+            make(ObservationOnly())
+    with pytest.raises(TypeError, match="policy.predict must return \\(action, state\\)"):
+        evaluate(ActionAlone(), seeds=[0], max_steps=5)
+    with pytest.raises(TypeError, match="env must be a WMRTrack env"):
+        ResidualControl(gym.make("CartPole-v1"))
+    with pytest.raises(ValueError, match="env is a residual env already"):
+        ResidualControl(ResidualControl(gym.make("WMRTrack-v0")))
+    with pytest.raises(ValueError, match="scale must be a number > 0 or a \\(v, w\\) pair of them, got 'a'"):
+        ResidualControl(gym.make("WMRTrack-v0"), scale="a")
+    with pytest.raises(ValueError, match="env_id must be a WMRTrack id"):
+        make_sb3_vec_env("CartPole-v1", n_envs=2)
+    with pytest.raises(ValueError, match="seed must be a whole number >= 0"):
+        make_sb3_vec_env("WMRTrack-v0", n_envs=2, seed=-1)

@@ -12,7 +12,7 @@ import numpy as np
 from wmr_gym.controllers.base import TrackingController
 from wmr_gym.envs.observation import INFO_NAMES, ODOMETRY_INFO_NAMES
 from wmr_gym.envs.splits import TEST_SEED, VALIDATION_ENV_ID, VALIDATION_EPISODES, VALIDATION_SEED  # noqa: F401
-from wmr_gym.model.checks import whole
+from wmr_gym.model.checks import check_predict, predicted_action, whole
 from wmr_gym.model.kinematics import error_state, integrate_unicycle, pose_from_error
 from wmr_gym.model.references import Reference
 from wmr_gym.registration import ENV_IDS, MAX_EPISODE_STEPS
@@ -85,7 +85,7 @@ def run_episode(
     supervised = supervisor_of(policy)
     fallback_active = [False]
     while not (terminated or truncated) and (max_steps is None or steps < max_steps):
-        action, _ = policy.predict(obs, deterministic=deterministic)
+        action = predicted_action(policy.predict(obs, deterministic=deterministic))
         if supervised:
             fallback_active.append(bool(policy.active[0]))
         obs, reward, terminated, truncated, info = env.step(action)
@@ -174,7 +174,7 @@ def run_vector_episodes(
     supervised = supervisor_of(policy)
     fallback_active = [np.zeros(num_episodes, dtype=bool)]
     for step in range(max_steps):
-        actions, _ = policy.predict(obs, deterministic=True)
+        actions = predicted_action(policy.predict(obs, deterministic=True))
         if supervised:
             fallback_active.append(policy.active.copy())
         obs, reward, terminated, truncated, info = venv.step(actions)
@@ -254,9 +254,7 @@ def evaluate(
                     for row in evaluate(load_policy(folder, seed=training_seed), env_id, seeds, start, max_steps,
                                         **env_kwargs)]  # fmt: skip
         policy = load_policy(policy)
-    if not callable(getattr(policy, "predict", None)):
-        raise ValueError("policy must be a name or run folder load_policy takes, or an object with SB3's "
-                         f"predict(observation) -> (action, state), got {policy!r}")  # fmt: skip
+    check_predict("policy", policy)
     if not isinstance(env_id, str) or env_id not in ENV_IDS:
         raise ValueError(f"env_id must be a WMRTrack id, one of {list(ENV_IDS)}, got {env_id!r}")
     if isinstance(seeds, (str, bytes)) or not (isinstance(seeds, Sequence) or np.ndim(seeds) == 1):

@@ -122,6 +122,36 @@ def refuse_masked(name: str, value: Any) -> None:
         raise TypeError(f"{name} must hold real numbers, got complex values {value!r}")
 
 
+def check_predict(name: str, policy: Any) -> None:
+    """``policy`` has SB3's ``predict(observation, state=None, episode_start=None, deterministic=True)``; ValueError
+    naming ``name`` and the signature it has otherwise (a method that takes the observation alone would fail at the
+    first step with Python's own message)."""
+    import inspect
+
+    predict = getattr(policy, "predict", None)
+    if not callable(predict):
+        raise ValueError(f"{name} must be a name or run folder load_policy takes, or an object with SB3's "
+                         f"predict(observation) -> (action, state), got {policy!r}")  # fmt: skip
+    try:
+        signature = inspect.signature(predict)
+    except (TypeError, ValueError):  # a builtin without a signature: its calls will tell
+        return
+    try:
+        signature.bind(None, None, None, True)
+        signature.bind(None, deterministic=True)
+    except TypeError as exc:
+        raise ValueError(f"{name}.predict must take SB3's arguments (observation, state=None, episode_start=None, "
+                         f"deterministic=True), its signature is {signature}") from exc
+
+
+def predicted_action(result: Any) -> Any:
+    """The action of a ``predict`` result, which must be SB3's (action, state) pair; TypeError otherwise (an array
+    returned alone would be unpacked into its two entries)."""
+    if not (isinstance(result, tuple) and len(result) == 2):
+        raise TypeError(f"policy.predict must return (action, state) as SB3's policies do, got {result!r}")
+    return result[0]
+
+
 def check_observation(observation: Any, min_features: int, position_limit_m: float = 1e3):
     """A controller's input: a finite float64 array (..., d >= min_features) whose first five entries (x_e, y_e,
     theta_e, v_r, w_r) lie within +-position_limit_m (m, rad, m/s, rad/s; the envs keep them far inside, and far
@@ -143,4 +173,5 @@ def check_observation(observation: Any, min_features: int, position_limit_m: flo
     return obs
 
 
-__all__ = ["REAL_TYPES", "boolean", "check_observation", "options_dict", "pair", "real", "refuse_masked", "whole"]
+__all__ = ["REAL_TYPES", "boolean", "check_observation", "check_predict", "options_dict", "pair", "predicted_action",
+           "real", "refuse_masked", "whole"]

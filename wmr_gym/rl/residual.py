@@ -59,8 +59,12 @@ def compose(
 
 def _check_scale(scale: Any) -> float | tuple[float, float]:
     """One scale for both action components, or a (v, w) pair."""
-    values = np.atleast_1d(np.asarray(scale, dtype=np.float64))
-    if values.shape not in ((1,), (2,)) or not np.all(np.isfinite(values)) or np.any(values <= 0):
+    try:
+        values = np.atleast_1d(np.asarray(scale, dtype=np.float64))
+    except (TypeError, ValueError):
+        values = np.array([np.nan])
+    if (isinstance(scale, (bool, np.bool_)) or values.shape not in ((1,), (2,)) or not np.all(np.isfinite(values))
+            or np.any(values <= 0)):
         raise ValueError(f"scale must be a number > 0 or a (v, w) pair of them, got {scale!r}")
     return float(values[0]) if values.shape == (1,) else (float(values[0]), float(values[1]))
 
@@ -158,6 +162,14 @@ class _Residual:
                speed_frame: Any, base_ahead: Any, env: Any) -> None:
         """What both wrappers' __init__ do after the base class's: the base law for ``env``, the scale, the fade
         and the frames."""
+        if not hasattr(env.unwrapped, "observation_features"):
+            raise TypeError(f"env must be a WMRTrack env (gym.make or gym.make_vec of a WMRTrack id), got {env!r}")
+        wrapped = env
+        while wrapped is not None:  # a residual on a residual would add its base law twice
+            if isinstance(wrapped, _Residual):
+                raise ValueError("env is a residual env already: wrap the WMRTrack env once, with the base law and "
+                                 "options you mean")  # fmt: skip
+            wrapped = getattr(wrapped, "env", None)
         self.controller = base_controller(controller, env)
         self.scale = _check_scale(scale)
         self.fade_m, self.fade_start_m = _check_fade(fade_m, fade_start_m)

@@ -21,7 +21,7 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices,
 
 import wmr_gym  # noqa: F401  (registers the ids)
 from wmr_gym.envs.vector import INFO_KEYS, WMRTrackVectorEnv
-from wmr_gym.model.checks import boolean
+from wmr_gym.model.checks import boolean, whole
 
 # scalar info values SB3 users read per robot (the rest stays in the native env's batched infos)
 PER_ROBOT_INFO = ("position_error", "time", "reward_position", "reward_heading", "reward_action_rate")
@@ -140,6 +140,15 @@ def make_sb3_vec_env(
     ``residual`` (keyword arguments of ``ResidualControlVector``: scale, fade_m) wraps it for residual RL on the SMC;
     ``stagger_episodes`` staggers the robots' first episodes (see ``WMRTrackSB3VecEnv``).
     """
+    from wmr_gym.registration import ENV_IDS
+
+    if not isinstance(env_id, str) or env_id not in ENV_IDS:
+        raise ValueError(f"env_id must be a WMRTrack id, one of {list(ENV_IDS)}, got {env_id!r}")
+    if residual is not None and not isinstance(residual, dict):
+        raise TypeError(f"residual must be None or ResidualControlVector's keyword arguments (a dict), got "
+                        f"{residual!r}")  # fmt: skip
+    if seed is not None:
+        whole("seed", seed, 0)
     vector_env = gym.make_vec(env_id, num_envs=n_envs, autoreset_mode=AutoresetMode.SAME_STEP, **env_kwargs)
     if residual is not None:
         from wmr_gym.rl.residual import ResidualControlVector

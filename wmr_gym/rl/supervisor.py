@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from wmr_gym.model.checks import check_observation, real, whole
+from wmr_gym.model.checks import check_observation, check_predict, real, whole
 
 DEFAULT_FALLBACK = "smc_tuned"
 
@@ -81,9 +81,7 @@ class Supervised:
         from wmr_gym.rl.policies import ClassicalPolicy, load_policy
 
         self.policy = load_policy(policy) if isinstance(policy, str) or hasattr(policy, "__fspath__") else policy
-        if not callable(getattr(self.policy, "predict", None)):
-            raise ValueError(f"policy must be a name or run folder load_policy takes, or an object with SB3's "
-                             f"predict, got {policy!r}")  # fmt: skip
+        check_predict("policy", self.policy)
         if isinstance(self.policy, Supervised):  # a second monitor would watch the first one's fallback too
             raise ValueError("policy is already Supervised: give its inner policy (policy.policy) a new monitor "
                              "instead of supervising the supervisor")
