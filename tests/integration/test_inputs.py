@@ -716,3 +716,22 @@ def test_a_policy_without_sb3s_predict_and_a_residual_on_the_wrong_env_are_refus
         make_sb3_vec_env("CartPole-v1", n_envs=2)
     with pytest.raises(ValueError, match="seed must be a whole number >= 0"):
         make_sb3_vec_env("WMRTrack-v0", n_envs=2, seed=-1)
+
+
+def test_trusted_is_a_boolean_a_network_takes_one_or_a_batch_and_run_files_names_a_non_run(tmp_path, capsys):
+    """``trusted="yes"`` must not opt into unpickling; a (2, 3, d) array is neither one observation nor a batch;
+    the converter names a folder that is not a run rather than a missing rl-zoo3 file."""
+    from wmr_gym.rl.policies import load_policy
+    from wmr_gym.rl.run_files import main
+
+    with pytest.raises(TypeError, match="trusted must be True or False, got 'yes'"):
+        load_policy("ppo", trusted="yes")
+    policy = load_policy("ppo")
+    width = len(policy.observation_features)
+    with pytest.raises(ValueError, match="one \\(d,\\) or a batch \\(N, d\\), got shape \\(2, 3, 11\\)"):
+        policy.predict(np.zeros((2, 3, width), np.float32))
+    with pytest.raises(TypeError, match="observation must be a plain array, got a masked array"):
+        policy.predict(np.ma.masked_array(np.zeros(width), mask=[True] + [False] * (width - 1)))
+    with pytest.raises(SystemExit) as stop:
+        main([str(tmp_path)])
+    assert stop.value.code == 2 and f"{tmp_path} is not a run folder" in capsys.readouterr().err

@@ -28,7 +28,7 @@ from wmr_gym.controllers.base import env_command_limits
 from wmr_gym.controllers.registry import REGISTRY, ControllerEntry, controller_entry
 from wmr_gym.controllers.tuned import TUNED_GAINS, tuned_controller  # noqa: F401  (re-exported)
 from wmr_gym.envs.observation import feature_names
-from wmr_gym.model.checks import whole
+from wmr_gym.model.checks import boolean, refuse_masked, whole
 from wmr_gym.model.params import RobotParams
 from wmr_gym.rl.manifest import DATA_FILES, RUN_FILES, RunManifest, file_sha256, run_record  # noqa: F401
 from wmr_gym.rl.residual import agent_observation, ahead_index, base_law, base_observation, compose, env_action
@@ -307,10 +307,12 @@ class SB3Policy:
         return actions[0] if np.ndim(normalised) == 1 else actions
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        refuse_masked("observation", observation)
         obs = np.asarray(observation, dtype=np.float32)
-        if obs.ndim == 0 or obs.shape[-1] != len(self.observation_features):
+        if obs.ndim not in (1, 2) or obs.shape[-1] != len(self.observation_features):
             raise ValueError(f"{self.name} takes observations of {len(self.observation_features)} features "
-                             f"({', '.join(self.observation_features)}), got shape {obs.shape}")  # fmt: skip
+                             f"({', '.join(self.observation_features)}), one (d,) or a batch (N, d), got shape "
+                             f"{obs.shape}")  # fmt: skip
         if not np.all(np.isfinite(obs)):
             raise ValueError("observation must be finite (no NaN or inf entries)")
         seen = agent_observation(obs, self.observation_features, *self._frames)
@@ -391,6 +393,7 @@ def load_policy(
     folder is read from its data files (``wmr_gym.rl.run_files``: nothing is unpickled); ``trusted=True`` reads its
     pickled model.zip and vecnormalize.pkl instead, which can run code: only for folders you trust."""
     policy: ClassicalPolicy | MPCPolicy | SB3Policy
+    trusted = boolean("trusted", trusted)  # a truthy string must not opt into unpickling
     if not isinstance(spec, (str, Path)):  # a path-like object too (os.fspath), never a number or a model
         if not hasattr(spec, "__fspath__"):
             raise TypeError(f"policy must be a name or a run folder (a str or a path), got {spec!r} of type "

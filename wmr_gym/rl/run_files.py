@@ -193,9 +193,12 @@ def convert(run_dir: Path) -> list[Path]:
     """Write the data files of a run folder from its pickled ones (``trusted``: run only on folders you trust) and
     record their checksums in its manifest."""
     from wmr_gym.rl.manifest import file_sha256
-    from wmr_gym.rl.policies import SB3Policy
+    from wmr_gym.rl.policies import SB3Policy, is_zoo_run
 
     run_dir = Path(run_dir)
+    if not ((run_dir / "manifest.json").is_file() and (run_dir / "model.zip").is_file()) and not is_zoo_run(run_dir):
+        raise ValueError(f"{run_dir} is not a run folder: it needs model.zip and manifest.json (agents/train.py's) "
+                         f"or rl-zoo3's <env_id>.zip and <env_id>/config.yml")  # fmt: skip
     policy = SB3Policy(run_dir, trusted=True)
     written = write_safe_files(run_dir, policy.model.policy, policy.normalizer)
     path = run_dir / "manifest.json"
