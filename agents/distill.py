@@ -45,6 +45,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--epochs", type=_whole(1), default=20)
     parser.add_argument("--batch-size", type=_whole(1), default=1024)
     parser.add_argument("--learning-rate", type=_rate, default=1e-3)
+    parser.add_argument("--learning-rate-decay", action="store_true",
+                        help="the fit's rate falls linearly to 0 over each round (default: constant)")
     parser.add_argument("--holdout", type=_fraction, default=0.05, help="share of states held out (default 0.05)")
     parser.add_argument("--workers", type=_whole(1), default=1, help="seeds run side by side (default 1)")
     parser.add_argument("--out", type=path_argument, default=None, help="the run folder (one seed only)")
@@ -83,7 +85,8 @@ def _config(args: argparse.Namespace, seed: int, folder: Path):
     return DistillConfig(config_file=args.config, expert=args.expert, seed=seed, rounds=args.rounds,
                          states_per_round=args.states_per_round, n_envs=args.n_envs, epochs=args.epochs,
                          batch_size=args.batch_size, learning_rate=args.learning_rate,
-                         holdout_fraction=args.holdout, out=folder)  # fmt: skip
+                         learning_rate_decay=args.learning_rate_decay, holdout_fraction=args.holdout,
+                         out=folder)  # fmt: skip
 
 
 def _one(args: argparse.Namespace, seed: int, folder: Path) -> str:

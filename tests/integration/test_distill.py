@@ -72,6 +72,49 @@ def test_a_tiny_dagger_run_imitates_a_cheap_expert(tmp_path):
     assert float(np.mean(gaps)) < 0.05
 
 
+def test_the_fits_learning_rate_decays_linearly_to_zero_when_asked():
+    """fit(decay=True): Adam's rate falls linearly over the fit's minibatches to 0 at the end, so the last
+    minibatch's step is (almost) nothing; the loss still falls; without decay the rate stays constant."""
+    import torch
+
+    from wmr_gym.rl.distill import fit
+
+    class Linear:  # the part of a Student that fit uses
+        def __init__(self):
+            torch.manual_seed(0)
+            self.policy = type("P", (), {})()
+            self.policy.mlp_extractor = type("M", (), {})()
+            self.policy.mlp_extractor.policy_net = torch.nn.Identity()
+            self.policy.action_net = torch.nn.Linear(3, 2)
+
+        def normalise(self, views):
+            return views
+
+        def output(self, x):
+            return self.policy.action_net(x)
+
+    rng = np.random.default_rng(0)
+    views = rng.normal(size=(256, 3)).astype(np.float32)
+    targets = (views @ np.array([[1.0, -2.0], [0.5, 0.0], [0.0, 3.0]])).astype(np.float32)
+    rates = []
+    original = torch.optim.Adam.step
+
+    def recording(self, *args, **kwargs):
+        rates.append(self.param_groups[0]["lr"])
+        return original(self, *args, **kwargs)
+
+    torch.optim.Adam.step = recording
+    try:
+        decayed = fit(Linear(), views, targets, 4, 64, 1e-2, np.random.default_rng(1), decay=True)
+        rates_decayed, rates[:] = list(rates), []
+        constant = fit(Linear(), views, targets, 4, 64, 1e-2, np.random.default_rng(1))
+    finally:
+        torch.optim.Adam.step = original
+    assert len(rates_decayed) == 16 and rates_decayed[0] == 1e-2
+    assert np.allclose(rates_decayed, [1e-2 * (1 - k / 16) for k in range(16)])
+    assert rates == [1e-2] * 16 and np.isfinite(decayed) and np.isfinite(constant)
+
+
 def test_a_distilled_folder_fine_tunes_from_its_own_weights(tmp_path):
     from wmr_gym.rl.training import TrainConfig, build_model, initialise_from, train
 

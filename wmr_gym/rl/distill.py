@@ -44,7 +44,7 @@ from wmr_gym.envs.splits import (
     VALIDATION_SEED,
     check_training_seeds,
 )
-from wmr_gym.model.checks import real, whole
+from wmr_gym.model.checks import boolean, real, whole
 from wmr_gym.rl.manifest import BASE_FEATURES, RunManifest, run_record
 from wmr_gym.rl.run_files import ObservationNormalizer, write_safe_files
 
@@ -65,6 +65,7 @@ class DistillConfig:
         states_per_round: labelled states per round, over all robots.
         n_envs: robots rolled out side by side.
         epochs: passes over the aggregated data per round; batch_size: its minibatch; learning_rate: Adam's.
+        learning_rate_decay: Adam's rate falls linearly to 0 over each round's fit (False: constant).
         holdout_fraction: the share of each round's states kept out of the fit to measure the held-out loss.
         threads: torch's intra-op threads.
         name: the run's name (None: ``<config stem>_seed<k>``); out: its folder (None: ``agents/runs/<name>``).
@@ -82,6 +83,7 @@ class DistillConfig:
     epochs: int = 30
     batch_size: int = 512
     learning_rate: float = 1e-3
+    learning_rate_decay: bool = False
     holdout_fraction: float = 0.05
     threads: int = 1
     name: str | None = None
@@ -99,6 +101,7 @@ class DistillConfig:
             whole(name, getattr(self, name), low)
         real("learning_rate", self.learning_rate, 0.0, 1.0, low_open=True)
         real("holdout_fraction", self.holdout_fraction, 0.0, 0.5)
+        boolean("learning_rate_decay", self.learning_rate_decay)
 
 
 def residual_target(expert_action: np.ndarray, base_action: np.ndarray, obs: np.ndarray,
@@ -204,14 +207,18 @@ def rollout(env: Any, expert: Any, student: Student, states: int, seed: int,
 
 
 def fit(student: Student, views: np.ndarray, targets: np.ndarray, epochs: int, batch_size: int,
-        learning_rate: float, generator: np.random.Generator) -> float:  # fmt: skip
-    """Fit the student's output to ``targets`` by MSE on the normalised ``views``; returns the last epoch's loss."""
+        learning_rate: float, generator: np.random.Generator, decay: bool = False) -> float:  # fmt: skip
+    """Fit the student's output to ``targets`` by MSE on the normalised ``views``; returns the last epoch's loss.
+    ``decay``: the rate falls linearly from ``learning_rate`` to 0 over the fit's minibatches (Adam's noise floor
+    at a constant rate is then annealed away)."""
     import torch
 
     x = torch.as_tensor(student.normalise(views), dtype=torch.float32)
     y = torch.as_tensor(targets, dtype=torch.float32)
     parameters = [*student.policy.mlp_extractor.policy_net.parameters(), *student.policy.action_net.parameters()]
     optimiser = torch.optim.Adam(parameters, lr=learning_rate)
+    steps = epochs * -(-len(x) // batch_size)
+    schedule = torch.optim.lr_scheduler.LambdaLR(optimiser, lambda k: 1.0 - k / steps) if decay else None
     loss_value = float("nan")
     for _ in range(epochs):
         order = torch.as_tensor(generator.permutation(len(x)))
@@ -222,6 +229,8 @@ def fit(student: Student, views: np.ndarray, targets: np.ndarray, epochs: int, b
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()
+            if schedule is not None:
+                schedule.step()
             total += float(loss.detach()) * len(batch)
         loss_value = total / len(x)
     return loss_value
@@ -300,7 +309,7 @@ def distill(config: DistillConfig) -> RunManifest:
         student.normalizer.obs_rms.mean = all_views.mean(axis=0)
         student.normalizer.obs_rms.var = np.where(variance < CONSTANT_VARIANCE, 1.0, variance)
         loss = fit(student, all_views, all_targets, config.epochs, config.batch_size, config.learning_rate,
-                   generator)  # fmt: skip
+                   generator, config.learning_rate_decay)  # fmt: skip
         held_loss = held_out_loss(student, np.concatenate(held_views), np.concatenate(held_targets))
         _save(out, model, train_env, student, len(all_views))
         if config.validate:
@@ -330,7 +339,8 @@ def distill(config: DistillConfig) -> RunManifest:
         hyperparameters={**plan["section"], "distill": {
             "expert": config.expert, "rounds": config.rounds, "states_per_round": config.states_per_round,
             "epochs": config.epochs, "batch_size": config.batch_size, "learning_rate": config.learning_rate,
-            "holdout_fraction": config.holdout_fraction}},
+            "holdout_fraction": config.holdout_fraction,
+            **({"learning_rate_decay": True} if config.learning_rate_decay else {})}},
         git_commit=commit, packages=package_versions(), python=platform.python_version(),
         command=" ".join([Path(sys.executable).name, *sys.argv]), date=time.strftime("%Y-%m-%d %H:%M:%S"),
         source="agents/distill.py", **run_record(out, feature_names(extras)),
