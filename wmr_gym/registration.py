@@ -21,6 +21,13 @@ ENV_IDS: dict[str, dict] = {
 }
 
 
+def check_env_id(env_id: object) -> str:
+    """``env_id`` if it is one of the suite's ids; ValueError listing them otherwise."""
+    if not isinstance(env_id, str) or env_id not in ENV_IDS:
+        raise ValueError(f"env_id must be a WMRTrack id, one of {list(ENV_IDS)}, got {env_id!r}")
+    return env_id
+
+
 def register_envs() -> None:
     """Register every id of ENV_IDS once (importing the package twice is harmless)."""
     for env_id, kwargs in ENV_IDS.items():

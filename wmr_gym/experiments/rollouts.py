@@ -15,7 +15,7 @@ from wmr_gym.envs.splits import TEST_SEED, VALIDATION_ENV_ID, VALIDATION_EPISODE
 from wmr_gym.model.checks import check_predict, predicted_action, whole
 from wmr_gym.model.kinematics import error_state, integrate_unicycle, pose_from_error
 from wmr_gym.model.references import Reference
-from wmr_gym.registration import ENV_IDS, MAX_EPISODE_STEPS
+from wmr_gym.registration import MAX_EPISODE_STEPS, check_env_id
 
 
 @dataclass
@@ -255,8 +255,7 @@ def evaluate(
                                         **env_kwargs)]  # fmt: skip
         policy = load_policy(policy)
     check_predict("policy", policy)
-    if not isinstance(env_id, str) or env_id not in ENV_IDS:
-        raise ValueError(f"env_id must be a WMRTrack id, one of {list(ENV_IDS)}, got {env_id!r}")
+    check_env_id(env_id)
     if isinstance(seeds, (str, bytes)) or not (isinstance(seeds, Sequence) or np.ndim(seeds) == 1):
         raise ValueError(f"seeds must be a sequence of whole numbers >= 0 (a list, tuple, range or 1-D array), "
                          f"got {seeds!r}")

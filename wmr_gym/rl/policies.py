@@ -394,10 +394,9 @@ def load_policy(
     pickled model.zip and vecnormalize.pkl instead, which can run code: only for folders you trust."""
     policy: ClassicalPolicy | MPCPolicy | SB3Policy
     trusted = boolean("trusted", trusted)  # a truthy string must not opt into unpickling
-    if not isinstance(spec, (str, Path)):  # a path-like object too (os.fspath), never a number or a model
-        if not hasattr(spec, "__fspath__"):
-            raise TypeError(f"policy must be a name or a run folder (a str or a path), got {spec!r} of type "
-                            f"{type(spec).__name__}")
+    if not isinstance(spec, (str, Path)) and not hasattr(spec, "__fspath__"):  # never a number or a model
+        raise TypeError(f"policy must be a name or a run folder (a str or a path), got {spec!r} of type "
+                        f"{type(spec).__name__}")
     path = Path(spec)
     if isinstance(spec, str) and not path.exists() and agent_folder(spec) is not None:
         path = _agent_run(agent_folder(spec), seed)  # type: ignore[arg-type]  # not None: checked

@@ -140,10 +140,9 @@ def make_sb3_vec_env(
     ``residual`` (keyword arguments of ``ResidualControlVector``: scale, fade_m) wraps it for residual RL on the SMC;
     ``stagger_episodes`` staggers the robots' first episodes (see ``WMRTrackSB3VecEnv``).
     """
-    from wmr_gym.registration import ENV_IDS
+    from wmr_gym.registration import check_env_id
 
-    if not isinstance(env_id, str) or env_id not in ENV_IDS:
-        raise ValueError(f"env_id must be a WMRTrack id, one of {list(ENV_IDS)}, got {env_id!r}")
+    check_env_id(env_id)
     if residual is not None and not isinstance(residual, dict):
         raise TypeError(f"residual must be None or ResidualControlVector's keyword arguments (a dict), got "
                         f"{residual!r}")  # fmt: skip

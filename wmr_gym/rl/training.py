@@ -222,7 +222,7 @@ def check_algo_kwargs(algo: str, kwargs: dict[str, Any], n_envs: int) -> dict[st
             if key in checked:
                 real(key, checked[key], bottom, top, low_open=low_open)
         for key in ("clip_range", "learning_rate"):  # a number here; a lin_ schedule was parsed already
-            if isinstance(checked.get(key), REAL_TYPES) or isinstance(checked.get(key), bool):
+            if isinstance(checked.get(key), REAL_TYPES):  # bools too: real() refuses them
                 real(key, checked[key], 0.0, 10.0, low_open=True)
         entropy = checked.get("ent_coef")
         if isinstance(entropy, str) and algo == "sac":  # SAC's learnt coefficient: "auto" or "auto_<initial>"
@@ -422,12 +422,11 @@ def log_std_schedule(value: Any) -> tuple[float, float]:
     naming the key otherwise."""
     if not isinstance(value, (list, tuple)) or len(value) != 2:
         raise ValueError(f"log_std_schedule must be [start, end], two log standard deviations, got {value!r}")
-    pair = []
-    for item in value:
-        if isinstance(item, bool) or not isinstance(item, (int, float)) or not -5.0 <= float(item) <= 1.0:
-            raise ValueError(f"log_std_schedule must be [start, end], numbers in [-5, 1], got {value!r}")
-        pair.append(float(item))
-    return pair[0], pair[1]
+    try:
+        start, end = (real("log_std_schedule", item, -5.0, 1.0) for item in value)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"log_std_schedule must be [start, end], numbers in [-5, 1], got {value!r}") from exc
+    return start, end
 
 
 def annealed_log_std_callback(start: float, end: float):
