@@ -34,6 +34,64 @@ def test_the_residual_target_inverts_the_composition_in_both_frames():
     assert np.abs(rebuilt[inside] - expert[inside]).max() < 1e-6
 
 
+def test_through_a_fade_the_target_rebuilds_the_expert_where_the_fade_lets_the_network_act():
+    """With fade_m, residual_target divides the correction by the fade's factor d / fade_m (hand-worked: a 0.1
+    correction at d = 0.35 m under a 0.7 m fade is a target of 0.2), gives 0 where the fade removes the correction,
+    and target_weights weighs each state by the factor squared; composed through the fade, the targets rebuild the
+    expert's action wherever they were not clipped."""
+    from wmr_gym.rl.distill import target_weights
+
+    residual = {"scale": [1.0, 1.0], "travel_frame": False, "speed_frame": False, "fade_m": 0.7}
+    obs = np.zeros((3, 13), np.float32)
+    obs[:, 0] = [0.35, 0.0, 1.4]  # d = 0.35 m (factor 0.5), 0 (factor 0: the base law alone), 1.4 m (factor 1)
+    obs[:, 3] = 0.2
+    base = np.zeros((3, 2))
+    expert = np.full((3, 2), 0.1)
+    assert np.allclose(residual_target(expert, base, obs, residual), [[0.2, 0.2], [0.0, 0.0], [0.1, 0.1]])
+    assert np.allclose(target_weights(obs, residual), [0.25, 0.0, 1.0])
+    assert target_weights(obs, {**residual, "fade_m": None}) is None
+
+    rng = np.random.default_rng(1)
+    obs = np.zeros((300, 13), np.float32)
+    obs[:, :3] = rng.normal(0, 0.3, (300, 3))
+    obs[:, 3] = rng.choice([-1, 1], 300) * rng.uniform(0.05, 0.35, 300)
+    base = rng.uniform(-0.5, 0.5, (300, 2))
+    expert = np.clip(base + rng.normal(0, 0.05, (300, 2)), -1, 1)
+    residual.update(travel_frame=True, speed_frame=True, fade_start_m=0.05)
+    target = residual_target(expert, base, obs, residual)
+    acting = (target_weights(obs, residual) > 0) & np.all(np.abs(target) < 1, axis=1)
+    rebuilt = compose(base.astype(np.float32), env_action(target.astype(np.float32), obs, True, True), 1.0, obs,
+                      0.7, 0.05)  # fmt: skip
+    assert acting.mean() > 0.6
+    assert np.abs(rebuilt[acting] - expert[acting]).max() < 1e-5
+
+
+def test_a_weighted_fit_ignores_the_states_it_gives_no_weight():
+    """fit(weights=...): a state of weight 0 does not move the network; the rest are fitted."""
+    import torch
+
+    from wmr_gym.rl.distill import Student, fit
+    from wmr_gym.rl.training import TrainConfig, build_model, resolve
+
+    config = TrainConfig(config_file=CONFIG, timesteps=1, eval_freq=0, verbose=False, n_envs=2, threads=1)
+    plan = resolve(config)
+    model, train_env, eval_env = build_model(config, plan)
+    features = tuple(f"f{k}" for k in range(model.observation_space.shape[0]))
+    student = Student(model.policy, plan["residual"], features, base=None)
+    rng = np.random.default_rng(0)
+    views = rng.normal(0, 1, (512, len(features)))
+    targets = np.clip(0.3 * views[:, :2], -1, 1)
+    targets[256:] = 0.9  # what the weight-0 half would pull the network to
+    weights = np.r_[np.ones(256), np.zeros(256)]
+    fit(student, views, targets, 30, 64, 1e-2, rng, weights=weights)
+    with torch.no_grad():
+        out = student.output(torch.as_tensor(views, dtype=torch.float32)).numpy()
+    train_env.close()
+    eval_env.close()
+    assert np.mean((out[:256] - targets[:256]) ** 2) < 0.01  # fitted
+    assert np.mean((out[256:] - 0.9) ** 2) > 0.1  # not pulled to the ignored targets
+
+
 def test_the_mpc_remembers_the_applied_command_not_its_own():
     from wmr_gym.controllers.mpc import MPCController
 

@@ -107,17 +107,33 @@ class DistillConfig:
 def residual_target(expert_action: np.ndarray, base_action: np.ndarray, obs: np.ndarray,
                     residual: dict[str, Any]) -> np.ndarray:  # fmt: skip
     """The student's output (N, 2) that reproduces the expert's env action (N, 2): the inverse of ResidualControl's
-    composition ``clip(base + scale * env_action(a))`` without a fade, clipped to [-1, 1]."""
+    composition ``clip(base + scale * fade * env_action(a))``, clipped to [-1, 1]. With a fade (``fade_m``) the
+    correction is divided by the fade's factor where it is above 0 (0 where the fade removes it: there the base law
+    acts alone, whatever the network says; ``target_weights`` gives those states no weight)."""
     from wmr_gym.rl.residual import env_action
 
-    if residual.get("fade_m") is not None:
-        raise ValueError("distillation needs a residual without a fade (fade_m: None): the fade hides the output")
     scale = np.broadcast_to(np.asarray(residual.get("scale", 1.0), dtype=np.float64), (2,))
     in_env_frame = (np.asarray(expert_action, np.float64) - np.asarray(base_action, np.float64)) / scale
     travel, speed = bool(residual.get("travel_frame")), bool(residual.get("speed_frame"))
     # the frames act on each component by a factor (a sign, the speed factor k): the inverse divides by it
     factors = np.asarray(env_action(np.ones_like(in_env_frame), obs, travel, speed), dtype=np.float64)
+    gain = target_weights(obs, residual, squared=False)
+    if gain is not None:
+        factors = factors * np.where(gain > 0.0, gain, np.inf)[:, None]  # a removed correction's target: 0
     return np.clip(in_env_frame / factors, -1.0, 1.0)
+
+
+def target_weights(obs: np.ndarray, residual: dict[str, Any], squared: bool = True) -> np.ndarray | None:
+    """Each state's weight in the fit (N,): None without a fade (every state alike). With a fade, the square of
+    its factor on the correction, so that the fit minimises the error of the applied action
+    ``base + fade * scale * a``, not of the network's output (``squared=False``: the factor itself)."""
+    from wmr_gym.rl.residual import fade_gain
+
+    fade_m = residual.get("fade_m")
+    if fade_m is None:
+        return None
+    gain = np.asarray(fade_gain(obs, fade_m, residual.get("fade_start_m", 0.0)), dtype=np.float64)
+    return gain**2 if squared else gain
 
 
 class Student:
@@ -163,7 +179,8 @@ class Student:
         residual = self.residual
         action = env_action(np.clip(raw, -1.0, 1.0), obs, bool(residual.get("travel_frame")),
                             bool(residual.get("speed_frame")))  # fmt: skip
-        return compose(self.base_action(obs), action, residual.get("scale", 1.0))
+        return compose(self.base_action(obs), action, residual.get("scale", 1.0), obs, residual.get("fade_m"),
+                       residual.get("fade_start_m", 0.0))  # fmt: skip
 
 
 def distill_round_seed(seed: int, round_index: int, rounds: int, n_envs: int) -> int:
@@ -186,35 +203,41 @@ def _expert(name: str, env: Any) -> Any:
 
 
 def rollout(env: Any, expert: Any, student: Student, states: int, seed: int,
-            student_drives: bool) -> tuple[np.ndarray, np.ndarray, dict[str, float]]:  # fmt: skip
-    """(views (M, d), targets (M, 2), statistics) of ``states`` steps (rounded up to whole vector steps) of ``env``
-    driven by the student or the expert, every state labelled by the expert."""
+            student_drives: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, float]]:  # fmt: skip
+    """(views (M, d), targets (M, 2), weights (M,), statistics) of ``states`` steps (rounded up to whole vector
+    steps) of ``env`` driven by the student or the expert, every state labelled by the expert; the weights are
+    ``target_weights`` (all 1 without a fade)."""
     obs, _ = env.reset(seed=seed)
     if hasattr(expert, "reset"):
         expert.reset()
-    views, targets, lost, steps = [], [], 0, -(-states // env.num_envs)
+    views, targets, weights, lost, steps = [], [], [], 0, -(-states // env.num_envs)
     for _ in range(steps):
         expert_action, _ = expert.predict(obs)
         base_action = student.base_action(obs)
         targets.append(residual_target(expert_action, base_action, obs, student.residual))
+        weight = target_weights(obs, student.residual)
+        weights.append(np.ones(len(obs)) if weight is None else weight)
         views.append(student.view(obs))
         action = student.env_actions(obs) if student_drives else expert_action
         if student_drives and hasattr(expert, "applied"):
             expert.applied(action)
         obs, _, terminated, _, _ = env.step(action)
         lost += int(np.sum(terminated))
-    return np.concatenate(views), np.concatenate(targets), {"lost": float(lost)}
+    return np.concatenate(views), np.concatenate(targets), np.concatenate(weights), {"lost": float(lost)}
 
 
 def fit(student: Student, views: np.ndarray, targets: np.ndarray, epochs: int, batch_size: int,
-        learning_rate: float, generator: np.random.Generator, decay: bool = False) -> float:  # fmt: skip
+        learning_rate: float, generator: np.random.Generator, decay: bool = False,
+        weights: np.ndarray | None = None) -> float:  # fmt: skip
     """Fit the student's output to ``targets`` by MSE on the normalised ``views``; returns the last epoch's loss.
     ``decay``: the rate falls linearly from ``learning_rate`` to 0 over the fit's minibatches (Adam's noise floor
-    at a constant rate is then annealed away)."""
+    at a constant rate is then annealed away). ``weights`` (N,), if given: each state's squared error is weighted,
+    divided by the mean weight of all states (a minibatch's loss is then an unbiased estimate of the weighted mean)."""
     import torch
 
     x = torch.as_tensor(student.normalise(views), dtype=torch.float32)
     y = torch.as_tensor(targets, dtype=torch.float32)
+    w = None if weights is None else torch.as_tensor(weights / max(float(np.mean(weights)), 1e-12), dtype=torch.float32)
     parameters = [*student.policy.mlp_extractor.policy_net.parameters(), *student.policy.action_net.parameters()]
     optimiser = torch.optim.Adam(parameters, lr=learning_rate)
     steps = epochs * -(-len(x) // batch_size)
@@ -225,7 +248,8 @@ def fit(student: Student, views: np.ndarray, targets: np.ndarray, epochs: int, b
         total = 0.0
         for start in range(0, len(x), batch_size):
             batch = order[start : start + batch_size]
-            loss = torch.mean((student.output(x[batch]) - y[batch]) ** 2)
+            squared = (student.output(x[batch]) - y[batch]) ** 2
+            loss = torch.mean(squared) if w is None else torch.mean(w[batch, None] * squared)
             optimiser.zero_grad()
             loss.backward()
             optimiser.step()
@@ -236,14 +260,18 @@ def fit(student: Student, views: np.ndarray, targets: np.ndarray, epochs: int, b
     return loss_value
 
 
-def held_out_loss(student: Student, views: np.ndarray, targets: np.ndarray) -> float:
+def held_out_loss(student: Student, views: np.ndarray, targets: np.ndarray, weights: np.ndarray | None = None) -> float:
+    """The mean squared error on held-out states, weighted as ``fit`` weights them."""
     import torch
 
     if len(views) == 0:
         return float("nan")
     with torch.no_grad():
         out = student.output(torch.as_tensor(student.normalise(views), dtype=torch.float32)).numpy()
-    return float(np.mean((out - targets) ** 2))
+    squared = (out - targets) ** 2
+    if weights is None:
+        return float(np.mean(squared))
+    return float(np.mean(weights[:, None] * squared) / max(float(np.mean(weights)), 1e-12))
 
 
 def student_plan(config: DistillConfig) -> tuple[Any, dict[str, Any]]:
@@ -289,19 +317,24 @@ def distill(config: DistillConfig) -> RunManifest:
     log.unlink(missing_ok=True)
     views: list[np.ndarray] = []
     targets: list[np.ndarray] = []
+    weights: list[np.ndarray] = []
     held_views: list[np.ndarray] = []
     held_targets: list[np.ndarray] = []
+    held_weights: list[np.ndarray] = []
+    faded = residual.get("fade_m") is not None  # then the fit weights each state by its fade (target_weights)
     started = time.perf_counter()
     commit = git_commit(Path(config.config_file).resolve().parent)
     validation = None
     for round_index in range(config.rounds):
         round_seed = distill_round_seed(config.seed, round_index, config.rounds, config.n_envs)
-        v, t, stats = rollout(env, expert, student, config.states_per_round, round_seed, round_index > 0)
+        v, t, w, stats = rollout(env, expert, student, config.states_per_round, round_seed, round_index > 0)
         held = generator.random(len(v)) < config.holdout_fraction
         views.append(v[~held])
         targets.append(t[~held])
+        weights.append(w[~held])
         held_views.append(v[held])
         held_targets.append(t[held])
+        held_weights.append(w[held])
         all_views, all_targets = np.concatenate(views), np.concatenate(targets)
         # a constant input (v_r / k in the speed frame) would be divided by sqrt(epsilon): its float32 rounding, an
         # ULP of it, would then move the network's input by 1e-3 and the exports' actions off Python's
@@ -309,8 +342,9 @@ def distill(config: DistillConfig) -> RunManifest:
         student.normalizer.obs_rms.mean = all_views.mean(axis=0)
         student.normalizer.obs_rms.var = np.where(variance < CONSTANT_VARIANCE, 1.0, variance)
         loss = fit(student, all_views, all_targets, config.epochs, config.batch_size, config.learning_rate,
-                   generator, config.learning_rate_decay)  # fmt: skip
-        held_loss = held_out_loss(student, np.concatenate(held_views), np.concatenate(held_targets))
+                   generator, config.learning_rate_decay, np.concatenate(weights) if faded else None)  # fmt: skip
+        held_loss = held_out_loss(student, np.concatenate(held_views), np.concatenate(held_targets),
+                                  np.concatenate(held_weights) if faded else None)  # fmt: skip
         _save(out, model, train_env, student, len(all_views))
         if config.validate:
             validation = _validate(out, plan, config, env_kwargs, extras, residual)

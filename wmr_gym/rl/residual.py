@@ -50,11 +50,17 @@ def compose(
     """
     residual = np.asarray(residual, dtype=np.float32) * np.asarray(scale, dtype=np.float32)
     if fade_m is not None:
-        obs = np.asarray(observation, dtype=np.float32)
-        distance = np.hypot(obs[..., 0], obs[..., 1])
-        gain = np.clip((distance - fade_start_m) / (fade_m - fade_start_m), 0.0, 1.0)
-        residual = residual * gain[..., None]
+        residual = residual * fade_gain(observation, fade_m, fade_start_m)[..., None]
     return np.clip(base_action + residual, -1.0, 1.0).astype(np.float32)
+
+
+def fade_gain(observation: Any, fade_m: float, fade_start_m: float = 0.0) -> np.ndarray:
+    """The fade's factor on the correction, in [0, 1], for an observation (d,) or a batch (N, d):
+    ``clip((d - fade_start_m) / (fade_m - fade_start_m), 0, 1)`` with d the position error (m), in float32 as the
+    wrappers apply it."""
+    obs = np.asarray(observation, dtype=np.float32)
+    distance = np.hypot(obs[..., 0], obs[..., 1])
+    return np.clip((distance - fade_start_m) / (fade_m - fade_start_m), 0.0, 1.0)
 
 
 def _check_scale(scale: Any) -> float | tuple[float, float]:
