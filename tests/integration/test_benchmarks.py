@@ -45,3 +45,30 @@ def test_the_validation_cells_table_measures_a_cell_and_ranks_the_tuned_law_abov
     with pytest.raises(SystemExit) as stop:  # in-process: any exception but argparse's exit would escape
         main(["--policies", "nope", "--out", str(tmp_path / "x")])
     assert stop.value.code == 2 and "--policies 'nope'" in capsys.readouterr().err
+
+
+def test_validation_scores_are_the_smcs_error_over_the_candidates_with_seeds_grouped(tmp_path, capsys):
+    """benchmarks/validation_scores.py, hand-worked: the SMC's errors 0.2 and 0.1 m over a candidate's 0.1 and 0.1 m
+    score 2 and 1 (each floored at 0.1 mm: an error of 0 scores the SMC's over 1e-4); two seeds NAME:0 and
+    NAME/seed_1 are one agent, its IQM over seeds and cells; a reference without the SMC is one line."""
+    import json
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from validation_scores import agent_and_seed, main, validation_scores
+
+    assert agent_and_seed("a:3") == ("a", 3) and agent_and_seed("/tmp/x/seed_2") == ("/tmp/x", 2)
+    assert agent_and_seed("mpc") == ("mpc", None)
+    smc = {"c1": {"rms_m": 0.2, "last_5s_m": 0.01}, "c2": {"rms_m": 0.1, "last_5s_m": 0.002}}
+    candidate = {"c1": {"rms_m": 0.1, "last_5s_m": 0.0, "lost": 1}, "c2": {"rms_m": 0.1, "last_5s_m": 0.004}}
+    scores = validation_scores(smc, {"a:0": candidate, "a/seed_1": candidate})
+    assert list(scores) == ["a"] and scores["a"]["lost"] == 2
+    assert scores["a"]["seeds"][0]["rms"] == 1.5 and scores["a"]["rms"] == 1.5  # the IQM of 2, 1, 2, 1
+    assert scores["a"]["seeds"][1]["steady_state"] == (0.01 / 1e-4 + 0.5) / 2
+    reference, candidates = tmp_path / "smc.json", tmp_path / "c.json"
+    reference.write_text(json.dumps({"policies": {"smc": smc}}))
+    candidates.write_text(json.dumps({"policies": {"a:0": candidate}}))
+    assert main([str(reference), str(candidates), "--out", str(tmp_path / "s.json")]) == 0
+    assert "| a | 1 | 1.500 |" in capsys.readouterr().out
+    with pytest.raises(SystemExit) as stop:
+        main([str(candidates), str(candidates)])
+    assert stop.value.code == 2 and "holds no smc" in capsys.readouterr().err
