@@ -1,10 +1,11 @@
-# agents/configs/distill_mpc_kanayama_ahead_envelope_top.yml fitted through its fade: the residual carries the 0.7 m
-# fade of the deployment answer (mpc_student_kanayama_ahead_envelope_top_faded, chosen on validation), and the
-# distillation fits the applied action, not the network's raw output. Each label is the MPC's correction divided by
-# the fade's factor d / 0.7 m (d the position error), and each state weighs the factor squared
-# (wmr_gym.rl.distill.target_weights), so that base + fade * correction imitates the MPC where the fade lets the
-# network act, and the tuned Kanayama law alone holds the reference. Trained after the fact, the fade cuts a correction
-# fitted at full strength: at a 0.25 m start to a third. Everything else is that config's.
+# agents/configs/distill_mpc_kanayama_ahead_envelope_top.yml fitted through a fade (docs/deployment.md, "Fitted
+# through its fade"): the residual carries a 0.3 m fade, and the distillation fits the applied action, not the
+# network's raw output. Each label is the MPC's correction divided by the fade's factor d / 0.3 m (d the position
+# error), and each state weighs the factor squared (wmr_gym.rl.distill.target_weights), so that base + fade *
+# correction imitates the MPC wherever the fade lets the network act, and the tuned Kanayama law alone holds the
+# reference. A fade added after the fit instead cuts a correction fitted at full strength (the deployment answer's
+# 0.7 m fade: to a third at 0.25 m from the reference). Run with --n-envs 64 (6.25 s of each robot a round, four
+# times the transients of 16 robots' 25 s). Everything else is that config's.
 WMRTrackRandom-v0: &wmrtrack
   n_envs: 128
   n_timesteps: !!float 1e6
@@ -28,7 +29,7 @@ WMRTrackRandom-v0: &wmrtrack
         travel_frame: true
         speed_frame: true
         base_ahead: true
-        fade_m: 0.7
+        fade_m: 0.3
   env_kwargs:
     reference: 'random_envelope_top'
     extra_observations: ['wheel_speeds', 'last_action', 'error_integral', 'fine_error', 'reference_ahead']
