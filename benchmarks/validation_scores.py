@@ -38,12 +38,32 @@ def agent_and_seed(name: str) -> tuple[str, int | None]:
     return (match.group(1), int(match.group(2))) if match else (name, None)
 
 
+def check_cells(name: str, cells: object) -> dict:
+    """``cells`` as validation.json holds a policy's: {cell: {"rms_m", "last_5s_m": errors >= 0 in m, "lost": a
+    count}}; ValueError naming the policy, the cell and the field otherwise."""
+    if not isinstance(cells, dict) or not cells:
+        raise ValueError(f"{name}: expected its cells as a non-empty mapping, got {cells!r}")
+    for cell, entry in cells.items():
+        for field in METRICS.values():
+            value = entry.get(field) if isinstance(entry, dict) else None
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= value < float("inf"):
+                raise ValueError(f"{name}, cell {cell}: {field} must be an error >= 0 in m, got {value!r}")
+        lost = entry.get("lost", 0)
+        if isinstance(lost, bool) or not isinstance(lost, int) or lost < 0:
+            raise ValueError(f"{name}, cell {cell}: lost must be a count of episodes >= 0, got {lost!r}")
+    return cells
+
+
 def validation_scores(reference: dict, candidates: dict) -> dict[str, dict]:
     """{agent: {"rms": IQM, "steady_state": IQM, "lost": n, "seeds": {K: {"rms", "steady_state", "lost"}}}} for
     ``candidates`` ({policy name: {cell: {"rms_m", "last_5s_m", "lost"}}}) against ``reference`` (the SMC's cells)."""
+    check_cells(SCORE_REFERENCE, reference)
     grouped: dict[str, dict] = {}
     for name, cells in candidates.items():
+        check_cells(name, cells)
         agent, seed = agent_and_seed(name)
+        if seed in grouped.get(agent, {}):
+            raise ValueError(f"{name}: seed {seed} of {agent} is given twice")
         missing = sorted(set(cells) - set(reference))
         if missing:
             raise ValueError(f"{name}: the reference has no cell {', '.join(missing)}")
@@ -73,11 +93,20 @@ def main(argv: list[str] | None = None) -> int:
             files[path] = json.loads(Path(path).read_text())["policies"]
         except (OSError, ValueError, KeyError, TypeError) as error:
             parser.error(f"{path}: not a validation.json of benchmarks/student_validation.py ({error})")
+        if not isinstance(files[path], dict):
+            parser.error(f"{path}: its policies must be a mapping of policy names to cells, got {files[path]!r}")
     if SCORE_REFERENCE not in files[args.reference]:
         parser.error(f"{args.reference} holds no {SCORE_REFERENCE}: run student_validation.py --policies "
                      f"{SCORE_REFERENCE} for the scores' reference")  # fmt: skip
-    candidates = {name: cells for path in args.candidates for name, cells in files[path].items()
-                  if name != SCORE_REFERENCE}  # fmt: skip
+    if len(set(args.candidates)) < len(args.candidates):
+        parser.error("candidates: a file is given twice")
+    candidates: dict = {}
+    for path in args.candidates:
+        for name, cells in files[path].items():
+            if name in candidates:
+                parser.error(f"{name} is in two of the candidates' files: keep one")
+            if name != SCORE_REFERENCE:
+                candidates[name] = cells
     try:
         scores = validation_scores(files[args.reference][SCORE_REFERENCE], candidates)
     except ValueError as error:

@@ -72,3 +72,5 @@ def test_validation_scores_are_the_smcs_error_over_the_candidates_with_seeds_gro
     with pytest.raises(SystemExit) as stop:
         main([str(candidates), str(candidates)])
     assert stop.value.code == 2 and "holds no smc" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="seed 0 of a is given twice"):
+        validation_scores(smc, {"a:0": candidate, "a/seed_0": candidate})

@@ -318,6 +318,24 @@ def test_any_manifest_reads_or_is_refused_by_field(changes):
         assert manifest.algo in ("ppo", "sac") and isinstance(manifest.name, str)
 
 
+@SETTINGS
+@given(cells=st.dictionaries(st.sampled_from(["random/none", "circle_tight/randomized", "other"]),
+                             st.one_of(JSON_VALUES, st.fixed_dictionaries(
+                                 {"rms_m": JSON_VALUES, "last_5s_m": JSON_VALUES}, optional={"lost": JSON_VALUES})),
+                             max_size=3))  # fmt: skip
+def test_any_validation_cells_score_or_are_refused_by_policy_cell_and_field(cells):
+    """benchmarks/validation_scores.py on a candidate's cells drawn at random (as a validation.json might hold them):
+    finite scores, or a ValueError naming the candidate; never another exception."""
+    validation_scores = _script("benchmarks", "validation_scores").validation_scores
+    reference = {c: {"rms_m": 0.1, "last_5s_m": 0.002} for c in ("random/none", "circle_tight/randomized")}
+    try:
+        scores = validation_scores(reference, {"cand:0": cells})
+    except ValueError as exc:
+        assert str(exc).startswith("cand:0"), str(exc)
+    else:
+        assert all(np.isfinite(scores["cand"][k]) and scores["cand"][k] > 0 for k in ("rms", "steady_state"))
+
+
 def _script(folder: str, name: str):
     """A script's module, imported in-process from its folder (its own parser, without running it)."""
     import importlib
