@@ -84,22 +84,32 @@ def measure(config_name: str, overrides: dict, steps: int, threads: int) -> dict
 
 
 OPTIMIZERS = {"default": {}, "foreach": {"foreach": True}, "fused": {"fused": True}}  # torch's Adam, three kernels
+# the critic's hidden layers, the actor kept at the shipped 64-64 (what the C export carries): how much of a
+# gradient step the critic's arithmetic is
+CRITICS = {"64-64": [64, 64], "32-32": [32, 32], "16-16": [16, 16]}
 
 
-def gradient_step_ms(config_name: str, threads: int, repeats: int = 7) -> dict[str, float]:
+def gradient_step_ms(config_name: str, threads: int, repeats: int = 7,
+                     variants: dict[str, tuple[dict, list[int] | None]] | None = None) -> dict[str, float]:  # fmt: skip
     """Milliseconds per PPO gradient step of ``model.train()`` (SB3's whole update: minibatches, loss, backward,
-    clip, Adam) for a config, on one filled rollout, with each of Adam's kernels (``OPTIMIZERS``; SB3's eps kept):
-    the best of ``repeats`` updates, the kernels alternating."""
+    clip, Adam) for a config, on one filled rollout, for each variant (name -> (Adam's keyword arguments, the
+    critic's hidden layers or None for the config's); by default each of Adam's kernels, ``OPTIMIZERS``; SB3's eps
+    kept): the best of ``repeats`` updates, the variants alternating."""
     import torch
 
     from wmr_gym.rl.training import TrainConfig, build_model, resolve
 
+    if variants is None:
+        variants = {name: (optimizer, None) for name, optimizer in OPTIMIZERS.items()}
     models, envs = {}, []
-    for name, optimizer in OPTIMIZERS.items():
+    for name, (optimizer, critic) in variants.items():
         config = TrainConfig(config_file=CONFIGS / f"{config_name}.yml", threads=threads, eval_freq=0, verbose=False)
         plan = resolve(config)
         kw = plan["algo_kwargs"]
-        kw["policy_kwargs"] = {**(kw.get("policy_kwargs") or {}), "optimizer_kwargs": {"eps": 1e-5, **optimizer}}
+        policy_kwargs = dict(kw.get("policy_kwargs") or {})
+        if critic is not None:
+            policy_kwargs["net_arch"] = {**policy_kwargs["net_arch"], "vf": list(critic)}
+        kw["policy_kwargs"] = {**policy_kwargs, "optimizer_kwargs": {"eps": 1e-5, **optimizer}}
         model, train_env, eval_env = build_model(config, plan)
         rollout = plan["n_envs"] * kw["n_steps"]
         model.learn(rollout)  # one rollout collected and one update (the warm-up)
@@ -169,7 +179,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--threads", type=whole_number(1, 256), default=1, help="torch threads (default 1)")
     parser.add_argument("--out", type=path_argument, default=RESULTS, help="folder for bench_training.json and .md")
     parser.add_argument("--gradient-step", action="store_true",
-                        help="instead, the cost of one PPO gradient step with each Adam kernel (gradient_step.json)")
+                        help="instead, the cost of one PPO gradient step with each Adam kernel and critic size "
+                        "(gradient_step.json)")
     args = parser.parse_args(argv)
     steps = args.steps if args.steps is not None else (4096 if args.small else 65536)
     import wmr_gym  # noqa: F401
@@ -179,13 +190,18 @@ def main(argv: list[str] | None = None) -> int:
         costs = gradient_step_ms(config_name, args.threads)
         for name, ms in costs.items():
             print(f"{config_name}: one PPO gradient step (minibatch of 512), Adam {name:8s} {ms:.2f} ms", flush=True)
+        critics = gradient_step_ms(config_name, args.threads,
+                                   variants={name: (OPTIMIZERS["fused"], vf) for name, vf in CRITICS.items()})
+        for name, ms in critics.items():
+            print(f"{config_name}: one PPO gradient step, fused Adam, actor 64-64, critic {name:5s} {ms:.2f} ms",
+                  flush=True)  # fmt: skip
         sac = sac_gradient_step_ms(args.threads)
         for name, ms in sac.items():
             print(f"sac: one gradient step (minibatch of 256), Adam {name:8s} {ms:.2f} ms", flush=True)
         args.out.mkdir(parents=True, exist_ok=True)
         (args.out / "gradient_step.json").write_text(json.dumps(
             {"config": config_name, "torch_threads": args.threads, "ms_per_gradient_step": costs,
-             "sac_ms_per_gradient_step": sac,
+             "ms_per_gradient_step_by_critic": critics, "sac_ms_per_gradient_step": sac,
              "command": " ".join(["python benchmarks/bench_training.py", *(sys.argv[1:] if argv is None else argv)])},
             indent=2))  # fmt: skip
         print(f"wrote {args.out / 'gradient_step.json'}")
