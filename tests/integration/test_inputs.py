@@ -497,6 +497,10 @@ def test_a_distillation_or_training_without_a_config_file_is_refused_by_name(con
     ({"env_kwargs": [1]}, "env_kwargs must be a mapping"),
     ({"env_wrapper": 1}, "env_wrapper must be rl-zoo3's list"),
     ({"env_wrapper": [{"wmr_gym.rl.residual.ResidualControl": {"scale": "x"}}]}, "env_wrapper: the ResidualControl"),
+    ({"env_wrapper": [{"wmr_gym.rl.residual.ResidualControl": {"fade_m": "a"}}]},
+     "env_wrapper: the ResidualControl .* fade_m must be a real number > 0 m"),
+    ({"env_wrapper": [{"wmr_gym.rl.residual.ResidualControl": {"fade_m": 0.3, "fade_start_m": 0.5}}]},
+     "fade_start_m must be in \\[0, 0.3\\) m, got 0.5"),
     ({"policy_kwargs": {"net_arc": [64]}}, "policy_kwargs takes ActorCriticPolicy's arguments"),
 ])  # fmt: skip
 def test_wmr_gyms_own_config_keys_are_checked_by_name_before_training(entries, message):
@@ -730,6 +734,17 @@ def test_a_policy_without_sb3s_predict_and_a_residual_on_the_wrong_env_are_refus
         ResidualControl(ResidualControl(gym.make("WMRTrack-v0")))
     with pytest.raises(ValueError, match="scale must be a number > 0 or a \\(v, w\\) pair of them, got 'a'"):
         ResidualControl(gym.make("WMRTrack-v0"), scale="a")
+    for fade, message in ((True, "fade_m must be a real number > 0 m .* got True of type bool"),
+                          ([0.3], "fade_m must be a real number > 0 m .* got \\[0.3\\] of type list")):
+        with pytest.raises(TypeError, match=message):  # True was a fade of 1 m
+            ResidualControl(gym.make("WMRTrack-v0"), fade_m=fade)
+    from wmr_gym.rl.residual import compose, fade_gain
+
+    with pytest.raises(ValueError, match="fade_m must be > 0 m"):  # a fade of 0 was a factor of 1, silently
+        compose(np.zeros(2), np.zeros(2), 1.0, np.ones(13), 0.0)
+    with pytest.raises(ValueError, match="x_e and y_e must be finite"):  # a NaN factor, and a NaN action
+        fade_gain(np.full(13, np.nan), 0.3)
+    assert fade_gain(np.array([[0.15, 0.0, 0, 0, 0], [0.3, 0.4, 0, 0, 0]]), 0.3).tolist() == [0.5, 1.0]
     with pytest.raises(ValueError, match="env_id must be a WMRTrack id"):
         make_sb3_vec_env("CartPole-v1", n_envs=2)
     with pytest.raises(ValueError, match="seed must be a whole number >= 0"):

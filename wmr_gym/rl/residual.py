@@ -30,7 +30,7 @@ from wmr_gym.envs.observation import (
     travel_frame_action,
     travel_frame_observation,
 )
-from wmr_gym.model.checks import boolean
+from wmr_gym.model.checks import boolean, real
 
 
 def compose(
@@ -58,9 +58,16 @@ def fade_gain(observation: Any, fade_m: float, fade_start_m: float = 0.0) -> np.
     """The fade's factor on the correction, in [0, 1], for an observation (d,) or a batch (N, d):
     ``clip((d - fade_start_m) / (fade_m - fade_start_m), 0, 1)`` with d the position error (m), in float32 as the
     wrappers apply it."""
+    fade, start = check_fade(fade_m, fade_start_m)
+    if fade is None:
+        raise ValueError("fade_gain needs a fade: fade_m a distance > 0 in m, got None")
     obs = np.asarray(observation, dtype=np.float32)
+    if obs.ndim not in (1, 2) or obs.shape[-1] < 2:
+        raise ValueError(f"observation must be (d,) or (N, d) with x_e and y_e first, got shape {obs.shape}")
     distance = np.hypot(obs[..., 0], obs[..., 1])
-    return np.clip((distance - fade_start_m) / (fade_m - fade_start_m), 0.0, 1.0)
+    if not np.all(np.isfinite(distance)):
+        raise ValueError("observation's x_e and y_e must be finite (no NaN or inf): the fade is read from them")
+    return np.clip((distance - start) / (fade - start), 0.0, 1.0)
 
 
 def _check_scale(scale: Any) -> float | tuple[float, float]:
@@ -137,14 +144,14 @@ def base_observation(obs: Any, index: int | None) -> Any:
     return seen
 
 
-def _check_fade(fade_m: float | None, fade_start_m: float) -> tuple[float | None, float]:
-    if fade_m is not None and not (np.isfinite(fade_m) and fade_m > 0):
-        raise ValueError(f"fade_m must be None or a finite distance > 0 in m, got {fade_m!r}")
-    if not (np.isfinite(fade_start_m) and 0.0 <= fade_start_m < (fade_m if fade_m is not None else np.inf)):
-        raise ValueError(f"fade_start_m must be a distance in [0, fade_m) in m, got {fade_start_m!r}")
-    if fade_start_m and fade_m is None:
+def check_fade(fade_m: Any, fade_start_m: Any) -> tuple[float | None, float]:
+    """(fade_m, fade_start_m) as floats: fade_m None or a finite distance > 0 (m), fade_start_m in [0, fade_m)."""
+    fade = None if fade_m is None else real("fade_m", fade_m, 0.0, low_open=True, unit="m (or None: no fade)")
+    start = real("fade_start_m", fade_start_m, 0.0, fade, high_open=True, unit="m") if fade is not None else (
+        real("fade_start_m", fade_start_m, 0.0, unit="m"))  # fmt: skip
+    if start and fade is None:
         raise ValueError("fade_start_m needs fade_m")
-    return (None if fade_m is None else float(fade_m)), float(fade_start_m)
+    return fade, start
 
 
 class _Residual:
@@ -178,7 +185,7 @@ class _Residual:
             wrapped = getattr(wrapped, "env", None)
         self.controller = base_controller(controller, env)
         self.scale = _check_scale(scale)
-        self.fade_m, self.fade_start_m = _check_fade(fade_m, fade_start_m)
+        self.fade_m, self.fade_start_m = check_fade(fade_m, fade_start_m)
         self._setup_frames(travel_frame, speed_frame)
         self.base_ahead = ahead_index(self._features, base_ahead)
         self._obs: np.ndarray | None = None

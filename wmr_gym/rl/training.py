@@ -540,6 +540,10 @@ def resolve(config: TrainConfig) -> dict[str, Any]:
     check_run_keys(config.algo, run, algo_kwargs)
     try:
         residual = residual_options(run)
+        if residual is not None:
+            from wmr_gym.rl.residual import check_fade
+
+            check_fade(residual.get("fade_m"), residual.get("fade_start_m", 0.0))
     except (TypeError, ValueError) as exc:
         raise ValueError(f"env_wrapper: the ResidualControl options must be numbers and flags: {exc}") from exc
     try:  # the config's budget and robots: whole numbers (1e6 from YAML is a whole-valued float)
