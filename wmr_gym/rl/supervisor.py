@@ -34,6 +34,10 @@ from wmr_gym.model.checks import check_observation, check_predict, real, whole
 DEFAULT_FALLBACK = "smc_tuned"
 
 
+WATCH_DEFAULT_M = 0.4  # the monitor's defaults (chosen on validation: docs/safety.md), named in its errors
+RELEASE_DEFAULT_M = 0.05
+
+
 @dataclass(frozen=True)
 class Monitor:
     """When the fallback takes over and when it hands back. Trip on either condition:
@@ -52,18 +56,20 @@ class Monitor:
     """
 
     trip_position_m: float = 0.6
-    watch_position_m: float = 0.4
+    watch_position_m: float = WATCH_DEFAULT_M
     trip_growth_m: float = 0.05
     growth_window_steps: int = 25
-    release_position_m: float = 0.05
+    release_position_m: float = RELEASE_DEFAULT_M
     min_fallback_steps: int = 200
 
     def __post_init__(self) -> None:
         real("trip_position_m", self.trip_position_m, 0.0, 10.0, low_open=True, unit="m")
-        real("watch_position_m", self.watch_position_m, 0.0, self.trip_position_m, unit="m")
+        real("watch_position_m", self.watch_position_m, 0.0, self.trip_position_m,
+             unit=f"m (at most trip_position_m; its default is {WATCH_DEFAULT_M} m)")  # fmt: skip
         real("trip_growth_m", self.trip_growth_m, 0.0, 10.0, low_open=True, unit="m")
         whole("growth_window_steps", self.growth_window_steps, 1, 10_000)
-        real("release_position_m", self.release_position_m, 0.0, self.trip_position_m, unit="m")
+        real("release_position_m", self.release_position_m, 0.0, self.trip_position_m,
+             unit=f"m (at most trip_position_m; its default is {RELEASE_DEFAULT_M} m)")  # fmt: skip
         whole("min_fallback_steps", self.min_fallback_steps, 0, 1_000_000)
 
 
