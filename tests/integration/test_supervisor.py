@@ -118,7 +118,7 @@ def test_evaluate_reports_takeovers_and_time_under_the_fallback():
     [({"trip_position_m": -1.0}, "trip_position_m"), ({"watch_position_m": 2.0}, "watch_position_m"),
      ({"growth_window_steps": 0}, "growth_window_steps"), ({"release_position_m": 0.7}, "release_position_m"),
      ({"min_fallback_steps": 1.5}, "min_fallback_steps"),
-     ({"trip_position_m": 0.01}, "watch_position_m .* at most trip_position_m; its default is 0.4 m")],
+     ({"trip_position_m": 0.01}, "watch_position_m .*at most trip_position_m; its default is 0.4 m")],
 )  # fmt: skip
 def test_a_bad_monitor_is_refused_naming_its_field(kwargs, message):
     with pytest.raises((TypeError, ValueError), match=message):
