@@ -22,7 +22,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "agents"))
 
-from wmr_gym.experiments.cli import path_argument, real_number, whole_number  # noqa: E402
+from wmr_gym.experiments.cli import check_distinct, path_argument, real_number, whole_number  # noqa: E402
 
 _whole = whole_number
 
@@ -55,8 +55,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     args = parser.parse_args(argv)
     if not args.config.exists():
         parser.error(f"--config {args.config} does not exist")
-    if len(set(args.seeds)) != len(args.seeds):  # two seeds of one number would distil into one folder
-        parser.error(f"--seeds must be distinct, got {args.seeds}")
+    check_distinct(parser, "--seeds", args.seeds)  # two seeds of one number would distil into one folder
     if args.out is not None and args.out_dir is not None:
         parser.error("give --out (one run folder) or --out-dir (an agent folder of seed_<k>/), not both")
     if args.out is not None and len(args.seeds) > 1:

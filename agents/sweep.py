@@ -26,7 +26,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from wmr_gym.experiments.cli import path_argument, whole_number
+from wmr_gym.experiments.cli import check_distinct, path_argument, whole_number
 from wmr_gym.experiments.cluster import ray_address
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -98,10 +98,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="CPUs (and torch threads) per trial")
     parser.add_argument("--ship-code", action="store_true", help="send the repository to the nodes (runtime_env)")
     args = parser.parse_args(argv)
-    if len(set(args.seeds)) != len(args.seeds):  # two trials of one seed would train into the same folder
-        parser.error(f"--seeds must be distinct, got {args.seeds}")
-    if len(set(args.config)) != len(args.config):
-        parser.error(f"--config names a file twice: {[str(c) for c in args.config]}")
+    check_distinct(parser, "--seeds", args.seeds)  # two trials of one seed would train into the same folder
+    check_distinct(parser, "--config", args.config)
     for config in args.config:
         if not config.exists():
             parser.error(f"--config {config} does not exist")

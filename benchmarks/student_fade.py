@@ -35,7 +35,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from student_validation import measure_cells  # noqa: E402
 from supervisor import CELLS  # noqa: E402
 
-from wmr_gym.experiments.cli import path_argument, real_number, whole_number  # noqa: E402
+from wmr_gym.experiments.cli import check_distinct, path_argument, real_number, whole_number  # noqa: E402
 from wmr_gym.rl.policies import load_policy  # noqa: E402
 
 AGENT = "mpc_student_kanayama"
@@ -74,6 +74,8 @@ def main(argv: list[str] | None = None) -> int:
                         help="then write the agent with the chosen fade, every seed of --agent, into FOLDER "
                              "(agents/pretrained/mpc_student_kanayama_faded)")  # fmt: skip
     args = parser.parse_args(argv)
+    check_distinct(parser, "--seeds", args.seeds)
+    check_distinct(parser, "--fades", args.fades)
     import torch
 
     torch.set_num_threads(1)

@@ -26,7 +26,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from supervisor import CELLS  # noqa: E402
 
 from wmr_gym.envs.splits import VALIDATION_SEED  # noqa: E402
-from wmr_gym.experiments.cli import path_argument, whole_number  # noqa: E402
+from wmr_gym.experiments.cli import check_distinct, path_argument, whole_number  # noqa: E402
 from wmr_gym.experiments.rollouts import run_vector_episodes  # noqa: E402
 from wmr_gym.rl.policies import load_policy  # noqa: E402
 
@@ -88,6 +88,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=path_argument,
                         default=ROOT / "benchmarks" / "results" / "deployment" / "validation")
     args = parser.parse_args(argv)
+    check_distinct(parser, "--policies", args.policies)
+    check_distinct(parser, "--cells", args.cells)
     import torch
 
     torch.set_num_threads(1)

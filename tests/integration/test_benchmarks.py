@@ -74,3 +74,21 @@ def test_validation_scores_are_the_smcs_error_over_the_candidates_with_seeds_gro
     assert stop.value.code == 2 and "holds no smc" in capsys.readouterr().err
     with pytest.raises(ValueError, match="seed 0 of a is given twice"):
         validation_scores(smc, {"a:0": candidate, "a/seed_0": candidate})
+
+
+@pytest.mark.parametrize(("script", "argv", "message"), [
+    ("student_validation", ["--policies", "smc", "smc"], "--policies must be distinct, got smc more than once"),
+    ("student_validation", ["--policies", "smc", "--cells", "random/none", "random/none"],
+     "--cells must be distinct, got random/none more than once"),
+    ("student_fade", ["--fades", "0.3", "0.3"], "--fades must be distinct, got 0.3 more than once"),
+    ("student_fade", ["--seeds", "1", "1"], "--seeds must be distinct, got 1 more than once"),
+])  # fmt: skip
+def test_the_validation_scripts_refuse_a_repeated_candidate_before_running(script, argv, message, tmp_path, capsys):
+    """A policy, cell, fade or seed given twice would run twice and count twice: one line, exit status 2, nothing
+    written."""
+    import importlib
+
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    with pytest.raises(SystemExit) as stop:
+        importlib.import_module(script).main([*argv, "--out", str(tmp_path / "out")])
+    assert stop.value.code == 2 and message in capsys.readouterr().err and not (tmp_path / "out").exists()

@@ -612,7 +612,7 @@ def test_a_supervisor_is_not_supervised_twice_and_load_policy_and_export_name_a_
 
 
 @pytest.mark.parametrize(("argv", "message"), [
-    (["--seeds", "0", "0"], "--seeds must be distinct, got [0, 0]"),
+    (["--seeds", "0", "0"], "--seeds must be distinct, got 0 more than once"),
     (["--set", "nosuch=1"], "ppo-nosuch=1: 'nosuch' is not a PPO argument"),
     (["--set", "gamma=2"], "ppo-gamma=2: gamma must be in (0, 1], got 2"),
 ])  # fmt: skip
@@ -691,7 +691,7 @@ def test_any_hyperparameter_overrides_resolve_or_are_refused_in_one_valueerror(o
 @pytest.mark.parametrize(("argv", "message"), [
     (["--config", "agents/configs/ppo.yml", "--out", "/tmp/never_distilled"], "configures no residual wrapper"),
     (["--config", "agents/configs/distill_mpc.yml", "--seeds", "0", "0", "--out-dir", "/tmp/never_distilled"],
-     "--seeds must be distinct, got [0, 0]"),
+     "--seeds must be distinct, got 0 more than once"),
     (["--config", "agents/configs/distill_mpc.yml", "--out", "/tmp/a", "--out-dir", "/tmp/b"],
      "give --out (one run folder) or --out-dir"),
 ])  # fmt: skip

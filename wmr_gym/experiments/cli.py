@@ -51,4 +51,12 @@ def path_argument(text: str) -> Path:
     return Path(text)
 
 
-__all__ = ["path_argument", "real_number", "whole_number"]
+def check_distinct(parser: argparse.ArgumentParser, option: str, values: list | None) -> None:
+    """Refuse (one line, exit status 2) an option given the same value twice: two runs of one seed would write one
+    folder, and two columns of one policy would count its episodes twice."""
+    if values is not None and len(set(values)) != len(values):
+        repeated = sorted({str(v) for v in values if values.count(v) > 1})
+        parser.error(f"{option} must be distinct, got {', '.join(repeated)} more than once")
+
+
+__all__ = ["check_distinct", "path_argument", "real_number", "whole_number"]
