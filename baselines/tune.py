@@ -21,7 +21,7 @@ import sys
 from pathlib import Path
 
 from wmr_gym.controllers.registry import search_spaces
-from wmr_gym.experiments.cli import path_argument, whole_number
+from wmr_gym.experiments.cli import check_distinct, path_argument, whole_number
 from wmr_gym.experiments.cluster import ray_address
 from wmr_gym.experiments.tuning import tune_controller
 
@@ -43,6 +43,7 @@ def main(argv: list[str] | None = None) -> None:
                         default=ROOT / "out" / "tuning", help="folder (default out/tuning)")
     parser.add_argument("--write", action="store_true", help="ship the best gains in wmr_gym/controllers/")
     args = parser.parse_args(argv)
+    check_distinct(parser, "--controller", args.controller)
     import ray
 
     if args.address:

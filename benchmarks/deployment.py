@@ -19,7 +19,7 @@ import csv
 import json
 from pathlib import Path
 
-from wmr_gym.experiments.cli import path_argument
+from wmr_gym.experiments.cli import check_distinct, path_argument
 
 ROOT = Path(__file__).resolve().parents[1]
 # the later folder wins for a policy in both: docs/comparison, the whole comparison, now holds the distilled agents too
@@ -92,6 +92,8 @@ def main(argv: list[str] | None = None) -> None:
                                  ])  # fmt: skip
     parser.add_argument("--out", type=path_argument, default=ROOT / "docs" / "deployment")
     args = parser.parse_args(argv)
+    check_distinct(parser, "--comparison", args.comparison)
+    check_distinct(parser, "--mcu", args.mcu)
     missing = [str(p) for p in [*args.comparison, *args.mcu] if not p.exists()]
     missing += [f"{p}/aggregate.json or {p}/episodes.csv (a folder of benchmarks/compare.py --out)"
                 for p in args.comparison if p.exists() and not ((p / "aggregate.json").is_file()

@@ -36,7 +36,7 @@ import numpy as np
 
 import wmr_gym  # noqa: F401
 from wmr_gym.envs.splits import TEST_SEED
-from wmr_gym.experiments.cli import path_argument
+from wmr_gym.experiments.cli import check_distinct, path_argument
 from wmr_gym.experiments.testset import TEST_REFERENCES
 from wmr_gym.export.native import COMPILER, NativePolicy, episode_observations
 from wmr_gym.rl.policies import load_policy
@@ -175,6 +175,7 @@ def main(argv: list[str] | None = None) -> None:
                         help="instead, the largest |C - Python| action on 10,000 real observations an agent "
                              "(writes fixed_point_actions.json beside --out)")  # fmt: skip
     args = parser.parse_args(argv)
+    check_distinct(parser, "--agents", args.agents)
     if COMPILER is None and not args.error_sources:
         parser.error("no C compiler (cc or gcc) found: the export is compiled for this machine")
 

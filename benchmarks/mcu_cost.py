@@ -34,7 +34,7 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from wmr_gym.experiments.cli import path_argument
+from wmr_gym.experiments.cli import check_distinct, path_argument
 
 ROOT = Path(__file__).resolve().parents[1]
 MCU = ROOT / "benchmarks" / "mcu"
@@ -232,6 +232,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=path_argument,
                         default=ROOT / "benchmarks" / "results", help="folder for the table")
     args = parser.parse_args(argv)
+    check_distinct(parser, "--policies", args.policies)
     missing = missing_tools()
     if missing:
         parser.exit(2, f"mcu_cost.py: error: missing {', '.join(missing)}; install them with: "

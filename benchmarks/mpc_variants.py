@@ -26,7 +26,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from student_validation import measure_cells  # noqa: E402
 
 from wmr_gym.controllers.mpc import MPCWeights  # noqa: E402
-from wmr_gym.experiments.cli import path_argument, whole_number  # noqa: E402
+from wmr_gym.experiments.cli import check_distinct, path_argument, whole_number  # noqa: E402
 from wmr_gym.rl.policies import MPCPolicy  # noqa: E402
 
 VARIANTS = {  # name -> MPCController options
@@ -45,6 +45,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=path_argument,
                         default=ROOT / "benchmarks" / "results" / "deployment" / "mpc_variants")
     args = parser.parse_args(argv)
+    check_distinct(parser, "--variants", args.variants)
     import torch
 
     torch.set_num_threads(1)

@@ -40,7 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from wmr_gym.envs.splits import VALIDATION_SEED  # noqa: E402
-from wmr_gym.experiments.cli import path_argument, whole_number  # noqa: E402
+from wmr_gym.experiments.cli import check_distinct, path_argument, whole_number  # noqa: E402
 from wmr_gym.experiments.rollouts import run_vector_episodes  # noqa: E402
 from wmr_gym.rl.policies import PRETRAINED, agent_seeds, load_policy, shipped_agents  # noqa: E402
 from wmr_gym.rl.supervisor import DEFAULT_FALLBACK, Monitor, Supervised  # noqa: E402
@@ -166,6 +166,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--out", type=path_argument, default=ROOT / "benchmarks" / "results" / "supervisor")
     parser.add_argument("--figure", type=path_argument, default=ROOT / "docs" / "safety" / "takeovers.png")
     args = parser.parse_args(argv)
+    check_distinct(parser, "--agents", args.agents)
     import torch
 
     torch.set_num_threads(1)

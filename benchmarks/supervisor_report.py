@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 from deployment import DEFAULT_COMPARISONS
 
-from wmr_gym.experiments.cli import path_argument
+from wmr_gym.experiments.cli import check_distinct, path_argument
 
 ROOT = Path(__file__).resolve().parents[1]
 UNSUPERVISED = DEFAULT_COMPARISONS  # the unsupervised runs: the comparisons the deployment table joins
@@ -66,6 +66,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="the supervised comparisons' folders (default: those of docs/safety.md)")  # fmt: skip
     parser.add_argument("--out", type=path_argument, default=ROOT / "benchmarks" / "results" / "supervisor")
     args = parser.parse_args(argv)
+    check_distinct(parser, "--supervised", args.supervised)
     missing = [str(p / "episodes.csv") for p in args.supervised if not (p / "episodes.csv").exists()]
     if missing:
         parser.error(f"missing {', '.join(missing)}: run benchmarks/compare.py first (see --help)")

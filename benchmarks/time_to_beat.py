@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from wmr_gym.experiments.cli import path_argument
+from wmr_gym.experiments.cli import check_distinct, path_argument
 
 RESULTS = Path(__file__).resolve().parent / "results"
 
@@ -41,6 +41,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("agents", type=path_argument, nargs="+", help="agent folders holding seed_<k>/validation.csv")
     parser.add_argument("--out", type=path_argument, default=RESULTS / "time_to_beat.json")
     args = parser.parse_args(argv)
+    check_distinct(parser, "agents", args.agents)
     from wmr_gym.controllers.tuned import TUNED_GAINS
 
     threshold = float(json.loads(TUNED_GAINS.read_text())["smc"]["validation_return"])

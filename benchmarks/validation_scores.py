@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 from supervisor_report import iqm
 
-from wmr_gym.experiments.cli import path_argument
+from wmr_gym.experiments.cli import check_distinct, path_argument
 from wmr_gym.experiments.statistics import normalised_score
 from wmr_gym.experiments.testset import SCORE_REFERENCE
 
@@ -87,6 +87,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("candidates", type=path_argument, nargs="+", help="validation.json files of the candidates")
     parser.add_argument("--out", type=path_argument, default=None, help="write the scores to this JSON file")
     args = parser.parse_args(argv)
+    check_distinct(parser, "candidates", args.candidates)
     files = {}
     for path in [args.reference, *args.candidates]:
         try:
@@ -98,8 +99,6 @@ def main(argv: list[str] | None = None) -> int:
     if SCORE_REFERENCE not in files[args.reference]:
         parser.error(f"{args.reference} holds no {SCORE_REFERENCE}: run student_validation.py --policies "
                      f"{SCORE_REFERENCE} for the scores' reference")  # fmt: skip
-    if len(set(args.candidates)) < len(args.candidates):
-        parser.error("candidates: a file is given twice")
     candidates: dict = {}
     for path in args.candidates:
         for name, cells in files[path].items():

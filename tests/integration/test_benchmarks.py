@@ -82,13 +82,23 @@ def test_validation_scores_are_the_smcs_error_over_the_candidates_with_seeds_gro
      "--cells must be distinct, got random/none more than once"),
     ("student_fade", ["--fades", "0.3", "0.3"], "--fades must be distinct, got 0.3 more than once"),
     ("student_fade", ["--seeds", "1", "1"], "--seeds must be distinct, got 1 more than once"),
+    ("deployment", ["--comparison", str(ROOT / "docs/comparison"), f"{ROOT}/docs/comparison/"],
+     "--comparison must be distinct"),
+    ("fixed_point_loops", ["--agents", "smc", "smc"], "--agents must be distinct, got smc more than once"),
+    ("mcu_cost", ["--policies", "smc", "smc"], "--policies must be distinct, got smc more than once"),
+    ("reference_ahead", ["--leads", "20", "20"], "--leads must be distinct, got 20 more than once"),
+    ("seed_scores", [str(ROOT / "docs/comparison"), "--policies", "ppo", "ppo"], "--policies must be distinct"),
+    ("supervisor", ["--agents", "ppo", "ppo"], "--agents must be distinct, got ppo more than once"),
+    ("time_to_beat", [str(ROOT / "agents/pretrained/ppo"), f"{ROOT}/./agents/pretrained/ppo"],
+     "agents must be distinct"),
 ])  # fmt: skip
-def test_the_validation_scripts_refuse_a_repeated_candidate_before_running(script, argv, message, tmp_path, capsys):
-    """A policy, cell, fade or seed given twice would run twice and count twice: one line, exit status 2, nothing
-    written."""
+def test_the_scripts_refuse_a_repeated_candidate_before_running(script, argv, message, tmp_path, capsys):
+    """A policy, cell, fade, seed or folder given twice would run twice and count twice: one line, exit status 2,
+    nothing written."""
     import importlib
 
     sys.path.insert(0, str(ROOT / "benchmarks"))
     with pytest.raises(SystemExit) as stop:
-        importlib.import_module(script).main([*argv, "--out", str(tmp_path / "out")])
+        out = [] if script == "seed_scores" else ["--out", str(tmp_path / "out")]  # seed_scores only prints
+        importlib.import_module(script).main([*argv, *out])
     assert stop.value.code == 2 and message in capsys.readouterr().err and not (tmp_path / "out").exists()
