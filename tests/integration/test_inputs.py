@@ -458,6 +458,22 @@ def test_the_exports_command_line_refuses_any_odd_policy_in_one_line(policy, fix
     assert not out.exists() or not any(out.iterdir())
 
 
+def test_the_exports_out_must_be_a_folder_it_can_write(tmp_path, capsys):
+    """--out naming a file, or a folder that cannot be made: one line naming --out, exit status 2 (they were a
+    FileExistsError and a FileNotFoundError traceback); the file is left as it was."""
+    from wmr_gym.export.api import main
+
+    afile = tmp_path / "afile"
+    afile.write_text("mine")
+    for out, message in ((afile, "--out must name a folder (new or existing), got the file"),
+                         ("/proc/wmr-gym-cannot-make-this", "--out '/proc/wmr-gym-cannot-make-this': ")):
+        with pytest.raises(SystemExit) as stop:
+            main(["smc", "--out", str(out)])
+        err = capsys.readouterr().err
+        assert stop.value.code == 2 and message in err and "Traceback" not in err
+    assert afile.read_text() == "mine"
+
+
 def test_an_agents_seed_is_a_whole_number_named_as_such():
     from wmr_gym.rl.policies import load_policy
 

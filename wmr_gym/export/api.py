@@ -49,6 +49,8 @@ def export(spec: str, out: Path, onnx: bool = False, fixed_point: bool = False, 
     generated before anything is written, so a refused export leaves no files."""
     if not str(out).strip():
         raise ValueError("--out must name a folder, got an empty path")
+    if Path(out).exists() and not Path(out).is_dir():
+        raise ValueError(f"--out must name a folder (new or existing), got the file {str(out)!r}")
     onnx, fixed_point, supervised = (boolean(name, value) for name, value in
                                      (("onnx", onnx), ("fixed_point", fixed_point), ("supervised", supervised)))
     policy = load_policy(spec)
@@ -89,5 +91,7 @@ def main(argv: list[str] | None = None) -> None:
         written = export(args.policy, args.out, args.onnx, args.fixed_point, args.supervised)
     except ValueError as exc:  # a user error: one line, exit status 2
         parser.error(str(exc))
+    except OSError as exc:  # a folder that cannot be made or written
+        parser.error(f"--out {args.out!r}: {exc.strerror or exc}")
     for path in written:
         print(f"wrote {path}")

@@ -51,8 +51,8 @@ def generate_fixed_c(policy: Any, params: RobotParams | None = None, lost_distan
     """(header, source) of the fixed-point export of a ClassicalPolicy ("smc", "kanayama", or their tuned gains)."""
     if not isinstance(policy, ClassicalPolicy):
         raise ValueError(
-            "--fixed-point exports the classical laws (the SMC and Kanayama, paper or tuned gains), not "
-            f"{getattr(policy, 'name', policy)!r}: a trained network is exported in float32"
+            "--fixed-point exports the classical laws (the SMC and Kanayama, paper or tuned gains) and trained SB3 "
+            f"runs, not {getattr(policy, 'name', policy)!r}"
         )
     p = params or RobotParams()
     kind = classical_kind(policy)
