@@ -22,7 +22,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "agents"))
 
-from wmr_gym.experiments.cli import check_distinct, path_argument, real_number, whole_number  # noqa: E402
+from wmr_gym.experiments.cli import check_distinct, folder_argument, path_argument, real_number, whole_number  # noqa: E402
 
 _whole = whole_number
 
@@ -49,8 +49,9 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="the fit's rate falls linearly to 0 over each round (default: constant)")
     parser.add_argument("--holdout", type=_fraction, default=0.05, help="share of states held out (default 0.05)")
     parser.add_argument("--workers", type=_whole(1), default=1, help="seeds run side by side (default 1)")
-    parser.add_argument("--out", type=path_argument, default=None, help="the run folder (one seed only)")
-    parser.add_argument("--out-dir", type=path_argument, default=None, help="an agent folder: seed_<k>/ for each seed")
+    parser.add_argument("--out", type=folder_argument, default=None, help="the run folder (one seed only)")
+    parser.add_argument("--out-dir", type=folder_argument, default=None,
+                        help="an agent folder: seed_<k>/ for each seed")
     parser.add_argument("--force", action="store_true", help="distil into a folder that holds a run already")
     args = parser.parse_args(argv)
     if not args.config.exists():

@@ -26,7 +26,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from wmr_gym.experiments.cli import check_distinct, path_argument, whole_number
+from wmr_gym.experiments.cli import check_distinct, folder_argument, path_argument, whole_number
 from wmr_gym.experiments.cluster import ray_address
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -89,7 +89,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="timesteps between evaluations (train.py's; 0: none)")
     parser.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                         help="a hyper-parameter override for every trial (repeatable)")  # fmt: skip
-    parser.add_argument("--out", type=path_argument, default=ROOT / "agents" / "sweeps" / "sweep", help="sweep folder")
+    parser.add_argument("--out", type=folder_argument, default=ROOT / "agents" / "sweeps" / "sweep",
+                        help="sweep folder")
     parser.add_argument("--address", default=None, type=ray_address,
                         help="join this Ray cluster, HOST:PORT (default: start a local Ray)")
     parser.add_argument("--num-cpus", type=whole_number(1, 4096), default=None,

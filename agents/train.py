@@ -29,7 +29,7 @@ import math
 import sys
 from pathlib import Path
 
-from wmr_gym.experiments.cli import path_argument, whole_number
+from wmr_gym.experiments.cli import folder_argument, path_argument, whole_number
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "agents" / "configs"
@@ -56,7 +56,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--hyperparameter", action="append", default=[], metavar="KEY=VALUE",
                         help="override an entry of the config's section, e.g. learning_rate=1e-4 (repeatable)")
     parser.add_argument("--name", default=None)
-    parser.add_argument("--out", type=path_argument, default=None)
+    parser.add_argument("--out", type=folder_argument, default=None)
     parser.add_argument("--force", action="store_true", help="train into an --out that holds a run already")
     parser.add_argument("--init-from", type=path_argument, default=None,
                         help="start from this run folder's policy and statistics (a distilled student, say)")

@@ -25,7 +25,7 @@ import wmr_gym  # noqa: F401  (registers the ids)
 from wmr_gym.controllers import env_command_limits
 from wmr_gym.controllers.registry import REGISTRY, controller_entry
 from wmr_gym.envs.track import PAPER_INITIAL_ERROR, STARTS
-from wmr_gym.experiments.cli import path_argument, real_number, whole_number
+from wmr_gym.experiments.cli import folder_argument, path_argument, real_number, whole_number
 from wmr_gym.experiments.metrics import tracking_metrics
 from wmr_gym.experiments.plots import save_figure
 from wmr_gym.experiments.rollouts import EpisodeRecord, run_episode, simulate_ideal
@@ -47,7 +47,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--reference", choices=sorted(REFERENCES), default=None, help="default: the id's (circle)")
     parser.add_argument("--disturbance", choices=PRESETS, default=None, help="disturbance preset (default: the id's)")
     parser.add_argument("--env-id", default="WMRTrack-v0", help="registered id to run (default WMRTrack-v0)")
-    parser.add_argument("--out", type=path_argument, default=Path("out/smc"), help="folder for figures and metrics")
+    parser.add_argument("--out", type=folder_argument, default=Path("out/smc"), help="folder for figures and metrics")
     parser.add_argument("--video", type=path_argument, default=None, help="also record the run to this .mp4 or .gif")
     parser.add_argument("--video-every", type=whole_number(1, 1000), default=4,
                         help="keep one frame in this many (default 4)")

@@ -21,7 +21,7 @@ import sys
 from pathlib import Path
 
 from wmr_gym.controllers.registry import search_spaces
-from wmr_gym.experiments.cli import check_distinct, path_argument, whole_number
+from wmr_gym.experiments.cli import check_distinct, folder_argument, whole_number
 from wmr_gym.experiments.cluster import ray_address
 from wmr_gym.experiments.tuning import tune_controller
 
@@ -39,7 +39,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--concurrent", type=whole_number(1, 256), default=2, help="trials at once (default 2)")
     parser.add_argument("--address", default=None, type=ray_address,
                         help="join this Ray cluster, HOST:PORT (default: a local Ray)")
-    parser.add_argument("--out", type=path_argument,
+    parser.add_argument("--out", type=folder_argument,
                         default=ROOT / "out" / "tuning", help="folder (default out/tuning)")
     parser.add_argument("--write", action="store_true", help="ship the best gains in wmr_gym/controllers/")
     args = parser.parse_args(argv)

@@ -38,7 +38,7 @@ import numpy as np
 from gymnasium.utils.performance import benchmark_step
 
 import wmr_gym
-from wmr_gym.experiments.cli import path_argument, real_number, whole_number
+from wmr_gym.experiments.cli import folder_argument, real_number, whole_number
 
 RESULTS = Path(__file__).parent / "results"
 SIZES = (1, 16, 64, 256, 1024)
@@ -148,7 +148,7 @@ def main(argv: list[str] | None = None) -> None:
                         help="duration of each single-env round")
     parser.add_argument("--quick", action="store_true", help="the single-env comparison only")
     parser.add_argument("--profile", action="store_true")
-    parser.add_argument("--out", type=path_argument,
+    parser.add_argument("--out", type=folder_argument,
                         default=RESULTS, help="folder for bench_env.json and bench_env.png "
                         "(default benchmarks/results)")  # fmt: skip
     args = parser.parse_args(argv)

@@ -22,7 +22,7 @@ import sys
 import time
 from pathlib import Path
 
-from wmr_gym.experiments.cli import path_argument, whole_number
+from wmr_gym.experiments.cli import folder_argument, whole_number
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "agents" / "configs"
@@ -177,7 +177,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--steps", type=whole_number(1), default=None,
                         help="timed steps per setup (default 65536; small 4096)")
     parser.add_argument("--threads", type=whole_number(1, 256), default=1, help="torch threads (default 1)")
-    parser.add_argument("--out", type=path_argument, default=RESULTS, help="folder for bench_training.json and .md")
+    parser.add_argument("--out", type=folder_argument, default=RESULTS, help="folder for bench_training.json and .md")
     parser.add_argument("--gradient-step", action="store_true",
                         help="instead, the cost of one PPO gradient step with each Adam kernel and critic size "
                         "(gradient_step.json)")

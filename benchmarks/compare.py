@@ -37,7 +37,7 @@ from pathlib import Path
 
 import wmr_gym  # noqa: F401
 from wmr_gym.controllers.registry import REGISTRY
-from wmr_gym.experiments.cli import path_argument, real_number, whole_number
+from wmr_gym.experiments.cli import folder_argument, real_number, whole_number
 from wmr_gym.experiments.cluster import ray_address
 from wmr_gym.experiments.runner import SUPERVISED, check_distinct, default_policies, run
 from wmr_gym.rl.policies import shipped_agents
@@ -57,14 +57,14 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--episodes", type=whole_number(1, 1000), default=10, help="episodes per cell (default 10)")
     parser.add_argument("--seconds", type=real_number(0.0, 3600.0, low_open=True, unit="s"), default=None,
                         help="cap every cell's duration (smoke runs)")
-    parser.add_argument("--out", type=path_argument,
+    parser.add_argument("--out", type=folder_argument,
                         default=Path("out/comparison"), help="folder (default out/comparison)")
     parser.add_argument("--docs", action="store_true", help="write to docs/comparison/, the README's tables")
     parser.add_argument("--workers", type=whole_number(1, 256), default=1,
                         help="processes for the (policy, cell) tasks (default 1)")
     parser.add_argument("--ray", action="store_true", help="run the tasks on Ray (a local one, or --address)")
     parser.add_argument("--address", default=None, type=ray_address, help="with --ray: join this cluster (HOST:PORT)")
-    parser.add_argument("--cache", type=path_argument, default=None,
+    parser.add_argument("--cache", type=folder_argument, default=None,
                         help="keep each (policy, cell) result in this folder and reuse it on the next run")  # fmt: skip
     args = parser.parse_args(argv)
     if args.address and not args.ray:

@@ -19,7 +19,7 @@ import csv
 import json
 from pathlib import Path
 
-from wmr_gym.experiments.cli import check_distinct, path_argument
+from wmr_gym.experiments.cli import check_distinct, folder_argument, path_argument
 
 ROOT = Path(__file__).resolve().parents[1]
 # the later folder wins for a policy in both: docs/comparison, the whole comparison, now holds the distilled agents too
@@ -90,7 +90,7 @@ def main(argv: list[str] | None = None) -> None:
                                  ROOT / "benchmarks" / "results" / "deployment" / "mcu_envelope_top" / "mcu_cost.json",
                                  ROOT / "benchmarks" / "results" / "deployment" / "mcu_preview_top" / "mcu_cost.json",
                                  ])  # fmt: skip
-    parser.add_argument("--out", type=path_argument, default=ROOT / "docs" / "deployment")
+    parser.add_argument("--out", type=folder_argument, default=ROOT / "docs" / "deployment")
     args = parser.parse_args(argv)
     check_distinct(parser, "--comparison", args.comparison)
     check_distinct(parser, "--mcu", args.mcu)

@@ -34,7 +34,7 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from wmr_gym.experiments.cli import check_distinct, path_argument
+from wmr_gym.experiments.cli import check_distinct, folder_argument
 
 ROOT = Path(__file__).resolve().parents[1]
 MCU = ROOT / "benchmarks" / "mcu"
@@ -229,7 +229,7 @@ def static_counts(elf: Path) -> list[int | None]:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--policies", nargs="+", default=DEFAULT, help="anything wmr_gym.export takes")
-    parser.add_argument("--out", type=path_argument,
+    parser.add_argument("--out", type=folder_argument,
                         default=ROOT / "benchmarks" / "results", help="folder for the table")
     args = parser.parse_args(argv)
     check_distinct(parser, "--policies", args.policies)

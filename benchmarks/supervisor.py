@@ -40,7 +40,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from wmr_gym.envs.splits import VALIDATION_SEED  # noqa: E402
-from wmr_gym.experiments.cli import check_distinct, path_argument, whole_number  # noqa: E402
+from wmr_gym.experiments.cli import check_distinct, folder_argument, path_argument, whole_number  # noqa: E402
 from wmr_gym.experiments.rollouts import run_vector_episodes  # noqa: E402
 from wmr_gym.rl.policies import PRETRAINED, agent_seeds, load_policy, shipped_agents  # noqa: E402
 from wmr_gym.rl.supervisor import DEFAULT_FALLBACK, Monitor, Supervised  # noqa: E402
@@ -163,7 +163,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--episodes", type=whole_number(1, 10_000), default=20,
                         help="validation episodes a cell (default 20)")
     parser.add_argument("--quick", action="store_true", help="one agent, one seed, 2 episodes: the CI smoke mode")
-    parser.add_argument("--out", type=path_argument, default=ROOT / "benchmarks" / "results" / "supervisor")
+    parser.add_argument("--out", type=folder_argument, default=ROOT / "benchmarks" / "results" / "supervisor")
     parser.add_argument("--figure", type=path_argument, default=ROOT / "docs" / "safety" / "takeovers.png")
     args = parser.parse_args(argv)
     check_distinct(parser, "--agents", args.agents)

@@ -428,6 +428,36 @@ def test_every_clis_numbers_parse_or_exit_2_in_one_line(cli, data):
         assert accepted(args)
 
 
+# every folder a script writes into: (folder, module, option, the other arguments it needs)
+FOLDER_OPTIONS = [
+    ("agents", "distill", "--out", []), ("agents", "distill", "--out-dir", []),
+    ("agents", "sweep", "--out", ["--config", "agents/configs/ppo.yml"]), ("agents", "train", "--out", []),
+    ("baselines", "smc", "--out", []), ("baselines", "tune", "--out", []),
+    ("benchmarks", "bench_controllers", "--out", []), ("benchmarks", "bench_env", "--out", []),
+    ("benchmarks", "bench_sweep", "--out", []), ("benchmarks", "bench_training", "--out", []),
+    ("benchmarks", "compare", "--out", []), ("benchmarks", "compare", "--cache", []),
+    ("benchmarks", "deployment", "--out", []), ("benchmarks", "mcu_cost", "--out", []),
+    ("benchmarks", "mpc_variants", "--out", []), ("benchmarks", "reference_ahead", "--out", []),
+    ("benchmarks", "student_fade", "--out", []), ("benchmarks", "student_fade", "--write-agent", []),
+    ("benchmarks", "student_validation", "--out", ["--policies", "smc"]), ("benchmarks", "supervisor", "--out", []),
+    ("benchmarks", "supervisor_report", "--out", []),
+]
+
+
+@pytest.mark.parametrize(("folder", "module", "option", "fixed"), FOLDER_OPTIONS)
+def test_every_output_folder_refuses_an_existing_file_in_one_line(folder, module, option, fixed, tmp_path, capsys):
+    """A folder option given a file: refused by argparse before any work (it was a FileExistsError traceback when
+    the work was done and its results were to be written); the file is untouched."""
+    afile = tmp_path / "afile"
+    afile.write_text("mine")
+    with pytest.raises(SystemExit) as stop:
+        _parsed(_script(folder, module), [*fixed, option, str(afile)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert stop.value.code == 2 and err[-1] == (f"{module}.py: error: argument {option}: must name a folder (new or "
+                                                f"existing), got the file {str(afile)!r}")  # fmt: skip
+    assert afile.read_text() == "mine"
+
+
 POLICY_TEXT = st.one_of(st.text(max_size=12), st.sampled_from(["", " ", "smc ", "SMC", "mpc", "ppo/seed_99", "/",
                                                                 "agents", "../x", "smc\x00", "residual_ppo:9"]))
 

@@ -51,6 +51,15 @@ def path_argument(text: str) -> Path:
     return Path(text)
 
 
+def folder_argument(text: str) -> Path:
+    """An argparse type: a folder to write into, new or existing; ``path_argument``'s refusals, and an existing
+    file (which ``mkdir`` would meet with a FileExistsError after the work was done)."""
+    path = path_argument(text)
+    if path.exists() and not path.is_dir():
+        raise argparse.ArgumentTypeError(f"must name a folder (new or existing), got the file {text!r}")
+    return path
+
+
 def check_distinct(parser: argparse.ArgumentParser, option: str, values: list | None) -> None:
     """Refuse (one line, exit status 2) an option given the same value twice: two runs of one seed would write one
     folder, and two columns of one policy would count its episodes twice."""
@@ -59,4 +68,4 @@ def check_distinct(parser: argparse.ArgumentParser, option: str, values: list | 
         parser.error(f"{option} must be distinct, got {', '.join(repeated)} more than once")
 
 
-__all__ = ["check_distinct", "path_argument", "real_number", "whole_number"]
+__all__ = ["check_distinct", "folder_argument", "path_argument", "real_number", "whole_number"]
