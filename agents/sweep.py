@@ -101,9 +101,16 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     args = parser.parse_args(argv)
     check_distinct(parser, "--seeds", args.seeds)  # two trials of one seed would train into the same folder
     check_distinct(parser, "--config", args.config)
+    from wmr_gym.rl.training import read_configs
+
     for config in args.config:
-        if not config.exists():
-            parser.error(f"--config {config} does not exist")
+        if not config.is_file():
+            parser.error(f"--config {config} {'is not a file' if config.exists() else 'does not exist'}: give an "
+                         "rl-zoo3 YAML config (agents/configs/*.yml)")  # fmt: skip
+        try:
+            read_configs(config)
+        except ValueError as exc:
+            parser.error(f"--config {exc}")
     if args.num_cpus is not None and args.num_cpus < args.cpus_per_trial:
         parser.error(f"--num-cpus must be at least --cpus-per-trial ({args.cpus_per_trial}), got {args.num_cpus}")
     return args
@@ -112,15 +119,15 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     import ray
-    import yaml
 
     from wmr_gym.rl.policies import residual_options
+    from wmr_gym.rl.training import read_configs
 
     trials, skipped = [], []
     for config in args.config:
-        with open(config) as f:
-            sections = yaml.safe_load(f)
-        residual = residual_options(dict(sections.get("WMRTrackRandom-v0") or {})) is not None
+        sections = read_configs(config)  # read by parse_args already: a mapping
+        section = sections.get("WMRTrackRandom-v0")  # not a mapping: each trial's check below names it
+        residual = residual_options(dict(section) if isinstance(section, dict) else {}) is not None
         for seed in args.seeds:
             out = args.out / trial_name(config, args.overrides) / f"seed_{seed}"
             if finished(out):

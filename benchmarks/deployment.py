@@ -101,7 +101,11 @@ def main(argv: list[str] | None = None) -> None:
     missing += [f"{p} (a file, mcu_cost.json)" for p in args.mcu if p.is_dir()]
     if missing:
         parser.error(f"missing {', '.join(missing)}: run benchmarks/compare.py and benchmarks/mcu_cost.py first")
-    table, shares = scores(args.comparison), mcu_shares(args.mcu)
+    try:
+        table, shares = scores(args.comparison), mcu_shares(args.mcu)
+    except (ValueError, KeyError, TypeError) as exc:  # a file of another kind: name the inputs, not the line
+        parser.error(f"--comparison or --mcu holds a file of another kind ({type(exc).__name__}: {exc}): give "
+                     "folders of benchmarks/compare.py --out and mcu_cost.json files of benchmarks/mcu_cost.py")
     lines = ["| controller | seeds | RMS score IQM [95 % CI] | steady-state score IQM [95 % CI] | lost episodes | "
              "Cortex-M3, float32 | Cortex-M3, fixed point |", "|---|---|---|---|---|---|---|"]  # fmt: skip
     rows = []

@@ -102,3 +102,17 @@ def test_the_scripts_refuse_a_repeated_candidate_before_running(script, argv, me
         out = [] if script == "seed_scores" else ["--out", str(tmp_path / "out")]  # seed_scores only prints
         importlib.import_module(script).main([*argv, *out])
     assert stop.value.code == 2 and message in capsys.readouterr().err and not (tmp_path / "out").exists()
+
+
+def test_the_deployment_table_names_an_input_of_another_kind_in_one_line(tmp_path, capsys):
+    """--mcu given a JSON file that is not mcu_cost.py's (it was a TypeError traceback): one line, exit status 2."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    from deployment import main
+
+    other = tmp_path / "other.json"
+    other.write_text('{"threshold": 1}')
+    with pytest.raises(SystemExit) as stop:
+        main(["--comparison", str(ROOT / "docs" / "comparison"), "--mcu", str(other), "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert stop.value.code == 2 and "--comparison or --mcu holds a file of another kind" in err[-1]
+    assert not (tmp_path / "o").exists()

@@ -458,6 +458,39 @@ def test_every_output_folder_refuses_an_existing_file_in_one_line(folder, module
     assert afile.read_text() == "mine"
 
 
+@pytest.mark.parametrize("script", ["train", "distill", "sweep"])
+@pytest.mark.parametrize(("content", "message"), [
+    ("[1, 2]\n", "an rl-zoo3 config is a mapping of env ids to sections, got list"),
+    ("a: [\n", "cannot read the config .*: while parsing a flow node"),
+    (b"\xd0\xff\x00", "cannot read the config .*: 'utf-8' codec can't decode"),
+    ("WMRTrackRandom-v0: [1]\n", "the section 'WMRTrackRandom-v0' must be a mapping of hyperparameters, got list"),
+])  # fmt: skip
+def test_a_config_that_is_not_an_rl_zoo3_mapping_is_one_line(script, content, message, tmp_path, capsys, monkeypatch):
+    """train, distill and sweep on a YAML list, broken YAML, a binary file or a section that is not a mapping: one
+    line (the broken YAML's error was several lines, the sweep's a traceback), exit status 2, nothing run."""
+    import re
+
+    config = tmp_path / "config.yml"
+    (config.write_bytes if isinstance(content, bytes) else config.write_text)(content)
+    argv = ["--config", str(config), "--out", str(tmp_path / "out")]
+    module = _script("agents", script)
+    if script == "sweep":  # its trials' checks, before Ray: the sections are read there
+        import ray
+
+        def no_ray(*args, **kwargs):
+            raise AssertionError("Ray was started")
+
+        monkeypatch.setattr(ray, "init", no_ray)
+        argv += ["--seeds", "0"]
+    try:
+        code = module.main(argv)
+    except SystemExit as stop:
+        code = stop.code
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and re.search(message, err[-1]) and err[-1].startswith(f"{script}.py: error: "), err
+    assert not (tmp_path / "out").exists()
+
+
 POLICY_TEXT = st.one_of(st.text(max_size=12), st.sampled_from(["", " ", "smc ", "SMC", "mpc", "ppo/seed_99", "/",
                                                                 "agents", "../x", "smc\x00", "residual_ppo:9"]))
 

@@ -104,17 +104,29 @@ class TrainConfig:
                                  ("timesteps", "n_envs") else "") + f", got {value!r}")  # fmt: skip
 
 
-def load_config(path: Path, env_id: str) -> dict[str, Any]:
-    """The env's section of an rl-zoo3 hyperparameter file."""
+def read_configs(path: Path) -> dict[str, Any]:
+    """An rl-zoo3 hyperparameter file as its mapping of env ids to sections; ValueError in one line where it cannot
+    be read, is not YAML, or is not such a mapping."""
     import yaml
 
     try:
         configs = yaml.safe_load(Path(path).read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise ValueError(f"cannot read the config {path}: {exc}") from exc
-    if not isinstance(configs, dict) or env_id not in configs:
-        sections = sorted(configs) if isinstance(configs, dict) else []
-        raise ValueError(f"{path} has no section for {env_id!r}; sections: {sections}")
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+        raise ValueError(f"cannot read the config {path}: {' '.join(str(exc).split())}") from exc
+    if not isinstance(configs, dict):
+        raise ValueError(f"{path}: an rl-zoo3 config is a mapping of env ids to sections, got "
+                         f"{type(configs).__name__}")  # fmt: skip
+    return configs
+
+
+def load_config(path: Path, env_id: str) -> dict[str, Any]:
+    """The env's section of an rl-zoo3 hyperparameter file."""
+    configs = read_configs(path)
+    if env_id not in configs:
+        raise ValueError(f"{path} has no section for {env_id!r}; sections: {sorted(map(str, configs))}")
+    if not isinstance(configs[env_id], dict):
+        raise ValueError(f"{path}: the section {env_id!r} must be a mapping of hyperparameters, got "
+                         f"{type(configs[env_id]).__name__}")  # fmt: skip
     return dict(configs[env_id])
 
 
