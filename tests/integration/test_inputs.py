@@ -268,8 +268,9 @@ def test_references_refuse_what_is_not_a_path():
         ({"seeds": 3}, "seeds must be a sequence"),
         ({"seeds": [1.5]}, r"seeds\[0\] must be a whole number >= 0"),
         ({"seeds": [-1]}, r"seeds\[0\] must be a whole number >= 0"),
-        ({"max_steps": -1}, "max_steps must be a whole number >= 1"),
-        ({"max_steps": 0}, "max_steps must be a whole number >= 1"),
+        ({"max_steps": -1}, "max_steps must be a whole number in \\[1, 1000000\\]"),
+        ({"max_steps": 0}, "max_steps must be a whole number in \\[1, 1000000\\]"),
+        ({"max_steps": 10**9}, "max_steps must be a whole number in \\[1, 1000000\\], got 1000000000"),  # ran days
         ({"seeds": []}, "seeds must hold at least one seed"),
     ],
 )
@@ -279,6 +280,17 @@ def test_evaluate_refuses_bad_arguments_by_name(kwargs, message):
     arguments = {"policy": "smc", "env_id": "WMRTrack-v0", "seeds": [0], "max_steps": 5, **kwargs}
     with pytest.raises((ValueError, TypeError), match=message):
         evaluate(**arguments)
+
+
+def test_run_episode_refuses_a_negative_or_unbounded_max_steps():
+    from wmr_gym.experiments.rollouts import run_episode
+    from wmr_gym.rl.policies import load_policy
+
+    env = gym.make("WMRTrack-v0")
+    for bad in (-1, 10**9, 2.5):
+        with pytest.raises(ValueError, match="max_steps must be a whole number in \\[0, 1000000\\]"):
+            run_episode(env, load_policy("smc"), 0, max_steps=bad)
+    env.close()
 
 
 def test_evaluate_takes_whole_valued_seeds_of_any_sequence():

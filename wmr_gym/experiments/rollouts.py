@@ -15,7 +15,7 @@ from wmr_gym.envs.splits import TEST_SEED, VALIDATION_ENV_ID, VALIDATION_EPISODE
 from wmr_gym.model.checks import check_predict, predicted_action, whole
 from wmr_gym.model.kinematics import error_state, integrate_unicycle, pose_from_error
 from wmr_gym.model.references import Reference
-from wmr_gym.registration import MAX_EPISODE_STEPS, check_env_id
+from wmr_gym.registration import EPISODE_STEPS_LIMIT, MAX_EPISODE_STEPS, check_env_id
 
 
 @dataclass
@@ -72,7 +72,10 @@ def run_episode(
 ) -> EpisodeRecord:
     """Run ``policy`` (anything with SB3's ``predict``) in a WMRTrack env until it ends; record every step.
 
-    A policy with ``bind(env)`` (those of ``wmr_gym.rl.policies``) is bound to ``env`` first."""
+    A policy with ``bind(env)`` (those of ``wmr_gym.rl.policies``) is bound to ``env`` first; ``max_steps`` (at
+    most ``EPISODE_STEPS_LIMIT``: every step is recorded) cuts the episode short."""
+    if max_steps is not None:
+        max_steps = whole("max_steps", max_steps, 0, EPISODE_STEPS_LIMIT)
     if hasattr(policy, "bind"):
         policy.bind(env)
     obs, info = env.reset(seed=seed, options=options)
@@ -241,6 +244,9 @@ def evaluate(
 
         from wmr_gym.experiments.rollouts import evaluate
         results = evaluate("ppo", "WMRTrackFigure8-v0", seeds=range(5), start="paper")  # every training seed
+
+    ``max_steps`` (None: the env's 20 s) is at most 1,000,000 control periods, as the vector env's episodes: every
+    step is recorded.
     """
     import gymnasium as gym
 
@@ -264,7 +270,8 @@ def evaluate(
         raise ValueError("seeds must hold at least one seed (an evaluation of no episode has no result), got []")
     kwargs = {**dict(getattr(policy, "env_kwargs", None) or {}), **env_kwargs}
     if max_steps is not None:
-        kwargs["max_episode_steps"] = whole("max_steps", max_steps, 1)
+        # every step is recorded: the vector env's limit on an episode bounds the memory (1e9 steps ran for days)
+        kwargs["max_episode_steps"] = whole("max_steps", max_steps, 1, EPISODE_STEPS_LIMIT)
     env = gym.make(env_id, **kwargs)
     results = []
     for seed in seed_values:
