@@ -117,8 +117,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
     from wmr_gym.rl.training import resolve, train
 
-    config = train_config(args)
     try:
+        config = train_config(args)
         out = resolve(config)["out"]
         if (out / "manifest.json").exists() and not args.force:
             raise ValueError(f"{out} holds a run already: pass --force to train over it, or another --out/--name")

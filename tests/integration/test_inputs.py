@@ -282,6 +282,36 @@ def test_evaluate_refuses_bad_arguments_by_name(kwargs, message):
         evaluate(**arguments)
 
 
+@pytest.mark.parametrize(("kwargs", "message"), [
+    ({"env_id": "CartPole-v1"}, "env_id must be a WMRTrack id"),
+    ({"states_per_round": 10**12}, "states_per_round must be a whole number in \\[1, 10000000\\]"),
+    ({"n_envs": 10**6}, "n_envs must be a whole number in \\[1, 65536\\]"),
+    ({"name": ""}, "name must be None or a run name"), ({"name": "a/b"}, "name must be None or a run name"),
+    ({"name": ".."}, "name must be None or a run name"),
+])  # fmt: skip
+def test_a_distillation_and_a_run_refuse_what_would_never_finish_or_write_elsewhere(kwargs, message):
+    """DistillConfig: a foreign env, 1e12 labels a round or a million robots (accepted, then days or all the memory),
+    a name that is no folder name (an empty one wrote into agents/runs/ under the default name); TrainConfig's name
+    alike."""
+    from wmr_gym.rl.distill import DistillConfig
+    from wmr_gym.rl.training import TrainConfig
+
+    with pytest.raises(ValueError, match=message):
+        DistillConfig(config_file="agents/configs/distill_mpc.yml", **kwargs)
+    if "name" in kwargs:
+        with pytest.raises(ValueError, match=message):
+            TrainConfig(config_file="agents/configs/ppo.yml", name=kwargs["name"])
+
+
+def test_seed_spread_names_a_metric_the_rows_do_not_hold():
+    from wmr_gym.experiments.rollouts import seed_spread
+
+    rows = [{"training_seed": 0, "rms_position_error_m": 0.1}, {"training_seed": 1, "rms_position_error_m": 0.2}]
+    assert seed_spread(rows)["mean"] == pytest.approx(0.15)
+    with pytest.raises(ValueError, match="metric 'nope' is not in the rows .* hold \\['rms_position_error_m'"):
+        seed_spread(rows, metric="nope")
+
+
 def test_run_episode_refuses_a_negative_or_unbounded_max_steps():
     from wmr_gym.experiments.rollouts import run_episode
     from wmr_gym.rl.policies import load_policy

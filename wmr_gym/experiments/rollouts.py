@@ -217,6 +217,11 @@ def seed_spread(results: list[dict], metric: str = "rms_position_error_m") -> di
     seeds = sorted({row["training_seed"] for row in results if "training_seed" in row})
     if not seeds:
         raise ValueError("results must be evaluate()'s rows of an agent (with training_seed), got none")
+    missing = sorted({str(row.get("training_seed")) for row in results if metric not in row})
+    if missing:
+        numeric = sorted(k for k, v in results[0].items() if isinstance(v, (int, float)) and not isinstance(v, bool))
+        raise ValueError(f"metric {metric!r} is not in the rows (training seeds {', '.join(missing)}); the rows hold "
+                         f"{numeric}")  # fmt: skip
     means = {s: float(np.mean([row[metric] for row in results if row.get("training_seed") == s])) for s in seeds}
     values = np.array(list(means.values()))
     return {"metric": metric, "per_seed": means, "mean": float(values.mean()), "std": float(values.std()),

@@ -173,5 +173,17 @@ def check_observation(observation: Any, min_features: int, position_limit_m: flo
     return obs
 
 
-__all__ = ["REAL_TYPES", "boolean", "check_observation", "check_predict", "options_dict", "pair", "predicted_action",
-           "real", "refuse_masked", "whole"]
+def check_run_name(name: Any) -> str | None:
+    """A run's name, which becomes its folder under agents/runs/: None (the default name), or a non-empty string
+    that is one path component (no separator, NUL, "." or "..")."""
+    if name is None:
+        return None
+    if (not isinstance(name, str) or not name.strip() or name in (".", "..")
+            or any(c in name for c in ("/", "\\", "\0"))):  # fmt: skip
+        raise ValueError(f"name must be None or a run name (one folder name: no '/', '\\' or NUL, not empty), "
+                         f"got {name!r}")  # fmt: skip
+    return name
+
+
+__all__ = ["REAL_TYPES", "boolean", "check_observation", "check_predict", "check_run_name", "options_dict", "pair",
+           "predicted_action", "real", "refuse_masked", "whole"]

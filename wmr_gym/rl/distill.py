@@ -44,10 +44,12 @@ from wmr_gym.envs.splits import (
     VALIDATION_SEED,
     check_training_seeds,
 )
-from wmr_gym.model.checks import boolean, real, whole
+from wmr_gym.model.checks import boolean, check_run_name, real, whole
+from wmr_gym.registration import NUM_ENVS_LIMIT, check_env_id
 from wmr_gym.rl.manifest import BASE_FEATURES, RunManifest, run_record
 from wmr_gym.rl.run_files import ObservationNormalizer, write_safe_files
 
+MAX_STATES_PER_ROUND = 10_000_000  # every label is kept in memory, with its observation: about 2 GB at this count
 CONSTANT_VARIANCE = 1e-10  # an input whose variance is below this is constant: centred, not scaled
 EXPERTS = ("mpc", "smc", "smc_tuned", "kanayama", "kanayama_tuned")
 
@@ -99,6 +101,10 @@ class DistillConfig:
         for name, low in (("seed", 0), ("rounds", 1), ("states_per_round", 1), ("n_envs", 1), ("epochs", 1),
                           ("batch_size", 1), ("threads", 1)):  # fmt: skip
             whole(name, getattr(self, name), low)
+        whole("states_per_round", self.states_per_round, 1, MAX_STATES_PER_ROUND)
+        whole("n_envs", self.n_envs, 1, NUM_ENVS_LIMIT)
+        check_env_id(self.env_id)
+        check_run_name(self.name)
         real("learning_rate", self.learning_rate, 0.0, 1.0, low_open=True)
         real("holdout_fraction", self.holdout_fraction, 0.0, 0.5)
         boolean("learning_rate_decay", self.learning_rate_decay)

@@ -34,7 +34,7 @@ import numpy as np
 
 from wmr_gym.envs.observation import feature_names
 from wmr_gym.envs.splits import VALIDATION_ENV_ID, VALIDATION_EPISODES, VALIDATION_SEED, check_training_seeds
-from wmr_gym.model.checks import REAL_TYPES, real, whole
+from wmr_gym.model.checks import REAL_TYPES, check_run_name, real, whole
 from wmr_gym.rl.manifest import BASE_FEATURES, RunManifest, run_record
 from wmr_gym.rl.policies import residual_options
 from wmr_gym.rl.run_files import ACTIVATIONS, write_safe_files
@@ -102,6 +102,7 @@ class TrainConfig:
             if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < low):
                 raise ValueError(f"{name} must be a whole number >= {low}" + (" or None" if name in
                                  ("timesteps", "n_envs") else "") + f", got {value!r}")  # fmt: skip
+        check_run_name(self.name)
 
 
 def read_configs(path: Path) -> dict[str, Any]:
