@@ -98,11 +98,10 @@ class DistillConfig:
             raise ValueError(f"config_file must be the path of an rl-zoo3 YAML file, got {self.config_file!r}")
         if self.expert not in EXPERTS:
             raise ValueError(f"expert must be one of {list(EXPERTS)}, got {self.expert!r}")
-        for name, low in (("seed", 0), ("rounds", 1), ("states_per_round", 1), ("n_envs", 1), ("epochs", 1),
-                          ("batch_size", 1), ("threads", 1)):  # fmt: skip
-            whole(name, getattr(self, name), low)
-        whole("states_per_round", self.states_per_round, 1, MAX_STATES_PER_ROUND)
-        whole("n_envs", self.n_envs, 1, NUM_ENVS_LIMIT)
+        for name, low, high in (("seed", 0, None), ("rounds", 1, None), ("states_per_round", 1, MAX_STATES_PER_ROUND),
+                                ("n_envs", 1, NUM_ENVS_LIMIT), ("epochs", 1, None), ("batch_size", 1, None),
+                                ("threads", 1, None)):  # fmt: skip
+            whole(name, getattr(self, name), low, high)
         check_env_id(self.env_id)
         check_run_name(self.name)
         real("learning_rate", self.learning_rate, 0.0, 1.0, low_open=True)

@@ -50,7 +50,12 @@ def compose(
     """
     residual = np.asarray(residual, dtype=np.float32) * np.asarray(scale, dtype=np.float32)
     if fade_m is not None:
-        residual = residual * fade_gain(observation, fade_m, fade_start_m)[..., None]
+        if isinstance(fade_m, float) and isinstance(fade_start_m, float) and 0.0 <= fade_start_m < fade_m < np.inf:
+            # the wrappers' checked floats: compose runs every step, so the checks of fade_gain are skipped
+            gain = _gain(np.asarray(observation, dtype=np.float32), fade_m, fade_start_m)
+        else:
+            gain = fade_gain(observation, fade_m, fade_start_m)
+        residual = residual * gain[..., None]
     return np.clip(base_action + residual, -1.0, 1.0).astype(np.float32)
 
 
@@ -64,10 +69,15 @@ def fade_gain(observation: Any, fade_m: float, fade_start_m: float = 0.0) -> np.
     obs = np.asarray(observation, dtype=np.float32)
     if obs.ndim not in (1, 2) or obs.shape[-1] < 2:
         raise ValueError(f"observation must be (d,) or (N, d) with x_e and y_e first, got shape {obs.shape}")
-    distance = np.hypot(obs[..., 0], obs[..., 1])
-    if not np.all(np.isfinite(distance)):
+    if not np.all(np.isfinite(obs[..., :2])):
         raise ValueError("observation's x_e and y_e must be finite (no NaN or inf): the fade is read from them")
-    return np.clip((distance - start) / (fade - start), 0.0, 1.0)
+    return _gain(obs, fade, start)
+
+
+def _gain(obs: np.ndarray, fade_m: float, fade_start_m: float) -> np.ndarray:
+    """fade_gain's arithmetic on a float32 observation, its arguments checked (the wrappers' hot path)."""
+    distance = np.hypot(obs[..., 0], obs[..., 1])
+    return np.clip((distance - fade_start_m) / (fade_m - fade_start_m), 0.0, 1.0)
 
 
 def _check_scale(scale: Any) -> float | tuple[float, float]:
