@@ -73,6 +73,20 @@ CANDIDATES = {
     "0.65 m, or 0.05 m growth in 0.25 s past 0.45 m": Monitor(trip_position_m=0.65, watch_position_m=0.45,
                                                               trip_growth_m=0.05, growth_window_steps=25),
 }  # fmt: skip
+# the hand-back rules, on the trip rule chosen first (0.6 m, or 0.05 m growth in 0.25 s past 0.4 m): issue 40's
+# runaway was handed the robot back after every hold and left it 0.36 m away over the last 5 s
+_TRIP = {"trip_position_m": 0.6, "watch_position_m": 0.4, "trip_growth_m": 0.05, "growth_window_steps": 25}
+_FREE = {"hold_growth": 1, "probation_position_m": 10.0, "lockout_takeovers": 0}
+CANDIDATES |= {
+    "hand back after every hold (the first rule)": Monitor(**_TRIP, **_FREE),
+    "hold doubling at every takeover": Monitor(**_TRIP, **{**_FREE, "hold_growth": 2}),
+    "lock-out at the second takeover": Monitor(**_TRIP, **{**_FREE, "lockout_takeovers": 2}),
+    "shadow actions within 0.1 for 0.5 s": Monitor(**_TRIP, **{**_FREE, "agreement_steps": 50}),
+    "probation 0.15 m, lock-out at the second takeover": Monitor(**_TRIP, hold_growth=2, probation_position_m=0.15,
+                                                                 lockout_takeovers=2),
+    "probation 0.1 m, lock-out at the second takeover": Monitor(**_TRIP, hold_growth=2, probation_position_m=0.1,
+                                                                lockout_takeovers=2),
+}  # fmt: skip
 RUNAWAY_V = (-1.0, -0.5, 0.5, 1.0)  # normalised commands of the runaway grid
 RUNAWAY_W = (-1.0, -0.25, 0.0, 0.25, 1.0)
 RUNAWAY_AFTER_STEPS = (0, 300)  # runaway from the start, or after 3 s of tracking
@@ -104,7 +118,7 @@ class Runaway:
 def runaway_grid(monitor: Monitor, episodes: int) -> dict:
     """Part 1 for one monitor: takeover states, the worst error after a takeover, lost robots."""
     commands = np.array([(v, w) for v in RUNAWAY_V for w in RUNAWAY_W], dtype=np.float32)
-    takeovers, worst, lost, runs = [], 0.0, 0, 0
+    takeovers, worst, lost, runs, last_5s = [], 0.0, 0, 0, []
     for env_id, kwargs in CELLS.values():
         for after in RUNAWAY_AFTER_STEPS:
             n = len(commands) * episodes
@@ -115,12 +129,15 @@ def runaway_grid(monitor: Monitor, episodes: int) -> dict:
                 active = record.extra["fallback_active"]
                 runs += 1
                 lost += record.terminated
+                last_5s.append(float(record.position_error[-500:].mean()) if not record.terminated else 1.0)
                 starts = np.flatnonzero(active[1:] & ~active[:-1])  # sample k: the observation of the takeover
                 for k in starts:
                     takeovers.append([*record.error[k].tolist(), float(record.position_error[k])])
                 if len(starts):
                     worst = max(worst, float(record.position_error[starts[0] :].max()))
-    return {"runs": runs, "lost": int(lost), "worst_error_after_takeover_m": worst, "takeovers": takeovers}
+    return {"runs": runs, "lost": int(lost), "worst_error_after_takeover_m": worst, "takeovers": takeovers,
+            "mean_error_last_5s_m": float(np.mean(last_5s)), "runs_within_2cm_last_5s": int(np.sum(np.array(last_5s)
+                                                                                                 < 0.02))}  # fmt: skip
 
 
 def replay(monitor: Monitor, errors: list[np.ndarray]) -> np.ndarray:
@@ -193,6 +210,8 @@ def main(argv: list[str] | None = None) -> None:
             "monitor": asdict(monitor),
             "grid_runs": g["runs"], "grid_lost": g["lost"],
             "worst_error_after_takeover_m": g["worst_error_after_takeover_m"],
+            "grid_mean_error_last_5s_m": g["mean_error_last_5s_m"],
+            "grid_runs_within_2cm_last_5s": g["runs_within_2cm_last_5s"],
             "safe": g["lost"] == 0 and g["worst_error_after_takeover_m"] < SAFE_MARGIN_M,
             "lost_episodes_caught": int(np.sum(lost & (first >= 0))), "lost_episodes": int(lost.sum()),
             "altered_episodes_not_lost": int(np.sum(~lost & (first >= 0))), "episodes": len(plain),
@@ -200,10 +219,12 @@ def main(argv: list[str] | None = None) -> None:
         missed = [f"{r['agent']} seed {r['seed']} {r['cell']} #{r['episode']}"
                   for r, f in zip(plain, first, strict=True) if r["lost"] and f < 0]  # fmt: skip
         candidates[name]["lost_episodes_missed"] = missed
-    print("| monitor | grid: lost / worst error after takeover | lost caught | not-lost episodes altered |")
-    print("|---|---|---|---|")
+    print("| monitor | grid: lost / worst error after takeover | grid: last 5 s mean (mm) / runs within 2 cm | lost "
+          "caught | not-lost episodes altered |")
+    print("|---|---|---|---|---|")
     for name, c in candidates.items():
         print(f"| {name} | {c['grid_lost']} of {c['grid_runs']} / {c['worst_error_after_takeover_m']:.3f} m | "
+              f"{1000 * c['grid_mean_error_last_5s_m']:.1f} / {c['grid_runs_within_2cm_last_5s']} | "
               f"{c['lost_episodes_caught']} of {c['lost_episodes']} | {c['altered_episodes_not_lost']} of "
               f"{c['episodes'] - c['lost_episodes']} |", flush=True)  # fmt: skip
         if c["lost_episodes_missed"]:
@@ -211,8 +232,10 @@ def main(argv: list[str] | None = None) -> None:
     eligible = [n for n, c in candidates.items() if c["lost_episodes_caught"] == c["lost_episodes"]]
     if not eligible:
         raise SystemExit("no candidate monitor catches every lost validation episode")
-    # the fewest robots lost on the runaway grid, then the least interference, then the larger trip bound
+    # the fewest robots lost on the runaway grid, then the least interference, then the runaway grid's robots nearest
+    # the reference over the last 5 s (the hand-back rule), then the larger trip bound
     chosen = min(eligible, key=lambda n: (candidates[n]["grid_lost"], candidates[n]["altered_episodes_not_lost"],
+                                          round(candidates[n]["grid_mean_error_last_5s_m"], 4),
                                           -CANDIDATES[n].trip_position_m))  # fmt: skip
     supervised = validation_runs(specs, episodes, CANDIDATES[chosen])
     print(f"supervised validation runs: {time.perf_counter() - started:.0f} s", flush=True)

@@ -6,10 +6,10 @@
 Re-record only when a change is meant to alter the generated C or the comparison's numbers (then with ``--fresh``,
 and say so in the commit), or to pin new agents (without it: the other platforms' rows stay, for the agents they
 have). ``test_golden.py`` recomputes these and compares. The C is text, so its hash is platform-independent up to
-NumPy's float formatting (``repr``). The comparison rows are pinned per platform (``platform_fingerprint``: NumPy's
-SIMD paths and torch's kernels change the last bits, and a learned agent's closed loop grows them to percent in
-its chattering metrics): bit for bit on a platform with a recording, for the rows recorded there; on one without,
-the classical laws' rows (float64 NumPy, no network) to 1e-9 against any recording.
+NumPy's float formatting (``repr``). The classical laws' rows (float64 NumPy, no network) are pinned bit for bit on a
+platform with a recording (``platform_fingerprint``), to 1e-9 on one without; a learned agent's rows to the spread
+that torch's float32 kernels were measured to give (``tests/kernel_spread.py``: two CPUs with the same fingerprint
+take different MKL paths, and the closed loop grows the last bits to percent in the chattering metrics).
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = Path(__file__).parent / "data" / "golden.json"
+KERNEL_SPREAD = Path(__file__).parent / "data" / "kernel_spread.json"  # tests/kernel_spread.py's measurement
 PRETRAINED = ROOT / "agents" / "pretrained"
 LEGACY = ROOT / "agents" / "legacy"  # the single runs of the first comparison
 CLASSICAL_LAWS = ("smc", "smc_tuned", "kanayama", "kanayama_tuned", "kanayama_tuned_ahead")
@@ -108,8 +109,10 @@ def record(platform: str, previous: dict | None = None) -> dict:
     return {"c": c_digests([*CLASSICAL_LAWS, *runs]), "comparison_rows_by_platform": {platform: rows, **by_platform}}
 
 
-def rows_equal(recorded: list[dict], now: list[dict], atol: float = 0.0) -> list[str]:
-    """The differences between two lists of rows (empty if equal): keys, and numbers beyond ``atol``."""
+def rows_equal(recorded: list[dict], now: list[dict], atol: float | dict[str, dict[str, float]] = 0.0) -> list[str]:
+    """The differences between two lists of rows (empty if equal): keys, and numbers beyond ``atol``: one absolute
+    tolerance for every number, or per metric {"rtol": ..., "atol": ...} (|a - b| <= atol + rtol * |a|; a metric
+    missing from it is compared exactly)."""
     problems = []
     if len(recorded) != len(now):
         return [f"{len(now)} rows, recorded {len(recorded)}"]
@@ -120,13 +123,17 @@ def rows_equal(recorded: list[dict], now: list[dict], atol: float = 0.0) -> list
         for key, value in a.items():
             other = b[key]
             if isinstance(value, float) and isinstance(other, float):
-                same = (math.isnan(value) and math.isnan(other)) or abs(value - other) <= atol
+                if isinstance(atol, dict):
+                    bound = atol.get(key, {})
+                    allowed = bound.get("atol", 0.0) + bound.get("rtol", 0.0) * abs(value)
+                else:
+                    allowed = atol
+                same = (math.isnan(value) and math.isnan(other)) or abs(value - other) <= allowed
             else:
                 same = value == other
             if not same:
                 problems.append(f"row {k} ({a.get('policy')}, {a.get('reference')}): {key} {other!r} != {value!r}")
     return problems
-
 
 if __name__ == "__main__":
     import sys
