@@ -49,8 +49,8 @@ def supervise_c(header: str, source: str, supervised: Any) -> tuple[str, str]:
                      "HOLD_GROWTH": monitor.hold_growth, "MAX_HOLD": MAX_HOLD_STEPS,
                      "AGREEMENT_STEPS": monitor.agreement_steps, "LOCKOUT_TAKEOVERS": monitor.lockout_takeovers}
     defines += "".join(f"\n#define {name} {value}" for name, value in whole_numbers.items())
-    monitor_c = """/* the supervisor's monitor (wmr_gym.rl.supervisor.Monitor) on the position error, whether the policy's
-   action is malformed and whether it agreed with the fallback's: 1 if the fallback drives */
+    monitor_c = """/* the supervisor's monitor (wmr_gym.rl.supervisor.Monitor) on the position error, whether the
+   policy's action is malformed and whether it agreed with the fallback's: 1 if the fallback drives */
 static int monitor_step(wmr_state *s, const float *obs, int malformed, int agreeing)
 {
     float e2 = obs[0] * obs[0] + obs[1] * obs[1], e = sqrtf(e2);

@@ -224,7 +224,7 @@ class Supervised:
             self._warn(np.ones(n, dtype=bool), f"not a numeric action of shape {expected}: {what}")
             return np.zeros((n, 2), np.float32), np.ones(n, dtype=bool)
         values = values.reshape(n, 2)
-        bad = ~np.isfinite(values).all(axis=1)
+        bad: np.ndarray = np.asarray(~np.isfinite(values).all(axis=1))
         if bad.any():
             self._warn(bad, "a non-finite action")
             values = np.where(bad[:, None], np.float32(0.0), values)
