@@ -54,7 +54,8 @@ def test_the_comparisons_rows_are_unchanged(recorded, learned_tolerance, spec):
     """The classical laws' rows (float64 NumPy, no network) bit for bit where this platform's recording has them,
     else to 1e-9 against the latest recording. A learned agent's rows to the measured spread of torch's float32
     kernels (``learned_tolerance``): CPUs of one instruction set differ in the last bits of a matrix product (MKL
-    picks its path by vendor), and the closed loop grows them, most in the chattering metrics. One test per policy, so that the workers share them."""
+    picks its path by vendor), and the closed loop grows them, most in the chattering metrics. One test per policy,
+    so that the workers share them."""
     by_platform = recorded_rows(recorded)
     here, latest = platform_fingerprint(), next(iter(by_platform))
     name = _name(spec)
