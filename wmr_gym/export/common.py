@@ -118,7 +118,12 @@ def mlp_layers(policy: SB3Policy) -> tuple[list[tuple[np.ndarray, np.ndarray]], 
     layers, activations, output_clip = [], set(), None
     for k, module in enumerate(modules):
         if isinstance(module, torch.nn.Linear):
-            layers.append((module.weight.detach().cpu().numpy(), module.bias.detach().cpu().numpy()))
+            weight, bias = module.weight.detach().cpu().numpy(), module.bias.detach().cpu().numpy()
+            for name, values in (("weight", weight), ("bias", bias)):
+                if not np.isfinite(values).all():
+                    raise ValueError(f"cannot export {getattr(policy, 'name', 'the policy')}: layer {k}'s {name} "
+                                     "holds non-finite values (NaN or inf)")  # fmt: skip
+            layers.append((weight, bias))
         elif isinstance(module, (torch.nn.Tanh, torch.nn.ReLU)):
             activations.add(type(module).__name__)
         elif isinstance(module, torch.nn.Hardtanh) and k == len(modules) - 1 and module.min_val == -module.max_val:
@@ -138,6 +143,10 @@ def normalizer_constants(policy: SB3Policy) -> tuple[np.ndarray, np.ndarray, flo
     if normalizer is None:
         dim = mlp_layers(policy)[0][0][0].shape[1]
         return np.zeros(dim), np.ones(dim), 1e30
-    return (normalizer.obs_rms.mean, 1.0 / np.sqrt(normalizer.obs_rms.var + normalizer.epsilon),
-            float(normalizer.clip_obs))  # fmt: skip
+    mean, inv_std = normalizer.obs_rms.mean, 1.0 / np.sqrt(normalizer.obs_rms.var + normalizer.epsilon)
+    for name, values in (("mean", mean), ("1 / sqrt(var + epsilon)", inv_std), ("clip_obs", normalizer.clip_obs)):
+        if not np.isfinite(values).all():
+            raise ValueError(f"cannot export {getattr(policy, 'name', 'the policy')}: its normaliser's {name} holds "
+                             "non-finite values (NaN or inf)")  # fmt: skip
+    return mean, inv_std, float(normalizer.clip_obs)
 

@@ -32,7 +32,7 @@ from wmr_gym.model.checks import boolean, refuse_masked, whole
 from wmr_gym.model.params import RobotParams
 from wmr_gym.rl.manifest import DATA_FILES, RUN_FILES, RunManifest, file_sha256, run_record  # noqa: F401
 from wmr_gym.rl.residual import agent_observation, ahead_index, base_law, base_observation, compose, env_action
-from wmr_gym.rl.run_files import read_safe_files
+from wmr_gym.rl.run_files import read_safe_files, run_file
 
 OBSERVATION_KWARGS = ("extra_observations",)  # the env arguments a trained agent's observation layout depends on
 
@@ -170,8 +170,11 @@ class SB3Policy:
 
     def __init__(self, run_dir: Path, trusted: bool = False) -> None:
         run_dir = Path(run_dir)
+        if run_dir.is_symlink() and run_dir.resolve().parent != run_dir.absolute().parent.resolve():
+            raise ValueError(f"{run_dir} is a symlink to {run_dir.resolve()}, another folder's run: give that folder "
+                             "itself")  # fmt: skip
         if (run_dir / "manifest.json").exists():  # agents/train.py
-            manifest = RunManifest.read(run_dir / "manifest.json")
+            manifest = RunManifest.read(run_file(run_dir, "manifest.json", "manifest"))
         else:  # rl-zoo3
             manifest = zoo_manifest(run_dir)
         if manifest.source == "rl-zoo3":  # rl-zoo3 records no checksums: only the statistics' presence is checked
@@ -189,8 +192,14 @@ class SB3Policy:
             self.model: Any = _LoadedModel(policy)
             if manifest.normalized and self.normalizer is None:
                 raise ValueError(f"{run_dir} was trained with VecNormalize but its normalizer.npz is missing")
+            if self.normalizer is not None and self.normalizer.norm_obs != manifest.normalized:
+                raise ValueError(f"{run_dir}: normalizer.npz says norm_obs={self.normalizer.norm_obs}, but the "
+                                 f"manifest says normalized={manifest.normalized}")  # fmt: skip
         elif trusted:
             self.model, self.normalizer = self._load_pickled(run_dir, manifest)
+            if manifest.normalized and self.normalizer is None:
+                raise ValueError(f"{run_dir} was trained with VecNormalize but its {manifest.statistics_file} is "
+                                 "missing")  # fmt: skip
         else:
             raise ValueError(
                 f"{run_dir} holds its policy only as pickled files (model.zip, vecnormalize.pkl), and loading them "
@@ -239,16 +248,20 @@ class SB3Policy:
         so only for trusted folders (continuing training needs the whole model, optimiser state included)."""
         from stable_baselines3 import PPO, SAC
 
-        model_path = run_dir / manifest.model_file
+        model_path = run_file(run_dir, manifest.model_file, "model_file")
         algorithms = {"ppo": PPO, "sac": SAC}
         try:
             model = algorithms[manifest.algo].load(model_path, device="cpu")  # type: ignore[attr-defined]  # PPO and SAC, both BaseAlgorithm
             model.policy.set_training_mode(False)  # once, instead of at every predict
         except Exception as exc:  # a truncated or foreign zip: SB3 and zipfile raise many kinds
             raise ValueError(f"cannot load {model_path} as a {manifest.algo} model: {exc}") from exc
+        if not isinstance(model, algorithms[manifest.algo]):
+            raise ValueError(f"{model_path} holds a {type(model).__name__} model, but the manifest says "
+                             f"algo={manifest.algo!r}")  # fmt: skip
         normalizer = None
         statistics = run_dir / manifest.statistics_file
-        if statistics.exists():
+        if statistics.exists() or statistics.is_symlink():
+            statistics = run_file(run_dir, manifest.statistics_file, "statistics_file")
             try:
                 with open(statistics, "rb") as f:
                     normalizer = pickle.load(f)  # noqa: S301  (trusted: a VecNormalize without its venv)
@@ -267,8 +280,13 @@ class SB3Policy:
             return
         # a data-only copy (the wheel's agents) leaves the pickled files out: its data files are all there
         data_only = "policy.pt" in recorded and all((run_dir / n).exists() for n in DATA_FILES if n in recorded)
+        for named, value in (("model_file", manifest.model_file), ("statistics_file", manifest.statistics_file)):
+            if (run_dir / value).exists() or (run_dir / value).is_symlink():  # inside the folder, a regular file
+                run_file(run_dir, value, named)
         for name in (*RUN_FILES, *DATA_FILES):
             path = run_dir / name
+            if path.exists() or path.is_symlink():
+                run_file(run_dir, name)
             if name in recorded and not path.exists() and not (data_only and name in RUN_FILES):
                 raise ValueError(f"{path} is missing (the manifest records it)")
             if path.exists() and name not in recorded:

@@ -19,7 +19,10 @@ the one SB3 loads (the same class, arguments and weights).
 from __future__ import annotations
 
 import json
+import os
+import stat
 import sys
+import zipfile
 from pathlib import Path
 from typing import Any
 
@@ -30,6 +33,54 @@ POLICY_CLASSES = ("ActorCriticPolicy", "SACPolicy")
 ACTIVATIONS = ("Tanh", "ReLU", "ELU", "LeakyReLU", "SiLU", "GELU", "Sigmoid", "Identity")
 OPTIMIZERS = ("Adam", "AdamW", "RMSprop", "SGD")
 EXTRACTORS = ("FlattenExtractor",)
+MAX_FILE_BYTES = 256 * 2**20  # the largest file a run folder may hold (the shipped ones are under 2 MiB)
+MAX_LAYER_WIDTH = 4096  # policy.json's net_arch: a layer's width, and how many layers
+MAX_LAYERS = 16
+
+
+def run_file(run_dir: Path, name: str, what: str = "file") -> Path:
+    """``run_dir / name`` once it is safe to read: ``name`` resolves (symlinks followed) inside ``run_dir``, and it
+    is a regular file of at most ``MAX_FILE_BYTES`` (a named pipe would hang the reader, /dev/zero fill memory).
+    ValueError naming the file otherwise; FileNotFoundError if it does not exist."""
+    run_dir = Path(run_dir)
+    path = run_dir / name
+    if Path(name).is_absolute() or not path.resolve().is_relative_to(run_dir.resolve()):
+        raise ValueError(f"{run_dir}: the {what} {name!r} lies outside the run folder (a run folder's files must "
+                         "be inside it, symlinks included)")  # fmt: skip
+    try:
+        info = os.stat(path)
+    except FileNotFoundError:
+        raise
+    except OSError as exc:
+        raise ValueError(f"cannot read the {what} {path}: {exc.strerror or exc}") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise ValueError(f"the {what} {path} is not a regular file (a pipe, device or folder is not read)")
+    if info.st_size > MAX_FILE_BYTES:
+        raise ValueError(f"the {what} {path} is {info.st_size / 2**20:.0f} MiB, more than a run folder's file may be "
+                         f"({MAX_FILE_BYTES // 2**20} MiB)")  # fmt: skip
+    return path
+
+
+def read_json(path: Path, what: str) -> Any:
+    """The JSON in ``path`` (checked with ``run_file`` by the caller); ValueError naming it if it cannot be read,
+    is not JSON or is nested too deeply to parse."""
+    try:
+        return json.loads(Path(path).read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+        reason = "nested too deeply" if isinstance(exc, RecursionError) else exc
+        raise ValueError(f"cannot read the {what} {path}: {reason}") from None
+
+
+def _check_net_arch(value: Any, where: str) -> None:
+    """policy.json's net_arch: a list of layer widths (or SB3's dict of them), each a whole number in
+    [1, MAX_LAYER_WIDTH], at most MAX_LAYERS a list, refused before anything is allocated."""
+    lists = list(value.values()) if isinstance(value, dict) else [value]
+    for widths in lists:
+        if not isinstance(widths, list) or len(widths) > MAX_LAYERS or not all(
+            isinstance(w, int) and not isinstance(w, bool) and 1 <= w <= MAX_LAYER_WIDTH for w in widths
+        ):
+            raise ValueError(f"{where}: net_arch must be a list of at most {MAX_LAYERS} layer widths, each a whole "
+                             f"number in [1, {MAX_LAYER_WIDTH}] (or a dict of such lists), got {value!r}")  # fmt: skip
 
 
 class RunningStatistics:
@@ -72,10 +123,16 @@ def _space_from_json(data: Any, where: str) -> Any:
 
     if not (isinstance(data, dict) and data.get("type") == "Box" and data.get("dtype") == "float32"):
         raise ValueError(f"{where}: a space must be a float32 Box, got {data!r}")
-    low, high = np.array(data["low"], np.float32), np.array(data["high"], np.float32)
-    shape = tuple(int(n) for n in data["shape"])
+    try:
+        low, high = np.array(data["low"], np.float32), np.array(data["high"], np.float32)
+        shape = tuple(int(n) for n in data["shape"])
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ValueError(f"{where}: a space's low, high and shape must be lists of numbers: {exc}") from None
     if low.shape != shape or high.shape != shape:
         raise ValueError(f"{where}: the bounds' shapes {low.shape}, {high.shape} are not {shape}")
+    if np.isnan(low).any() or np.isnan(high).any() or not (low <= high).all():
+        raise ValueError(f"{where}: a space's bounds must be numbers (infinite allowed, NaN not) with low <= high, "
+                         f"got low {low.tolist()}, high {high.tolist()}")  # fmt: skip
     return spaces.Box(low, high, shape, np.float32)
 
 
@@ -127,6 +184,8 @@ def build_policy(spec: Any, where: str) -> Any:
     if not (isinstance(spec, dict) and spec.get("class") in POLICY_CLASSES and isinstance(spec.get("kwargs"), dict)):
         raise ValueError(f"{where}: must hold a policy class of {list(POLICY_CLASSES)} and its kwargs")
     kwargs = dict(spec["kwargs"])
+    if "net_arch" in kwargs:
+        _check_net_arch(kwargs["net_arch"], where)
     for key in ("observation_space", "action_space"):
         kwargs[key] = _space_from_json(kwargs.get(key), where)
     for key in _class_names():
@@ -162,31 +221,53 @@ def read_safe_files(run_dir: Path) -> tuple[Any, ObservationNormalizer | None]:
 
     run_dir = Path(run_dir)
     where = str(run_dir / "policy.json")
-    try:
-        spec = json.loads((run_dir / "policy.json").read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ValueError(f"cannot read {where}: {exc}") from exc
+    spec = read_json(run_file(run_dir, "policy.json"), "policy description")
     policy = build_policy(spec, where)
+    weights = run_file(run_dir, "policy.pt", "weights")
     try:
-        state = torch.load(run_dir / "policy.pt", map_location="cpu", weights_only=True)
+        state = torch.load(weights, map_location="cpu", weights_only=True)
         policy.load_state_dict(state)
     except Exception as exc:  # a foreign or truncated file: torch raises many kinds
-        raise ValueError(f"cannot load the weights {run_dir / 'policy.pt'} into {spec['class']}: {exc}") from exc
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ValueError(f"cannot load the weights {weights} into {spec['class']}: {reason}") from None
+    for name, tensor in state.items():
+        if not bool(torch.isfinite(tensor).all()):
+            raise ValueError(f"{weights}: the tensor {name!r} holds non-finite values (NaN or inf)")
     policy.set_training_mode(False)
     normalizer = None
     if (run_dir / "normalizer.npz").exists():
-        try:
-            with np.load(run_dir / "normalizer.npz", allow_pickle=False) as data:
-                mean, var = np.asarray(data["mean"], np.float64), np.asarray(data["var"], np.float64)
-                normalizer = ObservationNormalizer(mean, var, float(data["epsilon"]), float(data["clip_obs"]),
-                                                   bool(data["norm_obs"]))  # fmt: skip
-        except (OSError, KeyError, ValueError) as exc:
-            raise ValueError(f"cannot read the statistics {run_dir / 'normalizer.npz'}: {exc}") from exc
-        expected = policy.observation_space.shape
-        if normalizer.obs_rms.mean.shape != expected or normalizer.obs_rms.var.shape != expected:
-            raise ValueError(f"{run_dir / 'normalizer.npz'}: statistics of shape {normalizer.obs_rms.mean.shape}, "
-                             f"but the policy takes observations of shape {expected}")  # fmt: skip
+        normalizer = read_normalizer(run_file(run_dir, "normalizer.npz", "statistics"), policy.observation_space.shape)
     return policy, normalizer
+
+
+def read_normalizer(path: Path, expected: tuple[int, ...]) -> ObservationNormalizer:
+    """normalizer.npz's statistics for observations of shape ``expected``, checked: real and finite, the variance
+    positive, epsilon and clip_obs positive; ValueError naming the file and the field otherwise."""
+    fields = {}
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            if not isinstance(data, np.lib.npyio.NpzFile):
+                raise ValueError("not an .npz archive")
+            for key in ("mean", "var", "epsilon", "clip_obs", "norm_obs"):
+                fields[key] = np.asarray(data[key])
+    except (OSError, KeyError, ValueError, EOFError, TypeError, AttributeError, zipfile.BadZipFile) as exc:
+        raise ValueError(f"cannot read the statistics {path}: {exc or type(exc).__name__}") from None
+    for key in ("mean", "var", "epsilon", "clip_obs"):
+        if fields[key].dtype.kind not in "fiu" or not np.isfinite(fields[key]).all():
+            raise ValueError(f"{path}: {key} must hold finite real numbers, got {fields[key]!r}")
+    if fields["norm_obs"].dtype != np.bool_ or fields["norm_obs"].shape != ():
+        raise ValueError(f"{path}: norm_obs must be a boolean, got {fields['norm_obs']!r}")
+    for key in ("epsilon", "clip_obs"):
+        if fields[key].shape != () or float(fields[key]) <= 0:
+            raise ValueError(f"{path}: {key} must be one positive number, got {fields[key]!r}")
+    mean, var = fields["mean"].astype(np.float64), fields["var"].astype(np.float64)
+    if mean.shape != expected or var.shape != expected:
+        raise ValueError(f"{path}: statistics of shape {mean.shape}, but the policy takes observations of shape "
+                         f"{expected}")  # fmt: skip
+    if not (var > 0).all():
+        raise ValueError(f"{path}: var must be positive, got {var.tolist()}")
+    return ObservationNormalizer(mean, var, float(fields["epsilon"]), float(fields["clip_obs"]),
+                                 bool(fields["norm_obs"]))  # fmt: skip
 
 
 def convert(run_dir: Path) -> list[Path]:
