@@ -134,15 +134,14 @@ def _zoo_yaml(path: Path) -> Any:
     """rl-zoo3's YAML files, which tag their mappings as OrderedDicts: read them without running any other code."""
     import yaml
 
-    class Loader(yaml.SafeLoader):
-        pass
-
     def ordered_dict(loader, node):
         return dict(loader.construct_sequence(node.value[0], deep=True)) if node.value else {}
 
-    Loader.add_constructor("tag:yaml.org,2002:python/object/apply:collections.OrderedDict", ordered_dict)
+    from wmr_gym.rl.run_files import load_yaml
+
+    tag = "tag:yaml.org,2002:python/object/apply:collections.OrderedDict"
     try:
-        return yaml.load(Path(path).read_text(), Loader=Loader)  # noqa: S506 - a SafeLoader with one more tag
+        return load_yaml(Path(path).read_text(), str(path), {tag: ordered_dict})
     except (OSError, yaml.YAMLError) as exc:
         raise ValueError(f"cannot read the rl-zoo3 file {path}: {exc}") from exc
 

@@ -71,7 +71,68 @@ def read_json(path: Path, what: str) -> Any:
         raise ValueError(f"cannot read the {what} {path}: {reason}") from None
 
 
-def _check_net_arch(value: Any, where: str) -> None:
+MAX_YAML_ALIASES = 100  # a config's aliases (&anchor / *alias), and the nodes it expands to
+MAX_YAML_NODES = 100_000
+
+
+def load_yaml(text: str, where: str, constructors: dict[str, Any] | None = None) -> Any:
+    """YAML with SafeLoader's types only (and ``constructors``: tag -> function), refusing a document with more than
+    ``MAX_YAML_ALIASES`` aliases or one that expands to more than ``MAX_YAML_NODES`` nodes (a "billion laughs"
+    document nests aliases to expand exponentially) before it is constructed. ValueError naming ``where``."""
+    import yaml
+
+    class Loader(yaml.SafeLoader):
+        pass
+
+    for tag, function in (constructors or {}).items():
+        Loader.add_constructor(tag, function)
+    loader = Loader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        sizes: dict[int, int] = {}
+
+        def expanded(n: Any) -> int:  # nodes reached, an alias counted as often as it is used
+            if id(n) in sizes:
+                return sizes[id(n)]
+            children = n.value if isinstance(n, yaml.SequenceNode) else (
+                [x for pair in n.value for x in pair] if isinstance(n, yaml.MappingNode) else [])  # fmt: skip
+            sizes[id(n)] = 1 + sum(expanded(c) for c in children)
+            return sizes[id(n)]
+
+        total = expanded(node)
+        aliases = sum(1 for n in _yaml_nodes(node) if n[1])
+        if aliases > MAX_YAML_ALIASES or total > MAX_YAML_NODES:
+            raise ValueError(f"{where}: the YAML uses {aliases} aliases and expands to {total} nodes (at most "
+                             f"{MAX_YAML_ALIASES} and {MAX_YAML_NODES}): refused before it is read")  # fmt: skip
+        return loader.construct_document(node)
+    except RecursionError:
+        raise ValueError(f"{where}: the YAML is nested too deeply") from None
+    finally:
+        loader.dispose()
+
+
+def _yaml_nodes(root: Any) -> list[tuple[Any, bool]]:
+    """Every (node, whether this occurrence is an alias: a node met before) of a composed YAML document."""
+    import yaml
+
+    seen: set[int] = set()
+    out, stack = [], [root]
+    while stack:
+        node = stack.pop()
+        out.append((node, id(node) in seen))
+        if id(node) in seen:
+            continue
+        seen.add(id(node))
+        if isinstance(node, yaml.SequenceNode):
+            stack.extend(node.value)
+        elif isinstance(node, yaml.MappingNode):
+            stack.extend(x for pair in node.value for x in pair)
+    return out
+
+
+def check_net_arch(value: Any, where: str) -> None:
     """policy.json's net_arch: a list of layer widths (or SB3's dict of them), each a whole number in
     [1, MAX_LAYER_WIDTH], at most MAX_LAYERS a list, refused before anything is allocated."""
     lists = list(value.values()) if isinstance(value, dict) else [value]
@@ -185,7 +246,7 @@ def build_policy(spec: Any, where: str) -> Any:
         raise ValueError(f"{where}: must hold a policy class of {list(POLICY_CLASSES)} and its kwargs")
     kwargs = dict(spec["kwargs"])
     if "net_arch" in kwargs:
-        _check_net_arch(kwargs["net_arch"], where)
+        check_net_arch(kwargs["net_arch"], where)
     for key in ("observation_space", "action_space"):
         kwargs[key] = _space_from_json(kwargs.get(key), where)
     for key in _class_names():

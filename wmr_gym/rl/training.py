@@ -110,8 +110,10 @@ def read_configs(path: Path) -> dict[str, Any]:
     be read, is not YAML, or is not such a mapping."""
     import yaml
 
+    from wmr_gym.rl.run_files import load_yaml
+
     try:
-        configs = yaml.safe_load(Path(path).read_text())
+        configs = load_yaml(Path(path).read_text(), str(path))
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
         raise ValueError(f"cannot read the config {path}: {' '.join(str(exc).split())}") from exc
     if not isinstance(configs, dict):
@@ -187,6 +189,7 @@ def split_config(config: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]
     return run, algo
 
 
+SUITE_WRAPPERS = ("wmr_gym.rl.residual.ResidualControl",)  # the env_wrapper names a config may give
 SCHEDULED = ("learning_rate", "clip_range")  # the entries rl-zoo3 lets decay linearly: "lin_<initial value>"
 
 SET_BY_TRAIN = ("policy", "env", "seed", "verbose", "device", "tensorboard_log", "_init_setup_model")
@@ -235,7 +238,7 @@ def check_algo_kwargs(algo: str, kwargs: dict[str, Any], n_envs: int) -> dict[st
             if key in checked:
                 real(key, checked[key], bottom, top, low_open=low_open)
         for key in ("clip_range", "learning_rate"):  # a number here; a lin_ schedule was parsed already
-            if isinstance(checked.get(key), REAL_TYPES):  # bools too: real() refuses them
+            if key in checked and not callable(checked[key]):  # bools, lists and strings too: real() refuses them
                 real(key, checked[key], 0.0, 10.0, low_open=True)
         entropy = checked.get("ent_coef")
         if isinstance(entropy, str) and algo == "sac":  # SAC's learnt coefficient: "auto" or "auto_<initial>"
@@ -273,6 +276,14 @@ def check_run_keys(algo: str, run: dict[str, Any], algo_kwargs: dict[str, Any]) 
         unknown = sorted(str(k) for k in normalize if k not in allowed)
         if unknown:
             raise ValueError(f"normalize takes VecNormalize's options {allowed}, got {unknown}")
+        for key, value in normalize.items():
+            flag = key in ("norm_obs", "norm_reward")
+            if key == "norm_obs_keys":
+                continue
+            if (flag and not isinstance(value, bool)) or (not flag and (isinstance(value, bool) or not isinstance(
+                    value, REAL_TYPES) or not (math.isfinite(value) and value > 0))):  # fmt: skip
+                raise ValueError(f"normalize: {key} must be {'true or false' if flag else 'a positive number'}, got "
+                                 f"{value!r}")  # fmt: skip
     elif not isinstance(normalize, bool):
         raise ValueError(f"normalize must be true, false or a mapping of VecNormalize's options, got {normalize!r}")
     env_kwargs = run.get("env_kwargs")
@@ -285,10 +296,19 @@ def check_run_keys(algo: str, run: dict[str, Any], algo_kwargs: dict[str, Any]) 
                 isinstance(k, str) and (v is None or isinstance(v, dict)) for k, v in w.items())) for w in wrappers)):
         raise ValueError(f"env_wrapper must be rl-zoo3's list of wrapper names or {{name: options}}, got "
                          f"{run['env_wrapper']!r}")  # fmt: skip
+    for wrapper in wrappers or []:
+        name = wrapper if isinstance(wrapper, str) else next(iter(wrapper))
+        if name not in SUITE_WRAPPERS:
+            raise ValueError(f"env_wrapper: {name!r} is not one of the suite's wrappers {list(SUITE_WRAPPERS)} (no "
+                             "other module is imported from a config)")  # fmt: skip
     policy_kwargs = algo_kwargs.get("policy_kwargs")
     if policy_kwargs is not None:
         if not isinstance(policy_kwargs, dict):
             raise ValueError(f"policy_kwargs must be a mapping of the policy's arguments, got {policy_kwargs!r}")
+        if "net_arch" in policy_kwargs:
+            from wmr_gym.rl.run_files import check_net_arch
+
+            check_net_arch(policy_kwargs["net_arch"], "policy_kwargs")
         from stable_baselines3.common.policies import ActorCriticPolicy
         from stable_baselines3.sac.policies import SACPolicy
 
