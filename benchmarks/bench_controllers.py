@@ -20,7 +20,7 @@ import gymnasium as gym
 import numpy as np
 
 import wmr_gym  # noqa: F401
-from wmr_gym.experiments.cli import folder_argument
+from wmr_gym.experiments.cli import folder_argument, fresh_out
 from wmr_gym.rl.policies import MPCPolicy, load_policy
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -60,10 +60,12 @@ def time_controller(name: str, policy) -> dict:
 
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", type=folder_argument, default=ROOT / "benchmarks" / "results",
+    parser.add_argument("--out", type=folder_argument, default=None,
                         help="folder for controllers.json and controllers.md (default benchmarks/results)")  # fmt: skip
     parser.add_argument("--no-ipopt", action="store_true", help="skip the IPOPT variant (about a minute)")
     args = parser.parse_args(argv)
+    if args.out is None:  # a new folder: never over a tracked result
+        args.out = fresh_out("bench_controllers", ROOT)
     runs = [("mpc (RTI, qrqp)", MPCPolicy())]
     if not args.no_ipopt:
         runs.append(("mpc (IPOPT)", MPCPolicy(solver="ipopt")))

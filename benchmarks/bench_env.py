@@ -38,9 +38,9 @@ import numpy as np
 from gymnasium.utils.performance import benchmark_step
 
 import wmr_gym
-from wmr_gym.experiments.cli import folder_argument, real_number, whole_number
+from wmr_gym.experiments.cli import folder_argument, fresh_out, real_number, whole_number
 
-RESULTS = Path(__file__).parent / "results"
+ROOT = Path(__file__).resolve().parents[1]
 SIZES = (1, 16, 64, 256, 1024)
 ASYNC_MAX = 16
 
@@ -149,9 +149,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--quick", action="store_true", help="the single-env comparison only")
     parser.add_argument("--profile", action="store_true")
     parser.add_argument("--out", type=folder_argument,
-                        default=RESULTS, help="folder for bench_env.json and bench_env.png "
-                        "(default benchmarks/results)")  # fmt: skip
+                        default=None, help="folder for bench_env.json and bench_env.png "
+                        "(default: a new out/bench_env-<time>)")  # fmt: skip
     args = parser.parse_args(argv)
+    if args.out is None:  # a new folder: never over a tracked result
+        args.out = fresh_out("bench_env", ROOT)
 
     wmr, pendulum = [], []
     for _ in range(args.rounds):

@@ -19,7 +19,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from wmr_gym.experiments.cli import folder_argument, path_argument, whole_number
+from wmr_gym.experiments.cli import folder_argument, fresh_out, path_argument, whole_number
 
 ROOT = Path(__file__).resolve().parents[1]
 SWEEP = ROOT / "agents" / "sweep.py"
@@ -47,8 +47,11 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--config", type=path_argument, default=ROOT / "agents" / "configs" / "ppo.yml")
     parser.add_argument("--timesteps", type=whole_number(1), default=300_000, help="training steps per trial")
-    parser.add_argument("--out", type=folder_argument, default=ROOT / "benchmarks" / "results", help="output folder")
+    parser.add_argument("--out", type=folder_argument, default=None,
+                        help="output folder (default: a new out/bench_sweep-<time>)")
     args = parser.parse_args(argv)
+    if args.out is None:  # a new folder: never over a tracked result
+        args.out = fresh_out("bench_sweep", ROOT)
     if not args.config.is_file():
         parser.error(f"--config {args.config} does not exist")
     with tempfile.TemporaryDirectory() as tmp:

@@ -22,11 +22,10 @@ import sys
 import time
 from pathlib import Path
 
-from wmr_gym.experiments.cli import folder_argument, whole_number
+from wmr_gym.experiments.cli import folder_argument, fresh_out, whole_number
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "agents" / "configs"
-RESULTS = Path(__file__).resolve().parent / "results"
 SHIPPED = ("ppo", "residual_ppo", "ppo_feedforward", "ppo_feedforward_speed", "residual_ppo_tuned_frames")
 # the faster setups, on the headline configs: large vectorised rollouts, large minibatches, fewer epochs
 FAST = {
@@ -174,14 +173,17 @@ def table(rows: list[dict]) -> str:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--small", action="store_true", help="a few thousand steps per setup, fewer setups (CI)")
-    parser.add_argument("--steps", type=whole_number(1), default=None,
+    parser.add_argument("--steps", type=whole_number(1, 10_000_000), default=None,
                         help="timed steps per setup (default 65536; small 4096)")
     parser.add_argument("--threads", type=whole_number(1, 256), default=1, help="torch threads (default 1)")
-    parser.add_argument("--out", type=folder_argument, default=RESULTS, help="folder for bench_training.json and .md")
+    parser.add_argument("--out", type=folder_argument, default=None,
+                        help="folder for bench_training.json and .md (default: a new out/bench_training-<time>)")
     parser.add_argument("--gradient-step", action="store_true",
                         help="instead, the cost of one PPO gradient step with each Adam kernel and critic size "
                         "(gradient_step.json)")
     args = parser.parse_args(argv)
+    if args.out is None:  # a new folder: never over a tracked result
+        args.out = fresh_out("bench_training", ROOT)
     steps = args.steps if args.steps is not None else (4096 if args.small else 65536)
     import wmr_gym  # noqa: F401
 

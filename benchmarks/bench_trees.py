@@ -18,9 +18,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-from wmr_gym.experiments.cli import path_argument, real_number, whole_number
+from wmr_gym.experiments.cli import fresh_out, path_argument, real_number, whole_number
 
-RESULTS = Path(__file__).resolve().parent / "results"
+ROOT = Path(__file__).resolve().parents[1]
 PROBE = r"""
 import json, time
 import gymnasium as gym, numpy as np
@@ -54,8 +54,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rounds", type=whole_number(1, 10_000), default=5, help="rounds per tree (default 5)")
     parser.add_argument("--seconds", type=real_number(0.0, 3600.0, low_open=True, unit="s"), default=1.0,
                         help="seconds per figure and round (default 1)")
-    parser.add_argument("--out", type=path_argument, default=RESULTS / "bench_trees.json")
+    parser.add_argument("--out", type=path_argument, default=None)
     args = parser.parse_args(argv)
+    if args.out is None:  # a new folder: never over a tracked result
+        args.out = fresh_out("bench_trees", ROOT) / "bench_trees.json"
     for tree in (args.before, args.after):
         if not (tree / "wmr_gym" / "__init__.py").exists():
             parser.error(f"{tree} holds no wmr_gym package")

@@ -74,8 +74,15 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     specs = args.policies or default_policies(PRETRAINED)
     for spec in specs:
         inner = spec.removeprefix(SUPERVISED)
-        if inner not in REGISTRY and inner not in shipped_agents() and not Path(inner).is_dir():
+        if not inner.strip() or (inner not in REGISTRY and inner not in shipped_agents() and not Path(inner).is_dir()):
             parser.error(f"--policies: {spec!r} is neither a controller {list(REGISTRY)}, a shipped agent nor a folder")
+        if args.policies and inner not in REGISTRY and inner not in shipped_agents():  # a folder: readable?
+            from wmr_gym.rl.policies import load_policy
+
+            try:
+                load_policy(inner)
+            except (ValueError, TypeError, FileNotFoundError) as exc:
+                parser.error(f"--policies: {spec!r}: {str(exc).splitlines()[0]}")
     if args.supervised:  # the classical laws stay as they are: they are the fallbacks
         if all(s in REGISTRY for s in specs):
             parser.error("--supervised runs the learned agents among --policies under the supervisor, and "

@@ -17,9 +17,10 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
 from pathlib import Path
 
-from wmr_gym.experiments.cli import check_distinct, folder_argument, path_argument
+from wmr_gym.experiments.cli import check_distinct, folder_argument, fresh_out, path_argument
 
 ROOT = Path(__file__).resolve().parents[1]
 # the later folder wins for a policy in both: docs/comparison, the whole comparison, now holds the distilled agents too
@@ -38,6 +39,14 @@ DEFAULT_COMPARISONS = [ROOT / "benchmarks" / "results" / "deployment" / "compari
 FIXED_SUFFIX = " (fixed point)"
 
 
+def finite_number(value: object, where: str) -> float:
+    """``value`` if it is a finite real number; ValueError naming ``where`` otherwise (a NaN would print as a
+    score)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ValueError(f"{where} must be a finite number, got {value!r}")
+    return float(value)
+
+
 def scores(folders: list[Path]) -> dict[str, dict]:
     """policy -> rms, steady_state (IQM and 95 % interval), lost episodes and episodes, training seeds."""
     table: dict[str, dict] = {}
@@ -51,6 +60,9 @@ def scores(folders: list[Path]) -> dict[str, dict]:
                 counts[1] += 1
         for policy, rms in aggregate["rms"]["aggregate"].items():
             steady = aggregate["steady_state"]["aggregate"][policy]
+            for metric, entry in (("rms", rms), ("steady_state", steady)):
+                for field in ("iqm", "iqm_ci_low", "iqm_ci_high"):
+                    finite_number(entry[field], f"{folder / 'aggregate.json'}: {policy}'s {metric} {field}")
             table[policy] = {"rms": [rms["iqm"], rms["iqm_ci_low"], rms["iqm_ci_high"]],
                              "steady_state": [steady["iqm"], steady["iqm_ci_low"], steady["iqm_ci_high"]],
                              "seeds": rms["runs"], "lost": lost[policy][0], "episodes": lost[policy][1],
@@ -69,8 +81,9 @@ def mcu_shares(paths: list[Path]) -> dict[str, dict[str, tuple[float, float]]]:
     for entry in (e for path in paths for e in json.loads(path.read_text())):
         name = "mpc" if entry["controller"] == MPC_ENTRY else entry["controller"]
         kind = "fixed" if name.endswith(FIXED_SUFFIX) else "float"
-        shares.setdefault(name.removesuffix(FIXED_SUFFIX), {})[kind] = (entry["period_fraction_cpi_1"],
-                                                                        entry["period_fraction_cpi_1.5"])  # fmt: skip
+        pair = tuple(finite_number(entry[key], f"{name}'s {key} in --mcu") for key in ("period_fraction_cpi_1",
+                                                                                       "period_fraction_cpi_1.5"))
+        shares.setdefault(name.removesuffix(FIXED_SUFFIX), {})[kind] = pair  # type: ignore[assignment]
     return shares
 
 
@@ -90,8 +103,10 @@ def main(argv: list[str] | None = None) -> None:
                                  ROOT / "benchmarks" / "results" / "deployment" / "mcu_envelope_top" / "mcu_cost.json",
                                  ROOT / "benchmarks" / "results" / "deployment" / "mcu_preview_top" / "mcu_cost.json",
                                  ])  # fmt: skip
-    parser.add_argument("--out", type=folder_argument, default=ROOT / "docs" / "deployment")
+    parser.add_argument("--out", type=folder_argument, default=None)
     args = parser.parse_args(argv)
+    if args.out is None:  # a new folder: never over a tracked result
+        args.out = fresh_out("deployment", ROOT)
     check_distinct(parser, "--comparison", args.comparison)
     check_distinct(parser, "--mcu", args.mcu)
     missing = [str(p) for p in [*args.comparison, *args.mcu] if not p.exists()]

@@ -36,7 +36,7 @@ import numpy as np
 
 import wmr_gym  # noqa: F401
 from wmr_gym.envs.splits import TEST_SEED
-from wmr_gym.experiments.cli import check_distinct, path_argument
+from wmr_gym.experiments.cli import check_distinct, fresh_out, path_argument
 from wmr_gym.experiments.testset import TEST_REFERENCES
 from wmr_gym.export.native import COMPILER, NativePolicy, episode_observations
 from wmr_gym.rl.policies import load_policy
@@ -54,7 +54,6 @@ CELLS = [("paper", "circle", "paper", 20.0), ("transient, held out", "figure8", 
          ("transient, out of distribution", "random_reverse", "random", 20.0),
          ("steady state", "circle_tight", "near", 10.0)]  # fmt: skip
 NOISE = 1e-6
-DEFAULT_OUT = ROOT / "benchmarks" / "results" / "deployment" / "fixed_point_loops.json"
 
 
 def positions(policy, reference: str, start: str, seconds: float, act=None, noise: float = 0.0,
@@ -168,13 +167,15 @@ def write_table(results: dict, path: Path) -> None:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--agents", nargs="+", default=AGENTS, help="run folders (default: every shipped family)")
-    parser.add_argument("--out", type=path_argument, default=DEFAULT_OUT, help="the JSON (and the .md beside it)")
+    parser.add_argument("--out", type=path_argument, default=None, help="the JSON (and the .md beside it)")
     parser.add_argument("--error-sources", action="store_true",
                         help="instead, each network's fixed-point error split into its sources (prints only)")
     parser.add_argument("--actions", action="store_true",
                         help="instead, the largest |C - Python| action on 10,000 real observations an agent "
                              "(writes fixed_point_actions.json beside --out)")  # fmt: skip
     args = parser.parse_args(argv)
+    if args.out is None:  # a new folder: never over a tracked result
+        args.out = fresh_out("fixed_point_loops", ROOT) / "fixed_point_loops.json"
     check_distinct(parser, "--agents", args.agents)
     if COMPILER is None and not args.error_sources:
         parser.error("no C compiler (cc or gcc) found: the export is compiled for this machine")

@@ -34,7 +34,7 @@ import subprocess
 import tempfile
 from pathlib import Path
 
-from wmr_gym.experiments.cli import check_distinct, folder_argument
+from wmr_gym.experiments.cli import check_distinct, folder_argument, fresh_out
 
 ROOT = Path(__file__).resolve().parents[1]
 MCU = ROOT / "benchmarks" / "mcu"
@@ -230,8 +230,10 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--policies", nargs="+", default=DEFAULT, help="anything wmr_gym.export takes")
     parser.add_argument("--out", type=folder_argument,
-                        default=ROOT / "benchmarks" / "results", help="folder for the table")
+                        default=None, help="folder for the table")
     args = parser.parse_args(argv)
+    if args.out is None:  # a new folder: never over a tracked result
+        args.out = fresh_out("mcu_cost", ROOT)
     check_distinct(parser, "--policies", args.policies)
     missing = missing_tools()
     if missing:

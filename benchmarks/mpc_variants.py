@@ -26,7 +26,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from student_validation import measure_cells  # noqa: E402
 
 from wmr_gym.controllers.mpc import MPCWeights  # noqa: E402
-from wmr_gym.experiments.cli import check_distinct, folder_argument, whole_number  # noqa: E402
+from wmr_gym.experiments.cli import check_distinct, folder_argument, fresh_out, whole_number  # noqa: E402
 from wmr_gym.rl.policies import MPCPolicy  # noqa: E402
 
 VARIANTS = {  # name -> MPCController options
@@ -43,8 +43,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--variants", nargs="+", choices=list(VARIANTS), default=list(VARIANTS))
     parser.add_argument("--episodes", type=whole_number(1, 1000), default=4, help="episodes a cell (default 4)")
     parser.add_argument("--out", type=folder_argument,
-                        default=ROOT / "benchmarks" / "results" / "deployment" / "mpc_variants")
+                        default=None)
     args = parser.parse_args(argv)
+    if args.out is None:  # a new folder: never over a tracked result
+        args.out = fresh_out("mpc_variants", ROOT)
     check_distinct(parser, "--variants", args.variants)
     import torch
 

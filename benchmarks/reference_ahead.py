@@ -31,7 +31,7 @@ from supervisor import CELLS  # noqa: E402
 
 from wmr_gym.controllers.base import env_command_limits  # noqa: E402
 from wmr_gym.controllers.registry import controller_entry  # noqa: E402
-from wmr_gym.experiments.cli import check_distinct, folder_argument, whole_number  # noqa: E402
+from wmr_gym.experiments.cli import check_distinct, folder_argument, fresh_out, whole_number  # noqa: E402
 
 LEADS = (0, 5, 10, 15, 20, 25, 30, 45, 60)  # control periods of 10 ms
 NOMINAL = tuple(name for name in CELLS if name.endswith("/none"))
@@ -68,8 +68,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--leads", type=whole_number(0, 500), nargs="+", default=list(LEADS),
                         help="leads in control periods of 10 ms (default 0 to 60)")  # fmt: skip
     parser.add_argument("--episodes", type=whole_number(1, 256), default=16, help="episodes a cell and start (16)")
-    parser.add_argument("--out", type=folder_argument, default=ROOT / "benchmarks" / "results" / "deployment")
+    parser.add_argument("--out", type=folder_argument, default=None)
     args = parser.parse_args(argv)
+    if args.out is None:  # a new folder: never over a tracked result
+        args.out = fresh_out("reference_ahead", ROOT)
     check_distinct(parser, "--leads", args.leads)
     results: dict[str, Any] = {"cells": list(NOMINAL), "episodes_per_cell_and_start": args.episodes, "leads": {}}
     for lead in args.leads:

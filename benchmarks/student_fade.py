@@ -35,7 +35,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from student_validation import measure_cells  # noqa: E402
 from supervisor import CELLS  # noqa: E402
 
-from wmr_gym.experiments.cli import check_distinct, folder_argument, real_number, whole_number  # noqa: E402
+from wmr_gym.experiments.cli import check_distinct, folder_argument, fresh_out, real_number, whole_number  # noqa: E402
 from wmr_gym.rl.policies import load_policy  # noqa: E402
 
 AGENT = "mpc_student_kanayama"
@@ -69,11 +69,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--fade-start-m", type=real_number(0.0, 0.5, unit="m"), default=0.0,
                         help="where every candidate fade reaches zero: below it the law acts alone (default 0)")
     parser.add_argument("--episodes", type=whole_number(1, 256), default=8, help="episodes a cell and start (8)")
-    parser.add_argument("--out", type=folder_argument, default=ROOT / "benchmarks" / "results" / "deployment")
+    parser.add_argument("--out", type=folder_argument, default=None)
     parser.add_argument("--write-agent", type=folder_argument, metavar="FOLDER",
                         help="then write the agent with the chosen fade, every seed of --agent, into FOLDER "
                              "(agents/pretrained/mpc_student_kanayama_faded)")  # fmt: skip
     args = parser.parse_args(argv)
+    if args.out is None:  # a new folder: never over a tracked result
+        args.out = fresh_out("student_fade", ROOT)
     check_distinct(parser, "--seeds", args.seeds)
     check_distinct(parser, "--fades", args.fades)
     import torch

@@ -26,7 +26,7 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from supervisor import CELLS  # noqa: E402
 
 from wmr_gym.envs.splits import VALIDATION_SEED  # noqa: E402
-from wmr_gym.experiments.cli import check_distinct, folder_argument, whole_number  # noqa: E402
+from wmr_gym.experiments.cli import check_distinct, folder_argument, fresh_out, whole_number  # noqa: E402
 from wmr_gym.experiments.rollouts import run_vector_episodes  # noqa: E402
 from wmr_gym.rl.policies import load_policy  # noqa: E402
 
@@ -86,8 +86,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=whole_number(1, 100), default=8, help="episodes a cell and start (8)")
     parser.add_argument("--cells", nargs="+", choices=list(CELLS), help="only these cells (default: all eight)")
     parser.add_argument("--out", type=folder_argument,
-                        default=ROOT / "benchmarks" / "results" / "deployment" / "validation")
+                        default=None)
     args = parser.parse_args(argv)
+    if args.out is None:  # a new folder: never over a tracked result
+        args.out = fresh_out("student_validation", ROOT)
     check_distinct(parser, "--policies", args.policies)
     check_distinct(parser, "--cells", args.cells)
     import torch

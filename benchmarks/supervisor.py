@@ -21,7 +21,8 @@ Three parts, all on validation env seeds (20000 onwards) and never on the test s
 3. **Confirmation.** The chosen monitor supervises every agent on the validation cells: lost episodes, takeovers
    and time under the fallback.
 
-Writes benchmarks/results/supervisor/selection.json and docs/safety/takeovers.png (the takeover states coloured by
+Writes selection.json and takeovers.png into --out (default a new out/supervisor-<time>; the committed ones are
+benchmarks/results/supervisor/selection.json and docs/safety/takeovers.png, copied there; takeovers coloured by
 the worst error after them), and prints the tables.
 """
 
@@ -40,7 +41,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from wmr_gym.envs.splits import VALIDATION_SEED  # noqa: E402
-from wmr_gym.experiments.cli import check_distinct, folder_argument, path_argument, whole_number  # noqa: E402
+from wmr_gym.experiments.cli import check_distinct, folder_argument, fresh_out, whole_number  # noqa: E402
 from wmr_gym.experiments.rollouts import run_vector_episodes  # noqa: E402
 from wmr_gym.rl.policies import PRETRAINED, agent_seeds, load_policy, shipped_agents  # noqa: E402
 from wmr_gym.rl.supervisor import DEFAULT_FALLBACK, Monitor, Supervised  # noqa: E402
@@ -180,9 +181,10 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--episodes", type=whole_number(1, 10_000), default=20,
                         help="validation episodes a cell (default 20)")
     parser.add_argument("--quick", action="store_true", help="one agent, one seed, 2 episodes: the CI smoke mode")
-    parser.add_argument("--out", type=folder_argument, default=ROOT / "benchmarks" / "results" / "supervisor")
-    parser.add_argument("--figure", type=path_argument, default=ROOT / "docs" / "safety" / "takeovers.png")
+    parser.add_argument("--out", type=folder_argument, default=None)
     args = parser.parse_args(argv)
+    if args.out is None:  # a new folder: never over a tracked result
+        args.out = fresh_out("supervisor", ROOT)
     check_distinct(parser, "--agents", args.agents)
     import torch
 
@@ -194,6 +196,9 @@ def main(argv: list[str] | None = None) -> None:
     episodes, grid_episodes = (2, 1) if args.quick else (args.episodes, 2)
     if args.quick:
         agents = agents[:1]
+    short = {a: len(agent_seeds(PRETRAINED / a)) for a in agents if len(agent_seeds(PRETRAINED / a)) < args.seeds}
+    if short and not args.quick:
+        parser.error(f"--seeds {args.seeds}: " + ", ".join(f"{a} has {n}" for a, n in short.items()))
     specs = [(a, s) for a in agents for s in agent_seeds(PRETRAINED / a)[: 1 if args.quick else args.seeds]]
     started = time.perf_counter()
 
@@ -262,8 +267,8 @@ def main(argv: list[str] | None = None) -> None:
     for agent, a in per_agent.items():
         print(f"| {agent} | {a['lost_unsupervised']} / {a['episodes']} | {a['lost_supervised']} | {a['takeovers']} | "
               f"{a['time_under_fallback_s']:.1f} | {1000 * a['mean_rms_change_where_not_lost_m']:+.2f} |")  # fmt: skip
-    plot_takeovers(grid[chosen]["takeovers"], args.figure, chosen)
-    print(f"wrote {args.out / 'selection.json'} and {args.figure}")
+    plot_takeovers(grid[chosen]["takeovers"], args.out / "takeovers.png", chosen)
+    print(f"wrote {args.out / 'selection.json'} and {args.out / 'takeovers.png'}")
 
 
 def plot_takeovers(takeovers: list[list[float]], path: Path, name: str) -> None:

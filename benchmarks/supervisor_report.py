@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 from deployment import DEFAULT_COMPARISONS
 
-from wmr_gym.experiments.cli import check_distinct, folder_argument, path_argument
+from wmr_gym.experiments.cli import check_distinct, folder_argument, fresh_out, path_argument
 
 ROOT = Path(__file__).resolve().parents[1]
 UNSUPERVISED = DEFAULT_COMPARISONS  # the unsupervised runs: the comparisons the deployment table joins
@@ -64,8 +64,10 @@ def main(argv: list[str] | None = None) -> int:
                                               "comparison_envelope_top_faded", "comparison_preview_top",
                                               "comparison_preview_top_faded")],
                         help="the supervised comparisons' folders (default: those of docs/safety.md)")  # fmt: skip
-    parser.add_argument("--out", type=folder_argument, default=ROOT / "benchmarks" / "results" / "supervisor")
+    parser.add_argument("--out", type=folder_argument, default=None)
     args = parser.parse_args(argv)
+    if args.out is None:  # a new folder: never over a tracked result
+        args.out = fresh_out("supervisor_report", ROOT)
     check_distinct(parser, "--supervised", args.supervised)
     missing = [str(p / "episodes.csv") for p in args.supervised if not (p / "episodes.csv").exists()]
     if missing:

@@ -20,14 +20,54 @@ from pathlib import Path
 
 import numpy as np
 
-from wmr_gym.experiments.cli import check_distinct, path_argument
+from wmr_gym.experiments.cli import check_distinct, fresh_out, path_argument
 
-RESULTS = Path(__file__).resolve().parent / "results"
+ROOT = Path(__file__).resolve().parents[1]
+
+
+COLUMNS = ("timesteps", "elapsed_s", "mean_return")  # what a validation.csv must hold, each finite
+
+
+def read_curve(curve_path: Path) -> np.ndarray:
+    """A run's validation.csv (agents/train.py's), checked: the columns ``COLUMNS``, finite, steps and elapsed
+    seconds non-negative. ValueError naming the file and the field otherwise."""
+    import csv
+
+    try:
+        with open(curve_path, newline="") as f:
+            rows = list(csv.DictReader(f))
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise ValueError(f"{curve_path}: cannot read it as CSV: {exc}") from None
+    if not rows:
+        raise ValueError(f"{curve_path}: no evaluations (a header of {list(COLUMNS)} and one row an evaluation)")
+    missing = [c for c in COLUMNS if c not in rows[0]]
+    if missing:
+        raise ValueError(f"{curve_path}: the columns {missing} are missing (it has {list(rows[0])})")
+    table = np.zeros(len(rows), dtype=[(c, np.float64) for c in COLUMNS])
+    for k, row in enumerate(rows, 2):
+        for column in COLUMNS:
+            try:
+                value = float(row[column])
+            except (TypeError, ValueError):
+                value = float("nan")
+            if not np.isfinite(value) or (column != "mean_return" and value < 0):
+                raise ValueError(f"{curve_path}, line {k}: {column} must be a finite number"
+                                 f"{'' if column == 'mean_return' else ' >= 0'}, got {row[column]!r}")  # fmt: skip
+            table[column][k - 2] = value
+    return table
+
+
+def seed_of(curve_path: Path) -> int:
+    """The training seed of ``<agent>/seed_<k>/validation.csv``; ValueError for a folder that is not seed_<k>."""
+    suffix = curve_path.parent.name.removeprefix("seed_")
+    if not suffix.isdigit():
+        raise ValueError(f"{curve_path.parent}: a seed folder is seed_<k> with k a whole number >= 0")
+    return int(suffix)
 
 
 def first_pass(curve_path: Path, threshold: float) -> dict:
     """The first evaluation of a run whose mean return exceeds ``threshold``: its steps and elapsed seconds."""
-    curve = np.atleast_1d(np.genfromtxt(curve_path, delimiter=",", names=True))
+    curve = read_curve(curve_path)
     passed = np.flatnonzero(curve["mean_return"] > threshold)
     if not len(passed):
         return {"passed": False, "steps": None, "seconds": None, "evaluations": int(len(curve))}
@@ -39,18 +79,25 @@ def first_pass(curve_path: Path, threshold: float) -> dict:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("agents", type=path_argument, nargs="+", help="agent folders holding seed_<k>/validation.csv")
-    parser.add_argument("--out", type=path_argument, default=RESULTS / "time_to_beat.json")
+    parser.add_argument("--out", type=path_argument, default=None, help="the JSON file (default: in a new out/ folder)")
     args = parser.parse_args(argv)
+    if args.out is not None and args.out.is_dir():
+        parser.error(f"--out must name a file (the JSON), got the folder {str(args.out)!r}")
+    if args.out is None:  # a new folder: never over a tracked result
+        args.out = fresh_out("time_to_beat", ROOT) / "time_to_beat.json"
     check_distinct(parser, "agents", args.agents)
     from wmr_gym.controllers.tuned import TUNED_GAINS
 
     threshold = float(json.loads(TUNED_GAINS.read_text())["smc"]["validation_return"])
     result: dict = {"threshold_validation_return": threshold, "agents": {}}
     for agent in args.agents:
-        curves = sorted(agent.glob("seed_*/validation.csv"), key=lambda p: int(p.parent.name.split("_")[1]))
-        if not curves:
-            parser.error(f"{agent} holds no seed_<k>/validation.csv")
-        seeds = {int(p.parent.name.split("_")[1]): first_pass(p, threshold) for p in curves}
+        try:
+            curves = sorted(agent.glob("seed_*/validation.csv"), key=seed_of)
+            if not curves:
+                parser.error(f"{agent} holds no seed_<k>/validation.csv")
+            seeds = {seed_of(p): first_pass(p, threshold) for p in curves}
+        except ValueError as exc:
+            parser.error(str(exc))
         times = [s["seconds"] for s in seeds.values() if s["passed"]]
         result["agents"][agent.name] = {
             "seeds": seeds, "passed": len(times), "of": len(seeds),

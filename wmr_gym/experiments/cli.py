@@ -60,6 +60,16 @@ def folder_argument(text: str) -> Path:
     return path
 
 
+def fresh_out(name: str, root: Path | None = None) -> Path:
+    """Where a script writes when ``--out`` is not given: a new folder ``out/<name>-<UTC time>`` under ``root`` (the
+    current folder by default; ``out/`` is ignored by git), so that a run never writes over a tracked result. Pass
+    ``--out`` to write elsewhere, the committed results' folder included."""
+    import datetime
+
+    stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y%m%d-%H%M%S-%f")
+    return (root if root is not None else Path()) / "out" / f"{name}-{stamp}"
+
+
 def check_distinct(parser: argparse.ArgumentParser, option: str, values: list | None) -> None:
     """Refuse (one line, exit status 2) an option given the same value twice: two runs of one seed would write one
     folder, and two columns of one policy would count its episodes twice."""
@@ -68,4 +78,4 @@ def check_distinct(parser: argparse.ArgumentParser, option: str, values: list | 
         parser.error(f"{option} must be distinct, got {', '.join(repeated)} more than once")
 
 
-__all__ = ["check_distinct", "folder_argument", "path_argument", "real_number", "whole_number"]
+__all__ = ["check_distinct", "folder_argument", "fresh_out", "path_argument", "real_number", "whole_number"]

@@ -118,7 +118,11 @@ def refuse_masked(name: str, value: Any) -> None:
     if isinstance(value, np.ma.MaskedArray):
         raise TypeError(f"{name} must be a plain array, got a masked array (its mask would be ignored): pass "
                         f"{name}.filled(...) or the values you mean")  # fmt: skip
-    if np.iscomplexobj(value):
+    try:
+        complex_values = np.iscomplexobj(value)
+    except ValueError:  # a ragged sequence: NumPy cannot make it one array
+        raise TypeError(f"{name} must be a numeric array of one shape, got a ragged sequence {value!r}") from None
+    if complex_values:
         raise TypeError(f"{name} must hold real numbers, got complex values {value!r}")
 
 

@@ -98,15 +98,25 @@ class DistillConfig:
             raise ValueError(f"config_file must be the path of an rl-zoo3 YAML file, got {self.config_file!r}")
         if self.expert not in EXPERTS:
             raise ValueError(f"expert must be one of {list(EXPERTS)}, got {self.expert!r}")
-        for name, low, high in (("seed", 0, None), ("rounds", 1, None), ("states_per_round", 1, MAX_STATES_PER_ROUND),
-                                ("n_envs", 1, NUM_ENVS_LIMIT), ("epochs", 1, None), ("batch_size", 1, None),
-                                ("threads", 1, None)):  # fmt: skip
-            whole(name, getattr(self, name), low, high)
+        for name, low, high in (("seed", 0, 2**31 - 1), ("rounds", 1, 1000),
+                                ("states_per_round", 1, MAX_STATES_PER_ROUND), ("n_envs", 1, NUM_ENVS_LIMIT),
+                                ("epochs", 1, 100_000), ("batch_size", 1, MAX_STATES_PER_ROUND),
+                                ("threads", 1, 256)):  # fmt: skip
+            object.__setattr__(self, name, whole(name, getattr(self, name), low, high))  # 2.0 becomes 2
+        for name in ("learning_rate_decay", "validate", "verbose"):
+            boolean(name, getattr(self, name))
+        if self.out is not None:
+            if not isinstance(self.out, (str, Path)) or not str(self.out).strip():
+                raise ValueError(f"out must be None or the path of a new or empty folder, got {self.out!r}")
+            out = Path(self.out)
+            if out.exists() and (not out.is_dir() or any(out.iterdir())):
+                raise ValueError(f"out must be a new or empty folder, got {str(out)!r}, which "
+                                 f"{'is a file' if not out.is_dir() else 'holds files'}")  # fmt: skip
+            object.__setattr__(self, "out", out)
         check_env_id(self.env_id)
         check_run_name(self.name)
         real("learning_rate", self.learning_rate, 0.0, 1.0, low_open=True)
         real("holdout_fraction", self.holdout_fraction, 0.0, 0.5)
-        boolean("learning_rate_decay", self.learning_rate_decay)
 
 
 def residual_target(expert_action: np.ndarray, base_action: np.ndarray, obs: np.ndarray,

@@ -414,6 +414,12 @@ def load_policy(
     if not isinstance(spec, (str, Path)) and not hasattr(spec, "__fspath__"):  # never a number or a model
         raise TypeError(f"policy must be a name or a run folder (a str or a path), got {spec!r} of type "
                         f"{type(spec).__name__}")
+    if env is not None and isinstance(env, (str, bytes)):
+        raise TypeError(f"env must be an environment (gym.make({env!r}, **policy.env_kwargs)) or None, got the "
+                        f"string {env!r}")  # fmt: skip
+    if len(str(spec)) > 4096 or any(len(part) > 255 for part in Path(spec).parts):
+        raise ValueError(f"policy must be a name or a run folder, got a name of {len(str(spec))} characters (a "
+                         "folder's name has at most 255)")  # fmt: skip
     path = Path(spec)
     if isinstance(spec, str) and not path.exists() and agent_folder(spec) is not None:
         path = _agent_run(agent_folder(spec), seed)  # type: ignore[arg-type]  # not None: checked

@@ -290,6 +290,8 @@ def read_safe_files(run_dir: Path) -> tuple[Any, ObservationNormalizer | None]:
         policy.load_state_dict(state)
     except Exception as exc:  # a foreign or truncated file: torch raises many kinds
         reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        if "Weights only load failed" in reason:
+            reason = "it holds objects other than tensors (a pickle), and loading those could run code"
         raise ValueError(f"cannot load the weights {weights} into {spec['class']}: {reason}") from None
     for name, tensor in state.items():
         if not bool(torch.isfinite(tensor).all()):
