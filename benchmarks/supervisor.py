@@ -78,7 +78,7 @@ CANDIDATES = {
 # runaway was handed the robot back after every hold and left it 0.36 m away over the last 5 s
 _TRIP = {"trip_position_m": 0.6, "watch_position_m": 0.4, "trip_growth_m": 0.05, "growth_window_steps": 25}
 _FREE = {"hold_growth": 1, "probation_position_m": 10.0, "lockout_takeovers": 0}
-CANDIDATES |= {
+HAND_BACK = {
     "hand back after every hold (the first rule)": Monitor(**_TRIP, **_FREE),
     "hold doubling at every takeover": Monitor(**_TRIP, **{**_FREE, "hold_growth": 2}),
     "lock-out at the second takeover": Monitor(**_TRIP, **{**_FREE, "lockout_takeovers": 2}),
@@ -88,6 +88,11 @@ CANDIDATES |= {
     "probation 0.1 m, lock-out at the second takeover": Monitor(**_TRIP, hold_growth=2, probation_position_m=0.1,
                                                                 lockout_takeovers=2),
 }  # fmt: skip
+# the hand-back rules whose cost to the agents is measured (a supervised validation pass each): the first rule, and
+# the best of each kind on the runaway grid
+CONFIRMED = ("hand back after every hold (the first rule)", "lock-out at the second takeover",
+             "shadow actions within 0.1 for 0.5 s", "probation 0.1 m, lock-out at the second takeover")
+CANDIDATES = {**{k: v for k, v in CANDIDATES.items() if v not in HAND_BACK.values()}, **HAND_BACK}
 RUNAWAY_V = (-1.0, -0.5, 0.5, 1.0)  # normalised commands of the runaway grid
 RUNAWAY_W = (-1.0, -0.25, 0.0, 0.25, 1.0)
 RUNAWAY_AFTER_STEPS = (0, 300)  # runaway from the start, or after 3 s of tracking
@@ -173,6 +178,28 @@ def validation_runs(specs: list[tuple[str, int]], episodes: int, monitor: Monito
     return rows
 
 
+def _trip(monitor: Monitor) -> tuple:
+    """A monitor's trip rule (what the hand-back rules share)."""
+    return (monitor.trip_position_m, monitor.watch_position_m, monitor.trip_growth_m, monitor.growth_window_steps)
+
+
+def confirm(agents: list[str], plain: list[dict], supervised: list[dict]) -> dict[str, dict]:
+    """Per agent: episodes, lost without and with the supervisor, takeovers, time under the fallback and the mean
+    RMS change where the unsupervised episode was not lost."""
+    per_agent = {}
+    for agent in agents:
+        mine = [(p, s) for p, s in zip(plain, supervised, strict=True) if p["agent"] == agent]
+        kept = [(p, s) for p, s in mine if not p["lost"]]
+        per_agent[agent] = {
+            "episodes": len(mine), "lost_unsupervised": sum(p["lost"] for p, _ in mine),
+            "lost_supervised": sum(s["lost"] for _, s in mine), "takeovers": sum(s["takeovers"] for _, s in mine),
+            "time_under_fallback_s": sum(s["fallback_s"] for _, s in mine),
+            "mean_rms_change_where_not_lost_m": float(np.mean([s["rms_m"] - p["rms_m"] for p, s in kept]))
+            if kept else 0.0,
+        }  # fmt: skip
+    return per_agent
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--agents", nargs="+", help="shipped agents by name (default: every one)")
@@ -237,27 +264,35 @@ def main(argv: list[str] | None = None) -> None:
     eligible = [n for n, c in candidates.items() if c["lost_episodes_caught"] == c["lost_episodes"]]
     if not eligible:
         raise SystemExit("no candidate monitor catches every lost validation episode")
-    # the fewest robots lost on the runaway grid, then the least interference, then the runaway grid's robots nearest
-    # the reference over the last 5 s (the hand-back rule), then the larger trip bound
-    chosen = min(eligible, key=lambda n: (candidates[n]["grid_lost"], candidates[n]["altered_episodes_not_lost"],
-                                          round(candidates[n]["grid_mean_error_last_5s_m"], 4),
-                                          -CANDIDATES[n].trip_position_m))  # fmt: skip
-    supervised = validation_runs(specs, episodes, CANDIDATES[chosen])
-    print(f"supervised validation runs: {time.perf_counter() - started:.0f} s", flush=True)
-    per_agent = {}
-    for agent in agents:
-        mine = [(p, s) for p, s in zip(plain, supervised, strict=True) if p["agent"] == agent]
-        kept = [(p, s) for p, s in mine if not p["lost"]]
-        per_agent[agent] = {
-            "episodes": len(mine), "lost_unsupervised": sum(p["lost"] for p, _ in mine),
-            "lost_supervised": sum(s["lost"] for _, s in mine), "takeovers": sum(s["takeovers"] for _, s in mine),
-            "time_under_fallback_s": sum(s["fallback_s"] for _, s in mine),
-            "mean_rms_change_where_not_lost_m": float(np.mean([s["rms_m"] - p["rms_m"] for p, s in kept]))
-            if kept else 0.0,
-        }  # fmt: skip
+    # the trip rule: the fewest robots lost on the runaway grid, then the least interference, then the larger trip
+    # bound (among the trip rules, each under the default hand-back)
+    trip_rules = [n for n in eligible if n not in HAND_BACK]
+    trip_rule = min(trip_rules, key=lambda n: (candidates[n]["grid_lost"], candidates[n]["altered_episodes_not_lost"],
+                                               -CANDIDATES[n].trip_position_m))  # fmt: skip
+    # the hand-back rule: each confirmed one supervises every agent on the validation cells; the fewest episodes
+    # lost, then the least RMS cost to the agents where they were not lost (to 0.5 mm), then the runaway grid's
+    # robots nearest the reference over the last 5 s
+    same_trip = [n for n in CONFIRMED if n in eligible and _trip(CANDIDATES[n]) == _trip(CANDIDATES[trip_rule])]
+    same_trip = same_trip or [trip_rule]  # no confirmed hand-back shares it: the trip rule's own (the default)
+    confirmations = {}
+    for name in same_trip if not args.quick else same_trip[-1:]:
+        supervised = validation_runs(specs, episodes, CANDIDATES[name])
+        confirmations[name] = confirm(agents, plain, supervised)
+        cost = [a["mean_rms_change_where_not_lost_m"] for a in confirmations[name].values()]
+        candidates[name]["validation_lost_supervised"] = sum(a["lost_supervised"] for a in confirmations[name].values())
+        candidates[name]["validation_mean_rms_change_m"] = float(np.mean(cost))
+        candidates[name]["validation_worst_rms_change_m"] = float(np.max(cost))
+        print(f"supervised validation runs, {name}: {time.perf_counter() - started:.0f} s; lost "
+              f"{candidates[name]['validation_lost_supervised']}, RMS change {1000 * np.mean(cost):+.2f} mm mean, "
+              f"{1000 * np.max(cost):+.2f} mm worst agent", flush=True)  # fmt: skip
+    chosen = min(confirmations, key=lambda n: (candidates[n]["validation_lost_supervised"],
+                                               round(2000 * candidates[n]["validation_mean_rms_change_m"]),
+                                               round(candidates[n]["grid_mean_error_last_5s_m"], 4)))  # fmt: skip
+    per_agent = confirmations[chosen]
     result = {"validation_seed": VALIDATION_SEED, "episodes_per_cell": episodes, "cells": list(CELLS),
               "agents": [f"{a} seed {s}" for a, s in specs], "safe_margin_m": SAFE_MARGIN_M,
-              "candidates": candidates, "chosen": chosen, "chosen_monitor": asdict(CANDIDATES[chosen]),
+              "candidates": candidates, "trip_rule": trip_rule, "chosen": chosen,
+              "chosen_monitor": asdict(CANDIDATES[chosen]),
               "confirmation": per_agent, "seconds": time.perf_counter() - started}  # fmt: skip
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "selection.json").write_text(json.dumps(result, indent=2))
