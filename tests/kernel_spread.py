@@ -98,7 +98,15 @@ def tolerance(spread: dict[str, dict[str, dict[str, float]]]) -> dict[str, dict[
     return out
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    import argparse
+
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--rows", action="store_true", help=argparse.SUPPRESS)  # one kernel path, in this process
+    args = parser.parse_args(argv)
+    if args.rows:
+        print(json.dumps(_rows_on_this_path()))
+        return
     sys.path.insert(0, str(ROOT))
     from tests.golden import CLASSICAL_LAWS, GOLDEN, recorded_rows
     from tests.trajectory_pins import platform_fingerprint
@@ -126,7 +134,4 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    if sys.argv[1:] == ["--rows"]:
-        print(json.dumps(_rows_on_this_path()))
-    else:
-        main()
+    main()
