@@ -207,6 +207,8 @@ def main(argv: list[str] | None = None) -> None:
                         help="the first N training seeds of each agent (default 1)")
     parser.add_argument("--episodes", type=whole_number(1, 10_000), default=20,
                         help="validation episodes a cell (default 20)")
+    parser.add_argument("--reselect-trip", action="store_true",
+                        help="choose the trip rule anew too (default: keep the first selection's, 0.6 m)")
     parser.add_argument("--quick", action="store_true", help="one agent, one seed, 2 episodes: the CI smoke mode")
     parser.add_argument("--out", type=folder_argument, default=None)
     args = parser.parse_args(argv)
@@ -265,10 +267,13 @@ def main(argv: list[str] | None = None) -> None:
     if not eligible:
         raise SystemExit("no candidate monitor catches every lost validation episode")
     # the trip rule: the fewest robots lost on the runaway grid, then the least interference, then the larger trip
-    # bound (among the trip rules, each under the default hand-back)
-    trip_rules = [n for n in eligible if n not in HAND_BACK]
-    trip_rule = min(trip_rules, key=lambda n: (candidates[n]["grid_lost"], candidates[n]["altered_episodes_not_lost"],
+    # bound (each under the default hand-back); reported, and kept as the first selection chose it (0.6 m, or 0.05 m
+    # growth in 0.25 s past 0.4 m: ``_TRIP``) unless --reselect-trip, since every supervised result rests on it
+    trip_rules = [n for n in eligible if n not in HAND_BACK or CANDIDATES[n] == Monitor(**_TRIP)]
+    best_trip = min(trip_rules, key=lambda n: (candidates[n]["grid_lost"], candidates[n]["altered_episodes_not_lost"],
                                                -CANDIDATES[n].trip_position_m))  # fmt: skip
+    trip_rule = best_trip if args.reselect_trip else next(n for n in trip_rules if CANDIDATES[n] == Monitor(**_TRIP))
+    print(f"trip rule: {trip_rule} (by the selection rule on these runs: {best_trip})", flush=True)
     # the hand-back rule: each confirmed one supervises every agent on the validation cells; the fewest episodes
     # lost, then the least RMS cost to the agents where they were not lost (to 0.5 mm), then the runaway grid's
     # robots nearest the reference over the last 5 s
@@ -291,7 +296,8 @@ def main(argv: list[str] | None = None) -> None:
     per_agent = confirmations[chosen]
     result = {"validation_seed": VALIDATION_SEED, "episodes_per_cell": episodes, "cells": list(CELLS),
               "agents": [f"{a} seed {s}" for a, s in specs], "safe_margin_m": SAFE_MARGIN_M,
-              "candidates": candidates, "trip_rule": trip_rule, "chosen": chosen,
+              "candidates": candidates, "trip_rule": trip_rule, "trip_rule_by_the_selection_rule": best_trip,
+              "chosen": chosen,
               "chosen_monitor": asdict(CANDIDATES[chosen]),
               "confirmation": per_agent, "seconds": time.perf_counter() - started}  # fmt: skip
     args.out.mkdir(parents=True, exist_ok=True)

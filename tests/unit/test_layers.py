@@ -14,7 +14,7 @@ TOP_LEVEL = {"registration": "envs"}  # wmr_gym/registration.py: the ids, part o
 
 
 def layer_of(module: str) -> str | None:
-    """The layer of a dotted module name of the package, None for the package itself and the old-path aliases."""
+    """The layer of a dotted module name of the package, None for the package itself."""
     parts = module.split(".")
     if parts[0] != "wmr_gym" or len(parts) == 1:
         return None
@@ -51,12 +51,11 @@ def test_no_module_imports_upward():
 
 
 def test_every_module_sits_in_a_layer():
-    loose = [p.stem for p in PACKAGE.glob("*.py") if p.stem not in ("__init__", "_moved", *TOP_LEVEL)
-             and "alias(__name__" not in p.read_text()]  # fmt: skip
+    loose = [p.stem for p in PACKAGE.glob("*.py") if p.stem not in ("__init__", *TOP_LEVEL)]
     assert loose == [], f"modules outside the layers' folders: {loose}"
 
 
-def test_importing_the_package_loads_no_alias_and_only_the_registration():
+def test_importing_the_package_loads_only_the_registration():
     code = "import sys, wmr_gym; print(' '.join(sorted(m for m in sys.modules if m.startswith('wmr_gym'))))"
     loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
     assert loaded == ["wmr_gym", "wmr_gym.registration"]

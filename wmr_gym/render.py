@@ -1,5 +1,0 @@
-"""Deprecated (0.2): an alias of ``wmr_gym.envs.render``."""
-
-from wmr_gym._moved import alias
-
-alias(__name__, "wmr_gym.envs.render")
