@@ -258,3 +258,15 @@ def test_a_trusted_load_without_its_normaliser_or_of_another_algo_is_refused(tmp
     run = tampered(tmp_path, "sac", algo="sac")
     with pytest.raises(ValueError, match="cannot load .*model.zip as a sac model|holds a PPO model"):
         load_policy(run, trusted=True)
+
+
+def test_manifests_record_commands_and_files_relative_to_the_repository():
+    from wmr_gym.rl.manifest import repository_relative
+
+    assert repository_relative(f"python {ROOT}/agents/train.py --config {ROOT}/agents/configs/ppo.yml") == (
+        "python agents/train.py --config agents/configs/ppo.yml")
+    for path in [*ROOT.glob("agents/**/manifest.json"), *ROOT.glob("wmr_gym/agents/**/manifest.json")]:
+        manifest = json.loads(path.read_text())
+        for field in ("command", "config_file"):
+            assert not str(manifest.get(field) or "").startswith("/"), (path, field)
+            assert " /" not in str(manifest.get(field) or ""), (path, field)

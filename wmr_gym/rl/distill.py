@@ -28,7 +28,6 @@ one torch thread; seeds run side by side (``agents/distill.py --seeds``).
 from __future__ import annotations
 
 import platform
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -46,7 +45,7 @@ from wmr_gym.envs.splits import (
 )
 from wmr_gym.model.checks import boolean, check_run_name, real, whole
 from wmr_gym.registration import NUM_ENVS_LIMIT, check_env_id
-from wmr_gym.rl.manifest import BASE_FEATURES, RunManifest, run_record
+from wmr_gym.rl.manifest import BASE_FEATURES, RunManifest, repository_relative, run_command, run_record
 from wmr_gym.rl.run_files import ObservationNormalizer, write_safe_files
 
 MAX_STATES_PER_ROUND = 10_000_000  # every label is kept in memory, with its observation: about 2 GB at this count
@@ -384,14 +383,14 @@ def distill(config: DistillConfig) -> RunManifest:
         validation={"env_id": VALIDATION_ENV_ID, "start": "random",
                     "seeds": [VALIDATION_SEED + i for i in range(VALIDATION_EPISODES)],
                     "rms_position_error_m": validation},
-        checkpoint="final", config_file=str(config.config_file),
+        checkpoint="final", config_file=repository_relative(str(config.config_file)),
         hyperparameters={**plan["section"], "distill": {
             "expert": config.expert, "rounds": config.rounds, "states_per_round": config.states_per_round,
             "epochs": config.epochs, "batch_size": config.batch_size, "learning_rate": config.learning_rate,
             "holdout_fraction": config.holdout_fraction,
             **({"learning_rate_decay": True} if config.learning_rate_decay else {})}},
         git_commit=commit, packages=package_versions(), python=platform.python_version(),
-        command=" ".join([Path(sys.executable).name, *sys.argv]), date=time.strftime("%Y-%m-%d %H:%M:%S"),
+        command=run_command(), date=time.strftime("%Y-%m-%d %H:%M:%S"),
         source="agents/distill.py", **run_record(out, feature_names(extras)),
     )  # fmt: skip
     manifest.write(out / "manifest.json")

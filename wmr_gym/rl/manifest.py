@@ -25,6 +25,23 @@ DATA_FILES = ("policy.pt", "policy.json", "normalizer.npz")  # the same policy a
 BASE_FEATURES = ("x_e", "y_e", "theta_e", "v_r", "w_r")
 
 
+def repository_relative(text: str) -> str:
+    """``text`` (a path or a command line) with every absolute path below the repository (or the current folder)
+    written relative to it: a manifest records what was run, not the folders of the machine that ran it."""
+    roots = {str(Path.cwd().resolve()), str(Path(__file__).resolve().parents[2])}
+    for root in sorted(roots, key=len, reverse=True):
+        text = text.replace(root.rstrip("/") + "/", "")
+    return text
+
+
+def run_command() -> str:
+    """The command line of this process as a manifest records it: ``python`` and its arguments, repository paths
+    relative."""
+    import sys
+
+    return repository_relative(" ".join([Path(sys.executable).name, *sys.argv]))
+
+
 def file_sha256(path: Path) -> str:
     """The SHA-256 of a file, hex: what a run's manifest records of its model and statistics."""
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()

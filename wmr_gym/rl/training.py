@@ -24,7 +24,6 @@ import importlib.metadata
 import math
 import platform
 import subprocess
-import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,7 +34,7 @@ import numpy as np
 from wmr_gym.envs.observation import feature_names
 from wmr_gym.envs.splits import VALIDATION_ENV_ID, VALIDATION_EPISODES, VALIDATION_SEED, check_training_seeds
 from wmr_gym.model.checks import REAL_TYPES, check_run_name, real, whole
-from wmr_gym.rl.manifest import BASE_FEATURES, RunManifest, run_record
+from wmr_gym.rl.manifest import BASE_FEATURES, RunManifest, repository_relative, run_command, run_record
 from wmr_gym.rl.policies import residual_options
 from wmr_gym.rl.run_files import ACTIVATIONS, write_safe_files
 
@@ -706,10 +705,10 @@ def train(config: TrainConfig) -> RunManifest:
         timesteps=int(model.num_timesteps), wall_time_s=wall_s, seed=config.seed,
         validation={"env_id": VALIDATION_ENV_ID, "start": "random",
                     "seeds": [VALIDATION_SEED + i for i in range(VALIDATION_EPISODES)]},
-        checkpoint="final", config_file=_relative(config.config_file),
+        checkpoint="final", config_file=repository_relative(_relative(config.config_file)),
         hyperparameters=plan["section"],  # as the config writes them (policy_kwargs and normalize as text)
         git_commit=commit, packages=package_versions(), python=platform.python_version(),
-        command=" ".join([Path(sys.executable).name, *sys.argv]), date=time.strftime("%Y-%m-%d %H:%M:%S"),
+        command=run_command(), date=time.strftime("%Y-%m-%d %H:%M:%S"),
         interrupted=interrupted, final_eval_mean_reward=final_eval, best_eval_mean_reward=best_eval,
         **run_record(out, feature_names(extras)),
     )  # fmt: skip
