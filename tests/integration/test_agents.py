@@ -110,7 +110,7 @@ def test_the_tuned_kanayama_law_fed_the_reference_ahead_holds_a_changing_referen
 
 def test_residual_on_the_tuned_smc_is_the_tuned_smc_with_zero_correction():
     """controller="smc_tuned": the base is the SMC with baselines/tune.py's gains, single and vector env alike."""
-    from wmr_gym.controllers.tuned import tuned_controller
+    from wmr_gym.controllers.registry import tuned_controller
     from wmr_gym.rl.residual import ResidualControl, ResidualControlVector
 
     env = ResidualControl(gym.make("WMRTrackRandom-v0"), controller="smc_tuned", fade_m=0.05, fade_start_m=0.01)

@@ -19,7 +19,7 @@ from tests.docs_commands import ROOT, argv_of, documented_commands, read_paths
 
 COMMANDS = documented_commands()
 # run as written, each in seconds: the paper's reproduction, the exports, the run-folder check
-CHEAP = ("baselines/smc.py", "-m wmr_gym.export", "-m wmr_gym.rl.run_files")
+CHEAP = ("baselines/smc.py", "-m wmr_gym.export", "-m wmr_gym.rl.convert")
 BARE_NAMES = {"python -m wmr_gym.export"}  # the tool named in prose, with its arguments given beside it
 
 

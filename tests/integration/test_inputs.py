@@ -875,8 +875,8 @@ def test_a_policy_without_sb3s_predict_and_a_residual_on_the_wrong_env_are_refus
 def test_trusted_is_a_boolean_a_network_takes_one_or_a_batch_and_run_files_names_a_non_run(tmp_path, capsys):
     """``trusted="yes"`` must not opt into unpickling; a (2, 3, d) array is neither one observation nor a batch;
     the converter names a folder that is not a run rather than a missing rl-zoo3 file."""
+    from wmr_gym.rl.convert import main
     from wmr_gym.rl.policies import load_policy
-    from wmr_gym.rl.run_files import main
 
     with pytest.raises(TypeError, match="trusted must be True or False, got 'yes'"):
         load_policy("ppo", trusted="yes")

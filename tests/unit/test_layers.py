@@ -59,3 +59,39 @@ def test_importing_the_package_loads_only_the_registration():
     code = "import sys, wmr_gym; print(' '.join(sorted(m for m in sys.modules if m.startswith('wmr_gym'))))"
     loaded = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
     assert loaded == ["wmr_gym", "wmr_gym.registration"]
+
+
+def _module_of(name: str) -> str | None:
+    """The package module a dotted import names (``wmr_gym.rl.policies.load_policy`` -> ``wmr_gym.rl.policies``)."""
+    parts = name.split(".")
+    for k in range(len(parts), 1, -1):
+        candidate = PACKAGE.parent.joinpath(*parts[:k])
+        if candidate.with_suffix(".py").is_file() or (candidate / "__init__.py").is_file():
+            return ".".join(parts[:k])
+    return None
+
+
+def test_no_import_cycle_between_modules_lazy_imports_included():
+    """Module A imports B (at its top or inside a function) and B imports A: a cycle is refused, since the order of
+    the two modules' code then depends on which is imported first. Packages' __init__ re-exports are left out."""
+    graph: dict[str, set[str]] = {}
+    for path in sorted(PACKAGE.rglob("*.py")):
+        if path.name == "__init__.py":
+            continue
+        module = ".".join(path.relative_to(PACKAGE.parent).with_suffix("").parts)
+        targets = {_module_of(name) for name in imports_of(path)}
+        graph[module] = {t for t in targets if t and t != module and not t.endswith("__init__")
+                         and (PACKAGE.parent / Path(*t.split("."))).with_suffix(".py").is_file()}  # fmt: skip
+    cycles = []
+    for module, targets in graph.items():
+        for target in targets:
+            stack, seen = [target], set()
+            while stack:
+                node = stack.pop()
+                if node == module:
+                    cycles.append(f"{module} -> {target} -> ... -> {module}")
+                    break
+                if node not in seen:
+                    seen.add(node)
+                    stack.extend(graph.get(node, ()))
+    assert cycles == []

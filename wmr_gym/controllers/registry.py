@@ -145,6 +145,11 @@ register_controller(ControllerEntry(
 ))  # fmt: skip
 
 
+def tuned_controller(law: str) -> TrackingController:
+    """The controller of ``law`` ("smc" or "kanayama") with its tuned gains: the registry's ``<law>_tuned``."""
+    return controller_entry(f"{law}_tuned").build()
+
+
 def search_spaces() -> dict[str, SearchSpace]:
     """law -> its search space, for every registered law that has one (baselines/tune.py)."""
     return {e.law: e.search_space for e in _REGISTRY.values() if e.search_space is not None}
@@ -157,5 +162,6 @@ __all__ = [
     "controller_names",
     "register_controller",
     "search_spaces",
+    "tuned_controller",
     "unregister_controller",
 ]

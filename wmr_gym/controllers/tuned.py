@@ -5,8 +5,6 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from wmr_gym.controllers.base import TrackingController
-
 TUNED_GAINS = Path(__file__).resolve().parent / "tuned_gains.json"  # written by baselines/tune.py
 
 
@@ -19,11 +17,4 @@ def tuned_gains(law: str) -> dict[str, float]:
     return dict(shipped[law]["gains"])
 
 
-def tuned_controller(law: str) -> TrackingController:
-    """The controller of ``law`` ("smc" or "kanayama") with its tuned gains: the registry's ``<law>_tuned``."""
-    from wmr_gym.controllers.registry import controller_entry
-
-    return controller_entry(f"{law}_tuned").build()
-
-
-__all__ = ["TUNED_GAINS", "tuned_controller", "tuned_gains"]
+__all__ = ["TUNED_GAINS", "tuned_gains"]

@@ -25,8 +25,13 @@ import numpy as np
 
 from wmr_gym.controllers import MPCController, TrackingController
 from wmr_gym.controllers.base import env_command_limits
-from wmr_gym.controllers.registry import REGISTRY, ControllerEntry, controller_entry
-from wmr_gym.controllers.tuned import TUNED_GAINS, tuned_controller  # noqa: F401  (re-exported)
+from wmr_gym.controllers.registry import (
+    REGISTRY,
+    ControllerEntry,
+    controller_entry,
+    tuned_controller,  # noqa: F401  (re-exported)
+)
+from wmr_gym.controllers.tuned import TUNED_GAINS  # noqa: F401  (re-exported)
 from wmr_gym.envs.observation import feature_names
 from wmr_gym.model.checks import boolean, refuse_masked, whole
 from wmr_gym.model.params import RobotParams
@@ -203,7 +208,7 @@ class SB3Policy:
             raise ValueError(
                 f"{run_dir} holds its policy only as pickled files (model.zip, vecnormalize.pkl), and loading them "
                 "can run any code their author chose: load it with trusted=True if you trust where it came from "
-                f"(then python -m wmr_gym.rl.run_files {run_dir} writes the data files that load without it)"
+                f"(then python -m wmr_gym.rl.convert {run_dir} writes the data files that load without it)"
             )
         self.name = manifest.name
         self.manifest = manifest
