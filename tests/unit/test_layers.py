@@ -95,3 +95,11 @@ def test_no_import_cycle_between_modules_lazy_imports_included():
                     seen.add(node)
                     stack.extend(graph.get(node, ()))
     assert cycles == []
+
+
+def test_the_unit_tests_mirror_the_layers():
+    """tests/unit/<layer>/ for each layer's tests: every folder is a layer of the package, every test file in one."""
+    unit = Path(__file__).parent
+    folders = sorted(p.name for p in unit.iterdir() if p.is_dir() and p.name != "__pycache__")
+    assert folders and set(folders) <= set(LAYERS), folders
+    assert sorted(p.name for p in unit.glob("test_*.py")) == ["test_layers.py"]  # the package-wide one
