@@ -3,8 +3,8 @@
 The physics calls these in its inner loop, where pymunk's Python properties (``body.velocity = ...``) cost a few
 times the C call they wrap. Each name here is the very C function pymunk's own property calls (pymunk 7,
 ``pymunk/body.py`` and ``pymunk/space.py``), so a body written through this module is in the state the public
-setter would leave it in; ``tests/unit/physics/test_chipmunk.py`` checks every function against the public API on the same
-bodies. Functions take the C pointer of a body or space (``body_pointer``, ``space_pointer``); vectors are
+setter would leave it in; ``tests/unit/physics/test_chipmunk.py`` checks every function against the public API on
+the same bodies. Functions take the C pointer of a body or space (``body_pointer``, ``space_pointer``); vectors are
 (x, y) tuples and come back as cffi ``cpVect`` structs with ``.x`` and ``.y``.
 """
 
