@@ -142,7 +142,10 @@ def docs_table(index: dict) -> str:
 def package_files(index: dict) -> dict[Path, bytes]:
     """The wheel's agent files: relative path under wmr_gym/agents/ -> content."""
     files: dict[Path, bytes] = {}
-    packaged = {"agents": [a for a in index["agents"] if a["packaged"]], "scores_from": index["scores_from"]}
+    packaged = {
+        "agents": [a for a in index["agents"] if a["packaged"]], "scores_from": index["scores_from"],
+        "clone_only": [a["name"] for a in index["agents"] if not a["packaged"]],  # named in load_policy's error
+    }  # fmt: skip
     files[Path("index.json")] = (json.dumps(packaged, indent=2) + "\n").encode()
     for agent in packaged["agents"]:
         for seed in agent["seeds"]:

@@ -89,3 +89,14 @@ print(json.dumps({{"actions": actions, "rms": [r["rms_position_error_m"] for r i
         policy = load_policy(name)
         assert result["actions"][name] == policy.predict(obs[: len(policy.observation_features)])[0].tolist()
     assert len(result["rms"]) == len(load_policy.__globals__["agent_seeds"](PRETRAINED / PACKAGED_AGENTS[0]))
+    # the console script, the shipped configs and the benchmark's rows travel in the wheel
+    assert "wmr_gym/configs/ppo_feedforward_speed_e3.yml" in names
+    assert "wmr_gym/experiments/data/test_set_cells.json" in names
+    tool = site / "bin" / "wmr-gym"
+    assert tool.is_file()
+    listed = subprocess.run([sys.executable, str(tool), "list", "configs"], cwd=tmp_path, env=env,
+                            capture_output=True, text=True)  # fmt: skip
+    assert listed.returncode == 0 and "ppo_feedforward_speed_e3" in listed.stdout, listed.stderr[-2000:]
+    clone_only = subprocess.run([sys.executable, str(tool), "evaluate", "ppo"], cwd=tmp_path, env=env,
+                                capture_output=True, text=True)  # fmt: skip
+    assert clone_only.returncode == 2 and "a shipped agent of the repository's clone" in clone_only.stderr

@@ -9,7 +9,7 @@ from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[2] / "wmr_gym"
 # bottom to top; a module may import from its own layer and the ones before it
-LAYERS = ("model", "physics", "envs", "controllers", "rl", "experiments", "export")
+LAYERS = ("model", "physics", "envs", "controllers", "rl", "experiments", "export", "commands")
 TOP_LEVEL = {"registration": "envs"}  # wmr_gym/registration.py: the ids, part of the env layer
 
 

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from wmr_gym.controllers.registry import controller_names
-from wmr_gym.experiments.metrics import tracking_metrics
+from wmr_gym.experiments.benchmark import policy_cell_rows
 from wmr_gym.experiments.plots import plot_all, plot_learning_curves
 from wmr_gym.experiments.report import (
     POI_RESAMPLES,
@@ -24,9 +24,8 @@ from wmr_gym.experiments.report import (
     training_table,
     write_csv,
 )
-from wmr_gym.experiments.rollouts import EpisodeRecord, run_vector_episodes
-from wmr_gym.experiments.testset import BASE_SEED, TEST_REFERENCES, Cell, scenario_cells
-from wmr_gym.model.params import RobotParams
+from wmr_gym.experiments.rollouts import EpisodeRecord
+from wmr_gym.experiments.testset import BASE_SEED, Cell, scenario_cells
 from wmr_gym.rl.policies import PRETRAINED, load_policy, shipped_agents
 
 SUPERVISED = "supervised:"  # a spec's prefix: the policy under wmr_gym.rl.supervisor's default monitor and fallback
@@ -97,24 +96,7 @@ def _policy(spec: str):
 def run_cell(agent: str, training_seed: int | None, spec: str, cell: Cell, episodes: int):
     """The episodes of one cell for one policy: (metric rows, the first episode's record for the paper scenario)."""
     one_thread()
-    policy = _policy(spec)
-    env_id, kwargs = TEST_REFERENCES[cell.reference]
-    steps = int(round(cell.seconds / RobotParams().control_dt_s))
-    records = run_vector_episodes(env_id, policy, BASE_SEED, episodes, start=cell.start, max_steps=steps,
-                                  disturbance=cell.preset, **kwargs, **policy.env_kwargs)  # fmt: skip
-    fallbacks = getattr(getattr(policy, "controller", None), "episode_fallbacks", None) or [0] * len(records)
-    rows = [
-        {"policy": agent, "training_seed": training_seed, "kind": cell.kind, "reference": cell.reference,
-         "disturbance": cell.preset, "start": cell.start, "seed": BASE_SEED + k, "terminated": record.terminated,
-         "solver_fallbacks": fallbacks[k], **tracking_metrics(record)}
-        for k, record in enumerate(records)
-    ]  # fmt: skip
-    if any("interventions" in row for row in rows):  # every row of a supervised run: its takeovers, time under them
-        for row in rows:
-            row.setdefault("interventions", 0.0)
-            row.setdefault("time_under_fallback_s", 0.0)
-    example = records[0] if cell.kind == "paper" and training_seed in (None, 0) else None
-    return rows, example
+    return policy_cell_rows(_policy(spec), agent, training_seed, cell, episodes)
 
 
 def _ray_cell(*args):

@@ -404,6 +404,22 @@ def _agent_run(folder: Path, seed: int | None) -> Path:
     return folder / f"seed_{chosen}"
 
 
+def unknown_policy_message(spec: Any) -> str:
+    """The error for a policy ``load_policy`` cannot find: the name and the closest match first, where the agent
+    lives if only a clone has it, then what a policy may be (``wmr-gym list`` names them all)."""
+    import json
+
+    close = difflib.get_close_matches(str(spec), [*policy_names(), *shipped_agents()], n=1)
+    first = f"unknown policy {str(spec)!r}" + (f" (did you mean {close[0]!r}?)" if close else "")
+    index = PACKAGED / "index.json"
+    clone_only = json.loads(index.read_text()).get("clone_only", []) if index.exists() else []
+    if spec in clone_only and not PRETRAINED.is_dir():
+        first = (f"{spec!r} is a shipped agent of the repository's clone (agents/pretrained/{spec}), not of the "
+                 "installed wheel, which carries the headline agents: clone the repository to load it")
+    return (f"{first}; a policy is a controller {list(policy_names())}, a shipped agent's name (wmr-gym list "
+            "agents), an agent folder of seed_<k>/ runs, or a run folder of agents/train.py or rl-zoo3")
+
+
 def load_policy(
     spec: str | Path, env: Any = None, trusted: bool = False, seed: int | None = None
 ) -> ClassicalPolicy | MPCPolicy | SB3Policy:
@@ -440,15 +456,5 @@ def load_policy(
     elif is_zoo_run(path):
         policy = SB3Policy(path, trusted)
     else:
-        agents = shipped_agents()
-        named = f", a shipped agent {agents} (seed= one of its seeds, default {DEFAULT_SEED})" if agents else ""
-        close = difflib.get_close_matches(str(spec), [*policy_names(), *agents], n=1)
-        named += f" (did you mean {close[0]!r}?)" if close else ""
-        described = {a["name"]: a["description"] for a in agent_index() if a.get("description")}
-        if described and isinstance(spec, str) and "/" not in spec:  # a bare name: say what each agent is
-            named += "; the agents: " + "; ".join(f"{k}: {v}" for k, v in described.items())
-        raise ValueError(
-            f"policy must be one of {list(policy_names())}{named}, an agent folder of seed_<k>/ runs, a run folder "
-            f"of agents/train.py (model.zip and manifest.json) or of rl-zoo3 (logs/<algo>/<env_id>_<n>), got {spec!r}"
-        )
+        raise ValueError(unknown_policy_message(spec))
     return policy if env is None else policy.bind(env)

@@ -104,6 +104,15 @@ class TrainConfig:
         check_run_name(self.name)
 
 
+SHIPPED_CONFIGS = Path(__file__).resolve().parents[1] / "configs"  # agents/configs in a clone (a link), in the wheel
+
+
+def shipped_configs() -> dict[str, Path]:
+    """name -> path of every config the shipped agents were trained with (``agents/configs/<name>.yml``), from the
+    package (a clone's folder or the wheel's copy)."""
+    return {p.stem: p for p in sorted(SHIPPED_CONFIGS.glob("*.yml"))}
+
+
 def read_configs(path: Path) -> dict[str, Any]:
     """An rl-zoo3 hyperparameter file as its mapping of env ids to sections; ValueError in one line where it cannot
     be read, is not YAML, or is not such a mapping."""
