@@ -99,3 +99,25 @@ def test_an_sb3_zip_needs_trusted_and_a_bad_factory_is_one_line(tmp_path):
         load_user_policy("json:dumps")
     with pytest.raises(ValueError, match="must be a name or run folder load_policy takes, or an object"):
         load_user_policy("json:JSONDecoder")  # a class: its instance has no predict
+
+
+def test_the_readmes_table_and_figure_come_from_one_file_and_agree():
+    """Every row of the README's comparison table is in docs/figures/headline.json (what headline.png plots) with
+    the same RMS score, steady-state score and millimetres, in the same order, and headline.json is what the
+    shipped rows give today (python scripts/headline_figure.py)."""
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from headline_figure import headline_rows
+
+    recorded = json.loads((ROOT / "docs" / "figures" / "headline.json").read_text())
+    table = [line for line in (ROOT / "README.md").read_text().split("| policy | training seeds |")[1].splitlines()
+             if line.startswith("| ") and not line.startswith("|---")]  # fmt: skip
+    assert len(table) == len(recorded)
+    for line, row in zip(table, recorded, strict=True):
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        assert cells[0].split(" ")[0] == row["policy"], (cells[0], row["policy"])
+        assert cells[1:] == [str(row["seeds"]), f"{row['rms'][0]:.2f}", f"{row['steady_state'][0]:.2f}",
+                             f"{row['last_5s_mm']:.2f}"], (cells, row)  # fmt: skip
+    now = headline_rows()
+    assert [r["policy"] for r in now] == [r["policy"] for r in recorded]
+    for a, b in zip(now, recorded, strict=True):
+        assert a["rms"] == pytest.approx(b["rms"]) and a["steady_state"] == pytest.approx(b["steady_state"])
