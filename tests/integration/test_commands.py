@@ -121,3 +121,20 @@ def test_the_readmes_table_and_figure_come_from_one_file_and_agree():
     assert [r["policy"] for r in now] == [r["policy"] for r in recorded]
     for a, b in zip(now, recorded, strict=True):
         assert a["rms"] == pytest.approx(b["rms"]) and a["steady_state"] == pytest.approx(b["steady_state"])
+
+
+def test_a_missing_extra_names_the_one_to_install(monkeypatch):
+    import builtins
+
+    from wmr_gym.controllers import mpc
+
+    real_import = builtins.__import__
+
+    def without_casadi(name, *args, **kwargs):
+        if name == "casadi":
+            raise ModuleNotFoundError("No module named 'casadi'", name="casadi")
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", without_casadi)
+    with pytest.raises(ModuleNotFoundError, match=r'pip install "wmr-gym\[mpc\]"'):
+        mpc._casadi()

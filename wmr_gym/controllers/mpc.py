@@ -35,6 +35,15 @@ LINE_SEARCH_HALVINGS = 8  # the smallest step tried is 1/256 of Gauss-Newton's
 BOUND_MARGIN = 1e-6  # the planned set-points stay this fraction inside the limit: the float32 action keeps them in
 
 
+def _casadi() -> Any:
+    """CasADi, or an ImportError that names the extra which installs it."""
+    try:
+        import casadi
+    except ModuleNotFoundError as exc:
+        raise ModuleNotFoundError('the MPC needs CasADi: pip install "wmr-gym[mpc]"', name="casadi") from exc
+    return casadi
+
+
 @dataclass(frozen=True)
 class MPCWeights:
     """The scales of the tracking cost: each term is (deviation / scale)^2, summed over the horizon.
@@ -176,7 +185,7 @@ class MPCController:
         return self
 
     def _build(self) -> None:
-        import casadi as ca
+        ca = _casadi()
 
         n, h, lag = self.horizon_steps, self.step_s, self.wheel_lag_s
         r, sep, w = self.wheel_radius_m, self.wheel_separation_m, self.weights
@@ -363,7 +372,7 @@ class MPCController:
             return solution
         for _ in range(iterations):
             residual, jacobian = self._gauss_newton(plan, params)
-            residual, jacobian = np.asarray(residual).ravel(), np.asarray(jacobian)  # type: ignore[assignment]  # DM to arrays
+            residual, jacobian = np.asarray(residual).ravel(), np.asarray(jacobian)  # DM to arrays
             if not (np.all(np.isfinite(residual)) and np.all(np.isfinite(jacobian))):
                 return None  # diverged (the model left the range of float64): a fallback, counted by the caller
             gradient = jacobian.T @ residual
