@@ -54,6 +54,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                              "supervised:<one of those> runs it under the safety supervisor")  # fmt: skip
     parser.add_argument("--supervised", action="store_true",
                         help="run every learned policy under the safety supervisor (wmr_gym.rl.supervisor)")
+    parser.add_argument("--quiet", action="store_true", help="no progress (a bar on a terminal, else a line a policy)")
     parser.add_argument("--episodes", type=whole_number(1, 1000), default=10, help="episodes per cell (default 10)")
     parser.add_argument("--seconds", type=real_number(0.0, 3600.0, low_open=True, unit="s"), default=None,
                         help="cap every cell's duration (smoke runs)")
@@ -100,7 +101,8 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> None:
     args = parse_args(argv)
     try:
-        run(args.specs, args.episodes, args.out, args.workers, args.ray, args.address, args.seconds, cache=args.cache)
+        run(args.specs, args.episodes, args.out, args.workers, args.ray, args.address, args.seconds, cache=args.cache,
+            progress=not args.quiet)
     except ConnectionError as exc:  # ray.init on an address that answers but is no Ray head
         args.parser.error(f"--address {args.address}: {exc}")
     print((args.out / "table.md").read_text())

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from wmr_gym.experiments.progress import progress_bar
 from wmr_gym.experiments.testset import BASE_SEED, SCORE_REFERENCE, TEST_REFERENCES, Cell, scenario_cells
 from wmr_gym.model.checks import check_predict, whole
 
@@ -123,35 +124,15 @@ def run_policy(policy: Any, name: str, episodes: int = EPISODES, max_seconds: fl
     check_predict("policy", policy)
     cells = scenario_cells(max_seconds)
     rows: list[dict] = []
-    bar = _progress(len(cells), f"{name}: test-set cells", progress)
+    bar = progress_bar(len(cells), f"{name}: test-set cells", progress, unit="cell")
     started = time.perf_counter()
     for cell in cells:
         rows += policy_cell_rows(policy, name, None, cell, episodes)[0]
         bar.update(1)
     bar.close()
-    if progress and bar is _NO_BAR:  # not on a terminal: one line when done
+    if progress and not bar.shown:  # not on a terminal: one line when done
         print(f"{name}: {len(cells)} cells in {time.perf_counter() - started:.0f} s", file=sys.stderr)
     return {"0": cell_means(rows)}
-
-
-class _NoBar:
-    def update(self, n: int) -> None: ...
-
-    def close(self) -> None: ...
-
-
-_NO_BAR = _NoBar()
-
-
-def _progress(total: int, description: str, enabled: bool) -> Any:
-    """A tqdm bar with a count and the time left, on a terminal and when ``enabled``; otherwise a no-op."""
-    if not enabled or not sys.stderr.isatty():
-        return _NO_BAR
-    try:
-        from tqdm import tqdm
-    except ImportError:
-        return _NO_BAR
-    return tqdm(total=total, desc=description, unit="cell", file=sys.stderr)
 
 
 def score(policies: dict[str, Any], episodes: int = EPISODES, max_seconds: float | None = None,

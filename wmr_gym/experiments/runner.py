@@ -15,6 +15,7 @@ import numpy as np
 from wmr_gym.controllers.registry import controller_names
 from wmr_gym.experiments.benchmark import policy_cell_rows
 from wmr_gym.experiments.plots import plot_all, plot_learning_curves
+from wmr_gym.experiments.progress import progress_bar
 from wmr_gym.experiments.report import (
     POI_RESAMPLES,
     aggregate_scores,
@@ -200,31 +201,44 @@ def load_result(path: Path) -> tuple[list[dict], EpisodeRecord | None]:
 
 def run(specs: list[str], episodes: int, out: Path, workers: int = 1, use_ray: bool = False,
         address: str | None = None, max_seconds: float | None = None, cells: list[Cell] | None = None,
-        cache: Path | None = None, bootstrap_reps: int = 2000, figures: bool = True) -> list[dict]:  # fmt: skip
+        cache: Path | None = None, bootstrap_reps: int = 2000, figures: bool = True,
+        progress: bool = True) -> list[dict]:  # fmt: skip
     """Evaluate every policy (every seed of every agent) on the test set, or on ``cells``, and write the outputs
-    (``figures=False``: the tables alone)."""
+    (``figures=False``: the tables alone). ``progress``: a bar with a count and the time left on a terminal, one line
+    per policy elsewhere (False: neither)."""
     one_thread()
     entries = check_distinct(specs)
     cells = cells if cells is not None else scenario_cells(max_seconds)
     tasks = [(agent, seed, spec, cell, episodes) for agent, seed, spec in entries for cell in cells]
     print(f"{len(entries)} policies x {len(cells)} cells x {episodes} episodes", flush=True)
     started = time.perf_counter()
+    bar = progress_bar(len(tasks), "comparison", progress, unit="cell")
     if use_ray:
         import ray
 
         ray.init(address=address, log_to_driver=False, **({} if address else {"include_dashboard": False}))  # type: ignore[arg-type]  # Ray's stubs
         remote = ray.remote(num_cpus=1)(_ray_cell)
-        results = ray.get([remote.remote(*task) for task in tasks])
+        pending = [remote.remote(*task) for task in tasks]
+        remaining = list(pending)
+        while remaining:  # as they finish, for the bar
+            done, remaining = ray.wait(remaining, num_returns=1)
+            bar.update(len(done))
+        results = ray.get(pending)
         ray.shutdown()
     elif workers > 1:
         with ProcessPoolExecutor(workers, initializer=one_thread) as pool:
-            results = list(pool.map(cached, tasks, [cache] * len(tasks), chunksize=1))
+            results = []
+            for result in pool.map(cached, tasks, [cache] * len(tasks), chunksize=1):
+                results.append(result)
+                bar.update(1)
     else:
         results = []
         for k, task in enumerate(tasks, 1):
             results.append(cached(task, cache))
-            if k % len(cells) == 0:
+            bar.update(1)
+            if k % len(cells) == 0 and not bar.shown and progress:
                 print(f"  {task[0]} seed {task[1]}: {time.perf_counter() - started:.0f} s", flush=True)
+    bar.close()
     print(f"evaluated in {time.perf_counter() - started:.0f} s", flush=True)
     rows = [row for cell_rows, _ in results for row in cell_rows]
     examples = {(task[0], task[3].preset): example for task, (_, example) in zip(tasks, results, strict=True)
