@@ -28,6 +28,7 @@ from typing import Any
 
 from wmr_gym.experiments.cli import check_distinct, folder_argument, path_argument, whole_number
 from wmr_gym.experiments.cluster import ray_address
+from wmr_gym.rl.manifest import ALGORITHMS
 
 ROOT = Path(__file__).resolve().parents[1]
 TRAIN = ROOT / "agents" / "train.py"
@@ -82,7 +83,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
     parser.add_argument("--config", type=path_argument,
                         nargs="+", required=True, help="rl-zoo3 YAML files (one or several)")
-    parser.add_argument("--algo", choices=("ppo", "sac"), default="ppo", help="the configs' algorithm (default ppo)")
+    parser.add_argument("--algo", choices=ALGORITHMS, default="ppo", help="the configs' algorithm (default ppo)")
     parser.add_argument("--seeds", type=whole_number(0), nargs="+", default=[0], help="training seeds (default 0)")
     parser.add_argument("--timesteps", type=whole_number(1), default=None, help="override each config's n_timesteps")
     parser.add_argument("--eval-freq", type=whole_number(0), default=None,

@@ -30,6 +30,7 @@ import sys
 from pathlib import Path
 
 from wmr_gym.experiments.cli import folder_argument, path_argument, whole_number
+from wmr_gym.rl.manifest import ALGORITHMS
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIGS = ROOT / "agents" / "configs"
@@ -41,7 +42,7 @@ _whole = whole_number  # the argument types every script shares (wmr_gym.experim
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="train.py", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
-    parser.add_argument("--algo", choices=("ppo", "sac"), default="ppo")
+    parser.add_argument("--algo", choices=ALGORITHMS, default="ppo")
     parser.add_argument("--env", default="WMRTrackRandom-v0", help="training env id (default WMRTrackRandom-v0)")
     parser.add_argument("--residual", action="store_true", default=None,
                         help="residual RL (the default config then is configs/residual_<algo>.yml)")  # fmt: skip

@@ -36,7 +36,8 @@ def test_bad_names_and_seeds_are_refused_by_name():
         load_policy("ppo", seed=42)
     with pytest.raises(ValueError, match="seed is for an agent"):
         load_policy("smc", seed=1)
-    with pytest.raises(ValueError, match=r"a shipped agent \[.*'ppo', .*got 'residual_ppo_tuned_frame'"):
+    with pytest.raises(ValueError, match=r"^unknown policy 'residual_ppo_tuned_frame' \(did you mean "
+                                         r"'residual_ppo_tuned_frames'\?\); .*wmr-gym list agents"):
         load_policy("residual_ppo_tuned_frame")
 
 

@@ -326,7 +326,7 @@ def test_a_sac_actor_with_gsde_exports_with_its_clipped_mean(tiny_runs, tmp_path
         (["mpc"], "cannot export 'mpc'"),
         (["smc", "--onnx"], "--onnx exports a trained run's network"),
         (["smc", "--out", ""], "--out must name a folder"),
-        (["pid"], "unknown policy .pid."),
+        (["pid"], "unknown policy 'pid'"),
     ],
 )
 def test_the_command_line_refuses_in_one_line_and_writes_nothing(arguments, message, tmp_path, capsys, monkeypatch):

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from wmr_gym.experiments.cli import folder_argument, real_number, whole_number
+from wmr_gym.rl.manifest import ALGORITHMS
 
 PROG = "wmr-gym"
 
@@ -164,7 +165,7 @@ def parser() -> argparse.ArgumentParser:
     training = commands.add_parser("train", help="train an agent from a config (shipped ones by name)",
                                    description="Example: wmr-gym train ppo_feedforward_speed_e3 --out runs/quick")
     training.add_argument("config", help="a shipped config's name (wmr-gym list configs) or a YAML file")
-    training.add_argument("--algo", default="ppo", choices=("ppo", "sac"))
+    training.add_argument("--algo", default="ppo", choices=ALGORITHMS)
     training.add_argument("--timesteps", type=whole_number(1, 10**10), default=None, help="default: the config's")
     training.add_argument("--seed", type=whole_number(0, 2**31 - 1), default=0)
     training.add_argument("--out", type=folder_argument, default=None, help="the run folder")

@@ -20,6 +20,16 @@ from pathlib import Path
 from typing import Any
 
 SCHEMA_VERSION = 2
+ALGORITHMS = ("ppo", "sac")  # the algorithms a run folder may hold: the one table of them (algorithm_class)
+
+
+def algorithm_class(algo: str) -> Any:
+    """The SB3 class of ``algo`` (one of ``ALGORITHMS``); ValueError naming it otherwise."""
+    if algo not in ALGORITHMS:
+        raise ValueError(f"algo must be one of {list(ALGORITHMS)}, got {algo!r}")
+    import stable_baselines3
+
+    return getattr(stable_baselines3, algo.upper())
 RUN_FILES = ("model.zip", "vecnormalize.pkl")  # the pickled files (SB3's): read only when trusted
 DATA_FILES = ("policy.pt", "policy.json", "normalizer.npz")  # the same policy as data (wmr_gym.rl.run_files)
 BASE_FEATURES = ("x_e", "y_e", "theta_e", "v_r", "w_r")
@@ -102,8 +112,8 @@ class RunManifest:
             if not isinstance(value, allowed) or (isinstance(value, bool) and bool not in _as_tuple(allowed)):
                 names = " or ".join(t.__name__ for t in _as_tuple(allowed))
                 raise ValueError(f"manifest field {f.name!r} must be {names}, got {type(value).__name__} {value!r}")
-        if self.algo not in ("ppo", "sac"):
-            raise ValueError(f"manifest field 'algo' must be one of ['ppo', 'sac'], got {self.algo!r}")
+        if self.algo not in ALGORITHMS:
+            raise ValueError(f"manifest field 'algo' must be one of {list(ALGORITHMS)}, got {self.algo!r}")
         for name in ("observation", "observation_features"):
             entries = getattr(self, name)
             if entries is not None and not all(isinstance(e, str) for e in entries):

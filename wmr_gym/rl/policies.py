@@ -35,7 +35,7 @@ from wmr_gym.controllers.tuned import TUNED_GAINS  # noqa: F401  (re-exported)
 from wmr_gym.envs.observation import feature_names
 from wmr_gym.model.checks import boolean, refuse_masked, whole
 from wmr_gym.model.params import RobotParams
-from wmr_gym.rl.manifest import DATA_FILES, RUN_FILES, RunManifest, file_sha256, run_record  # noqa: F401
+from wmr_gym.rl.manifest import DATA_FILES, RUN_FILES, RunManifest, algorithm_class, file_sha256, run_record  # noqa: F401
 from wmr_gym.rl.residual import agent_observation, ahead_index, base_law, base_observation, compose, env_action
 from wmr_gym.rl.run_files import read_safe_files, run_file
 
@@ -250,16 +250,14 @@ class SB3Policy:
     def _load_pickled(run_dir: Path, manifest: RunManifest) -> tuple[Any, Any]:
         """(the SB3 model, the VecNormalize or None) from model.zip and vecnormalize.pkl: cloudpickle and pickle,
         so only for trusted folders (continuing training needs the whole model, optimiser state included)."""
-        from stable_baselines3 import PPO, SAC
-
         model_path = run_file(run_dir, manifest.model_file, "model_file")
-        algorithms = {"ppo": PPO, "sac": SAC}
+        cls = algorithm_class(manifest.algo)
         try:
-            model = algorithms[manifest.algo].load(model_path, device="cpu")  # type: ignore[attr-defined]  # PPO and SAC, both BaseAlgorithm
+            model = cls.load(model_path, device="cpu")
             model.policy.set_training_mode(False)  # once, instead of at every predict
         except Exception as exc:  # a truncated or foreign zip: SB3 and zipfile raise many kinds
             raise ValueError(f"cannot load {model_path} as a {manifest.algo} model: {exc}") from exc
-        if not isinstance(model, algorithms[manifest.algo]):
+        if not isinstance(model, cls):
             raise ValueError(f"{model_path} holds a {type(model).__name__} model, but the manifest says "
                              f"algo={manifest.algo!r}")  # fmt: skip
         normalizer = None

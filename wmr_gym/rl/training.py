@@ -34,12 +34,19 @@ import numpy as np
 from wmr_gym.envs.observation import feature_names
 from wmr_gym.envs.splits import VALIDATION_ENV_ID, VALIDATION_EPISODES, VALIDATION_SEED, check_training_seeds
 from wmr_gym.model.checks import REAL_TYPES, check_run_name, real, whole
-from wmr_gym.rl.manifest import BASE_FEATURES, RunManifest, repository_relative, run_command, run_record
+from wmr_gym.rl.manifest import (
+    ALGORITHMS,
+    BASE_FEATURES,
+    RunManifest,
+    algorithm_class,
+    repository_relative,
+    run_command,
+    run_record,
+)
 from wmr_gym.rl.policies import residual_options
 from wmr_gym.rl.run_files import ACTIVATIONS, write_safe_files
 
 PACKAGES = ("wmr-gym", "gymnasium", "numpy", "pymunk", "stable-baselines3", "torch", "rl-zoo3")
-ALGORITHMS = ("ppo", "sac")
 DEFAULT_EVAL_FREQ = 100_000  # env steps between evaluations, for budgets of 500,000 steps and more
 RUN_KEYS = ("n_envs", "n_timesteps", "policy", "normalize", "env_kwargs", "env_wrapper",  # not the algorithm's
             # wmr-gym's own: the training robots' first episodes staggered (wmr_gym.rl.sb3); the actor held still
@@ -210,20 +217,18 @@ def check_algo_kwargs(algo: str, kwargs: dict[str, Any], n_envs: int) -> dict[st
     ValueError naming the key otherwise (one line for train.py)."""
     import inspect
 
-    from stable_baselines3 import PPO, SAC
-
     def arguments(cls: type) -> list[str]:
         return sorted(set(inspect.signature(cls).parameters) - {"self", *SET_BY_TRAIN})
 
-    allowed = arguments({"ppo": PPO, "sac": SAC}[algo])
-    other = "sac" if algo == "ppo" else "ppo"
+    allowed = arguments(algorithm_class(algo))
+    other = next(a for a in ALGORITHMS if a != algo)
     for key in kwargs:
         if key in SET_BY_TRAIN:
             raise ValueError(f"{key} is set by train.py (--seed, the env, the CPU), not by the config")
         if key not in allowed:
             close = difflib.get_close_matches(key, allowed, n=1)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
-            if key in arguments({"ppo": PPO, "sac": SAC}[other]):
+            if key in arguments(algorithm_class(other)):
                 hint = f" (it is a {other.upper()} one: is the config for {other.upper()}? pass --algo {other})"
             raise ValueError(f"{key!r} is not a {algo.upper()} argument{hint}; {algo.upper()} takes {allowed} and "
                              f"train.py's own keys {list(RUN_KEYS)}")  # fmt: skip
@@ -612,7 +617,6 @@ def build_model(config: TrainConfig, plan: dict[str, Any] | None = None, tensorb
     """(model, training env, validation env) as ``train`` builds them, with torch on ``config.threads`` threads;
     ``plan`` is ``resolve(config)`` (computed if not given)."""
     import torch
-    from stable_baselines3 import PPO, SAC
 
     plan = plan or resolve(config)
     run, algo_kwargs = plan["run"], plan["algo_kwargs"]
@@ -623,7 +627,7 @@ def build_model(config: TrainConfig, plan: dict[str, Any] | None = None, tensorb
                                         algo_kwargs.get("gamma", 0.99), run.get("stagger_episodes", False))  # fmt: skip
     except TypeError as exc:
         raise ValueError(f"env_kwargs: {exc}") from exc
-    algo_cls = {"ppo": PPO, "sac": SAC}[config.algo]
+    algo_cls = algorithm_class(config.algo)
     if run.get("fused_optimizer", False):
         fused = fused_policy_kwargs(config.algo, algo_kwargs.get("policy_kwargs"))
         algo_kwargs = {**algo_kwargs, "policy_kwargs": fused}
