@@ -37,7 +37,7 @@ class Constant:
 def test_the_monitor_trips_holds_and_hands_back_with_hysteresis():
     monitor = Monitor(trip_position_m=0.5, watch_position_m=0.3, trip_growth_m=0.1, growth_window_steps=2,
                       release_position_m=0.1, min_fallback_steps=2, hold_growth=1, probation_position_m=10.0,
-                      lockout_takeovers=0)  # fmt: skip
+                      lockout_takeovers=0, agreement_steps=0)  # fmt: skip
     supervisor = Supervised("smc", monitor=monitor)
     supervisor._reset(1)
     errors = [0.2, 0.6, 0.05, 0.05, 0.05, 0.05, 0.2, 0.35, 0.5]
@@ -59,7 +59,7 @@ def test_a_runaway_policy_loses_the_robot_and_the_supervisor_keeps_it():
     assert not record.terminated and len(record) == 2001
     active = record.extra["fallback_active"]
     takeovers = int(np.sum(active[1:] & ~active[:-1]))
-    assert takeovers == 2 and active[-1]  # handed back once, on probation, taken over again and locked out
+    assert takeovers == 1 and active[-1]  # its shadow actions never agree with the fallback's: never handed back
     assert record.position_error.max() < 0.9
 
 
@@ -78,7 +78,7 @@ def test_a_policy_that_keeps_failing_is_not_handed_the_robot_back(command):
 def test_the_hold_grows_with_every_takeover_and_the_lockout_keeps_the_fallback():
     monitor = Monitor(trip_position_m=0.5, watch_position_m=0.3, trip_growth_m=10.0, growth_window_steps=2,
                       release_position_m=0.1, min_fallback_steps=2, hold_growth=3, probation_position_m=0.5,
-                      lockout_takeovers=3)  # fmt: skip
+                      lockout_takeovers=3, agreement_steps=0)  # fmt: skip
     supervisor = Supervised("smc", monitor=monitor)
     supervisor._reset(1)
     # trip, hold 2 periods (released on the third); trip again, hold 2 * 3 = 6; the third trip locks the fallback in
@@ -297,7 +297,7 @@ def test_the_firmware_step_with_the_supervisor_gives_the_envs_voltages(tmp_path)
     shadow actions agree with it: the C firmware step follows the Python supervisor through both switches, in its
     voltages."""
     monitor = Monitor(trip_position_m=0.3, watch_position_m=0.2, trip_growth_m=0.05, growth_window_steps=10,
-                      release_position_m=0.02, min_fallback_steps=100)  # fmt: skip
+                      release_position_m=0.02, min_fallback_steps=100, agreement_steps=0)  # fmt: skip
     policy = load_policy(AGENT)
     supervised = Supervised(policy, monitor=monitor)
     lib = _supervised_library(tmp_path, supervised)
@@ -308,11 +308,12 @@ def test_the_firmware_step_with_the_supervisor_gives_the_envs_voltages(tmp_path)
 
 
 @needs_compiler
-@pytest.mark.parametrize("case", ["nan", "runaway"])
+@pytest.mark.parametrize("case", ["nan", "runaway", "probation"])
 def test_the_firmware_step_refuses_a_malformed_or_failing_policy_as_python_does(tmp_path, case):
     """The policy's C replaced by one that returns NaN from its 51st call on, or a constant full turn from its
-    first: the C firmware step trips where Python does, hands the runaway back once on probation and then locks it
-    out, and its voltages stay finite and the env's."""
+    first: the C firmware step trips where Python does, never hands the robot back (the NaN keeps restarting the
+    hold, the runaway's shadow actions never agree with the fallback's), and its voltages stay finite and the
+    env's."""
     policy = load_policy(AGENT)
     if case == "nan":
         override = ("void wmr_policy_act(const float *obs, float *action)\n{\n    static int calls;\n"
@@ -324,10 +325,13 @@ def test_the_firmware_step_refuses_a_malformed_or_failing_policy_as_python_does(
                 "    action[1] = 1.0f;\n}\n")
         python_policy = Constant((1.0, 1.0))
     monitor = Monitor(min_fallback_steps=20)
+    if case == "probation":  # the other hand-back rules: probation at 0.1 m, lock-out at the second takeover
+        monitor = Monitor(min_fallback_steps=20, agreement_steps=0, probation_position_m=0.1, lockout_takeovers=2,
+                          hold_growth=2)  # fmt: skip
     lib = _supervised_library(tmp_path, Supervised(policy, monitor=monitor), override)
     with pytest.warns(RuntimeWarning) if case == "nan" else contextlib.nullcontext():
         switches, c_active, worst, state = _follow(lib, Supervised(python_policy, monitor=monitor), 700,
                                                    policy.env_kwargs)  # fmt: skip
-    assert c_active == switches and switches[-1] and state.takeovers == (1 if case == "nan" else 2)
+    assert c_active == switches and switches[-1] and state.takeovers == (2 if case == "probation" else 1)
     assert (switches.index(True) == 50) if case == "nan" else any(switches)
     assert worst < 1e-3

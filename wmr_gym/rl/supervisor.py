@@ -64,14 +64,17 @@ class Monitor:
       fallback's, within ``agreement_tolerance`` on each normalised component, for the last ``agreement_steps``
       periods (0: no such condition): a policy is handed back a robot only once it would drive it as the fallback
       does, so one that keeps commanding a runaway is never;
-    - fewer than ``lockout_takeovers`` takeovers this episode (0: no lock-out): by default the policy gets the robot
-      back once, and a second takeover keeps the fallback for the rest of the episode.
+    - fewer than ``lockout_takeovers`` takeovers this episode (0: no lock-out).
 
-    The hand-back rules were chosen by ``benchmarks/supervisor.py`` on its runaway grid (validation seeds): a policy
-    that commands a constant runaway is handed back the robot once, trips again at 0.1 m and is locked out, so the
-    robot converges (docs/safety.md). The shadow-agreement rule is off by default: under the fallback the shipped
-    residual and feed-forward agents' actions differ from the tuned SMC's by about 0.26 in steady state, so it
-    would lock them out after any takeover.
+    The hand-back rule was chosen by ``benchmarks/supervisor.py`` on validation seeds: six rules on the runaway grid
+    (the first rule, hold doubling, lock-out at the second takeover, shadow agreement, probation with lock-out at
+    0.15 and 0.1 m), four of them supervising every agent on the validation episodes. The shadow actions within 0.1
+    for 0.5 s won: the fewest episodes lost (none for any), then the least RMS cost to the 31 shipped agents (their RMS where not lost falls by 16.3 mm on average, against 13.4 mm under the first rule),
+    then the runaway grid's robots nearest the reference over the last 5 s (60 mm on average, against 307 mm). A
+    policy that keeps commanding a runaway is never handed the robot back; the shipped residual and feedforward
+    agents, whose actions under the fallback differ from the tuned SMC's by about 0.26 in steady state, keep the
+    fallback after a takeover too. The other rules stay available: ``hold_growth``, ``probation_position_m`` and
+    ``lockout_takeovers`` (docs/safety.md).
 
     A malformed action while the fallback drives starts its hold again. Every random and near start of the suite
     begins within 0.5 m.
@@ -87,11 +90,11 @@ class Monitor:
     growth_window_steps: int = 25
     release_position_m: float = RELEASE_DEFAULT_M
     min_fallback_steps: int = 200
-    hold_growth: int = 2
-    probation_position_m: float = 0.1
-    lockout_takeovers: int = 2
+    hold_growth: int = 1
+    probation_position_m: float = 10.0
+    lockout_takeovers: int = 0
     agreement_tolerance: float = AGREEMENT_DEFAULT
-    agreement_steps: int = 0
+    agreement_steps: int = 50
 
     def __post_init__(self) -> None:
         real("trip_position_m", self.trip_position_m, 0.0, 10.0, low_open=True, unit="m")
