@@ -69,8 +69,9 @@ class Monitor:
     The hand-back rule was chosen by ``benchmarks/supervisor.py`` on validation seeds: six rules on the runaway grid
     (the first rule, hold doubling, lock-out at the second takeover, shadow agreement, probation with lock-out at
     0.15 and 0.1 m), four of them supervising every agent on the validation episodes. The shadow actions within 0.1
-    for 0.5 s won: the fewest episodes lost (none for any), then the least RMS cost to the 31 shipped agents (their RMS where not lost falls by 16.3 mm on average, against 13.4 mm under the first rule),
-    then the runaway grid's robots nearest the reference over the last 5 s (60 mm on average, against 307 mm). A
+    for 0.5 s won: the fewest episodes lost (none for any), then the least RMS cost to the 31 shipped agents (their
+    RMS where not lost falls by 16.3 mm on average, against 13.4 mm under the first rule), then the runaway grid's
+    robots nearest the reference over the last 5 s (60 mm on average, against 307 mm). A
     policy that keeps commanding a runaway is never handed the robot back; the shipped residual and feedforward
     agents, whose actions under the fallback differ from the tuned SMC's by about 0.26 in steady state, keep the
     fallback after a takeover too. The other rules stay available: ``hold_growth``, ``probation_position_m`` and
