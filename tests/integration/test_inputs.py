@@ -545,9 +545,11 @@ def test_the_exports_command_line_refuses_any_odd_policy_in_one_line(policy, fix
     import io
 
     from wmr_gym.export.api import main
+    from wmr_gym.rl.policies import shipped_agents
 
-    if policy in ("smc", "kanayama", "smc_tuned", "kanayama_tuned"):
-        return  # real policies (exported elsewhere)
+    if policy in ("smc", "kanayama", "smc_tuned", "kanayama_tuned", "kanayama_tuned_ahead", "feedforward",
+                  *shipped_agents()):  # fmt: skip
+        return  # real policies (exported elsewhere): a generated "sac" is one
     out = tmp_path_factory.mktemp("export") / "out"
     argv = ["--out", str(out), *(["--fixed-point"] if fixed else []), *(["--onnx"] if onnx else []), "--", policy]
     stderr = io.StringIO()
