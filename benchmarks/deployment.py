@@ -139,27 +139,50 @@ def main(argv: list[str] | None = None) -> None:
     print(f"wrote table.md, deployment.json and deployment.png to {args.out}/")
 
 
+FAMILIES = {  # a controller's family -> its colour (Okabe-Ito, colour-blind safe)
+    "classical law": "#000000", "MPC": "#D55E00", "learned": "#56B4E9", "distilled MPC": "#009E73",
+}
+
+
+def family(controller: str) -> str:
+    if controller == "mpc":
+        return "MPC"
+    if controller.startswith("mpc_student"):
+        return "distilled MPC"
+    return "learned" if any(k in controller for k in ("ppo", "sac")) else "classical law"
+
+
 def plot(rows: list[dict], path: Path) -> None:
+    """A dot plot, one row a controller (named on its row, sorted by RMS score): the RMS score with its interval
+    beside the Cortex-M3 share of the period (fixed point where it has one, CPI 1 to 1.5); colour by family."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(8, 5))
-    colours = plt.get_cmap("tab20")
-    for k, row in enumerate(r for r in rows if r["mcu_fixed"] or r["mcu_float"]):
+    shown = sorted((r for r in rows if r["mcu_fixed"] or r["mcu_float"]), key=lambda r: r["rms"][0])
+    fig, (left, right) = plt.subplots(1, 2, figsize=(10, 0.26 * len(shown) + 1.4), sharey=True,
+                                      gridspec_kw={"width_ratios": (1.2, 1)})  # fmt: skip
+    for k, row in enumerate(shown):
+        colour = FAMILIES[family(row["controller"])]
+        iqm, low, high = row["rms"]
+        left.errorbar(iqm, k, xerr=[[iqm - low], [high - iqm]], fmt="o", color=colour, capsize=2, markersize=4)
         share = row["mcu_fixed"] or row["mcu_float"]
-        x = 100 * share[1]  # the dearer end, CPI 1.5
-        marker = "o" if row["mcu_fixed"] else "s"
-        ax.errorbar(x, row["rms"][0], yerr=[[row["rms"][0] - row["rms"][1]], [row["rms"][2] - row["rms"][0]]],
-                    xerr=[[x - 100 * share[0]], [0]], fmt=marker, color=colours(k % 20), capsize=3,
-                    label=row["controller"] + (" (fixed point)" if row["mcu_fixed"] else " (float32)"))  # fmt: skip
-    ax.axvline(100, color="red", linestyle="--", label="the 10 ms period")
-    ax.axvline(20, color="orange", linestyle=":", label="a 20 % budget")
-    ax.set_xscale("log")
-    ax.set_xlabel("Cortex-M3 (84 MHz) share of the 10 ms period, % (CPI 1 to 1.5)")
-    ax.set_ylabel("RMS score IQM on the test set (SMC = 1)")
-    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=3)
+        right.plot([100 * share[0], 100 * share[1]], [k, k], color=colour, linewidth=3, solid_capstyle="butt")
+        right.plot(100 * share[1], k, "o" if row["mcu_fixed"] else "s", color=colour, markersize=4)
+    left.set_yticks(range(len(shown)), [r["controller"] + ("" if r["mcu_fixed"] else " (float32)") for r in shown],
+                    fontsize=7)  # fmt: skip
+    left.axvline(1.0, color="grey", linestyle=":", linewidth=1)
+    left.set_xlabel("RMS score IQM on the test set (the paper's SMC = 1)", fontsize=8)
+    right.axvline(100, color="#D55E00", linestyle="--", linewidth=1)
+    right.axvline(20, color="#E69F00", linestyle=":", linewidth=1)
+    right.text(100, len(shown) - 0.4, " the 10 ms period", fontsize=7, color="#D55E00")
+    right.text(20, len(shown) - 0.4, " 20 %", fontsize=7, color="#E69F00")
+    right.set_xscale("log")
+    right.set_xlabel("Cortex-M3 share of the 10 ms period, % (CPI 1 to 1.5)", fontsize=8)
+    handles = [plt.Line2D([], [], marker="o", linestyle="", color=c, label=f) for f, c in FAMILIES.items()]
+    fig.legend(handles=handles, loc="upper center", ncol=4, fontsize=8, frameon=False, bbox_to_anchor=(0.55, 1.02))
+    fig.tight_layout(rect=(0, 0, 1, 0.97))
     fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
 
