@@ -105,36 +105,46 @@ def plot_all(rows: list[dict], examples: dict, aggregates: dict, out: Path) -> N
 
 
 def plot_learning_curves(agent_folders: dict[str, Path], path: Path) -> None:
-    """Validation return and mean position error against training steps: the mean over seeds and its 95 %
-    bootstrap interval (validation.csv of each seed's run folder)."""
+    """Small multiples, one panel an agent: its validation return against training steps, the mean over seeds and
+    its 95 % bootstrap interval (validation.csv of each seed's run folder), over the other agents' means in grey;
+    the panels share their axes, so that the agents compare without a legend."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(13, 4.8))
+    curves_of: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, int]] = {}
     for agent, folder in agent_folders.items():
-        curves = []
-        for csv_path in sorted(folder.glob("seed_*/validation.csv")):
-            data = np.genfromtxt(csv_path, delimiter=",", names=True)
-            curves.append(np.atleast_1d(data))
+        curves = [np.atleast_1d(np.genfromtxt(p, delimiter=",", names=True))
+                  for p in sorted(folder.glob("seed_*/validation.csv"))]  # fmt: skip
         if not curves:
             continue
         length = min(len(c) for c in curves)
-        steps = curves[0]["timesteps"][:length]
-        for ax, key, scale in ((axes[0], "mean_return", 1.0), (axes[1], "mean_position_error_m", 1000.0)):
-            values = np.stack([c[key][:length] for c in curves]) * scale
-            mean = values.mean(axis=0)
-            low, high = np.transpose([interval([np.array([v]) for v in column]) for column in values.T])
-            line, = ax.plot(steps, mean, label=f"{agent} ({len(curves)} seeds)")
-            ax.fill_between(steps, low, high, color=line.get_color(), alpha=0.2)
-    axes[0].set(xlabel="training steps", ylabel="validation return",
-                title="Validation return (mean over seeds, 95 % CI)")  # fmt: skip
-    axes[1].set(xlabel="training steps", ylabel="mean position error (mm)", yscale="log",
-                title="Validation position error (mean over seeds, 95 % CI)")  # fmt: skip
-    for ax in axes:
-        ax.grid(alpha=0.3, which="both")
-    axes[0].legend(fontsize=8)
+        values = np.stack([c["mean_return"][:length] for c in curves])
+        low, high = np.transpose([interval([np.array([v]) for v in column]) for column in values.T])
+        curves_of[agent] = (curves[0]["timesteps"][:length], values.mean(axis=0), low, high, len(curves))
+    if not curves_of:
+        return
+    columns = min(4, len(curves_of))
+    rows = -(-len(curves_of) // columns)
+    fig, axes = plt.subplots(rows, columns, figsize=(3.2 * columns, 2.3 * rows), sharex=True, sharey=True,
+                             squeeze=False)  # fmt: skip
+    for ax, (agent, (steps, mean, low, high, seeds)) in zip(axes.flat, curves_of.items(), strict=False):
+        for other, (o_steps, o_mean, *_rest) in curves_of.items():
+            if other != agent:
+                ax.plot(o_steps, o_mean, color="0.85", linewidth=0.8)
+        ax.fill_between(steps, low, high, color="#0072B2", alpha=0.25)
+        ax.plot(steps, mean, color="#0072B2", linewidth=1.5)
+        ax.set_title(f"{agent} ({seeds} seeds)", fontsize=7)
+        ax.grid(alpha=0.3)
+    for ax in axes.flat[len(curves_of):]:
+        ax.set_visible(False)
+    for ax in axes[-1]:
+        ax.set_xlabel("training steps", fontsize=8)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("validation return", fontsize=8)
+    fig.suptitle("Validation return, mean over seeds and 95 % CI (grey: the other agents' means)", fontsize=9)
+    fig.tight_layout()
     save_figure(fig, path)
 
 
