@@ -116,7 +116,8 @@ def api_index() -> str:
 def results_page() -> str:
     aggregate = json.loads((DOCS / "comparison" / "aggregate.json").read_text())
     deployment = json.loads((DOCS / "deployment" / "deployment.json").read_text())
-    lines = ["# Results at a glance", "", "Generated from `docs/comparison/aggregate.json` (`python benchmarks/compare.py --docs`) "
+    lines = ["# Results at a glance", "",
+             "Generated from `docs/comparison/aggregate.json` (`python benchmarks/compare.py --docs`) "
              "and `docs/deployment/deployment.json` (`python benchmarks/deployment.py`) by "
              "`python scripts/docs_pages.py`. Scores are normalised so that the paper's SMC scores 1 (higher is "
              "better): per (training seed, test cell), the SMC's mean error divided by the policy's; IQM over seeds "

@@ -138,3 +138,15 @@ def test_a_missing_extra_names_the_one_to_install(monkeypatch):
     monkeypatch.setattr(builtins, "__import__", without_casadi)
     with pytest.raises(ModuleNotFoundError, match=r'pip install "wmr-gym\[mpc\]"'):
         mpc._casadi()
+
+
+def test_distill_and_train_take_a_shipped_config_by_name(tmp_path):
+    """A tiny DAgger round from the tuned SMC onto the shipped distill config's student, and an unknown config's
+    one-line refusal."""
+    done = wmr_gym_command("distill", "distill_mpc_kanayama", "--expert", "smc_tuned", "--rounds", "1",
+                           "--states-per-round", "256", "--n-envs", "4", "--epochs", "1", "--no-validate", "--quiet",
+                           "--out", str(tmp_path / "student"), cwd=tmp_path)  # fmt: skip
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert (tmp_path / "student" / "policy.pt").is_file() and (tmp_path / "student" / "manifest.json").is_file()
+    refused = wmr_gym_command("train", "no_such_config", cwd=tmp_path)
+    assert refused.returncode == 2 and "neither a YAML file nor a shipped config" in refused.stderr

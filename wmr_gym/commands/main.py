@@ -5,6 +5,7 @@
     wmr-gym compare --policies mypkg.controllers:make_policy   # your policy on the test set, beside the shipped rows
     wmr-gym export residual_ppo_tuned_frames --out build/wmr     # C99 for the robot
     wmr-gym train ppo_feedforward_speed_e3 --out runs/quick      # train a shipped config (the wheel carries them)
+    wmr-gym distill distill_mpc_kanayama --out runs/student      # DAgger from the MPC onto a student
 
 Each is a layer over the library (``evaluate``, ``wmr_gym.experiments.benchmark``, ``wmr_gym.export``,
 ``wmr_gym.rl.training``); a user error is one line on stderr with exit status 2.
@@ -115,6 +116,25 @@ def _train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _distill(args: argparse.Namespace) -> int:
+    from wmr_gym.rl.distill import DistillConfig, distill
+    from wmr_gym.rl.training import shipped_configs
+
+    path = Path(args.config)
+    if not path.is_file():
+        if args.config not in shipped_configs():
+            raise ValueError(f"--config: {args.config!r} is neither a YAML file nor a shipped config "
+                             f"(wmr-gym list configs)")  # fmt: skip
+        path = shipped_configs()[args.config]
+    config = DistillConfig(config_file=path, expert=args.expert, seed=args.seed, rounds=args.rounds,
+                           states_per_round=args.states_per_round, n_envs=args.n_envs, epochs=args.epochs,
+                           out=args.out, validate=not args.no_validate, verbose=not args.quiet)  # fmt: skip
+    manifest = distill(config)
+    where = args.out or Path("agents") / "runs" / manifest.name
+    print(f"distilled {manifest.name}: {manifest.timesteps} labelled states -> {where}")
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     top = argparse.ArgumentParser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     commands = top.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -171,6 +191,20 @@ def parser() -> argparse.ArgumentParser:
     training.add_argument("--out", type=folder_argument, default=None, help="the run folder")
     training.add_argument("--quiet", action="store_true", help="no progress bar")
     training.set_defaults(run=_train)
+
+    distilling = commands.add_parser("distill", help="distil an expert (the MPC) into a student by DAgger",
+                                     description="Example: wmr-gym distill distill_mpc_kanayama --out runs/student")
+    distilling.add_argument("config", help="a shipped distill config's name (wmr-gym list configs) or a YAML file")
+    distilling.add_argument("--expert", default="mpc", help="the controller imitated (default mpc)")
+    distilling.add_argument("--seed", type=whole_number(0, 2**31 - 1), default=0)
+    distilling.add_argument("--rounds", type=whole_number(1, 1000), default=3, help="DAgger rounds (default 3)")
+    distilling.add_argument("--states-per-round", type=whole_number(1, 10_000_000), default=50_000)
+    distilling.add_argument("--n-envs", type=whole_number(1, 65_536), default=16)
+    distilling.add_argument("--epochs", type=whole_number(1, 100_000), default=30)
+    distilling.add_argument("--no-validate", action="store_true", help="skip the validation after each round")
+    distilling.add_argument("--out", type=folder_argument, default=None, help="the run folder (new or empty)")
+    distilling.add_argument("--quiet", action="store_true", help="no line per round")
+    distilling.set_defaults(run=_distill)
     return top
 
 
