@@ -42,6 +42,7 @@ sys.path.insert(0, str(ROOT))
 
 from wmr_gym.envs.splits import VALIDATION_SEED  # noqa: E402
 from wmr_gym.experiments.cli import check_distinct, folder_argument, fresh_out, whole_number  # noqa: E402
+from wmr_gym.experiments.progress import progress_bar  # noqa: E402
 from wmr_gym.experiments.rollouts import run_vector_episodes  # noqa: E402
 from wmr_gym.rl.policies import PRETRAINED, agent_seeds, load_policy, shipped_agents  # noqa: E402
 from wmr_gym.rl.supervisor import DEFAULT_FALLBACK, Monitor, Supervised  # noqa: E402
@@ -160,12 +161,16 @@ def replay(monitor: Monitor, errors: list[np.ndarray]) -> np.ndarray:
 
 
 def validation_runs(specs: list[tuple[str, int]], episodes: int, monitor: Monitor | None) -> list[dict]:
-    """Every (agent, seed) on every validation cell, supervised by ``monitor`` or not: one row an episode."""
+    """Every (agent, seed) on every validation cell, supervised by ``monitor`` or not: one row an episode (a
+    progress bar with the time left on a terminal)."""
     rows = []
+    bar = progress_bar(len(specs) * len(CELLS), "validation runs" + ("" if monitor is None else ", supervised"),
+                       unit="cell")  # fmt: skip
     for agent, seed in specs:
         policy = load_policy(agent, seed=seed)
         runner = policy if monitor is None else Supervised(policy, monitor=monitor)
         for cell, (env_id, kwargs) in CELLS.items():
+            bar.update(1)
             records = run_vector_episodes(env_id, runner, VALIDATION_SEED, episodes, start="random", max_steps=STEPS,
                                           **kwargs, **policy.env_kwargs)  # fmt: skip
             for k, record in enumerate(records):
@@ -175,6 +180,7 @@ def validation_runs(specs: list[tuple[str, int]], episodes: int, monitor: Monito
                              "position_error": record.position_error,
                              "takeovers": int(np.sum(active[1:] & ~active[:-1])),
                              "fallback_s": float(np.sum(active[1:]) * record.dt)})  # fmt: skip
+    bar.close()
     return rows
 
 
