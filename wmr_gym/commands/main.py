@@ -98,19 +98,24 @@ def _export(args: argparse.Namespace) -> int:
     return 0
 
 
-def _train(args: argparse.Namespace) -> int:
-    from wmr_gym.rl.training import TrainConfig, shipped_configs, train
+def _config_path(name: str) -> Path:
+    """A YAML file's path, or a shipped config's by name (``wmr-gym list configs``)."""
+    from wmr_gym.rl.training import shipped_configs
 
+    if Path(name).is_file():
+        return Path(name)
     configs = shipped_configs()
-    path = Path(args.config)
-    if not path.is_file():
-        if args.config not in configs:
-            raise ValueError(f"--config: {args.config!r} is neither a YAML file nor a shipped config "
-                             f"(wmr-gym list configs)")  # fmt: skip
-        path = configs[args.config]
-    residual = None
-    config = TrainConfig(config_file=path, algo=args.algo, timesteps=args.timesteps, seed=args.seed, out=args.out,
-                         residual=residual, progress_bar=not args.quiet and sys.stderr.isatty())  # fmt: skip
+    if name not in configs:
+        raise ValueError(f"--config: {name!r} is neither a YAML file nor a shipped config (wmr-gym list configs)")
+    return configs[name]
+
+
+def _train(args: argparse.Namespace) -> int:
+    from wmr_gym.rl.training import TrainConfig, train
+
+    bar = not args.quiet and sys.stderr.isatty()
+    config = TrainConfig(config_file=_config_path(args.config), algo=args.algo, timesteps=args.timesteps,
+                         seed=args.seed, out=args.out, progress_bar=bar)  # fmt: skip
     manifest = train(config)
     print(f"trained {manifest.name}: {manifest.timesteps} steps -> {args.out or 'agents/runs/' + manifest.name}")
     return 0
@@ -118,17 +123,12 @@ def _train(args: argparse.Namespace) -> int:
 
 def _distill(args: argparse.Namespace) -> int:
     from wmr_gym.rl.distill import DistillConfig, distill
-    from wmr_gym.rl.training import shipped_configs
 
-    path = Path(args.config)
-    if not path.is_file():
-        if args.config not in shipped_configs():
-            raise ValueError(f"--config: {args.config!r} is neither a YAML file nor a shipped config "
-                             f"(wmr-gym list configs)")  # fmt: skip
-        path = shipped_configs()[args.config]
-    config = DistillConfig(config_file=path, expert=args.expert, seed=args.seed, rounds=args.rounds,
-                           states_per_round=args.states_per_round, n_envs=args.n_envs, epochs=args.epochs,
-                           out=args.out, validate=not args.no_validate, verbose=not args.quiet)  # fmt: skip
+    config = DistillConfig(
+        config_file=_config_path(args.config), expert=args.expert, seed=args.seed, rounds=args.rounds,
+        states_per_round=args.states_per_round, n_envs=args.n_envs, epochs=args.epochs, out=args.out,
+        validate=not args.no_validate, verbose=not args.quiet,
+    )  # fmt: skip
     manifest = distill(config)
     where = args.out or Path("agents") / "runs" / manifest.name
     print(f"distilled {manifest.name}: {manifest.timesteps} labelled states -> {where}")

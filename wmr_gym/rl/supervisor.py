@@ -139,17 +139,15 @@ class Supervised:
         if isinstance(self.policy, Supervised):  # a second monitor would watch the first one's fallback too
             raise ValueError("policy is already Supervised: give its inner policy (policy.policy) a new monitor "
                              "instead of supervising the supervisor")
+        refused = "fallback must be a classical controller's name (a state-feedback law such as 'smc_tuned'), got "
         if not isinstance(fallback, str):
-            raise ValueError(f"fallback must be a classical controller's name (a state-feedback law such as "
-                             f"'smc_tuned'), got {fallback!r}")  # fmt: skip
+            raise ValueError(f"{refused}{fallback!r}")
         try:
             fallback_policy = load_policy(fallback)
         except (ValueError, FileNotFoundError) as exc:
-            raise ValueError(f"fallback must be a classical controller's name (a state-feedback law such as "
-                             f"'smc_tuned'), got {fallback!r}: {str(exc).splitlines()[0]}") from None
+            raise ValueError(f"{refused}{fallback!r}: {str(exc).splitlines()[0]}") from None
         if not isinstance(fallback_policy, ClassicalPolicy):
-            raise ValueError(f"fallback must be a classical controller's name (a state-feedback law such as "
-                             f"'smc_tuned'), got {fallback!r}")  # fmt: skip
+            raise ValueError(f"{refused}{fallback!r}")
         self.fallback = fallback_policy
         self.fallback_name = fallback
         self.monitor = monitor if monitor is not None else Monitor()
