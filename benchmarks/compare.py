@@ -40,10 +40,9 @@ from wmr_gym.controllers.registry import REGISTRY
 from wmr_gym.experiments.cli import folder_argument, real_number, whole_number
 from wmr_gym.experiments.cluster import ray_address
 from wmr_gym.experiments.runner import SUPERVISED, check_distinct, default_policies, run
-from wmr_gym.rl.policies import shipped_agents
+from wmr_gym.rl.policies import AGENTS, shipped_agents
 
 ROOT = Path(__file__).resolve().parents[1]
-PRETRAINED = ROOT / "agents" / "pretrained"
 
 
 def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
@@ -72,7 +71,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
         parser.error("--address needs --ray")
     if args.docs:
         args.out = ROOT / "docs" / "comparison"
-    specs = args.policies or default_policies(PRETRAINED)
+    specs = args.policies or default_policies(AGENTS)
     for spec in specs:
         inner = spec.removeprefix(SUPERVISED)
         if not inner.strip() or (inner not in REGISTRY and inner not in shipped_agents() and not Path(inner).is_dir()):

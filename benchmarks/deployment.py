@@ -15,12 +15,12 @@ float32 share), on a log scale, with the 100 % line and a 20 % budget line.
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import math
 from pathlib import Path
 
 from wmr_gym.experiments.cli import check_distinct, folder_argument, fresh_out, path_argument
+from wmr_gym.experiments.report import episodes_file, read_episodes
 
 ROOT = Path(__file__).resolve().parents[1]
 # the later folder wins for a policy in both: docs/comparison, the whole comparison, now holds the distilled agents too
@@ -53,11 +53,10 @@ def scores(folders: list[Path]) -> dict[str, dict]:
     for folder in folders:
         aggregate = json.loads((folder / "aggregate.json").read_text())
         lost: dict[str, list[int]] = {}
-        with open(folder / "episodes.csv") as f:
-            for row in csv.DictReader(f):
-                counts = lost.setdefault(row["policy"], [0, 0])
-                counts[0] += row["terminated"] == "True"
-                counts[1] += 1
+        for row in read_episodes(folder):
+            counts = lost.setdefault(row["policy"], [0, 0])
+            counts[0] += row["terminated"] == "True"
+            counts[1] += 1
         for policy, rms in aggregate["rms"]["aggregate"].items():
             steady = aggregate["steady_state"]["aggregate"][policy]
             for metric, entry in (("rms", rms), ("steady_state", steady)):
@@ -112,7 +111,7 @@ def main(argv: list[str] | None = None) -> None:
     missing = [str(p) for p in [*args.comparison, *args.mcu] if not p.exists()]
     missing += [f"{p}/aggregate.json or {p}/episodes.csv (a folder of benchmarks/compare.py --out)"
                 for p in args.comparison if p.exists() and not ((p / "aggregate.json").is_file()
-                                                                and (p / "episodes.csv").is_file())]  # fmt: skip
+                                                                and episodes_file(p) is not None)]  # fmt: skip
     missing += [f"{p} (a file, mcu_cost.json)" for p in args.mcu if p.is_dir()]
     if missing:
         parser.error(f"missing {', '.join(missing)}: run benchmarks/compare.py and benchmarks/mcu_cost.py first")

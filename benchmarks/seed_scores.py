@@ -17,6 +17,7 @@ import numpy as np
 from supervisor_report import SCORES, cell_means, iqm, read_rows
 
 from wmr_gym.experiments.cli import check_distinct, path_argument
+from wmr_gym.experiments.report import episodes_file
 from wmr_gym.experiments.statistics import normalised_score
 from wmr_gym.experiments.testset import SCORE_REFERENCE
 
@@ -49,7 +50,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--policies", nargs="+", help="only these policies (default: all but the SMC)")
     args = parser.parse_args(argv)
     check_distinct(parser, "--policies", args.policies)
-    if not (args.comparison / "episodes.csv").is_file():
+    if episodes_file(args.comparison) is None:
         parser.error(f"{args.comparison} holds no episodes.csv: give the --out folder of benchmarks/compare.py")
     rows = read_rows(args.comparison)
     if not any(r["policy"] == SCORE_REFERENCE for r in rows):

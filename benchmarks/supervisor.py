@@ -44,7 +44,7 @@ from wmr_gym.envs.splits import VALIDATION_SEED  # noqa: E402
 from wmr_gym.experiments.cli import check_distinct, folder_argument, fresh_out, whole_number  # noqa: E402
 from wmr_gym.experiments.progress import progress_bar  # noqa: E402
 from wmr_gym.experiments.rollouts import run_vector_episodes  # noqa: E402
-from wmr_gym.rl.policies import PRETRAINED, agent_seeds, load_policy, shipped_agents  # noqa: E402
+from wmr_gym.rl.policies import AGENTS, agent_seeds, load_policy, shipped_agents  # noqa: E402
 from wmr_gym.rl.supervisor import DEFAULT_FALLBACK, Monitor, Supervised  # noqa: E402
 
 SAFE_MARGIN_M = 0.9  # "safe": no grid robot lost and none past this error (the env loses the robot at 1 m)
@@ -231,10 +231,10 @@ def main(argv: list[str] | None = None) -> None:
     episodes, grid_episodes = (2, 1) if args.quick else (args.episodes, 2)
     if args.quick:
         agents = agents[:1]
-    short = {a: len(agent_seeds(PRETRAINED / a)) for a in agents if len(agent_seeds(PRETRAINED / a)) < args.seeds}
+    short = {a: len(agent_seeds(AGENTS / a)) for a in agents if len(agent_seeds(AGENTS / a)) < args.seeds}
     if short and not args.quick:
         parser.error(f"--seeds {args.seeds}: " + ", ".join(f"{a} has {n}" for a, n in short.items()))
-    specs = [(a, s) for a in agents for s in agent_seeds(PRETRAINED / a)[: 1 if args.quick else args.seeds]]
+    specs = [(a, s) for a in agents for s in agent_seeds(AGENTS / a)[: 1 if args.quick else args.seeds]]
     started = time.perf_counter()
 
     grid = {name: runaway_grid(monitor, grid_episodes) for name, monitor in CANDIDATES.items()}

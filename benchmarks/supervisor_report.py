@@ -15,7 +15,6 @@ pair's score. Writes benchmarks/results/supervisor/test_set.json and test_set.md
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 from collections import defaultdict
 from pathlib import Path
@@ -24,6 +23,7 @@ import numpy as np
 from deployment import DEFAULT_COMPARISONS
 
 from wmr_gym.experiments.cli import check_distinct, folder_argument, fresh_out, path_argument
+from wmr_gym.experiments.report import episodes_file, read_episodes
 
 ROOT = Path(__file__).resolve().parents[1]
 UNSUPERVISED = DEFAULT_COMPARISONS  # the unsupervised runs: the comparisons the deployment table joins
@@ -32,8 +32,7 @@ SCORES = {"rms": ("transient", "rms_position_error_m"), "steady_state": ("steady
 
 
 def read_rows(folder: Path) -> list[dict]:
-    with open(folder / "episodes.csv") as f:
-        return list(csv.DictReader(f))
+    return read_episodes(folder)
 
 
 def cell_means(rows: list[dict], kind: str, metric: str) -> dict[tuple, float]:
@@ -69,13 +68,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.out is None:  # a new folder: never over a tracked result
         args.out = fresh_out("supervisor_report", ROOT)
     check_distinct(parser, "--supervised", args.supervised)
-    missing = [str(p / "episodes.csv") for p in args.supervised if not (p / "episodes.csv").exists()]
+    missing = [str(p / "episodes.csv") for p in args.supervised if episodes_file(p) is None]
     if missing:
         parser.error(f"missing {', '.join(missing)}: run benchmarks/compare.py first (see --help)")
     supervised = [r for folder in args.supervised for r in read_rows(folder)]
     agents = sorted({r["policy"].removesuffix(SUFFIX) for r in supervised if r["policy"].endswith(SUFFIX)})
     plain: list[dict] = []
-    for folder in (f for f in UNSUPERVISED if (f / "episodes.csv").exists()):  # the later one wins, as deployment's
+    for folder in (f for f in UNSUPERVISED if episodes_file(f) is not None):  # the later one wins, as deployment's
         rows = read_rows(folder)
         have = {r["policy"] for r in rows}
         plain = [r for r in plain if r["policy"] not in have] + rows

@@ -1,40 +1,35 @@
-"""The index of shipped agents, and what is generated from it: the docs table and the agents the wheel carries.
+"""The index of shipped agents, and the docs table generated from it.
 
-    python scripts/agents_index.py            # writes agents/pretrained/index.json, docs/agents.md, wmr_gym/agents/
-    python scripts/agents_index.py --check    # exits 1 if any of them is out of date (CI runs this as a test)
+    python scripts/agents_index.py            # writes wmr_gym/agents/index.json and docs/agents.md
+    python scripts/agents_index.py --check    # exits 1 if either is out of date (CI runs this as a test)
 
-For every agent folder under agents/pretrained/ (seed_<k>/ run folders) the index records its one-line
-description, its seeds, its training budget (environment steps, or DAgger labels), its algorithm and config, and
-its headline test-set scores from docs/deployment/deployment.json (benchmarks/deployment.py): the RMS and
-steady-state score IQMs and the lost episodes. ``load_policy``'s message for an unknown name is read from it.
+The shipped agents (the zoo) live in one place, wmr_gym/agents/<name>/seed_<k>/, which is package data: the wheel
+carries each seed's manifest and data files (policy.pt: the policy's state dict, which holds the critic too because
+SB3's policy class is rebuilt whole; policy.json; normalizer.npz), the clone its training logs too, and seed 0's
+model.zip and vecnormalize.pkl (the optimiser state and pickles, needed only to continue training).
 
-The agents in ``PACKAGED`` travel in the wheel as package data (``wmr_gym/agents/<name>/seed_<k>/``): each seed's
-manifest and its data files (policy.pt: the policy's state dict, which holds the critic too because SB3's policy
-class is rebuilt whole; policy.json; normalizer.npz), byte for byte the repository's, without model.zip and
-vecnormalize.pkl (the optimiser state and pickles, needed only to continue training). ``load_policy(name)`` takes
-them when no clone is around.
+For every agent the index records its one-line description, its seeds, its training budget (environment steps, or
+DAgger labels), its algorithm and config, and its headline test-set scores from docs/deployment/deployment.json
+(benchmarks/deployment.py): the RMS and steady-state score IQMs and the lost episodes. It also carries the retired
+agents of agents/retired.json (their config, the command of every seed, the SHA-256 of their weights, their scores
+and the commit that holds the weights), which ``load_policy``'s message for a retired name reads.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import shutil
 import sys
 from pathlib import Path
 
 from _generated import write_or_check
 
 ROOT = Path(__file__).resolve().parents[1]
-PRETRAINED = ROOT / "agents" / "pretrained"
-INDEX = PRETRAINED / "index.json"
+AGENTS = ROOT / "wmr_gym" / "agents"
+INDEX = AGENTS / "index.json"
+RETIRED = ROOT / "agents" / "retired.json"
 DOCS = ROOT / "docs" / "agents.md"
-PACKAGE = ROOT / "wmr_gym" / "agents"
 SCORES = ROOT / "docs" / "deployment" / "deployment.json"
-DATA_FILES = ("manifest.json", "policy.json", "policy.pt", "normalizer.npz")
-PACKAGED = ("residual_ppo_tuned_frames", "ppo_feedforward_speed", "mpc_student", "mpc_student_kanayama_faded",
-            "mpc_student_kanayama_ahead_faded", "mpc_student_kanayama_ahead_envelope_faded",
-            "mpc_student_kanayama_ahead_envelope_top_faded")
 
 DESCRIPTIONS = {
     "residual_ppo_tuned_frames": "PPO correcting the tuned SMC, in the travel and speed frames (a headline agent)",
@@ -104,7 +99,6 @@ def agent_entry(folder: Path, scores: dict[str, dict]) -> dict:
         "algo": manifest.get("algo"),
         "budget_steps": manifest.get("timesteps"),
         "config_file": _relative(manifest.get("config_file")),
-        "packaged": folder.name in PACKAGED,
         "scores": None if score is None else {
             "rms_score_iqm": round(score["rms"][0], 3), "steady_state_score_iqm": round(score["steady_state"][0], 3),
             "lost_episodes": score["lost"], "episodes": score["episodes"], "source": score["source"],
@@ -114,46 +108,43 @@ def agent_entry(folder: Path, scores: dict[str, dict]) -> dict:
 
 def build_index() -> dict:
     scores = {row["controller"]: row for row in json.loads(SCORES.read_text())} if SCORES.exists() else {}
-    folders = sorted(p for p in PRETRAINED.iterdir() if p.is_dir() and any(p.glob("seed_*/manifest.json")))
-    return {"agents": [agent_entry(f, scores) for f in folders],
+    folders = sorted(p for p in AGENTS.iterdir() if p.is_dir() and any(p.glob("seed_*/manifest.json")))
+    return {"agents": [agent_entry(f, scores) for f in folders], "retired": json.loads(RETIRED.read_text())["retired"],
             "scores_from": str(SCORES.relative_to(ROOT)), "generated_by": "python scripts/agents_index.py"}  # fmt: skip
+
+
+def _scores(score: dict | None) -> str:
+    if not score:
+        return "- | - | -"
+    lost = f"{score['lost_episodes']}/{score['episodes']}"
+    return f"{score['rms_score_iqm']:.2f} | {score['steady_state_score_iqm']:.2f} | {lost}"
 
 
 def docs_table(index: dict) -> str:
     lines = ["# The shipped agents", "",
-             "Generated from `agents/pretrained/index.json` by `python scripts/agents_index.py`. Load any of them by "
-             "name: `load_policy(\"<name>\")` (its default seed) or `load_policy(\"<name>\", "
-             "seed=k)`; `evaluate(\"<name>\", ...)` runs every seed. The wheel carries the agents marked *packaged*; "
-             "the rest load from a clone.", "",
+             "Generated from `wmr_gym/agents/index.json` by `python scripts/agents_index.py`. Load any of them by "
+             "name, from a clone or the wheel: `load_policy(\"<name>\")` (its default seed) or "
+             "`load_policy(\"<name>\", seed=k)`; `evaluate(\"<name>\", ...)` runs every seed.", "",
              "Scores are the test set's (`docs/comparison/`, `docs/deployment.md`): normalised so that the paper's SMC"
              " scores 1 (higher is better), IQM over the training seeds and the cells; *lost* counts the episodes in "
              "which the robot ended more than 1 m from the reference.", "",
-             "| agent | what it is | seeds | budget (steps) | RMS score | steady-state score | lost | packaged |",
-             "|---|---|---|---|---|---|---|---|"]  # fmt: skip
+             "| agent | what it is | seeds | budget (steps) | RMS score | steady-state score | lost |",
+             "|---|---|---|---|---|---|---|"]  # fmt: skip
     for agent in index["agents"]:
-        s = agent["scores"]
-        scores = (f"{s['rms_score_iqm']:.2f} | {s['steady_state_score_iqm']:.2f} | {s['lost_episodes']}/{s['episodes']}"
-                  if s else "- | - | -")  # fmt: skip
         lines.append(f"| `{agent['name']}` | {agent['description']} | {len(agent['seeds'])} | "
-                     f"{agent['budget_steps']:,} | {scores} | {'yes' if agent['packaged'] else ''} |")  # fmt: skip
+                     f"{agent['budget_steps']:,} | {_scores(agent['scores'])} |")  # fmt: skip
+    lines += ["", "## Retired agents", "",
+              "Their weights left the tree (issue 41); each keeps its config, the command and the SHA-256 of the "
+              "weights of every seed (`agents/retired.json`) and its scores. The weights are in the repository's "
+              "history at the commit named there (`git show <commit>:<path>`); the recorded command rebuilds them, "
+              "to the spread across CPUs that `docs/results.md` states (bit for bit only on the CPU that trained "
+              "them).", "",
+              "| agent | what it was | config | seeds | RMS score | steady-state score | lost |",
+              "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for agent in index["retired"]:
+        lines.append(f"| `{agent['name']}` | {agent['description']} | `{agent['config_file']}` | {len(agent['seeds'])}"
+                     f" | {_scores(agent['scores'])} |")  # fmt: skip
     return "\n".join(lines) + "\n"
-
-
-def package_files(index: dict) -> dict[Path, bytes]:
-    """The wheel's agent files: relative path under wmr_gym/agents/ -> content."""
-    files: dict[Path, bytes] = {}
-    packaged = {
-        "agents": [a for a in index["agents"] if a["packaged"]], "scores_from": index["scores_from"],
-        "clone_only": [a["name"] for a in index["agents"] if not a["packaged"]],  # named in load_policy's error
-    }  # fmt: skip
-    files[Path("index.json")] = (json.dumps(packaged, indent=2) + "\n").encode()
-    for agent in packaged["agents"]:
-        for seed in agent["seeds"]:
-            for name in DATA_FILES:
-                source = PRETRAINED / agent["name"] / f"seed_{seed}" / name
-                if source.exists():
-                    files[Path(agent["name"]) / f"seed_{seed}" / name] = source.read_bytes()
-    return files
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -162,16 +153,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     index = build_index()
     expected = {INDEX: (json.dumps(index, indent=2) + "\n").encode(), DOCS: docs_table(index).encode()}
-    expected |= {PACKAGE / path: content for path, content in package_files(index).items()}
-    present = {p for p in PACKAGE.rglob("*") if p.is_file()} if PACKAGE.exists() else set()
-    if not args.check and PACKAGE.exists():
-        shutil.rmtree(PACKAGE)
-    status = write_or_check(expected, ROOT, "python scripts/agents_index.py", args.check, present)
-    if args.check:
-        return status
-    print(f"wrote {INDEX.relative_to(ROOT)}, {DOCS.relative_to(ROOT)} and {len(expected) - 2} files under "
-          f"{PACKAGE.relative_to(ROOT)}/")
-    return 0
+    status = write_or_check(expected, ROOT, "python scripts/agents_index.py", args.check)
+    if not args.check:
+        print(f"wrote {INDEX.relative_to(ROOT)} and {DOCS.relative_to(ROOT)}")
+    return status
 
 
 if __name__ == "__main__":

@@ -4,14 +4,13 @@ re-running them.
 
     python scripts/benchmark_rows.py            # after benchmarks/compare.py --docs and the deployment comparisons
 
-The sources are docs/comparison/episodes.csv (the comparison of every classical law and agent) and the deployment
+The sources are docs/comparison/episodes.csv.gz (the comparison of every classical law and agent) and the deployment
 comparisons of the README's last two rows; a policy in several is taken from the first.
 """
 
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import sys
 from pathlib import Path
@@ -25,13 +24,13 @@ NUMBERS = ("rms_position_error_m", "mean_position_error_last_5s_m")
 
 def main(argv: list[str] | None = None) -> int:
     from wmr_gym.experiments.benchmark import SHIPPED_ROWS, cell_means
+    from wmr_gym.experiments.report import read_episodes
 
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.parse_args(argv)
     policies: dict[str, dict] = {}
     for folder in SOURCES:
-        with open(folder / "episodes.csv") as f:
-            rows = list(csv.DictReader(f))
+        rows = read_episodes(folder)
         by_policy: dict[tuple[str, str], list[dict]] = {}
         for row in rows:
             parsed = {**row, "terminated": row["terminated"] == "True"}

@@ -29,9 +29,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 DOCUMENTS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 PLACEHOLDERS = {  # the documents' placeholders, and what the check puts in their place
-    "RUN": "agents/pretrained/residual_ppo_tuned_frames/seed_0",
-    "FOLDER": "agents/pretrained/ppo/seed_0",
-    "path/to/run": "agents/pretrained/ppo/seed_0",
+    "RUN": "wmr_gym/agents/residual_ppo_tuned_frames/seed_0",
+    "FOLDER": "wmr_gym/agents/ppo/seed_0",
+    "path/to/run": "wmr_gym/agents/ppo/seed_0",
     "AGENT": "residual_ppo_tuned_frames",
     "<k>": "0",
     "DIR": "OUTPUT",

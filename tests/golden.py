@@ -22,8 +22,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = Path(__file__).parent / "data" / "golden.json"
 KERNEL_SPREAD = Path(__file__).parent / "data" / "kernel_spread.json"  # tests/kernel_spread.py's measurement
-PRETRAINED = ROOT / "agents" / "pretrained"
-LEGACY = ROOT / "agents" / "legacy"  # the single runs of the first comparison
+AGENTS = ROOT / "wmr_gym" / "agents"  # the shipped agents (the zoo)
 CLASSICAL_LAWS = ("smc", "smc_tuned", "kanayama", "kanayama_tuned", "kanayama_tuned_ahead")
 # the comparison pin: one cell of each kind, two seed-matched episodes, 2 s each
 PIN_SECONDS = 2.0
@@ -31,9 +30,8 @@ PIN_EPISODES = 2
 
 
 def shipped_runs() -> list[Path]:
-    """Every run folder under agents/pretrained/ (seed folders) and agents/legacy/ (single runs), sorted."""
-    return sorted(p.parent for root in (PRETRAINED, LEGACY) for p in root.glob("**/model.zip") if "best" not in p.parts
-                  and "checkpoints" not in p.parts)  # fmt: skip
+    """Every run folder (seed_<k>/) of the shipped agents, sorted."""
+    return sorted(p.parent for p in AGENTS.glob("*/seed_*/manifest.json"))
 
 
 def _sha(text: str) -> str:
@@ -85,7 +83,7 @@ def comparison_rows(specs: list[str]) -> list[dict]:
 def comparison_specs() -> list[str]:
     """The classical laws and seed 0 of every agent folder (the MPC is left out: CasADi's solve is pinned by its
     own tests)."""
-    agents = sorted({p.parent for p in PRETRAINED.glob("*/seed_0/model.zip")})
+    agents = sorted({p.parent for p in AGENTS.glob("*/seed_0/manifest.json")})
     return [*CLASSICAL_LAWS, *(str(p) for p in agents)]
 
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from wmr_gym.rl.policies import PRETRAINED, agent_seeds, load_policy, shipped_agents
+from wmr_gym.rl.policies import AGENTS, agent_seeds, load_policy, shipped_agents
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -22,12 +22,10 @@ def test_every_shipped_agent_loads_by_name_at_its_default_seed():
 
 def test_a_seed_and_an_agent_folder():
     assert load_policy("ppo_feedforward_speed", seed=3).manifest.seed == 3
-    folder = ROOT / "agents" / "pretrained" / "residual_ppo_tuned_frames"  # no run at its top: its seed 0
+    folder = AGENTS / "residual_ppo_tuned_frames"  # no run at its top: its seed 0
     assert load_policy(folder).manifest.seed == 0 and load_policy(folder, seed=9).manifest.seed == 9
-    assert agent_seeds(PRETRAINED / "residual_ppo_tuned") == [0, 1, 2, 3, 4]
-    # the legacy single run lives apart, and never shadows the agent of the tables
-    assert load_policy(ROOT / "agents" / "legacy" / "ppo").manifest.timesteps > 4_000_000
-    assert load_policy(ROOT / "agents" / "pretrained" / "ppo").manifest.timesteps == 1_003_520
+    assert agent_seeds(AGENTS / "sac") == [0, 1, 2, 3, 4]
+    assert load_policy(AGENTS / "ppo" / "seed_3").manifest.seed == 3
     assert load_policy("ppo").manifest.timesteps == 1_003_520
 
 
@@ -45,7 +43,7 @@ def test_evaluate_takes_an_agents_name_and_runs_every_seed_with_its_spread():
     from wmr_gym.experiments.rollouts import evaluate, seed_spread
 
     results = evaluate("residual_ppo_tuned_frames", "WMRTrack-v0", seeds=[0, 1], start="paper", max_steps=200)
-    seeds = agent_seeds(PRETRAINED / "residual_ppo_tuned_frames")
+    seeds = agent_seeds(AGENTS / "residual_ppo_tuned_frames")
     assert [r["training_seed"] for r in results] == [s for s in seeds for _ in (0, 1)]
     assert not any(r["terminated"] for r in results)
     spread = seed_spread(results)

@@ -89,7 +89,7 @@ def test_validation_scores_are_the_smcs_error_over_the_candidates_with_seeds_gro
     ("reference_ahead", ["--leads", "20", "20"], "--leads must be distinct, got 20 more than once"),
     ("seed_scores", [str(ROOT / "docs/comparison"), "--policies", "ppo", "ppo"], "--policies must be distinct"),
     ("supervisor", ["--agents", "ppo", "ppo"], "--agents must be distinct, got ppo more than once"),
-    ("time_to_beat", [str(ROOT / "agents/pretrained/ppo"), f"{ROOT}/./agents/pretrained/ppo"],
+    ("time_to_beat", [str(ROOT / "wmr_gym/agents/ppo"), f"{ROOT}/./wmr_gym/agents/ppo"],
      "agents must be distinct"),
 ])  # fmt: skip
 def test_the_scripts_refuse_a_repeated_candidate_before_running(script, argv, message, tmp_path, capsys):

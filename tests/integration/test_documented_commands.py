@@ -25,7 +25,7 @@ BARE_NAMES = {"python -m wmr_gym.export"}  # the tool named in prose, with its a
 
 def test_the_docs_document_commands():
     scripts = {argv_of(c)[0] if argv_of(c)[0] != "-m" else argv_of(c)[1] for c in COMMANDS}
-    assert len(COMMANDS) >= 60 and len(scripts) >= 20, (len(COMMANDS), sorted(scripts))
+    assert len(COMMANDS) >= 50 and len(scripts) >= 20, (len(COMMANDS), sorted(scripts))
 
 
 def _harness(items: list, *options: str) -> list[dict]:

@@ -17,6 +17,7 @@ from wmr_gym.export.native import COMPILER, FLOATS, NativePolicy, compile_librar
 from wmr_gym.rl.policies import load_policy
 
 ROOT = Path(__file__).resolve().parents[2]
+AGENTS = ROOT / "wmr_gym" / "agents"
 
 
 def needs_compiler(test):
@@ -24,7 +25,12 @@ def needs_compiler(test):
     return pytest.mark.cc(pytest.mark.skipif(COMPILER is None, reason="no C compiler (cc or gcc) found")(test))
 
 
-POLICIES = ["smc", "kanayama", str(ROOT / "agents/legacy/ppo"), str(ROOT / "agents/legacy/residual_ppo")]
+POLICIES = [
+    "smc",
+    "kanayama",
+    str(AGENTS / "ppo/seed_0"),
+    str(AGENTS / "residual_ppo/seed_0"),
+]
 ACT_BOUND = 1e-5  # float32 against float64 arithmetic: |C - Python| per action component
 # In the speed frame v_r / k is nearly constant (0.2 m/s to within an ULP), so VecNormalize divides it by a std of
 # about 1e-4: one ULP of it (the C's 1 / k against the wrapper's powf(k, -1), 0.05 % of speeds) moves the network's
@@ -50,15 +56,13 @@ def c_act_batch(lib: ctypes.CDLL, observations: np.ndarray) -> np.ndarray:
 
 
 FIXED_POINT = [("smc", True), ("kanayama", True), ("smc_tuned", True)]  # wmr_gym.export.c_fixed
-RESIDUAL_ON_TUNED = str(ROOT / "agents/pretrained/residual_ppo_tuned/seed_0")  # the C composes it with the tuned SMC
-# residuals chosen in the agent's frames: on the tuned SMC and on the feedforward in the travel and speed frames, on
-# the feedforward in the travel frame alone
-IN_FRAMES = [str(ROOT / "agents/pretrained" / name / "seed_0")
-             for name in ("residual_ppo_tuned_frames", "ppo_feedforward_speed", "ppo_feedforward")]  # fmt: skip
+RESIDUAL_ON_TUNED = str(AGENTS / "residual_ppo_tuned_frames/seed_1")  # the C composes it with the tuned SMC
+# residuals chosen in the agent's frames: on the tuned SMC and on the feedforward, in the travel and speed frames
+IN_FRAMES = [str(AGENTS / name / "seed_0") for name in ("residual_ppo_tuned_frames", "ppo_feedforward_speed")]
 # the MPC distilled onto the tuned Kanayama law, in the frames: the C and ONNX compose it with that law's gains
-ON_KANAYAMA = str(ROOT / "agents/pretrained/mpc_student_kanayama/seed_0")
+ON_KANAYAMA = str(AGENTS / "mpc_student_kanayama_faded/seed_0")
 # the same on the law fed the reference 0.2 s ahead, which the network observes too (WMR_REF_DIM 7)
-ON_KANAYAMA_AHEAD = str(ROOT / "agents/pretrained/mpc_student_kanayama_ahead/seed_0")
+ON_KANAYAMA_AHEAD = str(AGENTS / "mpc_student_kanayama_ahead_faded/seed_0")
 FRAMED = (*IN_FRAMES, ON_KANAYAMA, ON_KANAYAMA_AHEAD)  # the networks in the frames: tested backwards and fast too
 ALL = [(spec, False) for spec in POLICIES + IN_FRAMES] + [("kanayama_tuned", False), (RESIDUAL_ON_TUNED, False),
                                                           (ON_KANAYAMA, False)]  # fmt: skip
@@ -69,9 +73,9 @@ ALL += AHEAD
 AHEAD_FIRMWARE = [*AHEAD, (ON_KANAYAMA_AHEAD, False)]
 # every shipped network family in fixed point (wmr_gym.export.quantize): PPO; residual on the SMC, the tuned SMC and
 # the feedforward; the travel and speed frames; SAC with its Hardtanh
-FIXED_NETWORKS = [(str(ROOT / "agents/legacy/ppo"), True), (str(ROOT / "agents/legacy/residual_ppo"), True),
+FIXED_NETWORKS = [(str(AGENTS / "ppo/seed_0"), True), (str(AGENTS / "residual_ppo/seed_0"), True),
                   (RESIDUAL_ON_TUNED, True), *((spec, True) for spec in IN_FRAMES),
-                  (str(ROOT / "agents/pretrained/sac/seed_0"), True), (ON_KANAYAMA, True)]  # fmt: skip
+                  (str(AGENTS / "sac/seed_0"), True), (ON_KANAYAMA, True)]  # fmt: skip
 # (the distilled students' first layers take their input in Q12: ON_KANAYAMA covers that path)
 ALL += FIXED_NETWORKS
 FIXED_NETWORK_BOUND = 2e-3  # |C - Python| per action component, the issue's target; measured 4e-5 to 1.1e-3 (SAC)
@@ -140,7 +144,7 @@ def test_the_fixed_point_c_is_its_numpy_twin_bit_for_bit(tmp_path):
     from wmr_gym.export.common import mlp_layers, normalizer_constants
     from wmr_gym.export.quantize import FixedPointNetwork
 
-    spec = str(ROOT / "agents/legacy/ppo")
+    spec = str(AGENTS / "ppo/seed_0")
     lib = build(spec, tmp_path, True)
     policy = load_policy(spec)
     observations = episode_observations(policy, 600).astype(np.float32)
@@ -153,7 +157,7 @@ def test_the_fixed_point_c_is_its_numpy_twin_bit_for_bit(tmp_path):
 
 
 @needs_compiler
-@pytest.mark.parametrize("case", [("smc", False), (str(ROOT / "agents/legacy/residual_ppo"), False),
+@pytest.mark.parametrize("case", [("smc", False), (str(AGENTS / "residual_ppo/seed_0"), False),
                                   ("smc", True), (IN_FRAMES[0], True), (IN_FRAMES[1], True), (ON_KANAYAMA, True),
                                   (ON_KANAYAMA_AHEAD, True)],
                          ids=variant_id)  # fmt: skip
@@ -178,7 +182,7 @@ def test_a_20_s_episode_driven_by_the_c_stays_within_1_mm_of_python(case, tmp_pa
 
 
 @needs_compiler
-@pytest.mark.parametrize("case", [("smc", False), (str(ROOT / "agents/legacy/residual_ppo"), False),
+@pytest.mark.parametrize("case", [("smc", False), (str(AGENTS / "residual_ppo/seed_0"), False),
                                   (RESIDUAL_ON_TUNED, False), (IN_FRAMES[0], False), (IN_FRAMES[1], False)]
                          + FIXED_POINT, ids=variant_id)  # fmt: skip
 def test_the_firmware_step_gives_the_envs_voltages(case, tmp_path):
@@ -211,7 +215,7 @@ def test_the_firmware_step_reads_the_reference_ahead_from_ref_5_and_6(case, tmp_
 
 
 def test_the_export_is_self_contained_c99(tmp_path):
-    written = export(str(ROOT / "agents/legacy/residual_ppo"), tmp_path)
+    written = export(str(AGENTS / "residual_ppo/seed_0"), tmp_path)
     source = (tmp_path / "wmr_policy.c").read_text()
     assert [p.name for p in written] == ["wmr_policy.h", "wmr_policy.c"]
     assert "malloc" not in source and "double" not in source
@@ -246,7 +250,7 @@ def test_the_command_line(tmp_path):
 ONNX_BOUND = 1e-4  # |ONNX - predict| per action component: the residual's base law in float32 against float64
 
 
-@pytest.mark.parametrize("spec", [str(ROOT / "agents/legacy/ppo"), str(ROOT / "agents/legacy/residual_ppo"),
+@pytest.mark.parametrize("spec", [str(AGENTS / "ppo/seed_0"), str(AGENTS / "residual_ppo/seed_0"),
                                   RESIDUAL_ON_TUNED, *IN_FRAMES, ON_KANAYAMA, ON_KANAYAMA_AHEAD],
                          ids=lambda s: variant_id((s, False)))  # fmt: skip
 def test_onnx_of_the_envs_observation_matches_predict_and_the_network_graph_its_view(spec, tmp_path):

@@ -49,7 +49,7 @@ def learned_tolerance():
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("spec", comparison_specs(), ids=lambda spec: _name(spec).replace("agents/pretrained/", ""))
+@pytest.mark.parametrize("spec", comparison_specs(), ids=lambda spec: _name(spec).replace("wmr_gym/agents/", ""))
 def test_the_comparisons_rows_are_unchanged(recorded, learned_tolerance, spec):
     """The classical laws' rows (float64 NumPy, no network) bit for bit where this platform's recording has them,
     else to 1e-9 against the latest recording. A learned agent's rows to the measured spread of torch's float32

@@ -757,7 +757,7 @@ def test_the_sweep_checks_every_trial_before_it_starts_ray(argv, message, tmp_pa
 
 @pytest.mark.parametrize(("argv", "message"), [
     (["--policies", "smc", "smc"], "smc comes twice"),
-    (["--policies", "ppo", "agents/pretrained/ppo/seed_0"], "ppo seed 0 comes twice"),
+    (["--policies", "ppo", "wmr_gym/agents/ppo/seed_0"], "ppo seed 0 comes twice"),
     (["--policies", "smc", "kanayama", "--supervised"], "--supervised runs the learned agents among --policies"),
 ])  # fmt: skip
 def test_the_comparison_refuses_a_policy_given_twice_and_a_supervisor_with_nothing_to_supervise(argv, message, capsys):

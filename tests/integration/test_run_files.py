@@ -15,7 +15,7 @@ from wmr_gym.rl.manifest import file_sha256
 from wmr_gym.rl.policies import load_policy
 
 ROOT = Path(__file__).resolve().parents[2]
-RUN = ROOT / "agents" / "pretrained" / "residual_ppo_tuned_frames" / "seed_0"
+RUN = ROOT / "wmr_gym" / "agents" / "residual_ppo_tuned_frames" / "seed_0"
 
 
 class WritesAFile:
@@ -75,7 +75,7 @@ def test_a_folder_of_pickles_only_is_refused_everywhere_by_default(tmp_path):
 def test_a_data_file_from_another_run_is_refused(tmp_path):
     run = tmp_path / "run"
     shutil.copytree(RUN, run, ignore=shutil.ignore_patterns("best", "checkpoints"))
-    other = ROOT / "agents" / "pretrained" / "residual_ppo_tuned_frames" / "seed_1"
+    other = ROOT / "wmr_gym" / "agents" / "residual_ppo_tuned_frames" / "seed_1"
     shutil.copy(other / "policy.pt", run / "policy.pt")
     with pytest.raises(ValueError, match="policy.pt is not the file this run saved"):
         load_policy(run)
@@ -83,8 +83,9 @@ def test_a_data_file_from_another_run_is_refused(tmp_path):
 
 @pytest.mark.slow
 def test_every_shipped_run_acts_the_same_from_its_data_files_bit_for_bit():
+    """Every shipped run that keeps SB3's pickles (each agent's seed 0) acts from its data files as from them."""
     observations = None
-    for folder in shipped_runs():
+    for folder in (run for run in shipped_runs() if (run / "model.zip").exists()):
         safe, pickled = load_policy(folder), load_policy(folder, trusted=True)
         assert type(safe.normalizer).__name__ == "ObservationNormalizer" and safe.trusted is False
         n = len(safe.observation_features)

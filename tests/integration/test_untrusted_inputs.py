@@ -131,7 +131,7 @@ def test_the_deployment_table_refuses_non_finite_metrics(capsys, tmp_path):
     first = next(iter(aggregate["rms"]["aggregate"]))
     aggregate["rms"]["aggregate"][first]["iqm"] = float("nan")
     (folder / "aggregate.json").write_text(json.dumps(aggregate))
-    (folder / "episodes.csv").write_text((source / "episodes.csv").read_text())
+    (folder / "episodes.csv.gz").write_bytes((source / "episodes.csv.gz").read_bytes())
     mcu = ROOT / "benchmarks" / "results" / "mcu_cost.json"
     argv = ["--comparison", str(folder), "--mcu", str(mcu), "--out", str(tmp_path / "o")]
     line = _refused(capsys, "deployment", argv)

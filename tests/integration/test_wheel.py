@@ -1,5 +1,5 @@
-"""The installed package: a wheel built from this tree carries the headline agents as data, and outside any clone
-``load_policy`` and ``evaluate`` take them by name and act as the repository's run folders do, bit for bit."""
+"""The installed package: a wheel built from this tree carries the shipped agents (the zoo) as data, and outside any
+clone ``load_policy`` and ``evaluate`` take them by name and act as the repository's run folders do, bit for bit."""
 
 from __future__ import annotations
 
@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wmr_gym.rl.policies import PACKAGED, PRETRAINED, load_policy
+from wmr_gym.rl.policies import AGENTS, load_policy
 
 ROOT = Path(__file__).resolve().parents[2]
-PACKAGED_AGENTS = [a["name"] for a in json.loads((PACKAGED / "index.json").read_text())["agents"]]
+PACKAGED_AGENTS = [a["name"] for a in json.loads((AGENTS / "index.json").read_text())["agents"]]
 
 
 def test_the_generated_index_docs_table_and_packaged_agents_are_up_to_date():
@@ -26,17 +26,13 @@ def test_the_generated_index_docs_table_and_packaged_agents_are_up_to_date():
 
 
 @pytest.mark.parametrize("name", PACKAGED_AGENTS)
-def test_a_packaged_data_only_copy_acts_as_the_repositorys_run_bit_for_bit(name):
-    from .test_export import episode_observations
-
-    seed = 1
-    clone = load_policy(PRETRAINED / name, seed=seed)
-    packaged = load_policy(PACKAGED / name, seed=seed)
-    assert not (PACKAGED / name / f"seed_{seed}" / "model.zip").exists()
-    observations = episode_observations(clone, 512)
-    assert np.array_equal(packaged.predict(observations)[0], clone.predict(observations)[0])
+def test_only_seed_0_keeps_the_pickles_and_a_seed_without_them_refuses_trust(name):
+    """Seed 0 keeps SB3's model.zip (to continue training; test_run_files checks that its data files act as it does,
+    bit for bit). The other seeds carry the data files only, and ``trusted=True`` says so."""
+    assert (AGENTS / name / "seed_0" / "model.zip").exists()
+    assert not (AGENTS / name / "seed_1" / "model.zip").exists()
     with pytest.raises(ValueError, match="data-only copy"):
-        load_policy(PACKAGED / name, seed=seed, trusted=True)
+        load_policy(name, seed=1, trusted=True)
 
 
 def _setuptools_major() -> int:
@@ -88,7 +84,7 @@ print(json.dumps({{"actions": actions, "rms": [r["rms_position_error_m"] for r i
     for name in PACKAGED_AGENTS:
         policy = load_policy(name)
         assert result["actions"][name] == policy.predict(obs[: len(policy.observation_features)])[0].tolist()
-    assert len(result["rms"]) == len(load_policy.__globals__["agent_seeds"](PRETRAINED / PACKAGED_AGENTS[0]))
+    assert len(result["rms"]) == len(load_policy.__globals__["agent_seeds"](AGENTS / PACKAGED_AGENTS[0]))
     # the console script, the shipped configs and the benchmark's rows travel in the wheel
     assert "wmr_gym/configs/ppo_feedforward_speed_e3.yml" in names
     assert "wmr_gym/experiments/data/test_set_cells.json" in names
@@ -97,6 +93,6 @@ print(json.dumps({{"actions": actions, "rms": [r["rms_position_error_m"] for r i
     listed = subprocess.run([sys.executable, str(tool), "list", "configs"], cwd=tmp_path, env=env,
                             capture_output=True, text=True)  # fmt: skip
     assert listed.returncode == 0 and "ppo_feedforward_speed_e3" in listed.stdout, listed.stderr[-2000:]
-    clone_only = subprocess.run([sys.executable, str(tool), "evaluate", "ppo"], cwd=tmp_path, env=env,
-                                capture_output=True, text=True)  # fmt: skip
-    assert clone_only.returncode == 2 and "a shipped agent of the repository's clone" in clone_only.stderr
+    retired = subprocess.run([sys.executable, str(tool), "evaluate", "ppo_fine"], cwd=tmp_path, env=env,
+                             capture_output=True, text=True)  # fmt: skip
+    assert retired.returncode == 2 and "'ppo_fine' is a retired agent" in retired.stderr, retired.stderr

@@ -23,6 +23,27 @@ from wmr_gym.experiments.testset import (
 )
 
 
+def episodes_file(folder: Path) -> Path | None:
+    """A comparison folder's per-episode rows: episodes.csv as the runner writes it, or episodes.csv.gz as the
+    repository keeps its recorded comparisons; None if it has neither."""
+    for name in ("episodes.csv", "episodes.csv.gz"):
+        if (Path(folder) / name).is_file():
+            return Path(folder) / name
+    return None
+
+
+def read_episodes(folder: Path) -> list[dict]:
+    """The per-episode rows of a comparison folder (``episodes_file``), as CSV strings by column."""
+    import gzip
+
+    path = episodes_file(folder)
+    if path is None:
+        raise FileNotFoundError(f"{folder} holds no episodes.csv (nor episodes.csv.gz): give a benchmarks/compare.py "
+                                "--out folder")  # fmt: skip
+    with (gzip.open(path, "rt", newline="") if path.suffix == ".gz" else open(path, newline="")) as f:
+        return list(csv.DictReader(f))
+
+
 def write_csv(path: Path, rows: list[dict]) -> None:
     """The rows as CSV, with every key any row has (in order of first appearance; empty where a row lacks it)."""
     with open(path, "w", newline="") as f:

@@ -27,7 +27,7 @@ from wmr_gym.experiments.report import (
 )
 from wmr_gym.experiments.rollouts import EpisodeRecord
 from wmr_gym.experiments.testset import BASE_SEED, Cell, scenario_cells
-from wmr_gym.rl.policies import PRETRAINED, load_policy, shipped_agents
+from wmr_gym.rl.policies import AGENTS, load_policy, shipped_agents
 
 SUPERVISED = "supervised:"  # a spec's prefix: the policy under wmr_gym.rl.supervisor's default monitor and fallback
 
@@ -44,7 +44,7 @@ def expand_policies(specs: list[str]) -> list[tuple[str, int | None, str]]:
             continue
         path = Path(spec)
         if spec in shipped_agents() and not path.exists():  # a shipped agent by name: every seed of it
-            path = PRETRAINED / spec
+            path = AGENTS / spec
             spec = str(path)
         seeds = sorted(path.glob("seed_*/manifest.json"), key=lambda p: int(p.parent.name.split("_")[1]))
         if seeds:  # an agent folder: its seeds (a run at its top, such as a single-seed shipped agent, is not one)
@@ -72,7 +72,7 @@ def check_distinct(specs: list[str]) -> list[tuple[str, int | None, str]]:
 
 
 def default_policies(pretrained: Path) -> list[str]:
-    """The classical side and every agent folder under ``pretrained`` (agents/pretrained/) that holds seeds."""
+    """The classical side and every agent folder under ``pretrained`` (wmr_gym/agents/) that holds seeds."""
     agents = sorted(p.parent.parent for p in Path(pretrained).glob("*/seed_*/manifest.json"))
     return [*controller_names(in_comparison=True), *(str(p) for p in dict.fromkeys(agents))]
 

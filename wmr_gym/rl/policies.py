@@ -3,7 +3,7 @@
     policy = load_policy("smc")                               # or "kanayama", "mpc"
     policy = load_policy("smc_tuned")                         # the gains of baselines/tune.py (validation set)
     policy = load_policy("residual_ppo_tuned_frames")         # a shipped agent by name: its seed 0 (seed=k: seed k)
-    policy = load_policy("agents/pretrained/ppo/seed_3")      # a run folder: manifest.json and its data files
+    policy = load_policy("path/to/run")                      # a run folder: manifest.json and its data files
     policy = load_policy("smc", env=env)                      # bound to that env's robot (its command limits)
 
 Every policy has ``predict(obs) -> (actions, None)`` on raw (unnormalised) WMRTrack observations, single or
@@ -354,30 +354,32 @@ class _LoadedModel:
         self.observation_space = policy.observation_space
 
 
-# the shipped agents of a clone of the repository (agents/pretrained/<agent>/seed_<k>/); absent from an installed wheel
-PRETRAINED = Path(__file__).resolve().parents[2] / "agents" / "pretrained"
-# the headline agents as package data, in the wheel too (data files only: scripts/agents_index.py writes them)
-PACKAGED = Path(__file__).resolve().parents[1] / "agents"
+# the shipped agents (the zoo): wmr_gym/agents/<agent>/seed_<k>/, in a clone and in the wheel (its data files)
+AGENTS = Path(__file__).resolve().parents[1] / "agents"
 DEFAULT_SEED = 0  # the seed an agent's name gives when none is asked for
 
 
 def agent_index() -> list[dict[str, Any]]:
-    """The index of shipped agents (name, description, seeds, budget, scores): the clone's
-    agents/pretrained/index.json, or the wheel's wmr_gym/agents/index.json outside a clone."""
+    """The index of shipped agents (name, description, seeds, budget, scores): wmr_gym/agents/index.json."""
     import json
 
-    for path in (PRETRAINED / "index.json", PACKAGED / "index.json"):
-        if path.exists():
-            return list(json.loads(path.read_text())["agents"])
-    return []
+    index = AGENTS / "index.json"
+    return list(json.loads(index.read_text())["agents"]) if index.exists() else []
+
+
+def retired_agents() -> dict[str, dict[str, Any]]:
+    """name -> the record of an agent whose weights were retired (its config, seeds, commands, scores and the
+    commit that holds its weights): wmr_gym/agents/index.json's ``retired``."""
+    import json
+
+    index = AGENTS / "index.json"
+    return {a["name"]: a for a in json.loads(index.read_text()).get("retired", [])} if index.exists() else {}
 
 
 def agent_folder(name: str) -> Path | None:
-    """The folder of a shipped agent by name: the clone's (every file) or else the wheel's (data files), or None."""
-    for root in (PRETRAINED, PACKAGED):
-        if (root / name).is_dir() and agent_seeds(root / name):
-            return root / name
-    return None
+    """The folder of a shipped agent by name, or None."""
+    folder = AGENTS / name
+    return folder if name and "/" not in name and folder.is_dir() and agent_seeds(folder) else None
 
 
 def agent_seeds(folder: Path) -> list[int]:
@@ -387,10 +389,8 @@ def agent_seeds(folder: Path) -> list[int]:
 
 
 def shipped_agents() -> list[str]:
-    """The names of the shipped agents: those under agents/pretrained/ that have training seeds, in a clone, and
-    the wheel's (wmr_gym/agents/)."""
-    names = {p.name for root in (PRETRAINED, PACKAGED) if root.is_dir() for p in root.iterdir() if agent_seeds(p)}
-    return sorted(names)
+    """The names of the shipped agents (the folders of wmr_gym/agents/ that have training seeds), sorted."""
+    return sorted(p.name for p in AGENTS.iterdir() if agent_seeds(p)) if AGENTS.is_dir() else []
 
 
 def _agent_run(folder: Path, seed: int | None) -> Path:
@@ -403,17 +403,15 @@ def _agent_run(folder: Path, seed: int | None) -> Path:
 
 
 def unknown_policy_message(spec: Any) -> str:
-    """The error for a policy ``load_policy`` cannot find: the name and the closest match first, where the agent
-    lives if only a clone has it, then what a policy may be (``wmr-gym list`` names them all)."""
-    import json
-
+    """The error for a policy ``load_policy`` cannot find: the name and the closest match first (or, for a retired
+    agent, where its weights and its recipe are), then what a policy may be (``wmr-gym list`` names them all)."""
     close = difflib.get_close_matches(str(spec), [*policy_names(), *shipped_agents()], n=1)
     first = f"unknown policy {str(spec)!r}" + (f" (did you mean {close[0]!r}?)" if close else "")
-    index = PACKAGED / "index.json"
-    clone_only = json.loads(index.read_text()).get("clone_only", []) if index.exists() else []
-    if spec in clone_only and not PRETRAINED.is_dir():
-        first = (f"{spec!r} is a shipped agent of the repository's clone (agents/pretrained/{spec}), not of the "
-                 "installed wheel, which carries the headline agents: clone the repository to load it")
+    retired = retired_agents().get(str(spec))
+    if retired is not None:
+        first = (f"{spec!r} is a retired agent: its weights left the tree and are kept in the repository's history "
+                 f"({retired['weights']}); its config {retired['config_file']} and the command of every seed are in "
+                 f"wmr_gym/agents/index.json, and retraining rebuilds it")
     return (f"{first}; a policy is a controller {list(policy_names())}, a shipped agent's name (wmr-gym list "
             "agents), an agent folder of seed_<k>/ runs, or a run folder of agents/train.py or rl-zoo3")
 
@@ -424,7 +422,7 @@ def load_policy(
     """``"smc"``, ``"kanayama"``, their tuned gains ``"smc_tuned"`` and ``"kanayama_tuned"``, ``"mpc"``, a shipped
     agent by name (``"residual_ppo_tuned_frames"``: its seed ``seed``, 0 by default), an agent folder of seed_<k>/
     runs (the same), or a run folder written by agents/train.py or by rl-zoo3 (a folder that is itself a run is
-    that run: ``agents/legacy/ppo`` is the single 5 M-step run, ``"ppo"`` the ten-seed agent's seed 0); bound to
+    that run: ``"ppo"`` is the ten-seed agent's seed 0, ``wmr_gym/agents/ppo/seed_3`` its seed 3); bound to
     ``env`` if given. A run
     folder is read from its data files (``wmr_gym.rl.run_files``: nothing is unpickled); ``trusted=True`` reads its
     pickled model.zip and vecnormalize.pkl instead, which can run code: only for folders you trust."""
