@@ -50,7 +50,7 @@ DESCRIPTIONS = {
     "mpc_student_kanayama_ppo": "mpc_student_kanayama fine-tuned by PPO on the simulated plant",
     "mpc_student_kanayama_ppo_warmup": "mpc_student_kanayama fine-tuned by PPO after a critic warm-up (200k steps)",
     "mpc_student_kanayama_faded": "mpc_student_kanayama with its correction faded out within 0.7 m of the reference "
-    "(chosen on validation: benchmarks/student_fade.py)",
+    "(chosen on validation: studies/student_fade.py)",
     "mpc_student_kanayama_ahead": "the MPC distilled by DAgger onto the tuned Kanayama law fed the reference 0.2 s "
     "ahead (reference_ahead, base_ahead): the law plus a 64-64 correction, in the frames",
     "mpc_student_kanayama_ahead_faded": "mpc_student_kanayama_ahead with its correction faded out within 0.7 m of the "

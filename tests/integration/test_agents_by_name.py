@@ -16,8 +16,9 @@ def test_every_shipped_agent_loads_by_name_at_its_default_seed():
     assert {"residual_ppo_tuned_frames", "ppo_feedforward_speed", "ppo", "sac"} <= set(agents)
     for name in agents:
         policy = load_policy(name)
-        assert policy.manifest.seed == 0 and policy.manifest.source in ("agents/train.py", "agents/distill.py",
-                                                                  "benchmarks/student_fade.py"), name
+        # the faded students were written by student_fade.py when it lived in benchmarks/ (now studies/)
+        sources = ("agents/train.py", "agents/distill.py", "studies/student_fade.py", "benchmarks/student_fade.py")
+        assert policy.manifest.seed == 0 and policy.manifest.source in sources, name
 
 
 def test_a_seed_and_an_agent_folder():

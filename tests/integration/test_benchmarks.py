@@ -22,11 +22,11 @@ def test_mcu_cost_without_its_tools_says_what_to_install_and_installs_nothing(tm
 
 
 def test_the_validation_cells_table_measures_a_cell_and_ranks_the_tuned_law_above_the_papers(tmp_path, capsys):
-    """benchmarks/student_validation.py on one episode of one cell from both starts: the cell measured, finite and
+    """studies/student_validation.py on one episode of one cell from both starts: the cell measured, finite and
     positive, the tuned SMC's RMS error below the paper's gains', and a bad policy name one line."""
     import json
 
-    sys.path.insert(0, str(ROOT / "benchmarks"))
+    sys.path[:0] = [str(ROOT / "studies"), str(ROOT / "benchmarks")]
     from student_validation import main
 
     cells = ["circle_tight/randomized"]
@@ -48,12 +48,12 @@ def test_the_validation_cells_table_measures_a_cell_and_ranks_the_tuned_law_abov
 
 
 def test_validation_scores_are_the_smcs_error_over_the_candidates_with_seeds_grouped(tmp_path, capsys):
-    """benchmarks/validation_scores.py, hand-worked: the SMC's errors 0.2 and 0.1 m over a candidate's 0.1 and 0.1 m
+    """studies/validation_scores.py, hand-worked: the SMC's errors 0.2 and 0.1 m over a candidate's 0.1 and 0.1 m
     score 2 and 1 (each floored at 0.1 mm: an error of 0 scores the SMC's over 1e-4); two seeds NAME:0 and
     NAME/seed_1 are one agent, its IQM over seeds and cells; a reference without the SMC is one line."""
     import json
 
-    sys.path.insert(0, str(ROOT / "benchmarks"))
+    sys.path[:0] = [str(ROOT / "studies"), str(ROOT / "benchmarks")]
     from validation_scores import agent_and_seed, main, validation_scores
 
     assert agent_and_seed("a:3") == ("a", 3) and agent_and_seed("/tmp/x/seed_2") == ("/tmp/x", 2)
@@ -86,7 +86,6 @@ def test_validation_scores_are_the_smcs_error_over_the_candidates_with_seeds_gro
      "--comparison must be distinct"),
     ("fixed_point_loops", ["--agents", "smc", "smc"], "--agents must be distinct, got smc more than once"),
     ("mcu_cost", ["--policies", "smc", "smc"], "--policies must be distinct, got smc more than once"),
-    ("reference_ahead", ["--leads", "20", "20"], "--leads must be distinct, got 20 more than once"),
     ("seed_scores", [str(ROOT / "docs/comparison"), "--policies", "ppo", "ppo"], "--policies must be distinct"),
     ("supervisor", ["--agents", "ppo", "ppo"], "--agents must be distinct, got ppo more than once"),
     ("time_to_beat", [str(ROOT / "wmr_gym/agents/ppo"), f"{ROOT}/./wmr_gym/agents/ppo"],
@@ -97,7 +96,7 @@ def test_the_scripts_refuse_a_repeated_candidate_before_running(script, argv, me
     nothing written."""
     import importlib
 
-    sys.path.insert(0, str(ROOT / "benchmarks"))
+    sys.path[:0] = [str(ROOT / "studies"), str(ROOT / "benchmarks")]
     with pytest.raises(SystemExit) as stop:
         out = [] if script == "seed_scores" else ["--out", str(tmp_path / "out")]  # seed_scores only prints
         importlib.import_module(script).main([*argv, *out])
@@ -106,7 +105,7 @@ def test_the_scripts_refuse_a_repeated_candidate_before_running(script, argv, me
 
 def test_the_deployment_table_names_an_input_of_another_kind_in_one_line(tmp_path, capsys):
     """--mcu given a JSON file that is not mcu_cost.py's (it was a TypeError traceback): one line, exit status 2."""
-    sys.path.insert(0, str(ROOT / "benchmarks"))
+    sys.path[:0] = [str(ROOT / "studies"), str(ROOT / "benchmarks")]
     from deployment import main
 
     other = tmp_path / "other.json"

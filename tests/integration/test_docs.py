@@ -18,6 +18,7 @@ SNIPPETS = [
 ]
 SCRIPTS = [
     *sorted((ROOT / "benchmarks").glob("*.py")),
+    *sorted((ROOT / "studies").glob("*.py")),
     *sorted(p for p in (ROOT / "scripts").glob("*.py") if not p.name.startswith("_")),
     *sorted((ROOT / "baselines").glob("*.py")),
     ROOT / "agents" / "train.py",

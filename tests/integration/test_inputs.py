@@ -366,9 +366,9 @@ def test_any_manifest_reads_or_is_refused_by_field(changes):
                                  {"rms_m": JSON_VALUES, "last_5s_m": JSON_VALUES}, optional={"lost": JSON_VALUES})),
                              max_size=3))  # fmt: skip
 def test_any_validation_cells_score_or_are_refused_by_policy_cell_and_field(cells):
-    """benchmarks/validation_scores.py on a candidate's cells drawn at random (as a validation.json might hold them):
+    """studies/validation_scores.py on a candidate's cells drawn at random (as a validation.json might hold them):
     finite scores, or a ValueError naming the candidate; never another exception."""
-    validation_scores = _script("benchmarks", "validation_scores").validation_scores
+    validation_scores = _script("studies", "validation_scores").validation_scores
     reference = {c: {"rms_m": 0.1, "last_5s_m": 0.002} for c in ("random/none", "circle_tight/randomized")}
     try:
         scores = validation_scores(reference, {"cand:0": cells})
@@ -415,16 +415,13 @@ CLIS = {
     "bench_sweep": ("benchmarks", "bench_sweep", ("--timesteps",), [], lambda a: a.timesteps >= 1),
     "bench_trees": ("benchmarks", "bench_trees", ("--rounds", "--seconds"), [".", "."],
                     lambda a: 1 <= a.rounds and 0 < a.seconds <= 3600),
-    "supervisor": ("benchmarks", "supervisor", ("--seeds", "--episodes"), [],
+    "supervisor": ("studies", "supervisor", ("--seeds", "--episodes"), [],
                    lambda a: 1 <= a.seeds <= 100 and 1 <= a.episodes),
-    "student_fade": ("benchmarks", "student_fade", ("--episodes", "--fades", "--fade-start-m", "--seeds"), [],
+    "student_fade": ("studies", "student_fade", ("--episodes", "--fades", "--fade-start-m", "--seeds"), [],
                      lambda a: 1 <= a.episodes <= 256 and all(0 < f <= 1 for f in a.fades)
                      and 0 <= a.fade_start_m <= 0.5 and all(0 <= k <= 99 for k in a.seeds)),
-    "student_validation": ("benchmarks", "student_validation", ("--episodes",), [],
+    "student_validation": ("studies", "student_validation", ("--episodes",), [],
                            lambda a: 1 <= a.episodes <= 100),
-    "reference_ahead": ("benchmarks", "reference_ahead", ("--leads", "--episodes"), [],
-                        lambda a: all(0 <= k <= 500 for k in a.leads) and 1 <= a.episodes <= 256),
-    "mpc_variants": ("benchmarks", "mpc_variants", ("--episodes",), [], lambda a: 1 <= a.episodes <= 1000),
 }  # fmt: skip
 
 
@@ -479,9 +476,8 @@ FOLDER_OPTIONS = [
     ("benchmarks", "bench_sweep", "--out", []), ("benchmarks", "bench_training", "--out", []),
     ("benchmarks", "compare", "--out", []), ("benchmarks", "compare", "--cache", []),
     ("benchmarks", "deployment", "--out", []), ("benchmarks", "mcu_cost", "--out", []),
-    ("benchmarks", "mpc_variants", "--out", []), ("benchmarks", "reference_ahead", "--out", []),
-    ("benchmarks", "student_fade", "--out", []), ("benchmarks", "student_fade", "--write-agent", []),
-    ("benchmarks", "student_validation", "--out", ["--policies", "smc"]), ("benchmarks", "supervisor", "--out", []),
+    ("studies", "student_fade", "--out", []), ("studies", "student_fade", "--write-agent", []),
+    ("studies", "student_validation", "--out", ["--policies", "smc"]), ("studies", "supervisor", "--out", []),
     ("benchmarks", "supervisor_report", "--out", []),
 ]
 
@@ -680,7 +676,7 @@ def test_the_sweep_benchmark_refuses_a_missing_config_before_starting_ray(capsys
 
 PATH_OPTIONS = [("agents", "train", "--out"), ("agents", "distill", "--out-dir"), ("agents", "sweep", "--out"),
                 ("baselines", "smc", "--out"), ("baselines", "tune", "--out"), ("benchmarks", "compare", "--cache"),
-                ("benchmarks", "mpc_variants", "--out"), ("benchmarks", "student_fade", "--write-agent"),
+                ("studies", "student_fade", "--write-agent"),
                 ("benchmarks", "deployment", "--comparison"), ("benchmarks", "mcu_cost", "--out"),
                 ("benchmarks", "bench_trees", "--out"), ("benchmarks", "time_to_beat", "--out")]  # fmt: skip
 

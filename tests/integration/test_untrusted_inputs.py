@@ -82,7 +82,7 @@ def test_a_distill_config_is_checked_whole(changes, message):
 def _main(script: str, argv: list[str]):
     import importlib
 
-    sys.path.insert(0, str(ROOT / "benchmarks"))
+    sys.path[:0] = [str(ROOT / "studies"), str(ROOT / "benchmarks")]
     return importlib.import_module(script).main(argv)
 
 
@@ -149,7 +149,7 @@ def test_a_benchmark_without_out_writes_a_new_folder_never_a_tracked_one(tmp_pat
     first, second = fresh_out("bench", tmp_path), fresh_out("bench", tmp_path)
     assert first != second and first.parent == tmp_path / "out" and first.name.startswith("bench-")
     tracked = {"benchmarks/results", "docs/deployment", "docs/safety"}
-    for script in sorted((ROOT / "benchmarks").glob("*.py")):
+    for script in sorted([*(ROOT / "benchmarks").glob("*.py"), *(ROOT / "studies").glob("*.py")]):
         text = script.read_text()
         for line in (line for line in text.splitlines() if '"--out"' in line or "'--out'" in line):
             assert not any(t.replace("/", '" / "') in line for t in tracked), (script.name, line)

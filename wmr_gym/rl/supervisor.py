@@ -66,7 +66,7 @@ class Monitor:
       does, so one that keeps commanding a runaway is never;
     - fewer than ``lockout_takeovers`` takeovers this episode (0: no lock-out).
 
-    The hand-back rule was chosen by ``benchmarks/supervisor.py`` on validation seeds: six rules on the runaway grid
+    The hand-back rule was chosen by ``studies/supervisor.py`` on validation seeds: six rules on the runaway grid
     (the first rule, hold doubling, lock-out at the second takeover, shadow agreement, probation with lock-out at
     0.15 and 0.1 m), four of them supervising every agent on the validation episodes. The shadow actions within 0.1
     for 0.5 s won: the fewest episodes lost (none for any), then the least RMS cost to the 31 shipped agents (their
@@ -80,7 +80,7 @@ class Monitor:
     A malformed action while the fallback drives starts its hold again. Every random and near start of the suite
     begins within 0.5 m.
 
-    The defaults were chosen by ``benchmarks/supervisor.py`` on validation seeds (never the test set's): among the
+    The defaults were chosen by ``studies/supervisor.py`` on validation seeds (never the test set's): among the
     candidates that catch every validation episode an agent lost, the fewest robots lost to a runaway policy on its
     grid, then the fewest episodes altered that were not lost (benchmarks/results/supervisor/selection.json).
     """
@@ -184,7 +184,7 @@ class Supervised:
         """Advance every robot's monitor by one control period on its position error (m, shape (N,)), whether the
         policy's action was malformed (shape (N,), default none) and, for the robots the fallback drove, whether
         the policy's shadow action agreed with the fallback's (shape (N,), default all: the position error alone
-        decides, as in ``benchmarks/supervisor.py``'s replays); returns which robots the fallback drives this
+        decides, as in ``studies/supervisor.py``'s replays); returns which robots the fallback drives this
         period."""
         m = self.monitor
         n = len(position_error)

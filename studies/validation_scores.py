@@ -1,10 +1,10 @@
 """The test set's scores, computed on the validation cells: how a candidate is judged by the target's own measure
 before the test set is run.
 
-    python benchmarks/validation_scores.py benchmarks/results/deployment/transients/validation_smc/validation.json \
+    python studies/validation_scores.py benchmarks/results/deployment/transients/validation_smc/validation.json \
         benchmarks/results/deployment/preview_top/validation_faded/validation.json
 
-Reads the ``validation.json`` files of ``benchmarks/student_validation.py``: the first must hold the SMC (the scores'
+Reads the ``validation.json`` files of ``studies/student_validation.py``: the first must hold the SMC (the scores'
 reference, as in the comparison), the rest the candidates. For each candidate agent (its seeds grouped: ``NAME:K``
 and ``.../seed_K`` are seed K of NAME) it prints the RMS score and the steady-state score as docs/results.md defines
 them on the test set: per seed and cell the SMC's error over the candidate's (the RMS error from random starts, the
@@ -23,7 +23,9 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from supervisor_report import iqm
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+from supervisor_report import iqm  # noqa: E402
 
 from wmr_gym.experiments.cli import check_distinct, path_argument
 from wmr_gym.experiments.statistics import normalised_score
@@ -93,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             files[path] = json.loads(Path(path).read_text())["policies"]
         except (OSError, ValueError, KeyError, TypeError) as error:
-            parser.error(f"{path}: not a validation.json of benchmarks/student_validation.py ({error})")
+            parser.error(f"{path}: not a validation.json of studies/student_validation.py ({error})")
         if not isinstance(files[path], dict):
             parser.error(f"{path}: its policies must be a mapping of policy names to cells, got {files[path]!r}")
     if SCORE_REFERENCE not in files[args.reference]:

@@ -1,12 +1,12 @@
 """Controllers side by side on the validation cells, cell by cell: how a training choice was judged before the test set.
 
-    python benchmarks/student_validation.py --policies kanayama_tuned_ahead mpc_student_kanayama_ahead:0 \
+    python studies/student_validation.py --policies kanayama_tuned_ahead mpc_student_kanayama_ahead:0 \
         agents/pretrained/mpc_student_kanayama_ahead_envelope/seed_0 --out benchmarks/results/deployment/envelope
 
 Each policy (a registry name, a shipped agent as ``NAME:SEED``, or a run folder) runs on the supervisor's
-validation cells (benchmarks/supervisor.py: the training distribution and the kinds of reference outside it,
+validation cells (studies/supervisor.py: the training distribution and the kinds of reference outside it,
 env seeds from 20000, never the test set's), ``--episodes`` a cell from random starts (20 s: the RMS error) and from
-near starts (10 s: the mean error over the last 5 s), seeded as benchmarks/student_fade.py seeds them. It prints a
+near starts (10 s: the mean error over the last 5 s), seeded as studies/student_fade.py seeds them. It prints a
 table of both errors per cell and their means over the cells, and writes ``validation.json`` (and ``validation.md``)
 under ``--out``. The MPC (``--policies mpc``) takes about a minute a cell at the default 8 episodes.
 """
@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "benchmarks"))
+sys.path[:0] = [str(ROOT / "studies"), str(ROOT / "benchmarks")]
 
 from supervisor import CELLS  # noqa: E402
 
@@ -30,7 +30,7 @@ from wmr_gym.experiments.cli import check_distinct, folder_argument, fresh_out, 
 from wmr_gym.experiments.rollouts import run_vector_episodes  # noqa: E402
 from wmr_gym.rl.policies import load_policy  # noqa: E402
 
-CELL_SEED_STRIDE = 100  # cell k's episodes: env seeds 20000 + 100 k onwards (as benchmarks/student_fade.py)
+CELL_SEED_STRIDE = 100  # cell k's episodes: env seeds 20000 + 100 k onwards (as studies/student_fade.py)
 
 
 def measure_cells(policy, episodes: int, cells: list[str] | None = None) -> dict[str, dict[str, float | int]]:

@@ -1,7 +1,7 @@
 """Choosing the safety supervisor's monitor on the validation set, and showing that its fallback recovers.
 
-    python benchmarks/supervisor.py                 # every shipped agent, seeds 0 and 1, 20 validation episodes a cell
-    python benchmarks/supervisor.py --quick         # CI's small mode: one agent, a few episodes
+    python studies/supervisor.py                 # every shipped agent, seeds 0 and 1, 20 validation episodes a cell
+    python studies/supervisor.py --quick         # CI's small mode: one agent, a few episodes
 
 Three parts, all on validation env seeds (20000 onwards) and never on the test set (env seeds 1000-1009):
 

@@ -1,9 +1,9 @@
 """The distilled student's correction faded out near the reference: the fade chosen on validation seeds only.
 
-    python benchmarks/student_fade.py                    # seed 0 of mpc_student_kanayama, every candidate fade
-    python benchmarks/student_fade.py --seeds 0 1 --fades 0.01 0.02
-    python benchmarks/student_fade.py --seeds 0 1 2 --write-agent agents/pretrained/mpc_student_kanayama_faded
-    python benchmarks/student_fade.py --agent mpc_student_kanayama_ahead --law kanayama_tuned_ahead --seeds 0 \
+    python studies/student_fade.py                    # seed 0 of mpc_student_kanayama, every candidate fade
+    python studies/student_fade.py --seeds 0 1 --fades 0.01 0.02
+    python studies/student_fade.py --seeds 0 1 2 --write-agent agents/pretrained/mpc_student_kanayama_faded
+    python studies/student_fade.py --agent mpc_student_kanayama_ahead --law kanayama_tuned_ahead --seeds 0 \
         --fades 0.7 --out benchmarks/results/deployment/ahead \
         --write-agent agents/pretrained/mpc_student_kanayama_ahead_faded
 
@@ -12,7 +12,7 @@ corrections well and its millimetre ones badly: at steady state its network leav
 references outside its training range. ``ResidualControl``'s fade scales the correction by the position error's
 distance from the reference (0 at the reference, 1 from ``fade_m`` on), so that near the reference the tuned
 Kanayama law acts alone and far from it the correction does. This script runs the student with each candidate
-``fade_m`` on the supervisor's validation cells (benchmarks/supervisor.py: the training distribution and the kinds
+``fade_m`` on the supervisor's validation cells (studies/supervisor.py: the training distribution and the kinds
 of reference learned agents lose on, env seeds from 20000, never the test set's), from random starts (20 s: the RMS
 error) and from near starts (10 s: the mean error over the last 5 s), against the tuned Kanayama law alone, and
 writes results/deployment/fade_selection.json. The chosen fade is the one with the lowest mean of the two
@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "benchmarks"))
+sys.path[:0] = [str(ROOT / "studies"), str(ROOT / "benchmarks")]
 
 from student_validation import measure_cells  # noqa: E402
 from supervisor import CELLS  # noqa: E402
@@ -143,7 +143,7 @@ def write_faded_agent(agent: str, fade_m: float | None, folder: Path, fade_start
         manifest["residual"] = {**manifest["residual"], "fade_m": fade_m,
                                 "fade_start_m": fade_start_m if fade_m else 0.0}  # fmt: skip
         manifest["name"] = f"{folder.name}_seed{seed}"
-        manifest["source"] = "benchmarks/student_fade.py"
+        manifest["source"] = "studies/student_fade.py"
         manifest["command"] = " ".join(["python", *sys.argv])
         manifest["date"] = time.strftime("%Y-%m-%d %H:%M:%S")
         (target / "manifest.json").write_text(json.dumps(manifest, indent=2) + "\n")
