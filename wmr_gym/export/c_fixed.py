@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from wmr_gym.controllers.registry import REGISTRY, controller_names
 from wmr_gym.export.common import API_DECLARATIONS, classical_kind, command_and_pi_constants, law_constants, reset_c
 from wmr_gym.model.params import RobotParams
 from wmr_gym.rl.policies import ClassicalPolicy
@@ -56,6 +57,10 @@ def generate_fixed_c(policy: Any, params: RobotParams | None = None, lost_distan
         )
     p = params or RobotParams()
     kind = classical_kind(policy)
+    if policy.entry is None or not policy.entry.fixed_point:
+        names = [name for name in controller_names() if REGISTRY[name].fixed_point]
+        raise ValueError(f"cannot export the {policy.name} controller in fixed point: its registry entry brings no "
+                         f"fixed-point C (fixed_point=False); the fixed-point export has {names}")  # fmt: skip
     # a law that reads the reference 0.2 s ahead: the observation's reference_ahead entries and ref[5], ref[6]
     ahead = getattr(policy, "ahead", None)
     v_obs, v_ref, obs_dim = (3, 3, 5) if ahead is None else (ahead, 5, 7)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from wmr_gym.controllers import KanayamaController, SlidingModeController
+from wmr_gym.controllers import FeedforwardController, KanayamaController, SlidingModeController
 from wmr_gym.controllers.registry import REGISTRY, controller_names
 from wmr_gym.envs.observation import POSITION_BOUND_LOST_DISTANCES, observation_feature
 from wmr_gym.model.params import TWO_PI, RobotParams
@@ -80,14 +80,41 @@ def law_constants(controller: SlidingModeController | KanayamaController) -> dic
     return {"KX": controller.kx, "KY": controller.ky, "KTHETA": controller.ktheta}
 
 
-def classical_kind(policy: ClassicalPolicy) -> str:
-    """The C law of a classical policy ("smc" for "smc_tuned" too): its registry entry's ``c_law``."""
-    entry = policy.entry
-    if entry is None or entry.c_law is None or entry.c_law == "feedforward":
-        exportable = [name for name in controller_names() if REGISTRY[name].c_law not in (None, "feedforward")]
-        raise ValueError(f"cannot export the {policy.name} controller: the C export has {exportable} and trained "
-                         "SB3 runs")  # fmt: skip
+# the laws the C export writes, each by the class whose gains its C reads: a registry entry's ``c_law`` must name
+# one of them, and the controller it builds must be of that class (else its C would be another law's)
+C_LAW_CLASSES: dict[str, type] = {
+    "smc": SlidingModeController, "kanayama": KanayamaController, "feedforward": FeedforwardController,
+}  # fmt: skip
+
+
+def checked_c_law(name: str, controller: object) -> str:
+    """The C law of the registry entry ``name`` built as ``controller``, or a one-line ValueError naming the entry
+    where it has none, names a C law the export does not have, or is not of that law's class."""
+    entry = REGISTRY.get(name)
+    if entry is None or entry.c_law is None:
+        exportable = [n for n in controller_names() if REGISTRY[n].c_law is not None]
+        raise ValueError(f"cannot export the {name} controller: it brings no C (its registry entry's c_law is None); "
+                         f"the C export has {exportable} and trained SB3 runs")  # fmt: skip
+    law_class = C_LAW_CLASSES.get(entry.c_law)
+    if law_class is None:
+        raise ValueError(f"cannot export the {name} controller: its registry entry claims the C law {entry.c_law!r}, "
+                         f"which the C export does not have (it has {list(C_LAW_CLASSES)})")  # fmt: skip
+    if not isinstance(controller, law_class):
+        raise ValueError(f"cannot export the {name} controller: its registry entry claims the C law {entry.c_law!r}, "
+                         f"but it is a {type(controller).__name__}, not a {law_class.__name__}, so that C would not "
+                         "be its law")  # fmt: skip
     return entry.c_law
+
+
+def classical_kind(policy: ClassicalPolicy) -> str:
+    """The C law of a classical policy ("smc" for "smc_tuned" too): its registry entry's ``c_law``, checked
+    (``checked_c_law``); the feedforward alone is a residual's base only."""
+    kind = checked_c_law(policy.name, policy.controller)
+    if kind == "feedforward":
+        exportable = [n for n in controller_names() if REGISTRY[n].c_law not in (None, "feedforward")]
+        raise ValueError(f"cannot export the {policy.name} controller alone: its C is a residual's base; the C "
+                         f"export has {exportable} and trained SB3 runs")  # fmt: skip
+    return kind
 
 
 def residual_base_law(policy: SB3Policy) -> str:
@@ -97,7 +124,7 @@ def residual_base_law(policy: SB3Policy) -> str:
     exported = [name for name in controller_names(residual_base=True) if REGISTRY[name].c_law is not None]
     if base not in exported:
         raise ValueError(f"cannot export {policy.name}: its residual's base is {base!r}; the C export has {exported}")
-    return str(REGISTRY[base].c_law)
+    return checked_c_law(base, getattr(policy, "base", None) or REGISTRY[base].build())
 
 
 def mlp_layers(policy: SB3Policy) -> tuple[list[tuple[np.ndarray, np.ndarray]], str, str, float | None]:
