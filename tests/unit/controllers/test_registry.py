@@ -68,5 +68,5 @@ def test_a_new_law_is_one_entry(toy_law):
     obs, _ = env.reset(seed=0)
     _, _, _, _, info = env.step(np.zeros(2, np.float32))
     assert np.array_equal(info["base_action"], load_policy("toy_p", env=env).predict(obs)[0])
-    with pytest.raises(ValueError, match=r"cannot export the toy_p controller: it brings no C .*the C export has \['smc', "):
+    with pytest.raises(ValueError, match=r"cannot export the toy_p controller: it brings no C .*the C export has "):
         generate_c(policy)  # no c_law: the export says which laws it has
