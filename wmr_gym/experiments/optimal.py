@@ -316,3 +316,61 @@ def solve_episode(env_id: str = "WMRTrack-v0", seed: int = 0, options: dict | No
     plan = _solve(problem, True, (guess["setpoints"][:n], guess["wheels"][: n + 1], guess["poses"][: n + 1]),
                   smoothing, max_iter)  # fmt: skip
     return EpisodeOptimum(problem, relaxation, plan, replay(problem, plan.decisions))
+
+
+def bound_row(cell: Any, seed: int, optimum: EpisodeOptimum) -> dict[str, Any]:
+    """One episode's oracle row for the comparison: the cell, the env seed, both plans' RMS (m), the replay's, and
+    the solves' status and wall time."""
+    return {
+        "kind": cell.kind, "reference": cell.reference, "disturbance": cell.preset, "start": cell.start, "seed": seed,
+        "relaxation_rms_m": optimum.relaxation.rms_m, "setpoint_plan_rms_m": optimum.setpoints.rms_m,
+        "setpoint_plan_replayed_rms_m": optimum.setpoints_replayed_rms_m,
+        "status": f"{optimum.relaxation.status}/{optimum.setpoints.status}",
+        "solve_s": optimum.relaxation.solve_s + optimum.setpoints.solve_s,
+    }  # fmt: skip
+
+
+def cell_optimum(cell: Any, seed: int) -> dict[str, Any] | None:
+    """The oracle row of a test cell's episode with env seed ``seed`` (``wmr_gym.experiments.testset``), or None
+    where it has no bound."""
+    from wmr_gym.experiments.testset import TEST_REFERENCES
+
+    env_id, kwargs = TEST_REFERENCES[cell.reference]
+    try:
+        optimum = solve_episode(env_id, seed, {"start": cell.start}, max_seconds=cell.seconds,
+                                disturbance=cell.preset, **kwargs)  # fmt: skip
+    except ValueError as exc:
+        if "has no bound" in str(exc):
+            return None
+        raise
+    return bound_row(cell, seed, optimum)
+
+
+def optimality_gaps(episode_rows: list[dict], bounds: list[dict], bound: str = "relaxation_rms_m",
+                    per_episode: bool = False) -> Any:  # fmt: skip
+    """Per policy, its (training seeds, cells) matrix of the mean gap (RMS - bound) / bound over a cell's episodes,
+    on the cells every episode of which has a bound (``bounds``: ``bound_row``s): {policy: {"cells": labels,
+    "seeds": training seeds, "gaps": (seeds, cells) array}}; with ``per_episode`` the list of every episode's gap
+    instead. Rows are the comparison's (episodes.csv), matched to the bounds by cell and env seed; the steady-state
+    cells are left out (their score is the last 5 s, not the RMS)."""
+    by_episode = {(b["reference"], b["disturbance"], b["start"], int(b["seed"])): float(b[bound]) for b in bounds}
+    cells = sorted({k[:3] for k in by_episode})
+    gaps: dict[str, dict[str, dict[tuple, list[float]]]] = {}
+    for row in episode_rows:
+        key = (row["reference"], row["disturbance"], row["start"], int(row["seed"]))
+        if key not in by_episode or row["kind"] == "steady":
+            continue
+        seed = str(row["training_seed"]) if row["training_seed"] not in ("", None) else "-"
+        gap = (float(row["rms_position_error_m"]) - by_episode[key]) / by_episode[key]
+        gaps.setdefault(row["policy"], {}).setdefault(seed, {}).setdefault(key[:3], []).append(gap)
+    if per_episode:
+        return [g for by_seed in gaps.values() for by_cell in by_seed.values() for cell in by_cell.values()
+                for g in cell]  # fmt: skip
+    out = {}
+    for policy, seeds in gaps.items():
+        labels = [c for c in cells if all(c in per_cell for per_cell in seeds.values())]
+        if not labels:
+            continue
+        matrix = np.array([[float(np.mean(seeds[s][c])) for c in labels] for s in sorted(seeds)])
+        out[policy] = {"cells": ["/".join(c) for c in labels], "seeds": sorted(seeds), "gaps": matrix}
+    return out
