@@ -77,32 +77,84 @@ def envs_index(ids: list[str]) -> str:
     return "\n".join(lines)
 
 
+SECTION = re.compile(r"^(\S.{0,150}):$")  # "Attributes:", "Geometry (Table 2):", over indented items
+ITEM = re.compile(r"^(\S[^:]{0,60}):\s+(.*)$")  # "name: what it is", the first line of a section's item
+
+
+def docstring_markdown(doc: str) -> list[str]:
+    """A docstring (plain text: paragraphs, ``Section:`` headers over indented ``name: text`` items, indented
+    examples) as MyST Markdown lines: sections become a bold title over a list, examples fenced, double
+    backticks single ones, and a docstring's own ``## Heading`` (the env's Gymnasium sections) a bold title."""
+    lines = textwrap.dedent(doc).strip("\n").splitlines()
+    out: list[str] = []
+    k = 0
+    while k < len(lines):
+        line = lines[k].replace("``", "`")
+        stripped = line.strip()
+        if stripped.startswith("#"):
+            out += ["", f"**{stripped.lstrip('#').strip()}**", ""]
+        elif (SECTION.match(line) and k + 1 < len(lines) and lines[k + 1].startswith("    ")
+              and ITEM.match(lines[k + 1].strip())):  # fmt: skip
+            out += ["", f"**{SECTION.match(line).group(1)}**", ""]  # type: ignore[union-attr]
+            k += 1
+            while k < len(lines) and (lines[k].startswith("    ") or not lines[k].strip()):
+                item = lines[k].strip().replace("``", "`")
+                if item and ITEM.match(item) and not lines[k].startswith("      "):
+                    name, text = ITEM.match(item).groups()  # type: ignore[union-attr]
+                    out.append(f"- **{name}**: {text}")
+                elif item and out and out[-1].startswith("- "):
+                    out[-1] += " " + item
+                elif item:
+                    out.append(f"- {item}")
+                k += 1
+            out.append("")
+            continue
+        elif line.startswith("    ") and (not out or not out[-1].strip()):
+            block = []
+            while k < len(lines) and (lines[k].startswith("    ") or not lines[k].strip()):
+                block.append(lines[k][4:])
+                k += 1
+            while block and not block[-1].strip():
+                block.pop()
+            out += ["```text", *block, "```", ""]
+            continue
+        else:
+            out.append(line)
+        k += 1
+    return out
+
+
+def _directive(kind: str, signature: str, module_name: str, doc: str | None) -> list[str]:
+    body = docstring_markdown(doc) if doc else []
+    return [f"````{{py:{kind}}} {signature}", f":module: {module_name}", "", *body, "````", ""]
+
+
 def api_page(module_name: str) -> str:
+    """A module's page: its docstring, then each public class (with its public methods and properties) and
+    function as a Python-domain object of Sphinx, so that each has an anchor and an entry in the general index."""
     module = importlib.import_module(module_name)
     names = getattr(module, "__all__", None) or [n for n, v in vars(module).items() if not n.startswith("_")
                                                   and getattr(v, "__module__", None) == module_name
                                                   and (inspect.isclass(v) or inspect.isfunction(v))]  # fmt: skip
-    lines = [f"# {module_name}", "", "```text", textwrap.dedent(module.__doc__ or "").strip(), "```", ""]
+    lines = [f"# {module_name}", "", f"```{{py:module}} {module_name}", "```", "",
+             *docstring_markdown(module.__doc__ or ""), ""]  # fmt: skip
     for name in names:
         obj = getattr(module, name, None)
         if not (inspect.isclass(obj) or inspect.isfunction(obj)):
             continue
-        signature = _signature(obj)
-        kind = "class" if inspect.isclass(obj) else "def"
-        lines += [f"## `{name}`", "", "```python", f"{kind} {name}{signature}", "```", ""]
-        doc = inspect.getdoc(obj)
-        if doc:
-            lines += ["```text", doc, "```", ""]
+        kind = "class" if inspect.isclass(obj) else "function"
+        lines += _directive(kind, f"{name}{_signature(obj)}", module_name, inspect.getdoc(obj))
         if inspect.isclass(obj):
             for member, value in vars(obj).items():
                 documented = inspect.isfunction(value) or isinstance(value, (property, classmethod))
                 if member.startswith("_") or not documented:
                     continue
                 function = value.fget if isinstance(value, property) else getattr(value, "__func__", value)
-                member_signature = "" if isinstance(value, property) else _signature(function)
-                lines += [f"### `{name}.{member}`", "", "```python", f"{member}{member_signature}", "```", ""]
-                if inspect.getdoc(function):
-                    lines += ["```text", inspect.getdoc(function), "```", ""]
+                own = inspect.cleandoc(function.__doc__) if function.__doc__ else None  # not Gymnasium's own docs
+                if isinstance(value, property):
+                    lines += _directive("property", f"{name}.{member}", module_name, own)
+                else:
+                    lines += _directive("method", f"{name}.{member}{_signature(function)}", module_name, own)
     return "\n".join(lines)
 
 
@@ -130,7 +182,7 @@ def results_page() -> str:
         r, s = rms[policy], steady[policy]
         lines.append(f"| {policy} | {r['runs']} | {r['iqm']:.2f} [{r['iqm_ci_low']:.2f}, {r['iqm_ci_high']:.2f}] | "
                      f"{s['iqm']:.2f} [{s['iqm_ci_low']:.2f}, {s['iqm_ci_high']:.2f}] |")  # fmt: skip
-    lines += ["", "![normalised scores](comparison/profiles.png)", "",
+    lines += ["", "[![normalised scores](comparison/profiles.png)](comparison/profiles.png)", "",
               "## On the robot's processor (Cortex-M3, 84 MHz, no FPU)", "",
               "| controller | RMS score | lost episodes | share of the 10 ms period, fixed point (CPI 1 to 1.5) |",
               "|---|---|---|---|"]  # fmt: skip
@@ -138,7 +190,8 @@ def results_page() -> str:
         share = row.get("mcu_fixed")
         text = "-" if not share else f"{100 * share[0]:.2f} to {100 * share[1]:.2f} %"
         lines.append(f"| {row['controller']} | {row['rms'][0]:.2f} | {row['lost']}/{row['episodes']} | {text} |")
-    lines += ["", "![RMS score against the Cortex-M3 share](deployment/deployment.png)", ""]
+    figure = "deployment/deployment.png"
+    lines += ["", f"[![RMS score against the Cortex-M3 share]({figure})]({figure})", ""]
     return "\n".join(lines)
 
 
