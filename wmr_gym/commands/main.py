@@ -6,9 +6,10 @@
     wmr-gym export residual_ppo_tuned_frames --out build/wmr     # C99 for the robot
     wmr-gym train ppo_feedforward_speed_e3 --out runs/quick      # train a shipped config (the wheel carries them)
     wmr-gym distill distill_mpc_kanayama --out runs/student      # DAgger from the MPC onto a student
+    wmr-gym mcu-cost --policies smc smc:fixed --out out/mcu      # instructions a step on a Cortex-M3 (QEMU)
 
 Each is a layer over the library (``evaluate``, ``wmr_gym.experiments.benchmark``, ``wmr_gym.export``,
-``wmr_gym.rl.training``); a user error is one line on stderr with exit status 2.
+``wmr_gym.rl.training``, ``wmr_gym.export.mcu_cost``); a user error is one line on stderr with exit status 2.
 """
 
 from __future__ import annotations
@@ -135,6 +136,15 @@ def _distill(args: argparse.Namespace) -> int:
     return 0
 
 
+def _mcu_cost(args: argparse.Namespace) -> int:
+    from wmr_gym.export.mcu_cost import main as mcu_cost
+
+    argv = [*(["--policies", *args.policies] if args.policies else []), *(["--out", str(args.out)] if args.out else []),
+            *(["--quiet"] if args.quiet else [])]  # fmt: skip
+    mcu_cost(argv, prog=f"{PROG} mcu-cost")
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     top = argparse.ArgumentParser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     commands = top.add_subparsers(dest="command", required=True, metavar="COMMAND")
@@ -205,6 +215,14 @@ def parser() -> argparse.ArgumentParser:
     distilling.add_argument("--out", type=folder_argument, default=None, help="the run folder (new or empty)")
     distilling.add_argument("--quiet", action="store_true", help="no line per round")
     distilling.set_defaults(run=_distill)
+
+    costing = commands.add_parser("mcu-cost", help="instructions a step on an ARM Cortex-M3 (gcc-arm and QEMU)",
+                                  description="Example: wmr-gym mcu-cost --policies smc smc:fixed --out out/mcu")
+    costing.add_argument("--policies", nargs="+", help="anything the export takes; ':fixed' for fixed point, "
+                         "':supervised' for the supervisor, 'mpc:N' the MPC's iteration (default: the shipped set)")
+    costing.add_argument("--out", type=folder_argument, default=None, help="folder for mcu_cost.json and .md")
+    costing.add_argument("--quiet", action="store_true", help="no progress bar")
+    costing.set_defaults(run=_mcu_cost)
     return top
 
 

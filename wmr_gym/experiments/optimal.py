@@ -299,23 +299,45 @@ def replay(problem: EpisodeProblem, setpoints: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(errors))))
 
 
+WARM_STARTS = ("kanayama_tuned", "mpc")  # the controllers whose episodes start the solves
+
+
 def solve_episode(env_id: str = "WMRTrack-v0", seed: int = 0, options: dict | None = None,
                   max_seconds: float | None = None, smoothing: float = 1e-6, max_iter: int = 500,
-                  **env_kwargs: Any) -> EpisodeOptimum:  # fmt: skip
+                  warm_starts: tuple[str, ...] = WARM_STARTS, **env_kwargs: Any) -> EpisodeOptimum:  # fmt: skip
     """Both optimal-control problems of an episode (``max_seconds`` shortens it), and the set-point plan replayed
-    in the env. See the module's docstring."""
+    in the env. The problems are not convex (the position is a nonlinear function of the voltages), so each is
+    solved from several starts and the best local optimum is kept: the episodes of ``warm_starts`` (their
+    set-points for the plan, their voltages for the relaxation) and, for the relaxation, the plan's own solution,
+    which is feasible for it; so the relaxation is never above the plan, nor (to the model's accuracy) above the
+    controllers it started from. See the module's docstring."""
     if max_seconds is not None:
         from wmr_gym.model.params import RobotParams
 
         env_kwargs["max_episode_steps"] = int(round(max_seconds / RobotParams().control_dt_s))
     problem = episode_problem(env_id, seed, options, **env_kwargs)
-    guess = warm_start(problem)
     n = problem.steps
-    relaxation = _solve(problem, False, (guess["voltages"][:n], guess["wheels"][: n + 1], guess["poses"][: n + 1]),
-                        smoothing, max_iter)  # fmt: skip
-    plan = _solve(problem, True, (guess["setpoints"][:n], guess["wheels"][: n + 1], guess["poses"][: n + 1]),
-                  smoothing, max_iter)  # fmt: skip
+    guesses = [warm_start(problem, controller) for controller in warm_starts]
+    plans = [_solve(problem, True, (g["setpoints"][:n], g["wheels"][: n + 1], g["poses"][: n + 1]), smoothing,
+                    max_iter) for g in guesses]  # fmt: skip
+    plan = min(plans, key=lambda p: p.rms_m if p.status == "solved" else math.inf)
+    starts = [(g["voltages"][:n], g["wheels"][: n + 1], g["poses"][: n + 1]) for g in guesses]
+    plan_voltages = _plan_voltages(problem, plan)
+    starts.append((plan_voltages, plan.wheels, plan.poses))
+    relaxations = [_solve(problem, False, start, smoothing, max_iter) for start in starts]
+    relaxation = min(relaxations, key=lambda p: p.rms_m if p.status == "solved" else math.inf)
+    solve_s = sum(p.solve_s for p in (*plans, *relaxations))
+    relaxation = Plan(relaxation.decisions, relaxation.wheels, relaxation.poses, relaxation.rms_m, relaxation.status,
+                      solve_s - sum(p.solve_s for p in plans))  # fmt: skip
+    plan = Plan(plan.decisions, plan.wheels, plan.poses, plan.rms_m, plan.status, sum(p.solve_s for p in plans))
     return EpisodeOptimum(problem, relaxation, plan, replay(problem, plan.decisions))
+
+
+def _plan_voltages(problem: EpisodeProblem, plan: Plan) -> np.ndarray:
+    """The voltages the PI loops (29), unsaturated, make of a set-point plan: (N, 2)."""
+    error = (plan.decisions - plan.wheels[:-1]) / TWO_PI
+    integral = np.cumsum(error * problem.dt_s, axis=0)
+    return problem.kp * error + problem.ki * integral
 
 
 def bound_row(cell: Any, seed: int, optimum: EpisodeOptimum) -> dict[str, Any]:
