@@ -3,6 +3,7 @@ command, a tiny DAgger run with a cheap expert imitates it, and a distilled run 
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import gymnasium as gym
@@ -12,7 +13,7 @@ import pytest
 import wmr_gym  # noqa: F401
 from wmr_gym.rl.distill import DistillConfig, distill, residual_target
 from wmr_gym.rl.policies import load_policy
-from wmr_gym.rl.residual import compose, env_action
+from wmr_gym.rl.residual import ResidualSpec, compose, env_action
 
 ROOT = Path(__file__).resolve().parents[2]
 CONFIG = ROOT / "agents" / "configs" / "distill_mpc.yml"
@@ -26,7 +27,7 @@ def test_the_residual_target_inverts_the_composition_in_both_frames():
     obs[:, 4] = rng.normal(0, 1, 200)
     base = rng.uniform(-0.5, 0.5, (200, 2))
     expert = np.clip(base + rng.normal(0, 0.1, (200, 2)), -1, 1)
-    residual = {"scale": [1.0, 1.0], "travel_frame": True, "speed_frame": True}
+    residual = ResidualSpec(scale=(1.0, 1.0), travel_frame=True, speed_frame=True)
     target = residual_target(expert, base, obs, residual)
     inside = np.all(np.abs(target) < 1, axis=1)  # where the target was not clipped
     rebuilt = compose(base.astype(np.float32), env_action(target.astype(np.float32), obs, True, True), 1.0)
@@ -41,7 +42,7 @@ def test_through_a_fade_the_target_rebuilds_the_expert_where_the_fade_lets_the_n
     expert's action wherever they were not clipped."""
     from wmr_gym.rl.distill import target_weights
 
-    residual = {"scale": [1.0, 1.0], "travel_frame": False, "speed_frame": False, "fade_m": 0.7}
+    residual = ResidualSpec(scale=(1.0, 1.0), fade_m=0.7)
     obs = np.zeros((3, 13), np.float32)
     obs[:, 0] = [0.35, 0.0, 1.4]  # d = 0.35 m (factor 0.5), 0 (factor 0: the base law alone), 1.4 m (factor 1)
     obs[:, 3] = 0.2
@@ -49,7 +50,7 @@ def test_through_a_fade_the_target_rebuilds_the_expert_where_the_fade_lets_the_n
     expert = np.full((3, 2), 0.1)
     assert np.allclose(residual_target(expert, base, obs, residual), [[0.2, 0.2], [0.0, 0.0], [0.1, 0.1]])
     assert np.allclose(target_weights(obs, residual), [0.25, 0.0, 1.0])
-    assert target_weights(obs, {**residual, "fade_m": None}) is None
+    assert target_weights(obs, dataclasses.replace(residual, fade_m=None)) is None
 
     rng = np.random.default_rng(1)
     obs = np.zeros((300, 13), np.float32)
@@ -57,7 +58,7 @@ def test_through_a_fade_the_target_rebuilds_the_expert_where_the_fade_lets_the_n
     obs[:, 3] = rng.choice([-1, 1], 300) * rng.uniform(0.05, 0.35, 300)
     base = rng.uniform(-0.5, 0.5, (300, 2))
     expert = np.clip(base + rng.normal(0, 0.05, (300, 2)), -1, 1)
-    residual.update(travel_frame=True, speed_frame=True, fade_start_m=0.05)
+    residual = dataclasses.replace(residual, travel_frame=True, speed_frame=True, fade_start_m=0.05)
     target = residual_target(expert, base, obs, residual)
     acting = (target_weights(obs, residual) > 0) & np.all(np.abs(target) < 1, axis=1)
     rebuilt = compose(base.astype(np.float32), env_action(target.astype(np.float32), obs, True, True), 1.0, obs,

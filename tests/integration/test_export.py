@@ -130,7 +130,8 @@ def test_the_c_policy_matches_python_on_real_observations(case, tmp_path):
         observations[half + quarter :] = episode_observations(policy, count - half - quarter, reference="random_fast")
     worst = float(np.abs(c_act_batch(lib, observations) - policy.predict(observations)[0]).max())
     # measured: float 2e-7 (SMC) to 4e-7 (PPO); fixed point 2e-7 (Kanayama) to 3e-6 (tuned SMC)
-    in_speed_frame = (getattr(policy, "residual", None) or {}).get("speed_frame")
+    residual = getattr(policy, "residual", None)
+    in_speed_frame = residual is not None and residual.speed_frame
     if case in FIXED_NETWORKS:
         assert worst < FIXED_NETWORK_BOUND
     else:

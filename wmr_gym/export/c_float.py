@@ -241,8 +241,7 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
         extras = tuple(policy.env_kwargs.get("extra_observations", ()))  # a law that reads the reference ahead
     elif isinstance(policy, SB3Policy):
         kind = "mlp"
-        residual = policy.residual or {}
-        base_law = residual_base_law(policy) if residual else None
+        base_law = residual_base_law(policy) if policy.residual else None
         extras = tuple(policy.env_kwargs.get("extra_observations", ()))
     else:
         raise ValueError(f"cannot export {getattr(policy, 'name', policy)!r}: the C export has the SMC, Kanayama "
@@ -323,13 +322,12 @@ def generate_c(policy: Any, params: RobotParams | None = None, lost_distance_m: 
         compose, view_input = "", "obs"
         if residual:
             base = {"feedforward": "feedforward_act", "kanayama": "kanayama_act"}.get(str(base_law), "smc_act")
-            frames = (bool(residual.get("travel_frame")), bool(residual.get("speed_frame")))
+            frames = residual.frames
             if any(frames):
                 mlp += frames_c(policy.observation_features, *frames)
                 view_input = "view"
-            scale = residual["scale"]
-            sv, sw = (float(x) for x in np.broadcast_to(np.asarray(scale, dtype=np.float64), (2,)))
-            fade_m, fade_start = residual.get("fade_m"), residual.get("fade_start_m", 0.0) or 0.0
+            sv, sw = residual.scale
+            fade_m, fade_start = residual.fade_m, residual.fade_start_m
             gain = "1.0f"
             if fade_m is not None:
                 gain = (f"clampf((sqrtf(obs[0] * obs[0] + obs[1] * obs[1]) - {float_literal(fade_start)}) * "

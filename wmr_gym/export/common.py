@@ -120,7 +120,7 @@ def classical_kind(policy: ClassicalPolicy) -> str:
 def residual_base_law(policy: SB3Policy) -> str:
     """The C law that computes a residual run's base: its registry entry's ``c_law``, or a ValueError naming the
     bases the C export has."""
-    base = (policy.residual or {}).get("controller", "smc")
+    base = policy.residual.controller if policy.residual else "smc"
     exported = [name for name in controller_names(residual_base=True) if REGISTRY[name].c_law is not None]
     if base not in exported:
         raise ValueError(f"cannot export {policy.name}: its residual's base is {base!r}; the C export has {exported}")

@@ -78,19 +78,19 @@ def env_policy_module(actor: Any, policy: SB3Policy) -> Any:
 
     features = policy.observation_features
     travel, speed = policy._frames
-    residual = policy.residual or {}
+    residual = policy.residual
     base = policy.base
     index = {name: k for k, name in enumerate(features)}
     source = [index[travel_frame_entry(name)[0]] for name in features]
     sign = [travel_frame_entry(name)[1] for name in features]
     power = [float(speed_frame_power(name)) for name in features]
     inverse = (1.0 / base.max_linear_speed_m_per_s, 1.0 / base.max_angular_speed_rad_per_s) if base else (1.0, 1.0)
-    scale = np.broadcast_to(np.asarray(residual.get("scale", 1.0), dtype=np.float32), (2,)).copy()
+    scale = np.asarray(residual.scale if residual else (1.0, 1.0), dtype=np.float32)
     # constants of the traced graph
     source_index = torch.tensor(source, dtype=torch.long)
     signs, powers = torch.tensor(sign, dtype=torch.float32), torch.tensor(power, dtype=torch.float32)
     scales, inv_limits = torch.tensor(scale, dtype=torch.float32), torch.tensor(inverse, dtype=torch.float32)
-    fade_m, fade_start = residual.get("fade_m"), float(residual.get("fade_start_m", 0.0) or 0.0)
+    fade_m, fade_start = (residual.fade_m, residual.fade_start_m) if residual else (None, 0.0)
     # where the base law reads v_r and w_r: the current ones, or those 0.2 s ahead (base_ahead)
     ahead = (3, 4) if policy.base_ahead is None else (policy.base_ahead, policy.base_ahead + 1)
 

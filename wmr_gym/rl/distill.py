@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import platform
 import time
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -46,6 +47,7 @@ from wmr_gym.envs.splits import (
 from wmr_gym.model.checks import boolean, check_run_name, real, whole
 from wmr_gym.registration import NUM_ENVS_LIMIT, check_env_id
 from wmr_gym.rl.manifest import BASE_FEATURES, RunManifest, repository_relative, run_command, run_record
+from wmr_gym.rl.residual import ResidualSpec
 from wmr_gym.rl.run_files import ObservationNormalizer, write_safe_files
 
 MAX_STATES_PER_ROUND = 10_000_000  # every label is kept in memory, with its observation: about 2 GB at this count
@@ -119,16 +121,16 @@ class DistillConfig:
 
 
 def residual_target(expert_action: np.ndarray, base_action: np.ndarray, obs: np.ndarray,
-                    residual: dict[str, Any]) -> np.ndarray:  # fmt: skip
+                    residual: ResidualSpec) -> np.ndarray:  # fmt: skip
     """The student's output (N, 2) that reproduces the expert's env action (N, 2): the inverse of ResidualControl's
     composition ``clip(base + scale * fade * env_action(a))``, clipped to [-1, 1]. With a fade (``fade_m``) the
     correction is divided by the fade's factor where it is above 0 (0 where the fade removes it: there the base law
     acts alone, whatever the network says; ``target_weights`` gives those states no weight)."""
     from wmr_gym.rl.residual import env_action
 
-    scale = np.broadcast_to(np.asarray(residual.get("scale", 1.0), dtype=np.float64), (2,))
+    scale = np.asarray(residual.scale, dtype=np.float64)
     in_env_frame = (np.asarray(expert_action, np.float64) - np.asarray(base_action, np.float64)) / scale
-    travel, speed = bool(residual.get("travel_frame")), bool(residual.get("speed_frame"))
+    travel, speed = residual.frames
     # the frames act on each component by a factor (a sign, the speed factor k): the inverse divides by it
     factors = np.asarray(env_action(np.ones_like(in_env_frame), obs, travel, speed), dtype=np.float64)
     gain = target_weights(obs, residual, squared=False)
@@ -137,16 +139,15 @@ def residual_target(expert_action: np.ndarray, base_action: np.ndarray, obs: np.
     return np.clip(in_env_frame / factors, -1.0, 1.0)
 
 
-def target_weights(obs: np.ndarray, residual: dict[str, Any], squared: bool = True) -> np.ndarray | None:
+def target_weights(obs: np.ndarray, residual: ResidualSpec, squared: bool = True) -> np.ndarray | None:
     """Each state's weight in the fit (N,): None without a fade (every state alike). With a fade, the square of
     its factor on the correction, so that the fit minimises the error of the applied action
     ``base + fade * scale * a``, not of the network's output (``squared=False``: the factor itself)."""
     from wmr_gym.rl.residual import fade_gain
 
-    fade_m = residual.get("fade_m")
-    if fade_m is None:
+    if residual.fade_m is None:
         return None
-    gain = np.asarray(fade_gain(obs, fade_m, residual.get("fade_start_m", 0.0)), dtype=np.float64)
+    gain = np.asarray(fade_gain(obs, residual.fade_m, residual.fade_start_m), dtype=np.float64)
     return gain**2 if squared else gain
 
 
@@ -154,11 +155,13 @@ class Student:
     """The student's policy in the residual composition: the raw network's deterministic output, its view of the
     env's observation, and the env action that results. ``policy`` is SB3's ActorCriticPolicy."""
 
-    def __init__(self, policy: Any, residual: dict[str, Any], features: tuple[str, ...], base: Any) -> None:
-        self.policy, self.residual, self.features, self.base = policy, residual, features, base
+    def __init__(self, policy: Any, residual: ResidualSpec | Mapping[str, Any], features: tuple[str, ...],
+                 base: Any) -> None:  # fmt: skip
         from wmr_gym.rl.residual import ahead_index
 
-        self.base_ahead = ahead_index(features, residual.get("base_ahead", False))  # where the base reads ahead
+        spec = residual if isinstance(residual, ResidualSpec) else ResidualSpec.from_mapping(residual)
+        self.policy, self.residual, self.features, self.base = policy, spec, features, base
+        self.base_ahead = ahead_index(features, spec.base_ahead)  # where the base reads ahead
         # VecNormalize's arithmetic (as SB3Policy applies it), on the statistics of the labelled data
         self.normalizer = ObservationNormalizer(np.zeros(len(features)), np.ones(len(features)), 1e-8, 10.0, True)
 
@@ -166,8 +169,7 @@ class Student:
         from wmr_gym.rl.residual import agent_observation
 
         obs = np.asarray(obs, dtype=np.float32)  # as SB3Policy sees it
-        return np.asarray(agent_observation(obs, self.features, bool(self.residual.get("travel_frame")),
-                                            bool(self.residual.get("speed_frame"))), dtype=np.float64)  # fmt: skip
+        return np.asarray(agent_observation(obs, self.features, *self.residual.frames), dtype=np.float64)
 
     def normalise(self, view: np.ndarray) -> np.ndarray:
         return self.normalizer.normalize_obs(view)
@@ -191,10 +193,8 @@ class Student:
         with torch.no_grad():
             raw = self.output(torch.as_tensor(self.normalise(self.view(obs)), dtype=torch.float32)).numpy()
         residual = self.residual
-        action = env_action(np.clip(raw, -1.0, 1.0), obs, bool(residual.get("travel_frame")),
-                            bool(residual.get("speed_frame")))  # fmt: skip
-        return compose(self.base_action(obs), action, residual.get("scale", 1.0), obs, residual.get("fade_m"),
-                       residual.get("fade_start_m", 0.0))  # fmt: skip
+        action = env_action(np.clip(raw, -1.0, 1.0), obs, *residual.frames)
+        return compose(self.base_action(obs), action, residual.scale, obs, residual.fade_m, residual.fade_start_m)
 
 
 def distill_round_seed(seed: int, round_index: int, rounds: int, n_envs: int) -> int:
@@ -322,8 +322,9 @@ def distill(config: DistillConfig) -> RunManifest:
     extras = tuple(env_kwargs.get("extra_observations", ()))
     features = tuple(feature_names(extras))
     env = gym.make_vec(config.env_id, num_envs=config.n_envs, autoreset_mode=AutoresetMode.SAME_STEP, **env_kwargs)
-    base = base_controller(residual.get("controller", "smc"), env)
-    student = Student(model.policy, residual, features, base)
+    spec = ResidualSpec.from_mapping(residual)
+    base = base_controller(spec.controller, env)
+    student = Student(model.policy, spec, features, base)
     expert = _expert(config.expert, env)
     generator = np.random.default_rng(config.seed)
     out.mkdir(parents=True, exist_ok=True)
@@ -335,7 +336,7 @@ def distill(config: DistillConfig) -> RunManifest:
     held_views: list[np.ndarray] = []
     held_targets: list[np.ndarray] = []
     held_weights: list[np.ndarray] = []
-    faded = residual.get("fade_m") is not None  # then the fit weights each state by its fade (target_weights)
+    faded = spec.fade_m is not None  # then the fit weights each state by its fade (target_weights)
     started = time.perf_counter()
     commit = git_commit(Path(config.config_file).resolve().parent)
     validation = None

@@ -36,7 +36,15 @@ from wmr_gym.envs.observation import feature_names
 from wmr_gym.model.checks import boolean, refuse_masked, whole
 from wmr_gym.model.params import RobotParams
 from wmr_gym.rl.manifest import DATA_FILES, RUN_FILES, RunManifest, algorithm_class, file_sha256, run_record  # noqa: F401
-from wmr_gym.rl.residual import agent_observation, ahead_index, base_law, base_observation, compose, env_action
+from wmr_gym.rl.residual import (
+    ResidualSpec,
+    agent_observation,
+    ahead_index,
+    base_law,
+    base_observation,
+    compose,
+    env_action,
+)
 from wmr_gym.rl.run_files import read_safe_files, run_file
 
 OBSERVATION_KWARGS = ("extra_observations",)  # the env arguments a trained agent's observation layout depends on
@@ -221,26 +229,23 @@ class SB3Policy:
         if expected != (len(self.observation_features),):
             raise ValueError(f"{run_dir}: the model takes observations of shape {expected}, but the manifest "
                              f"describes {len(self.observation_features)} features")  # fmt: skip
-        self.residual = manifest.residual
+        self.residual: ResidualSpec | None = None  # how the action composes with a base law, for a residual agent
         self.base = None
         self.base_ahead: int | None = None  # where the base law reads the velocities ahead (residual.ahead_index)
-        if self.residual:
+        if manifest.residual:
             recorded = manifest.residual_base_gains  # agents/train.py records the gains it trained on
             try:
-                law = base_law(self.residual.get("controller", "smc"))
+                self.residual = ResidualSpec.from_mapping(manifest.residual)
+                law = base_law(self.residual.controller)
                 if recorded is not None:
                     law = type(law)(**recorded)
+                self.base_ahead = ahead_index(self.observation_features, self.residual.base_ahead)
             except (TypeError, ValueError) as exc:
                 raise ValueError(f"{run_dir / 'manifest.json'}: bad residual base: {exc}") from exc
             self.base = law.with_limits(*_nominal_limits())
-            try:
-                self.base_ahead = ahead_index(self.observation_features, self.residual.get("base_ahead", False))
-            except (TypeError, ValueError) as exc:
-                raise ValueError(f"{run_dir / 'manifest.json'}: bad residual base: {exc}") from exc
         inputs = ", ".join(manifest.observation)
-        residual = self.residual or {}
-        self._frames = (bool(residual.get("travel_frame")), bool(residual.get("speed_frame")))  # the agent's frames
-        base = residual.get("controller", "smc")
+        self._frames = self.residual.frames if self.residual else (False, False)  # the agent's frames
+        base = self.residual.controller if self.residual else "smc"
         base_name = REGISTRY[base].label if base in REGISTRY else base
         frames = zip(("travel", "speed"), self._frames, strict=True)
         frame = "".join(f", in the {name} frame" for name, on in frames if on)
@@ -338,11 +343,11 @@ class SB3Policy:
         seen = agent_observation(obs, self.observation_features, *self._frames)
         normalised = self.normalizer.normalize_obs(seen) if self.normalizer is not None else seen
         action = self._network_action(normalised, deterministic)
-        if self.base is not None:
+        if self.base is not None and self.residual is not None:
             action = env_action(action, obs, *self._frames)
-            fade_m, fade_start_m = self.residual.get("fade_m"), self.residual.get("fade_start_m", 0.0)
+            residual = self.residual
             base = self.base.predict(base_observation(obs, self.base_ahead))[0]
-            action = compose(base, action, self.residual["scale"], obs, fade_m, fade_start_m)
+            action = compose(base, action, residual.scale, obs, residual.fade_m, residual.fade_start_m)
         return np.asarray(action, dtype=np.float32), state
 
 

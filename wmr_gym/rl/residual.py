@@ -16,6 +16,8 @@ the controller's part.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
 from typing import Any
 
 import gymnasium as gym
@@ -162,6 +164,58 @@ def check_fade(fade_m: Any, fade_start_m: Any) -> tuple[float | None, float]:
     if start and fade is None:
         raise ValueError("fade_start_m needs fade_m")
     return fade, start
+
+
+@dataclass(frozen=True)
+class ResidualSpec:
+    """How a residual agent's action is composed with its base law: ``ResidualControl``'s options as one checked
+    value, which run manifests record (``RunManifest.residual``, as a dict) and every consumer reads by attribute
+    (the policy's ``predict``, the distillation, the ONNX and C exports).
+
+    Attributes:
+        controller: the base law, a name of ``base_controllers()``.
+        scale: the largest correction per component (v, w), in normalised action units.
+        fade_m: the position error (m) below which the correction fades out, or None (no fade).
+        fade_start_m: where the fade reaches zero (m), below ``fade_m``.
+        travel_frame, speed_frame: the frames the agent observes and acts in.
+        base_ahead: the base law reads v_r and w_r 0.2 s ahead (the ``reference_ahead`` feature).
+    """
+
+    controller: str = "smc"
+    scale: tuple[float, float] = (1.0, 1.0)
+    fade_m: float | None = None
+    fade_start_m: float = 0.0
+    travel_frame: bool = False
+    speed_frame: bool = False
+    base_ahead: bool = False
+
+    def __post_init__(self) -> None:
+        if self.controller not in base_controllers():
+            raise ValueError(f"controller must be one of {list(base_controllers())}, got {self.controller!r}")
+        scale = _check_scale(self.scale)
+        object.__setattr__(self, "scale", scale if isinstance(scale, tuple) else (scale, scale))
+        fade_m, fade_start_m = check_fade(self.fade_m, self.fade_start_m)
+        object.__setattr__(self, "fade_m", fade_m)
+        object.__setattr__(self, "fade_start_m", fade_start_m)
+        for name in ("travel_frame", "speed_frame", "base_ahead"):
+            object.__setattr__(self, name, boolean(name, getattr(self, name)))
+
+    @classmethod
+    def from_mapping(cls, options: Mapping[str, Any]) -> ResidualSpec:
+        """From a manifest's or a config's dict of ``ResidualControl`` options; a ValueError names an unknown one."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(options) - known)
+        if unknown:
+            raise ValueError(f"unknown residual options {unknown}: the options are {sorted(known)}")
+        values = dict(options)
+        if values.get("fade_start_m") is None:
+            values.pop("fade_start_m", None)
+        return cls(**values)
+
+    @property
+    def frames(self) -> tuple[bool, bool]:
+        """(travel_frame, speed_frame)."""
+        return self.travel_frame, self.speed_frame
 
 
 class _Residual:

@@ -375,9 +375,9 @@ def base_gains(residual: dict[str, Any] | None) -> dict[str, float] | None:
     if residual is None:
         return None
     from wmr_gym.controllers import KanayamaController, SlidingModeController
-    from wmr_gym.rl.residual import base_law
+    from wmr_gym.rl.residual import ResidualSpec, base_law
 
-    law = base_law(residual.get("controller", "smc"))
+    law = base_law(ResidualSpec.from_mapping(residual).controller)
     if isinstance(law, SlidingModeController):
         names: tuple[str, ...] = ("c1", "eta1", "eta2", "delta1", "delta2", "min_denominator")
     elif isinstance(law, KanayamaController):
@@ -586,10 +586,10 @@ def resolve(config: TrainConfig) -> dict[str, Any]:
     check_run_keys(config.algo, run, algo_kwargs)
     try:
         residual = residual_options(run)
-        if residual is not None:
-            from wmr_gym.rl.residual import check_fade
+        if residual is not None:  # checked once, as the value the policy, the distillation and the exports read
+            from wmr_gym.rl.residual import ResidualSpec
 
-            check_fade(residual.get("fade_m"), residual.get("fade_start_m", 0.0))
+            ResidualSpec.from_mapping(residual)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"env_wrapper: the ResidualControl options must be numbers and flags: {exc}") from exc
     try:  # the config's budget and robots: whole numbers (1e6 from YAML is a whole-valued float)
