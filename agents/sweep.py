@@ -28,6 +28,7 @@ from typing import Any
 
 from wmr_gym.experiments.cli import check_distinct, folder_argument, path_argument, whole_number
 from wmr_gym.experiments.cluster import ray_address
+from wmr_gym.experiments.progress import progress_bar
 from wmr_gym.rl.manifest import ALGORITHMS
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -92,6 +93,7 @@ def parse_args(argv: list[str] | None = None) -> argparse.Namespace:
                         help="a hyper-parameter override for every trial (repeatable)")  # fmt: skip
     parser.add_argument("--out", type=folder_argument, default=ROOT / "agents" / "sweeps" / "sweep",
                         help="sweep folder")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar (it shows on a terminal only)")
     parser.add_argument("--address", default=None, type=ray_address,
                         help="join this Ray cluster, HOST:PORT (default: start a local Ray)")
     parser.add_argument("--num-cpus", type=whole_number(1, 4096), default=None,
@@ -161,15 +163,18 @@ def main(argv: list[str] | None = None) -> int:
     started = time.perf_counter()
     pending = {remote.remote(command, out): out for command, out in trials}
     failures = []
+    bar = progress_bar(len(trials), "sweep", enabled=not args.quiet, unit="trial")  # on a terminal only
     while pending:
         done, _ = ray.wait(list(pending), num_returns=1)
         result = ray.get(done[0])
         del pending[done[0]]
         status = "ok" if result["returncode"] == 0 else f"FAILED (status {result['returncode']})"
+        bar.update()
         print(f"{status}: {result['out']} in {result['seconds']:.0f} s; {len(pending)} left", flush=True)
         if result["returncode"] != 0:
             failures.append(result)
             print(result["tail"], flush=True)
+    bar.close()
     cpus = ray.cluster_resources().get("CPU")
     ray.shutdown()
     wall = time.perf_counter() - started
