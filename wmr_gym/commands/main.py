@@ -60,16 +60,39 @@ def _evaluate(args: argparse.Namespace) -> int:
     policy: Any = args.policy if ":" not in args.policy and not args.policy.endswith(".zip") else _policy(
         args.policy, args.trusted)  # fmt: skip
     rows = evaluate(policy, args.env, seeds=range(args.seed, args.seed + args.episodes), start=args.start)
-    print("| seed | training seed | lost | RMS position error (mm) | last 5 s (mm) |")
-    print("|---|---|---|---|---|")
+    bounds = _bounds(args) if args.oracle else {}
+    gap = " gap to the optimum |" if args.oracle else ""
+    print(f"| seed | training seed | lost | RMS position error (mm) | last 5 s (mm) |{gap}")
+    print("|---|---|---|---|---|" + ("---|" if args.oracle else ""))
     for row in rows:
         last = row.get("mean_position_error_last_5s_m")
         last_mm = "-" if last is None else f"{1000 * last:.2f}"
+        bound = bounds.get(row["seed"])
+        if bound is not None:
+            row["oracle_relaxation_rms_m"] = bound
+            row["optimality_gap"] = (row["rms_position_error_m"] - bound) / bound
+        gap_text = ("no bound" if bound is None else f"{100 * row['optimality_gap']:.1f} %") if args.oracle else ""
         print(f"| {row['seed']} | {row.get('training_seed', '-')} | {row['terminated']} | "
-              f"{1000 * row['rms_position_error_m']:.1f} | {last_mm} |")
+              f"{1000 * row['rms_position_error_m']:.1f} | {last_mm} |" + (f" {gap_text} |" if args.oracle else ""))
     if args.json:
         args.json.write_text(json.dumps(rows, indent=2, default=float))
     return 0
+
+
+def _bounds(args: argparse.Namespace) -> dict[int, float | None]:
+    """Env seed -> the oracle's bound on that episode's RMS position error (the relaxation, m), or None where the
+    episode has none (pushes, noisy sensors); one optimal-control solve an episode (wmr_gym.experiments.optimal)."""
+    from wmr_gym.experiments.optimal import solve_episode
+
+    bounds: dict[int, float | None] = {}
+    for seed in range(args.seed, args.seed + args.episodes):
+        try:
+            bounds[seed] = solve_episode(args.env, seed, {"start": args.start}).relaxation.rms_m
+        except ValueError as exc:
+            if "has no bound" not in str(exc):
+                raise
+            bounds[seed] = None
+    return bounds
 
 
 def _compare(args: argparse.Namespace) -> int:
@@ -158,6 +181,8 @@ def parser() -> argparse.ArgumentParser:
                                      description="Example: wmr-gym evaluate smc --env WMRTrack-v0 --start paper")
     evaluating.add_argument("policy", help="a controller or agent name, a run folder, module:factory or an SB3 .zip")
     evaluating.add_argument("--env", default="WMRTrack-v0", help="an env id (default WMRTrack-v0)")
+    evaluating.add_argument("--oracle", action="store_true", help="also each episode's gap to the optimum, "
+                            "(RMS - bound) / bound: one optimal-control solve an episode (CasADi, seconds)")
     evaluating.add_argument("--episodes", type=whole_number(1, 1000), default=1, help="episodes (default 1)")
     evaluating.add_argument("--seed", type=whole_number(0, 2**31 - 1), default=0, help="the first env seed")
     evaluating.add_argument("--start", default="random", choices=("random", "paper", "near"))
