@@ -33,7 +33,8 @@ from wmr_gym.experiments.cli import folder_argument, fresh_out, path_argument, w
 
 # the policies the figure shows (the README's table), with the groups of cells it pools
 HEADLINE = ("smc", "smc_tuned", "kanayama_tuned", "kanayama_tuned_ahead", "ppo_feedforward_speed",
-            "residual_ppo_tuned_frames", "mpc_student_kanayama_ahead_envelope_top_faded", "mpc")  # fmt: skip
+            "residual_ppo_tuned_frames", "mpc_student_kanayama_ahead_envelope_top_faded", "mpc",
+            "oracle plan, tracked (privileged)")  # fmt: skip
 GROUPS = {"paper's scenario": ("circle",), "held-out references": ("circle", "line", "figure8", "sinusoid"),
           "random references": ("random",),
           "out of distribution": ("circle_reverse", "random_reverse", "random_fast", "circle_tight")}  # fmt: skip
@@ -81,6 +82,18 @@ def gap_table(episode_rows: list[dict], bounds: list[dict]) -> dict[str, dict]:
                 "iqm": entry["iqm"], "ci_low": entry["iqm_ci_low"], "ci_high": entry["iqm_ci_high"],
                 "runs": entry["runs"]}  # fmt: skip
     return table
+
+
+PLAN_ROWS = {"setpoint_plan_replayed_rms_m": "oracle plan, open loop (privileged)",
+             "setpoint_plan_tracked_rms_m": "oracle plan, tracked (privileged)"}  # fmt: skip
+
+
+def plan_rows(bounds: list[dict]) -> list[dict]:
+    """The set-point plan as the env ran it, open loop and tracked by the tuned Kanayama law, as comparison rows:
+    a slow teacher that knows the episode's whole reference (one solve an episode)."""
+    return [{"policy": name, "training_seed": "", "kind": b["kind"], "reference": b["reference"],
+             "disturbance": b["disturbance"], "start": b["start"], "seed": b["seed"], "rms_position_error_m": b[key]}
+            for b in bounds for key, name in PLAN_ROWS.items() if key in b]  # fmt: skip
 
 
 def group_means(rows: list[dict], bounds: list[dict]) -> dict[str, dict[str, float]]:
@@ -166,6 +179,7 @@ def main(argv: list[str] | None = None) -> int:
     for folder in args.comparison:  # a policy in several comparisons: the first's rows
         have = {r["policy"] for r in rows}
         rows += [r for r in read_episodes(folder) if r["policy"] not in have]
+    rows += plan_rows(bounds)
     table = gap_table(rows, bounds)
     groups = group_means(rows, bounds)
     table["_group_means_m"] = groups

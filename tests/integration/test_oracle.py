@@ -67,6 +67,7 @@ def test_the_set_point_plan_is_carried_out_by_the_env(optimum):
     saturate in it, so the env's loop is the plan's)."""
     planned = optimum.setpoints.rms_m
     assert optimum.setpoints_replayed_rms_m == pytest.approx(planned, rel=0.01)
+    assert optimum.setpoints_tracked_rms_m == pytest.approx(planned, rel=0.01)  # the feedback around the plan
     assert np.abs(optimum.setpoints.decisions).max() <= optimum.problem.setpoint_limit_rad_per_s + 1e-6
 
 

@@ -98,12 +98,14 @@ class Plan:
 
 @dataclass(frozen=True)
 class EpisodeOptimum:
-    """The oracle's answer for one episode: both plans and the set-point plan replayed in the env."""
+    """The oracle's answer for one episode: both plans, and the set-point plan replayed in the env open loop and
+    tracked by the tuned Kanayama law (``replay_tracking``)."""
 
     problem: EpisodeProblem
     relaxation: Plan
     setpoints: Plan
     setpoints_replayed_rms_m: float
+    setpoints_tracked_rms_m: float
 
 
 def wheel_map(model: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -299,6 +301,34 @@ def replay(problem: EpisodeProblem, setpoints: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(errors))))
 
 
+def replay_tracking(problem: EpisodeProblem, plan: Plan, controller: str = "kanayama_tuned") -> float:
+    """The RMS position error (m) of the env run with a feedback law around a set-point plan: ``controller`` (the
+    tuned Kanayama law) tracks the plan's own poses, fed the plan's commanded body velocities as its reference
+    velocities, so that a deviation from the plan (the model's error, a disturbance) is corrected rather than kept.
+    A slow, privileged teacher: it needs the episode's plan, one solve."""
+    from wmr_gym.controllers.registry import controller_entry
+    from wmr_gym.model.kinematics import error_state
+
+    env = gym.make(problem.env_id, **problem.env_kwargs)
+    env.reset(seed=problem.seed, options=problem.options)
+    base: Any = env.unwrapped
+    r, separation = base.params.wheel_radius_m, base.params.wheel_separation_m
+    law = controller_entry(controller).build().with_limits(problem.max_linear_m_per_s, problem.max_angular_rad_per_s)
+    pose = np.array(base.physics.pose())
+    errors = []
+    for k, (right, left) in enumerate(plan.decisions):
+        v_r, w_r = r * (right + left) / 2.0, r * (right - left) / separation
+        v, w = law.command(error_state(pose, plan.poses[k]), v_r, w_r)
+        action = np.array([v / problem.max_linear_m_per_s, w / problem.max_angular_rad_per_s])
+        _, _, terminated, truncated, info = env.step(np.clip(action, -1.0, 1.0).astype(np.float32))
+        pose = np.asarray(info["pose"], dtype=np.float64)
+        errors.append(info["position_error"])
+        if terminated or truncated:
+            break
+    env.close()
+    return float(np.sqrt(np.mean(np.square(errors))))
+
+
 WARM_STARTS = ("kanayama_tuned", "mpc")  # the controllers whose episodes start the solves
 
 
@@ -330,7 +360,7 @@ def solve_episode(env_id: str = "WMRTrack-v0", seed: int = 0, options: dict | No
     relaxation = Plan(relaxation.decisions, relaxation.wheels, relaxation.poses, relaxation.rms_m, relaxation.status,
                       solve_s - sum(p.solve_s for p in plans))  # fmt: skip
     plan = Plan(plan.decisions, plan.wheels, plan.poses, plan.rms_m, plan.status, sum(p.solve_s for p in plans))
-    return EpisodeOptimum(problem, relaxation, plan, replay(problem, plan.decisions))
+    return EpisodeOptimum(problem, relaxation, plan, replay(problem, plan.decisions), replay_tracking(problem, plan))
 
 
 def _plan_voltages(problem: EpisodeProblem, plan: Plan) -> np.ndarray:
@@ -347,6 +377,7 @@ def bound_row(cell: Any, seed: int, optimum: EpisodeOptimum) -> dict[str, Any]:
         "kind": cell.kind, "reference": cell.reference, "disturbance": cell.preset, "start": cell.start, "seed": seed,
         "relaxation_rms_m": optimum.relaxation.rms_m, "setpoint_plan_rms_m": optimum.setpoints.rms_m,
         "setpoint_plan_replayed_rms_m": optimum.setpoints_replayed_rms_m,
+        "setpoint_plan_tracked_rms_m": optimum.setpoints_tracked_rms_m,
         "status": f"{optimum.relaxation.status}/{optimum.setpoints.status}",
         "solve_s": optimum.relaxation.solve_s + optimum.setpoints.solve_s,
     }  # fmt: skip
