@@ -98,17 +98,24 @@ def _one(args: argparse.Namespace, seed: int, folder: Path) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
+    from wmr_gym.experiments.progress import progress_bar
+
+    bar = progress_bar(len(args.seeds), "distill", unit="seed")  # on a terminal only; a line per seed as well
     try:  # a config's error met once the envs are built (a seed block on the test seeds, say): one line
         if args.workers == 1 or len(args.seeds) == 1:
             for seed, folder in zip(args.seeds, args.folders, strict=True):
                 print(_one(args, seed, folder), flush=True)
+                bar.update()
             return 0
         with ProcessPoolExecutor(max_workers=args.workers) as pool:
             for line in pool.map(_one, [args] * len(args.seeds), args.seeds, args.folders):
                 print(line, flush=True)
+                bar.update()
     except ValueError as exc:
         print(f"distill.py: error: {exc}", file=sys.stderr)
         return 2
+    finally:
+        bar.close()
     return 0
 
 

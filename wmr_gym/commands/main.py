@@ -153,7 +153,11 @@ def _distill(args: argparse.Namespace) -> int:
         states_per_round=args.states_per_round, n_envs=args.n_envs, epochs=args.epochs, out=args.out,
         validate=not args.no_validate, verbose=not args.quiet,
     )  # fmt: skip
-    manifest = distill(config)
+    from wmr_gym.experiments.progress import progress_bar
+
+    bar = progress_bar(args.rounds, "distill", enabled=not args.quiet, unit="round")  # on a terminal only
+    manifest = distill(config, on_round=bar.update)
+    bar.close()
     where = args.out or Path("agents") / "runs" / manifest.name
     print(f"distilled {manifest.name}: {manifest.timesteps} labelled states -> {where}")
     return 0

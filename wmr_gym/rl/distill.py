@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import platform
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -305,8 +305,9 @@ def student_plan(config: DistillConfig) -> tuple[Any, dict[str, Any]]:
     return train_config, plan
 
 
-def distill(config: DistillConfig) -> RunManifest:
-    """Distil ``config.expert`` into the student of ``config.config_file`` and write its run folder."""
+def distill(config: DistillConfig, on_round: Callable[[], None] | None = None) -> RunManifest:
+    """Distil ``config.expert`` into the student of ``config.config_file`` and write its run folder;
+    ``on_round`` is called after each DAgger round (a progress bar's update)."""
     import gymnasium as gym
     import torch
     from gymnasium.vector import AutoresetMode
@@ -340,9 +341,6 @@ def distill(config: DistillConfig) -> RunManifest:
     started = time.perf_counter()
     commit = git_commit(Path(config.config_file).resolve().parent)
     validation = None
-    from wmr_gym.experiments.progress import progress_bar
-
-    bar = progress_bar(config.rounds, "distill", enabled=config.verbose, unit="round")  # on a terminal only
     for round_index in range(config.rounds):
         round_seed = distill_round_seed(config.seed, round_index, config.rounds, config.n_envs)
         v, t, w, stats = rollout(env, expert, student, config.states_per_round, round_seed, round_index > 0)
@@ -377,8 +375,8 @@ def distill(config: DistillConfig) -> RunManifest:
             print(f"round {round_index}: {len(all_views):7d} labels | loss {loss:.2e} (held out {held_loss:.2e}) | "
                   f"validation RMS error {1000 * (validation or float('nan')):6.2f} mm | lost in rollout "
                   f"{int(stats['lost'])} | {elapsed:5.0f} s", flush=True)  # fmt: skip
-        bar.update()
-    bar.close()
+        if on_round is not None:
+            on_round()
     env.close()
     wall_s = time.perf_counter() - started
     manifest = RunManifest(
