@@ -137,13 +137,15 @@ def has_bound(env: Any) -> bool:
 
 
 def episode_problem(env_id: str = "WMRTrack-v0", seed: int = 0, options: dict | None = None,
-                    **env_kwargs: Any) -> EpisodeProblem:  # fmt: skip
+                    require_bound: bool = True, **env_kwargs: Any) -> EpisodeProblem:  # fmt: skip
     """The oracle's view of the episode ``env_id`` reset with ``seed`` and ``options``: its reference in full, its
-    robot's own wheel map and bounds. A ValueError for a preset whose disturbances cannot be known in advance."""
+    robot's own wheel map and bounds. A ValueError for a preset whose disturbances cannot be known in advance,
+    unless ``require_bound`` is False (a teacher plans on the episode's robot all the same, and its feedback law
+    meets the pushes and the sensors' noise as they come)."""
     env = gym.make(env_id, **env_kwargs)
     base: Any = env.unwrapped
     env.reset(seed=seed, options=options)
-    if not has_bound(env):
+    if require_bound and not has_bound(env):
         env.close()
         raise ValueError(f"{env_id} (seed {seed}) has no bound: its pushes, sensor noise or actuation delay cannot be "
                          "known in advance")  # fmt: skip
@@ -301,11 +303,13 @@ def replay(problem: EpisodeProblem, setpoints: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(errors))))
 
 
-def replay_tracking(problem: EpisodeProblem, plan: Plan, controller: str = "kanayama_tuned") -> float:
+def replay_tracking(problem: EpisodeProblem, plan: Plan, controller: str = "kanayama_tuned",
+                    last_window_s: float | None = None) -> Any:  # fmt: skip
     """The RMS position error (m) of the env run with a feedback law around a set-point plan: ``controller`` (the
     tuned Kanayama law) tracks the plan's own poses, fed the plan's commanded body velocities as its reference
     velocities, so that a deviation from the plan (the model's error, a disturbance) is corrected rather than kept.
-    A slow, privileged teacher: it needs the episode's plan, one solve."""
+    A slow, privileged teacher: it needs the episode's plan, one solve. With ``last_window_s``, (RMS, the mean
+    error over the episode's last ``last_window_s`` seconds, whether it was lost)."""
     from wmr_gym.controllers.registry import controller_entry
     from wmr_gym.model.kinematics import error_state
 
@@ -326,7 +330,29 @@ def replay_tracking(problem: EpisodeProblem, plan: Plan, controller: str = "kana
         if terminated or truncated:
             break
     env.close()
-    return float(np.sqrt(np.mean(np.square(errors))))
+    rms = float(np.sqrt(np.mean(np.square(errors))))
+    if last_window_s is None:
+        return rms
+    window = max(1, int(round(last_window_s / problem.dt_s)))
+    return rms, float(np.mean(errors[-window:])), bool(len(errors) < problem.steps)
+
+
+def teacher_episode(env_id: str, seed: int, options: dict | None, max_seconds: float, smoothing: float = 1e-6,
+                    max_iter: int = 500, **env_kwargs: Any) -> dict[str, Any]:  # fmt: skip
+    """The privileged teacher on one episode of any preset: the set-point plan on the episode's robot and full
+    reference (from the tuned Kanayama law's episode), tracked in the env by that law (``replay_tracking``): its
+    RMS, its mean error over the last 5 s, whether it was lost, and the solve's wall time."""
+    from wmr_gym.model.params import RobotParams
+
+    env_kwargs["max_episode_steps"] = int(round(max_seconds / RobotParams().control_dt_s))
+    problem = episode_problem(env_id, seed, options, require_bound=False, **env_kwargs)
+    n = problem.steps
+    guess = warm_start(problem)
+    plan = _solve(problem, True, (guess["setpoints"][:n], guess["wheels"][: n + 1], guess["poses"][: n + 1]),
+                  smoothing, max_iter)  # fmt: skip
+    rms, last_5s, lost = replay_tracking(problem, plan, last_window_s=5.0)
+    return {"rms_position_error_m": rms, "mean_position_error_last_5s_m": last_5s, "terminated": lost,
+            "status": plan.status, "solve_s": plan.solve_s}  # fmt: skip
 
 
 WARM_STARTS = ("kanayama_tuned", "mpc")  # the controllers whose episodes start the solves
