@@ -76,3 +76,17 @@ def test_an_episode_with_pushes_or_noisy_sensors_has_no_bound():
         episode_problem("WMRTrackRandom-v0", 1003, {"start": "random"}, disturbance="randomized")
     with pytest.raises(ValueError, match="has no bound"):
         episode_problem("WMRTrackHardware-v0", 0, {"start": "paper"})
+
+
+def test_the_teacher_is_not_worse_than_the_mpc_on_a_short_episode():
+    """The privileged teacher (the plan tracked by the tuned Kanayama law) on 1.5 s of the paper's scenario and of a
+    random-start circle on the randomized robot (pushes, encoders: it plans on the episode's robot all the same)."""
+    from wmr_gym.experiments.optimal import teacher_episode
+
+    teacher = teacher_episode("WMRTrack-v0", 0, {"start": "paper"}, 1.5)
+    [mpc] = evaluate("mpc", "WMRTrack-v0", seeds=[0], start="paper", max_steps=150)
+    assert teacher["status"] == "solved" and not teacher["terminated"]
+    assert teacher["rms_position_error_m"] <= mpc["rms_position_error_m"]
+    randomized = teacher_episode("WMRTrack-v0", 1003, {"start": "random"}, 1.5, disturbance="randomized")
+    [mpc] = evaluate("mpc", "WMRTrack-v0", seeds=[1003], start="random", max_steps=150, disturbance="randomized")
+    assert randomized["rms_position_error_m"] <= mpc["rms_position_error_m"]
