@@ -38,7 +38,7 @@ HEADLINE = ("smc", "smc_tuned", "kanayama_tuned", "kanayama_tuned_ahead", "ppo_f
 GROUPS = {"paper's scenario": ("circle",), "held-out references": ("circle", "line", "figure8", "sinusoid"),
           "random references": ("random",),
           "out of distribution": ("circle_reverse", "random_reverse", "random_fast", "circle_tight")}  # fmt: skip
-OKABE_ITO = ("#000000", "#E69F00", "#56B4E9", "#009E73", "#CC79A7", "#0072B2", "#D55E00", "#999999")
+OKABE_ITO = ("#000000", "#E69F00", "#56B4E9", "#009E73", "#CC79A7", "#0072B2", "#D55E00", "#999999", "#882255")
 COMPARISONS = [ROOT / "docs" / "comparison", ROOT / "benchmarks" / "results" / "deployment" / "comparison_ahead",
                ROOT / "benchmarks" / "results" / "deployment" / "comparison_envelope_top_faded"]  # fmt: skip
 
@@ -136,8 +136,8 @@ def plot(groups: dict[str, dict[str, float]], path: Path) -> None:
         ax.grid(axis="x", alpha=0.3)
     axes[0].set_yticks(range(len(HEADLINE)), HEADLINE, fontsize=8)
     axes[0].invert_yaxis()
-    fig.suptitle("Every controller against the optimum: solid line the relaxation (a bound for every controller), "
-                 "dashed the set-point plan (achievable in the env); nominal robot", fontsize=9)  # fmt: skip
+    fig.suptitle("Every controller against the optimum: solid line the relaxation (voltages free: the bound), "
+                 "dashed the set-point plan (achievable in the env); nominal robot, random starts", fontsize=9)  # fmt: skip
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
