@@ -136,8 +136,9 @@ def plot(groups: dict[str, dict[str, float]], path: Path) -> None:
         ax.grid(axis="x", alpha=0.3)
     axes[0].set_yticks(range(len(HEADLINE)), HEADLINE, fontsize=8)
     axes[0].invert_yaxis()
-    fig.suptitle("Every controller against the optimum: solid line the relaxation (voltages free: the bound), "
-                 "dashed the set-point plan (achievable in the env); nominal robot, random starts", fontsize=9)  # fmt: skip
+    title = ("Every controller against the optimum: solid line the relaxation (voltages free: the bound), dashed the "
+             "set-point plan (achievable in the env); nominal robot, random starts")
+    fig.suptitle(title, fontsize=9)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
