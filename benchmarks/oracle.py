@@ -60,10 +60,11 @@ def _solve(task: tuple) -> dict | None:
 def gap_table(episode_rows: list[dict], bounds: list[dict]) -> dict[str, dict]:
     """policy -> the IQM of its gaps to both bounds with intervals (``optimality_gaps``, ``aggregate``), and the
     episodes of any policy below the relaxation (none, if the bound is one)."""
-    from wmr_gym.experiments.optimal import optimality_gaps
+    from wmr_gym.experiments.optimal import episode_gaps, optimality_gaps
     from wmr_gym.experiments.statistics import aggregate
 
-    below = optimality_gaps(episode_rows, bounds, "relaxation_rms_m", per_episode=True)
+    below = [g for by_seed in episode_gaps(episode_rows, bounds).values() for by_cell in by_seed.values()
+             for cell in by_cell.values() for g in cell]  # fmt: skip
     by_episode = {(b["reference"], b["start"], int(b["seed"])): b["relaxation_rms_m"] for b in bounds}
     def bound_of(r: dict) -> float:
         return by_episode.get((r["reference"], r["start"], int(r["seed"])), 0.0)

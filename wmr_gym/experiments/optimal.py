@@ -425,31 +425,28 @@ def cell_optimum(cell: Any, seed: int) -> dict[str, Any] | None:
     return bound_row(cell, seed, optimum)
 
 
-def optimality_gaps(episode_rows: list[dict], bounds: list[dict], bound: str = "relaxation_rms_m",
-                    per_episode: bool = False) -> Any:  # fmt: skip
-    """Per policy, its (training seeds, cells) matrix of the mean gap (RMS - bound) / bound over a cell's episodes,
-    on the cells every episode of which has a bound (``bounds``: ``bound_row``s): {policy: {"cells": labels,
-    "seeds": training seeds, "gaps": (seeds, cells) array}}; with ``per_episode`` the list of every episode's gap
-    instead. Rows are the comparison's (episodes.csv), matched to the bounds by cell and env seed; the steady-state
-    cells are left out (their score is the last 5 s, not the RMS)."""
+def episode_gaps(episode_rows: list[dict], bounds: list[dict], bound: str = "relaxation_rms_m") -> dict:
+    """{policy: {training seed: {cell: [each episode's gap (RMS - bound) / bound]}}} for the comparison's rows
+    (episodes.csv) matched to the bounds (``bound_row``s) by cell and env seed; the steady-state cells are left out
+    (their score is the last 5 s, not the RMS)."""
     by_episode = {(b["reference"], b["disturbance"], b["start"], int(b["seed"])): float(b[bound]) for b in bounds}
-    cells = sorted({k[:3] for k in by_episode})
     gaps: dict[str, dict[str, dict[tuple, list[float]]]] = {}
     for row in episode_rows:
         key = (row["reference"], row["disturbance"], row["start"], int(row["seed"]))
-        if key not in by_episode or row["kind"] == "steady":
-            continue
-        seed = str(row["training_seed"]) if row["training_seed"] not in ("", None) else "-"
-        gap = (float(row["rms_position_error_m"]) - by_episode[key]) / by_episode[key]
-        gaps.setdefault(row["policy"], {}).setdefault(seed, {}).setdefault(key[:3], []).append(gap)
-    if per_episode:
-        return [g for by_seed in gaps.values() for by_cell in by_seed.values() for cell in by_cell.values()
-                for g in cell]  # fmt: skip
+        if key in by_episode and row["kind"] != "steady":
+            seed = str(row["training_seed"]) if row["training_seed"] not in ("", None) else "-"
+            gap = (float(row["rms_position_error_m"]) - by_episode[key]) / by_episode[key]
+            gaps.setdefault(row["policy"], {}).setdefault(seed, {}).setdefault(key[:3], []).append(gap)
+    return gaps
+
+
+def optimality_gaps(episode_rows: list[dict], bounds: list[dict], bound: str = "relaxation_rms_m") -> dict:
+    """Per policy, its (training seeds, cells) matrix of the mean gap over a cell's episodes (``episode_gaps``), on
+    the cells that all its seeds have: {policy: {"cells": labels, "seeds": training seeds, "gaps": array}}."""
     out = {}
-    for policy, seeds in gaps.items():
-        labels = [c for c in cells if all(c in per_cell for per_cell in seeds.values())]
-        if not labels:
-            continue
-        matrix = np.array([[float(np.mean(seeds[s][c])) for c in labels] for s in sorted(seeds)])
-        out[policy] = {"cells": ["/".join(c) for c in labels], "seeds": sorted(seeds), "gaps": matrix}
+    for policy, seeds in episode_gaps(episode_rows, bounds, bound).items():
+        labels = sorted(set.intersection(*(set(per_cell) for per_cell in seeds.values())))
+        if labels:
+            matrix = np.array([[float(np.mean(seeds[s][c])) for c in labels] for s in sorted(seeds)])
+            out[policy] = {"cells": ["/".join(c) for c in labels], "seeds": sorted(seeds), "gaps": matrix}
     return out
