@@ -9,9 +9,10 @@ episode's own robot (its sampled parameters on the randomized and hardware prese
 then the tuned Kanayama law tracks the plan's poses in the env, fed the plan's commanded velocities, so that the
 pushes, the sensors and the model's error are met by feedback. It reads the true pose. Scores are the comparison's
 (``docs/comparison``: the paper-gain SMC's mean error over a cell's episodes divided by the teacher's, floored at
-0.1 mm; the RMS score on the transient and paper cells, the steady-state score on the near-start cells), as IQMs
-over the cells with 95 % stratified-bootstrap intervals (rliable; one "seed"), beside the MPC's from the same rows.
-Writes OUT/teacher.json (one row an episode) and OUT/teacher_scores.json.
+0.1 mm; the RMS score on the transient cells, the steady-state score on the near-start cells), as IQMs over the
+cells with 95 % stratified-bootstrap intervals (rliable; one "seed"), beside the MPC's from the same rows.
+Writes OUT/teacher.json (one row an episode) and OUT/teacher_scores.json; ``--rows teacher.json`` scores an
+earlier run's episodes without running them again.
 """
 
 from __future__ import annotations
@@ -29,8 +30,10 @@ sys.path.insert(0, str(ROOT))
 
 from wmr_gym.experiments.cli import folder_argument, fresh_out, path_argument, whole_number  # noqa: E402
 
-SCORES = {"rms": ("rms_position_error_m", ("transient", "paper")), "steady_state": ("mean_position_error_last_5s_m",
-                                                                                    ("steady",))}  # fmt: skip
+# the comparison's scores (wmr_gym.experiments.benchmark.SCORES): the RMS on the transient cells, the last 5 s on the
+# near starts
+SCORES = {"rms": ("rms_position_error_m", ("transient",)), "steady_state": ("mean_position_error_last_5s_m",
+                                                                              ("steady",))}  # fmt: skip
 
 
 def _teach(task: tuple) -> dict:
@@ -72,6 +75,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--comparison", type=path_argument, default=ROOT / "docs" / "comparison",
                         help="the comparison whose SMC and MPC rows score it (default docs/comparison)")  # fmt: skip
     parser.add_argument("--out", type=folder_argument, help="where the JSON goes (default out/teacher-<time>)")
+    parser.add_argument("--rows", type=path_argument, help="an earlier run's teacher.json: score it, run nothing")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
     from wmr_gym.experiments.progress import progress_bar
@@ -82,15 +86,20 @@ def main(argv: list[str] | None = None) -> int:
     if episodes_file(args.comparison) is None:
         parser.error(f"--comparison {args.comparison} holds no episodes.csv: give a compare.py --out folder")
     out = args.out or fresh_out("teacher", ROOT)
-    tasks = [(cell, BASE_SEED + k) for cell in scenario_cells() for k in range(args.episodes)]
-    bar = progress_bar(len(tasks), "teacher", enabled=not args.quiet, unit="episode")
-    rows = []
-    with ProcessPoolExecutor(args.workers) as pool:
-        for row in pool.map(_teach, tasks):
-            bar.update()
-            rows.append(row)
-    bar.close()
-    seeds = {BASE_SEED + k for k in range(args.episodes)}
+    if args.rows is not None:
+        from wmr_gym.rl.run_files import read_json
+
+        rows = read_json(args.rows, "--rows")
+    else:
+        tasks = [(cell, BASE_SEED + k) for cell in scenario_cells() for k in range(args.episodes)]
+        bar = progress_bar(len(tasks), "teacher", enabled=not args.quiet, unit="episode")
+        rows = []
+        with ProcessPoolExecutor(args.workers) as pool:
+            for row in pool.map(_teach, tasks):
+                bar.update()
+                rows.append(row)
+        bar.close()
+    seeds = {int(r["seed"]) for r in rows}
     comparison = [r for r in read_episodes(args.comparison) if int(r["seed"]) in seeds]
     reference = [r for r in comparison if r["policy"] == SCORE_REFERENCE]
     table = {}
@@ -104,7 +113,8 @@ def main(argv: list[str] | None = None) -> int:
         table[name] = entry
     table["teacher"]["solve_s_median"] = float(np.median([r["solve_s"] for r in rows]))
     out.mkdir(parents=True, exist_ok=True)
-    (out / "teacher.json").write_text(json.dumps(rows, indent=1) + "\n")
+    if args.rows is None or args.rows.resolve() != (out / "teacher.json").resolve():
+        (out / "teacher.json").write_text(json.dumps(rows, indent=1) + "\n")
     (out / "teacher_scores.json").write_text(json.dumps(table, indent=1) + "\n")
     print("| policy | RMS score IQM [95 % CI] | steady-state score IQM [95 % CI] | lost |")
     print("|---|---|---|---|")
