@@ -86,3 +86,30 @@ def test_normalised_score_floors_the_errors():
 def test_bad_score_matrices_are_refused(scores, message):
     with pytest.raises(ValueError, match=message):
         aggregate(scores, reps=10)
+
+
+def test_the_optimality_gap_is_the_rms_over_the_bound_hand_worked():
+    """Two cells with bounds of 100 mm and 50 mm; a policy at 120 and 60 mm is 20 % above both; a second seed at
+    150 and 50 mm is 50 % and 0 %. The steady-state cells and the episodes without a bound are left out."""
+    from wmr_gym.experiments.optimal import episode_gaps, optimality_gaps
+
+    bounds = [{"reference": "circle", "disturbance": "none", "start": "random", "seed": 1000, "relaxation_rms_m": 0.1},
+              {"reference": "line", "disturbance": "none", "start": "random", "seed": 1000, "relaxation_rms_m": 0.05}]
+    rows = [
+        {"policy": "p", "training_seed": 0, "kind": "transient", "reference": "circle", "disturbance": "none",
+         "start": "random", "seed": "1000", "rms_position_error_m": "0.12"},
+        {"policy": "p", "training_seed": 0, "kind": "transient", "reference": "line", "disturbance": "none",
+         "start": "random", "seed": "1000", "rms_position_error_m": "0.06"},
+        {"policy": "p", "training_seed": 1, "kind": "transient", "reference": "circle", "disturbance": "none",
+         "start": "random", "seed": "1000", "rms_position_error_m": "0.15"},
+        {"policy": "p", "training_seed": 1, "kind": "transient", "reference": "line", "disturbance": "none",
+         "start": "random", "seed": "1000", "rms_position_error_m": "0.05"},
+        {"policy": "p", "training_seed": 0, "kind": "transient", "reference": "circle", "disturbance": "randomized",
+         "start": "random", "seed": "1000", "rms_position_error_m": "0.01"},  # no bound: left out
+        {"policy": "p", "training_seed": 0, "kind": "steady", "reference": "circle", "disturbance": "none",
+         "start": "random", "seed": "1000", "rms_position_error_m": "0.5"},  # a steady-state cell: left out
+    ]  # fmt: skip
+    gaps = optimality_gaps(rows, bounds)["p"]
+    assert gaps["cells"] == ["circle/none/random", "line/none/random"] and gaps["seeds"] == ["0", "1"]
+    assert np.allclose(gaps["gaps"], [[0.2, 0.2], [0.5, 0.0]])
+    assert sum(len(v) for by_cell in episode_gaps(rows, bounds).values() for v in by_cell.values()) == 4
