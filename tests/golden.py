@@ -69,13 +69,13 @@ def pin_cells():
 
 def comparison_rows(specs: list[str]) -> list[dict]:
     """The comparison's metric rows of each spec on ``pin_cells`` (what compare.py aggregates)."""
-    from wmr_gym.experiments.runner import run_cell
+    from wmr_gym.experiments.runner import PolicyRun, run_cell
 
     rows = []
     for spec in specs:
         name = str(Path(spec).relative_to(ROOT)) if Path(spec).is_absolute() else spec
         for cell in pin_cells():
-            cell_rows, _ = run_cell(name, None, spec, cell, PIN_EPISODES)
+            cell_rows, _ = run_cell(PolicyRun(name, None, spec), cell, PIN_EPISODES)
             rows += cell_rows
     return rows
 

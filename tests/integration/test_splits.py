@@ -211,9 +211,9 @@ def test_a_cached_result_is_data_that_round_trips_bit_for_bit_and_a_pickle_is_re
     loaded) is refused rather than unpickled."""
     import pickle
 
-    from wmr_gym.experiments.runner import load_result, run_cell, save_result
+    from wmr_gym.experiments.runner import PolicyRun, load_result, run_cell, save_result
 
-    result = run_cell("smc", None, "smc", Cell("paper", "circle", "none", "paper", 0.3), 2)
+    result = run_cell(PolicyRun("smc", None, "smc"), Cell("paper", "circle", "none", "paper", 0.3), 2)
     path = tmp_path / "result.npz"
     save_result(path, result)
     rows, example = load_result(path)

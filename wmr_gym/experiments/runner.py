@@ -7,6 +7,7 @@ import functools
 import json
 import time
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -32,15 +33,33 @@ from wmr_gym.rl.policies import AGENTS, load_policy, shipped_agents
 SUPERVISED = "supervised:"  # a spec's prefix: the policy under wmr_gym.rl.supervisor's default monitor and fallback
 
 
-def expand_policies(specs: list[str]) -> list[tuple[str, int | None, str]]:
-    """(agent, training seed or None, spec to load) for each policy to run: an agent folder of seed_<k>/ run
-    folders gives one entry per seed; a run folder seed_<k>/ is that agent's seed k. A spec ``supervised:<spec>``
-    is ``<spec>`` under the safety supervisor, its agent named ``<agent>+supervisor``."""
-    entries: list[tuple[str, int | None, str]] = []
+@dataclass(frozen=True)
+class PolicyRun:
+    """One policy of a comparison, as the runner carries it to its workers.
+
+    Attributes:
+        agent: the name its rows carry (``policy``): an agent's folder name, a controller's, a run folder's;
+            ``<agent>+supervisor`` under the supervisor.
+        training_seed: the agent's training seed, or None (a controller, a single run).
+        spec: what ``load_policy`` loads: a controller's name or a run folder.
+        supervised: it runs under ``wmr_gym.rl.supervisor.Supervised`` (the default monitor and fallback).
+    """
+
+    agent: str
+    training_seed: int | None
+    spec: str
+    supervised: bool = False
+
+
+def expand_policies(specs: list[str]) -> list[PolicyRun]:
+    """The policy runs of ``specs``: an agent folder of seed_<k>/ run folders (or a shipped agent's name) gives one
+    per seed; a run folder seed_<k>/ is that agent's seed k. A spec ``supervised:<spec>`` is ``<spec>`` under the
+    safety supervisor, its agent named ``<agent>+supervisor``."""
+    runs: list[PolicyRun] = []
     for spec in specs:
         if spec.startswith(SUPERVISED):
             inner = expand_policies([spec.removeprefix(SUPERVISED)])
-            entries += [(f"{agent}+supervisor", seed, SUPERVISED + path) for agent, seed, path in inner]
+            runs += [PolicyRun(f"{r.agent}+supervisor", r.training_seed, r.spec, supervised=True) for r in inner]
             continue
         path = Path(spec)
         if spec in shipped_agents() and not path.exists():  # a shipped agent by name: every seed of it
@@ -48,27 +67,29 @@ def expand_policies(specs: list[str]) -> list[tuple[str, int | None, str]]:
             spec = str(path)
         seeds = sorted(path.glob("seed_*/manifest.json"), key=lambda p: int(p.parent.name.split("_")[1]))
         if seeds:  # an agent folder: its seeds (a run at its top, such as a single-seed shipped agent, is not one)
-            entries += [(path.name, int(p.parent.name.split("_")[1]), str(p.parent)) for p in seeds]
+            runs += [PolicyRun(path.name, int(p.parent.name.split("_")[1]), str(p.parent)) for p in seeds]
         elif path.name.startswith("seed_") and (path / "manifest.json").exists():
-            entries.append((path.parent.name, int(path.name.split("_")[1]), spec))
+            runs.append(PolicyRun(path.parent.name, int(path.name.split("_")[1]), spec))
         elif path.is_dir():
-            entries.append((path.name, None, spec))
+            runs.append(PolicyRun(path.name, None, spec))
         else:
-            entries.append((spec, None, spec))
-    return entries
+            runs.append(PolicyRun(spec, None, spec))
+    return runs
 
 
-def check_distinct(specs: list[str]) -> list[tuple[str, int | None, str]]:
+def check_distinct(specs: list[str]) -> list[PolicyRun]:
     """``expand_policies(specs)``, refused (ValueError) where two of them are the same (agent, training seed): its
     rows would be counted twice under one name, or two different policies would share one."""
-    entries = expand_policies(specs)
+    runs = expand_policies(specs)
     seen: dict[tuple[str, int | None], str] = {}
-    for agent, seed, spec in entries:
-        if (agent, seed) in seen:
-            which = agent if seed is None else f"{agent} seed {seed}"
-            raise ValueError(f"{which} comes twice (from {seen[agent, seed]!r} and {spec!r}): give each policy once")
-        seen[agent, seed] = spec
-    return entries
+    for run in runs:
+        key = (run.agent, run.training_seed)
+        given = SUPERVISED + run.spec if run.supervised else run.spec
+        if key in seen:
+            which = run.agent if run.training_seed is None else f"{run.agent} seed {run.training_seed}"
+            raise ValueError(f"{which} comes twice (from {seen[key]!r} and {given!r}): give each policy once")
+        seen[key] = given
+    return runs
 
 
 def default_policies(pretrained: Path) -> list[str]:
@@ -86,39 +107,40 @@ def one_thread() -> None:
 
 
 @functools.cache
-def _policy(spec: str):
-    if spec.startswith(SUPERVISED):
+def _policy(run: PolicyRun):
+    policy = load_policy(run.spec)
+    if run.supervised:
         from wmr_gym.rl.supervisor import Supervised
 
-        return Supervised(load_policy(spec.removeprefix(SUPERVISED)))
-    return load_policy(spec)
+        return Supervised(policy)
+    return policy
 
 
-def run_cell(agent: str, training_seed: int | None, spec: str, cell: Cell, episodes: int):
+def run_cell(run: PolicyRun, cell: Cell, episodes: int):
     """The episodes of one cell for one policy: (metric rows, the first episode's record for the paper scenario)."""
     one_thread()
-    return policy_cell_rows(_policy(spec), agent, training_seed, cell, episodes)
+    return policy_cell_rows(_policy(run), run.agent, run.training_seed, cell, episodes)
 
 
 def _ray_cell(*args):
     return run_cell(*args)
 
 
-def fingerprint(spec: str) -> str:
+def fingerprint(spec: str, supervised: bool = False) -> str:
     """What a cached result depends on besides the cell: the run folder's manifest (its checksums), or the tuned
-    gains file for the tuned controllers, or the name."""
+    gains file for the tuned controllers, or the name; under the supervisor, its monitor and fallback too."""
     import hashlib
 
     from wmr_gym.controllers.registry import REGISTRY
     from wmr_gym.controllers.tuned import TUNED_GAINS
 
-    if spec.startswith(SUPERVISED):
+    if supervised:
         import dataclasses
 
         from wmr_gym.rl.supervisor import DEFAULT_FALLBACK, Monitor
 
         monitor = json.dumps([DEFAULT_FALLBACK, dataclasses.asdict(Monitor())]).encode()
-        return hashlib.sha256(monitor + fingerprint(spec.removeprefix(SUPERVISED)).encode()).hexdigest()
+        return hashlib.sha256(monitor + fingerprint(spec).encode()).hexdigest()
     path = Path(spec) / "manifest.json"
     if path.exists():
         content = path.read_bytes()
@@ -137,8 +159,9 @@ def cached(task: tuple, cache: Path | None):
     import dataclasses
     import hashlib
 
-    agent, seed, spec, cell, episodes = task
-    key = json.dumps([agent, seed, fingerprint(spec), dataclasses.asdict(cell), episodes, BASE_SEED])
+    run, cell, episodes = task
+    key = json.dumps([run.agent, run.training_seed, fingerprint(run.spec, run.supervised), dataclasses.asdict(cell),
+                      episodes, BASE_SEED])  # fmt: skip
     path = cache / f"{hashlib.sha256(key.encode()).hexdigest()}.npz"
     if path.exists():
         return load_result(path)
@@ -209,7 +232,7 @@ def run(specs: list[str], episodes: int, out: Path, workers: int = 1, use_ray: b
     one_thread()
     entries = check_distinct(specs)
     cells = cells if cells is not None else scenario_cells(max_seconds)
-    tasks = [(agent, seed, spec, cell, episodes) for agent, seed, spec in entries for cell in cells]
+    tasks = [(run, cell, episodes) for run in entries for cell in cells]
     print(f"{len(entries)} policies x {len(cells)} cells x {episodes} episodes", flush=True)
     started = time.perf_counter()
     bar = progress_bar(len(tasks), "comparison", progress, unit="cell")
@@ -237,17 +260,18 @@ def run(specs: list[str], episodes: int, out: Path, workers: int = 1, use_ray: b
             results.append(cached(task, cache))
             bar.update(1)
             if k % len(cells) == 0 and not bar.shown and progress:
-                print(f"  {task[0]} seed {task[1]}: {time.perf_counter() - started:.0f} s", flush=True)
+                print(f"  {task[0].agent} seed {task[0].training_seed}: {time.perf_counter() - started:.0f} s",
+                      flush=True)  # fmt: skip
     bar.close()
     print(f"evaluated in {time.perf_counter() - started:.0f} s", flush=True)
     rows = [row for cell_rows, _ in results for row in cell_rows]
-    examples = {(task[0], task[3].preset): example for task, (_, example) in zip(tasks, results, strict=True)
+    examples = {(task[0].agent, task[1].preset): example for task, (_, example) in zip(tasks, results, strict=True)
                 if example is not None}  # fmt: skip
     write_outputs(rows, examples, entries, out, bootstrap_reps, figures)
     return rows
 
 
-def write_outputs(rows: list[dict], examples: dict, entries: list, out: Path, bootstrap_reps: int = 2000,
+def write_outputs(rows: list[dict], examples: dict, entries: list[PolicyRun], out: Path, bootstrap_reps: int = 2000,
                   figures: bool = True) -> None:  # fmt: skip
     """episodes.csv, summary.csv, aggregate.json (``bootstrap_reps`` resamples), table.md and (``figures``) the
     figures."""
@@ -257,12 +281,11 @@ def write_outputs(rows: list[dict], examples: dict, entries: list, out: Path, bo
     write_csv(out / "summary.csv", summary)
     aggregates = aggregate_scores(rows, bootstrap_reps, min(bootstrap_reps, POI_RESAMPLES))
     (out / "aggregate.json").write_text(json.dumps(aggregates, indent=2))
-    observed = {agent: _policy(spec).observed for agent, _, spec in entries}
+    observed = {run.agent: _policy(run).observed for run in entries}
     (out / "table.md").write_text(markdown_tables(summary, aggregates, observed))
     if figures:
         plot_all(rows, examples, aggregates, out)
-    agent_folders = {agent: Path(spec.removeprefix(SUPERVISED)).parent for agent, seed, spec in entries
-                     if seed is not None}  # fmt: skip
+    agent_folders = {run.agent: Path(run.spec).parent for run in entries if run.training_seed is not None}
     if agent_folders:
         if figures:
             plot_learning_curves(agent_folders, out / "learning_curves.png")
