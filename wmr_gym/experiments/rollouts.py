@@ -228,6 +228,17 @@ def seed_spread(results: list[dict], metric: str = "rms_position_error_m") -> di
             "min": float(values.min()), "max": float(values.max())}  # fmt: skip
 
 
+def _checked_seeds(seeds: Any) -> list[int]:
+    """``evaluate``'s seeds as whole numbers >= 0, at least one; a ValueError naming what is wrong otherwise."""
+    if isinstance(seeds, (str, bytes)) or not (isinstance(seeds, Sequence) or np.ndim(seeds) == 1):
+        raise ValueError(f"seeds must be a sequence of whole numbers >= 0 (a list, tuple, range or 1-D array), "
+                         f"got {seeds!r}")
+    seed_values = [whole(f"seeds[{k}]", seed, 0) for k, seed in enumerate(seeds)]
+    if not seed_values:
+        raise ValueError("seeds must hold at least one seed (an evaluation of no episode has no result), got []")
+    return seed_values
+
+
 def evaluate(
     policy: Any,
     env_id: str = "WMRTrack-v0",
@@ -267,12 +278,7 @@ def evaluate(
         policy = load_policy(policy)
     check_predict("policy", policy)
     check_env_id(env_id)
-    if isinstance(seeds, (str, bytes)) or not (isinstance(seeds, Sequence) or np.ndim(seeds) == 1):
-        raise ValueError(f"seeds must be a sequence of whole numbers >= 0 (a list, tuple, range or 1-D array), "
-                         f"got {seeds!r}")
-    seed_values = [whole(f"seeds[{k}]", seed, 0) for k, seed in enumerate(seeds)]
-    if not seed_values:
-        raise ValueError("seeds must hold at least one seed (an evaluation of no episode has no result), got []")
+    seed_values = _checked_seeds(seeds)
     kwargs = {**dict(getattr(policy, "env_kwargs", None) or {}), **env_kwargs}
     if max_steps is not None:
         # every step is recorded: the vector env's limit on an episode bounds the memory (1e9 steps ran for days)

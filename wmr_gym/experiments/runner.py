@@ -237,17 +237,7 @@ def run(specs: list[str], episodes: int, out: Path, workers: int = 1, use_ray: b
     started = time.perf_counter()
     bar = progress_bar(len(tasks), "comparison", progress, unit="cell")
     if use_ray:
-        import ray
-
-        ray.init(address=address, log_to_driver=False, **({} if address else {"include_dashboard": False}))  # type: ignore[arg-type]  # Ray's stubs
-        remote = ray.remote(num_cpus=1)(_ray_cell)
-        pending = [remote.remote(*task) for task in tasks]
-        remaining = list(pending)
-        while remaining:  # as they finish, for the bar
-            done, remaining = ray.wait(remaining, num_returns=1)
-            bar.update(len(done))
-        results = ray.get(pending)
-        ray.shutdown()
+        results = _on_ray(tasks, address, bar)
     elif workers > 1:
         with ProcessPoolExecutor(workers, initializer=one_thread) as pool:
             results = []
@@ -269,6 +259,22 @@ def run(specs: list[str], episodes: int, out: Path, workers: int = 1, use_ray: b
                 if example is not None}  # fmt: skip
     write_outputs(rows, examples, entries, out, bootstrap_reps, figures)
     return rows
+
+
+def _on_ray(tasks: list[tuple], address: str | None, bar: Any) -> list:
+    """Every task on Ray (a local cluster, or the one at ``address``), the bar moved as they finish."""
+    import ray
+
+    ray.init(address=address, log_to_driver=False, **({} if address else {"include_dashboard": False}))  # type: ignore[arg-type]  # Ray's stubs
+    remote = ray.remote(num_cpus=1)(_ray_cell)
+    pending = [remote.remote(*task) for task in tasks]
+    remaining = list(pending)
+    while remaining:  # as they finish, for the bar
+        done, remaining = ray.wait(remaining, num_returns=1)
+        bar.update(len(done))
+    results = ray.get(pending)
+    ray.shutdown()
+    return results
 
 
 def write_outputs(rows: list[dict], examples: dict, entries: list[PolicyRun], out: Path, bootstrap_reps: int = 2000,

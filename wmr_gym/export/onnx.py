@@ -79,7 +79,7 @@ def env_policy_module(actor: Any, policy: SB3Policy) -> Any:
     features = policy.observation_features
     travel, speed = policy._frames
     residual = policy.residual
-    base = policy.base
+    base: Any = policy.base  # bound to the nominal limits (with_limits) when loaded
     index = {name: k for k, name in enumerate(features)}
     source = [index[travel_frame_entry(name)[0]] for name in features]
     sign = [travel_frame_entry(name)[1] for name in features]

@@ -182,6 +182,33 @@ class SB3Policy:
 
     def __init__(self, run_dir: Path, trusted: bool = False) -> None:
         run_dir = Path(run_dir)
+        manifest = self._read_manifest(run_dir)
+        self.trusted = trusted
+        self.model, self.normalizer = self._load_network(run_dir, manifest, trusted)
+        self.name = manifest.name
+        self.manifest = manifest
+        # what the env must add to its observation for this agent; the rest of the training env's arguments (its
+        # reference, say) describe where it trained, not what it observes, and do not follow it into evaluation
+        self.env_kwargs = {k: v for k, v in manifest.env_kwargs.items() if k in OBSERVATION_KWARGS}
+        extras = tuple(self.env_kwargs.get("extra_observations", ()))
+        self.observation_features = manifest.features or feature_names(extras)
+        expected = self.model.observation_space.shape
+        if expected != (len(self.observation_features),):
+            raise ValueError(f"{run_dir}: the model takes observations of shape {expected}, but the manifest "
+                             f"describes {len(self.observation_features)} features")  # fmt: skip
+        # how the action composes with a base law, for a residual agent; where the base reads the velocities ahead
+        self.residual, self.base, self.base_ahead = self._residual(run_dir, manifest, self.observation_features)
+        self._frames = self.residual.frames if self.residual else (False, False)  # the agent's frames
+        base = self.residual.controller if self.residual else "smc"
+        base_name = REGISTRY[base].label if base in REGISTRY else base
+        frames = zip(("travel", "speed"), self._frames, strict=True)
+        frame = "".join(f", in the {name} frame" for name, on in frames if on)
+        inputs = ", ".join(manifest.observation)
+        self.observed = f"{inputs}" + (f" (residual on {base_name}{frame})" if self.base else "")
+
+    @staticmethod
+    def _read_manifest(run_dir: Path) -> RunManifest:
+        """The run's manifest (agents/train.py's, or rl-zoo3's made up from its files), its files checked."""
         if run_dir.is_symlink() and run_dir.resolve().parent != run_dir.absolute().parent.resolve():
             raise ValueError(f"{run_dir} is a symlink to {run_dir.resolve()}, another folder's run: give that folder "
                              "itself")  # fmt: skip
@@ -194,62 +221,52 @@ class SB3Policy:
             if manifest.normalized and not normalizer.exists():
                 raise ValueError(f"{run_dir} was trained with VecNormalize but {normalizer} is missing")
         else:
-            self._check_files(run_dir, manifest)
-        self.trusted = trusted
+            SB3Policy._check_files(run_dir, manifest)
+        return manifest
+
+    @staticmethod
+    def _load_network(run_dir: Path, manifest: RunManifest, trusted: bool) -> tuple[Any, Any]:
+        """(the model, its observation normaliser or None): from the data files, or with ``trusted`` the pickles."""
         if trusted and not (run_dir / manifest.model_file).exists():
             raise ValueError(f"{run_dir} is a data-only copy (no {manifest.model_file}): trusted=True reads the "
                              "pickled model to continue training, so use the repository's run folder")  # fmt: skip
         if (run_dir / "policy.pt").exists() and (run_dir / "policy.json").exists() and not trusted:
-            policy, self.normalizer = read_safe_files(run_dir)  # data only: nothing is unpickled
-            self.model: Any = _LoadedModel(policy)
-            if manifest.normalized and self.normalizer is None:
+            policy, normalizer = read_safe_files(run_dir)  # data only: nothing is unpickled
+            if manifest.normalized and normalizer is None:
                 raise ValueError(f"{run_dir} was trained with VecNormalize but its normalizer.npz is missing")
-            if self.normalizer is not None and self.normalizer.norm_obs != manifest.normalized:
-                raise ValueError(f"{run_dir}: normalizer.npz says norm_obs={self.normalizer.norm_obs}, but the "
+            if normalizer is not None and normalizer.norm_obs != manifest.normalized:
+                raise ValueError(f"{run_dir}: normalizer.npz says norm_obs={normalizer.norm_obs}, but the "
                                  f"manifest says normalized={manifest.normalized}")  # fmt: skip
-        elif trusted:
-            self.model, self.normalizer = self._load_pickled(run_dir, manifest)
-            if manifest.normalized and self.normalizer is None:
+            return _LoadedModel(policy), normalizer
+        if trusted:
+            model, normalizer = SB3Policy._load_pickled(run_dir, manifest)
+            if manifest.normalized and normalizer is None:
                 raise ValueError(f"{run_dir} was trained with VecNormalize but its {manifest.statistics_file} is "
                                  "missing")  # fmt: skip
-        else:
-            raise ValueError(
-                f"{run_dir} holds its policy only as pickled files (model.zip, vecnormalize.pkl), and loading them "
-                "can run any code their author chose: load it with trusted=True if you trust where it came from "
-                f"(then python -m wmr_gym.rl.convert {run_dir} writes the data files that load without it)"
-            )
-        self.name = manifest.name
-        self.manifest = manifest
-        # what the env must add to its observation for this agent; the rest of the training env's arguments (its
-        # reference, say) describe where it trained, not what it observes, and do not follow it into evaluation
-        self.env_kwargs = {k: v for k, v in manifest.env_kwargs.items() if k in OBSERVATION_KWARGS}
-        extras = tuple(self.env_kwargs.get("extra_observations", ()))
-        self.observation_features = manifest.features or feature_names(extras)
-        expected = self.model.observation_space.shape
-        if expected != (len(self.observation_features),):
-            raise ValueError(f"{run_dir}: the model takes observations of shape {expected}, but the manifest "
-                             f"describes {len(self.observation_features)} features")  # fmt: skip
-        self.residual: ResidualSpec | None = None  # how the action composes with a base law, for a residual agent
-        self.base = None
-        self.base_ahead: int | None = None  # where the base law reads the velocities ahead (residual.ahead_index)
-        if manifest.residual:
-            recorded = manifest.residual_base_gains  # agents/train.py records the gains it trained on
-            try:
-                self.residual = ResidualSpec.from_mapping(manifest.residual)
-                law = base_law(self.residual.controller)
-                if recorded is not None:
-                    law = type(law)(**recorded)
-                self.base_ahead = ahead_index(self.observation_features, self.residual.base_ahead)
-            except (TypeError, ValueError) as exc:
-                raise ValueError(f"{run_dir / 'manifest.json'}: bad residual base: {exc}") from exc
-            self.base = law.with_limits(*_nominal_limits())
-        inputs = ", ".join(manifest.observation)
-        self._frames = self.residual.frames if self.residual else (False, False)  # the agent's frames
-        base = self.residual.controller if self.residual else "smc"
-        base_name = REGISTRY[base].label if base in REGISTRY else base
-        frames = zip(("travel", "speed"), self._frames, strict=True)
-        frame = "".join(f", in the {name} frame" for name, on in frames if on)
-        self.observed = f"{inputs}" + (f" (residual on {base_name}{frame})" if self.base else "")
+            return model, normalizer
+        raise ValueError(
+            f"{run_dir} holds its policy only as pickled files (model.zip, vecnormalize.pkl), and loading them "
+            "can run any code their author chose: load it with trusted=True if you trust where it came from "
+            f"(then python -m wmr_gym.rl.convert {run_dir} writes the data files that load without it)"
+        )
+
+    @staticmethod
+    def _residual(run_dir: Path, manifest: RunManifest,
+                  features: tuple[str, ...]) -> tuple[ResidualSpec | None, TrackingController | None, int | None]:
+        """(the ResidualSpec, the base law with the gains it trained on, where the base reads ahead), or three Nones
+        for a plain agent."""
+        if not manifest.residual:
+            return None, None, None
+        recorded = manifest.residual_base_gains  # agents/train.py records the gains it trained on
+        try:
+            residual = ResidualSpec.from_mapping(manifest.residual)
+            law = base_law(residual.controller)
+            if recorded is not None:
+                law = type(law)(**recorded)
+            ahead = ahead_index(features, residual.base_ahead)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"{run_dir / 'manifest.json'}: bad residual base: {exc}") from exc
+        return residual, law.with_limits(*_nominal_limits()), ahead
 
     @staticmethod
     def _load_pickled(run_dir: Path, manifest: RunManifest) -> tuple[Any, Any]:
