@@ -438,6 +438,34 @@ def unknown_policy_message(spec: Any) -> str:
             "agents), an agent folder of seed_<k>/ runs, or a run folder of agents/train.py or rl-zoo3")
 
 
+def _check_load_arguments(spec: Any, env: Any) -> None:
+    """``load_policy``'s refusals of a spec that is no name or path, of an env given as a string, and of a name
+    longer than any folder's."""
+    if not isinstance(spec, (str, Path)) and not hasattr(spec, "__fspath__"):  # never a number or a model
+        raise TypeError(f"policy must be a name or a run folder (a str or a path), got {spec!r} of type "
+                        f"{type(spec).__name__}")
+    if env is not None and isinstance(env, (str, bytes)):
+        raise TypeError(f"env must be an environment (gym.make({env!r}, **policy.env_kwargs)) or None, got the "
+                        f"string {env!r}")  # fmt: skip
+    if len(str(spec)) > 4096 or any(len(part) > 255 for part in Path(spec).parts):
+        raise ValueError(f"policy must be a name or a run folder, got a name of {len(str(spec))} characters (a "
+                         "folder's name has at most 255)")  # fmt: skip
+
+
+def _run_path(spec: str | Path, seed: int | None) -> Path:
+    """The folder ``spec`` names: a shipped agent's or an agent folder's run of ``seed`` (its default seed if None),
+    else the path itself."""
+    path = Path(spec)
+    folder = agent_folder(spec) if isinstance(spec, str) and not path.exists() else None
+    if folder is not None:
+        return _agent_run(folder, seed)
+    if seed is not None or (path.is_dir() and not (path / "manifest.json").exists() and agent_seeds(path)):
+        if not agent_seeds(path):
+            raise ValueError(f"seed is for an agent (a name or a folder of seed_<k>/ runs), and {spec!r} is not one")
+        return _agent_run(path, seed)
+    return path
+
+
 def load_policy(
     spec: str | Path, env: Any = None, trusted: bool = False, seed: int | None = None
 ) -> ClassicalPolicy | MPCPolicy | SB3Policy:
@@ -450,22 +478,8 @@ def load_policy(
     pickled model.zip and vecnormalize.pkl instead, which can run code: only for folders you trust."""
     policy: ClassicalPolicy | MPCPolicy | SB3Policy
     trusted = boolean("trusted", trusted)  # a truthy string must not opt into unpickling
-    if not isinstance(spec, (str, Path)) and not hasattr(spec, "__fspath__"):  # never a number or a model
-        raise TypeError(f"policy must be a name or a run folder (a str or a path), got {spec!r} of type "
-                        f"{type(spec).__name__}")
-    if env is not None and isinstance(env, (str, bytes)):
-        raise TypeError(f"env must be an environment (gym.make({env!r}, **policy.env_kwargs)) or None, got the "
-                        f"string {env!r}")  # fmt: skip
-    if len(str(spec)) > 4096 or any(len(part) > 255 for part in Path(spec).parts):
-        raise ValueError(f"policy must be a name or a run folder, got a name of {len(str(spec))} characters (a "
-                         "folder's name has at most 255)")  # fmt: skip
-    path = Path(spec)
-    if isinstance(spec, str) and not path.exists() and agent_folder(spec) is not None:
-        path = _agent_run(agent_folder(spec), seed)  # type: ignore[arg-type]  # not None: checked
-    elif seed is not None or (path.is_dir() and not (path / "manifest.json").exists() and agent_seeds(path)):
-        if not agent_seeds(path):
-            raise ValueError(f"seed is for an agent (a name or a folder of seed_<k>/ runs), and {spec!r} is not one")
-        path = _agent_run(path, seed)
+    _check_load_arguments(spec, env)
+    path = _run_path(spec, seed)
     if isinstance(spec, str) and spec in REGISTRY:
         entry = controller_entry(spec)
         policy = MPCPolicy(spec) if entry.planner else ClassicalPolicy(spec, entry.build())
