@@ -277,60 +277,83 @@ def check_run_keys(algo: str, run: dict[str, Any], algo_kwargs: dict[str, Any]) 
     and the env would meet them with a TypeError deep inside): ``policy`` SB3's "MlpPolicy", ``normalize`` true,
     false or VecNormalize's own options, ``env_kwargs`` a mapping, ``env_wrapper`` rl-zoo3's list of names or
     {name: options}, ``policy_kwargs`` the policy's own arguments. ValueError naming the key."""
-    import inspect
-
     if run.get("policy", "MlpPolicy") != "MlpPolicy":
         raise ValueError(f"policy must be 'MlpPolicy' (the WMRTrack observations are vectors), got {run['policy']!r}")
-    normalize = run.get("normalize", False)
-    if isinstance(normalize, dict):
-        from stable_baselines3.common.vec_env import VecNormalize
-
-        allowed = sorted(set(inspect.signature(VecNormalize).parameters) - {"venv", "training"})
-        unknown = sorted(str(k) for k in normalize if k not in allowed)
-        if unknown:
-            raise ValueError(f"normalize takes VecNormalize's options {allowed}, got {unknown}")
-        for key, value in normalize.items():
-            flag = key in ("norm_obs", "norm_reward")
-            if key == "norm_obs_keys":
-                continue
-            if (flag and not isinstance(value, bool)) or (not flag and (isinstance(value, bool) or not isinstance(
-                    value, REAL_TYPES) or not (math.isfinite(value) and value > 0))):  # fmt: skip
-                raise ValueError(f"normalize: {key} must be {'true or false' if flag else 'a positive number'}, got "
-                                 f"{value!r}")  # fmt: skip
-    elif not isinstance(normalize, bool):
-        raise ValueError(f"normalize must be true, false or a mapping of VecNormalize's options, got {normalize!r}")
+    _check_normalize(run.get("normalize", False))
     env_kwargs = run.get("env_kwargs")
     if env_kwargs is not None and not isinstance(env_kwargs, dict):
         raise ValueError(f"env_kwargs must be a mapping of the env's arguments, got {env_kwargs!r}")
-    wrappers = run.get("env_wrapper")
-    wrappers = [wrappers] if isinstance(wrappers, (str, dict)) else wrappers
-    if wrappers is not None and not (isinstance(wrappers, list) and all(
-            isinstance(w, str) or (isinstance(w, dict) and len(w) == 1 and all(
-                isinstance(k, str) and (v is None or isinstance(v, dict)) for k, v in w.items())) for w in wrappers)):
+    _check_wrappers(run.get("env_wrapper"))
+    policy_kwargs = algo_kwargs.get("policy_kwargs")
+    if policy_kwargs is not None:
+        _check_policy_kwargs(algo, policy_kwargs)
+
+
+def _check_normalize(normalize: Any) -> None:
+    """``normalize``: true, false or a mapping of VecNormalize's own options (flags and positive numbers)."""
+    import inspect
+
+    if isinstance(normalize, bool):
+        return
+    if not isinstance(normalize, dict):
+        raise ValueError(f"normalize must be true, false or a mapping of VecNormalize's options, got {normalize!r}")
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    allowed = sorted(set(inspect.signature(VecNormalize).parameters) - {"venv", "training"})
+    unknown = sorted(str(k) for k in normalize if k not in allowed)
+    if unknown:
+        raise ValueError(f"normalize takes VecNormalize's options {allowed}, got {unknown}")
+    for key, value in normalize.items():
+        if key != "norm_obs_keys":
+            _check_normalize_value(key, value)
+
+
+def _check_normalize_value(key: str, value: Any) -> None:
+    """One of VecNormalize's options: its flags true or false, its numbers finite and positive."""
+    if key in ("norm_obs", "norm_reward"):
+        if not isinstance(value, bool):
+            raise ValueError(f"normalize: {key} must be true or false, got {value!r}")
+    elif isinstance(value, bool) or not isinstance(value, REAL_TYPES) or not (math.isfinite(value) and value > 0):
+        raise ValueError(f"normalize: {key} must be a positive number, got {value!r}")
+
+
+def _wrapper_entry(entry: Any) -> bool:
+    """An entry of rl-zoo3's env_wrapper list: a name, or {name: options or None}."""
+    return isinstance(entry, str) or (isinstance(entry, dict) and len(entry) == 1 and all(
+        isinstance(k, str) and (v is None or isinstance(v, dict)) for k, v in entry.items()))  # fmt: skip
+
+
+def _check_wrappers(given: Any) -> None:
+    """``env_wrapper``: rl-zoo3's list of names or {name: options}, every name one of the suite's wrappers."""
+    wrappers = [given] if isinstance(given, (str, dict)) else given
+    if wrappers is not None and not (isinstance(wrappers, list) and all(_wrapper_entry(w) for w in wrappers)):
         raise ValueError(f"env_wrapper must be rl-zoo3's list of wrapper names or {{name: options}}, got "
-                         f"{run['env_wrapper']!r}")  # fmt: skip
+                         f"{given!r}")  # fmt: skip
     for wrapper in wrappers or []:
         name = wrapper if isinstance(wrapper, str) else next(iter(wrapper))
         if name not in SUITE_WRAPPERS:
             raise ValueError(f"env_wrapper: {name!r} is not one of the suite's wrappers {list(SUITE_WRAPPERS)} (no "
                              "other module is imported from a config)")  # fmt: skip
-    policy_kwargs = algo_kwargs.get("policy_kwargs")
-    if policy_kwargs is not None:
-        if not isinstance(policy_kwargs, dict):
-            raise ValueError(f"policy_kwargs must be a mapping of the policy's arguments, got {policy_kwargs!r}")
-        if "net_arch" in policy_kwargs:
-            from wmr_gym.rl.run_files import check_net_arch
 
-            check_net_arch(policy_kwargs["net_arch"], "policy_kwargs")
-        from stable_baselines3.common.policies import ActorCriticPolicy
-        from stable_baselines3.sac.policies import SACPolicy
 
-        cls = ActorCriticPolicy if algo == "ppo" else SACPolicy
-        allowed = sorted(set(inspect.signature(cls).parameters) - {"observation_space", "action_space",
-                                                                  "lr_schedule"})  # fmt: skip
-        unknown = sorted(str(k) for k in policy_kwargs if k not in allowed)
-        if unknown:
-            raise ValueError(f"policy_kwargs takes {cls.__name__}'s arguments {allowed}, got {unknown}")
+def _check_policy_kwargs(algo: str, policy_kwargs: Any) -> None:
+    """``policy_kwargs``: a mapping of the algorithm's policy's own arguments, ``net_arch`` checked."""
+    import inspect
+
+    if not isinstance(policy_kwargs, dict):
+        raise ValueError(f"policy_kwargs must be a mapping of the policy's arguments, got {policy_kwargs!r}")
+    if "net_arch" in policy_kwargs:
+        from wmr_gym.rl.run_files import check_net_arch
+
+        check_net_arch(policy_kwargs["net_arch"], "policy_kwargs")
+    from stable_baselines3.common.policies import ActorCriticPolicy
+    from stable_baselines3.sac.policies import SACPolicy
+
+    cls = ActorCriticPolicy if algo == "ppo" else SACPolicy
+    allowed = sorted(set(inspect.signature(cls).parameters) - {"observation_space", "action_space", "lr_schedule"})
+    unknown = sorted(str(k) for k in policy_kwargs if k not in allowed)
+    if unknown:
+        raise ValueError(f"policy_kwargs takes {cls.__name__}'s arguments {allowed}, got {unknown}")
 
 
 def linear_schedule(text: str, key: str) -> Any:
