@@ -215,12 +215,26 @@ def check_algo_kwargs(algo: str, kwargs: dict[str, Any], n_envs: int) -> dict[st
     them: every key one of the algorithm's own arguments, and the numbers whose wrong values SB3 would meet with an
     assertion, a hang or NaN (a discount above 1 diverges) in their ranges. Whole-valued floats become ints.
     ValueError naming the key otherwise (one line for train.py)."""
+    _check_algo_keys(algo, kwargs)
+    checked = dict(kwargs)
+    try:
+        _check_algo_numbers(algo, checked, n_envs)
+        _check_entropy(algo, checked)
+    except TypeError as exc:
+        raise ValueError(str(exc)) from exc
+    return checked
+
+
+def _algo_arguments(algo: str) -> list[str]:
     import inspect
 
-    def arguments(cls: type) -> list[str]:
-        return sorted(set(inspect.signature(cls).parameters) - {"self", *SET_BY_TRAIN})
+    return sorted(set(inspect.signature(algorithm_class(algo)).parameters) - {"self", *SET_BY_TRAIN})
 
-    allowed = arguments(algorithm_class(algo))
+
+def _check_algo_keys(algo: str, kwargs: dict[str, Any]) -> None:
+    """Every key one of the algorithm's own arguments, else a ValueError with the closest one (or the other
+    algorithm's, if the key is one of its)."""
+    allowed = _algo_arguments(algo)
     other = next(a for a in ALGORITHMS if a != algo)
     for key in kwargs:
         if key in SET_BY_TRAIN:
@@ -228,48 +242,51 @@ def check_algo_kwargs(algo: str, kwargs: dict[str, Any], n_envs: int) -> dict[st
         if key not in allowed:
             close = difflib.get_close_matches(key, allowed, n=1)
             hint = f" (did you mean {close[0]!r}?)" if close else ""
-            if key in arguments(algorithm_class(other)):
+            if key in _algo_arguments(other):
                 hint = f" (it is a {other.upper()} one: is the config for {other.upper()}? pass --algo {other})"
             raise ValueError(f"{key!r} is not a {algo.upper()} argument{hint}; {algo.upper()} takes {allowed} and "
                              f"train.py's own keys {list(RUN_KEYS)}")  # fmt: skip
+
+
+def _check_algo_numbers(algo: str, checked: dict[str, Any], n_envs: int) -> None:
+    """The counts as whole numbers (in place) and the rates, discounts and coefficients in their ranges."""
     wholes: dict[str, int] = {"ppo": {"n_steps": 1, "batch_size": 2, "n_epochs": 1},
                               "sac": {"buffer_size": 1, "learning_starts": 0, "batch_size": 1,
                                       "target_update_interval": 1}}[algo]  # fmt: skip
-    checked = dict(kwargs)
-    try:
-        for key, low in wholes.items():
-            if key in checked:
-                checked[key] = whole(key, checked[key], low)
-        if algo == "ppo" and checked.get("n_steps", 2048) * n_envs < 2:
-            raise ValueError(f"n_steps x n_envs must be at least 2 (a rollout to take advantages over), got "
-                             f"{checked.get('n_steps')} x {n_envs}")  # fmt: skip
-        if "gradient_steps" in checked and checked["gradient_steps"] != -1:
-            checked["gradient_steps"] = whole("gradient_steps", checked["gradient_steps"], 1)
-        for key, bottom, top, low_open in (("gamma", 0.0, 1.0, True), ("gae_lambda", 0.0, 1.0, False),
-                                         ("tau", 0.0, 1.0, True), ("vf_coef", 0.0, 1e3, False),
-                                         ("max_grad_norm", 0.0, 1e6, True)):  # fmt: skip
-            if key in checked:
-                real(key, checked[key], bottom, top, low_open=low_open)
-        for key in ("clip_range", "learning_rate"):  # a number here; a lin_ schedule was parsed already
-            if key in checked and not callable(checked[key]):  # bools, lists and strings too: real() refuses them
-                real(key, checked[key], 0.0, 10.0, low_open=True)
-        entropy = checked.get("ent_coef")
-        if isinstance(entropy, str) and algo == "sac":  # SAC's learnt coefficient: "auto" or "auto_<initial>"
-            initial = entropy[5:] if entropy.startswith("auto_") else ("1" if entropy == "auto" else "nan")
-            try:
-                number = float(initial)
-            except ValueError:
-                number = float("nan")
-            if not (math.isfinite(number) and number > 0):
-                raise ValueError(f"ent_coef must be a number >= 0, 'auto' or 'auto_<positive number>', got "
-                                 f"{entropy!r}")  # fmt: skip
-        elif "ent_coef" in checked:
-            real("ent_coef", entropy, 0.0, 1e3)
-        if checked.get("target_kl") is not None:
-            real("target_kl", checked["target_kl"], 0.0, 10.0, low_open=True)
-    except TypeError as exc:
-        raise ValueError(str(exc)) from exc
-    return checked
+    for key, low in wholes.items():
+        if key in checked:
+            checked[key] = whole(key, checked[key], low)
+    if algo == "ppo" and checked.get("n_steps", 2048) * n_envs < 2:
+        raise ValueError(f"n_steps x n_envs must be at least 2 (a rollout to take advantages over), got "
+                         f"{checked.get('n_steps')} x {n_envs}")  # fmt: skip
+    if "gradient_steps" in checked and checked["gradient_steps"] != -1:
+        checked["gradient_steps"] = whole("gradient_steps", checked["gradient_steps"], 1)
+    for key, bottom, top, low_open in (("gamma", 0.0, 1.0, True), ("gae_lambda", 0.0, 1.0, False),
+                                     ("tau", 0.0, 1.0, True), ("vf_coef", 0.0, 1e3, False),
+                                     ("max_grad_norm", 0.0, 1e6, True)):  # fmt: skip
+        if key in checked:
+            real(key, checked[key], bottom, top, low_open=low_open)
+    for key in ("clip_range", "learning_rate"):  # a number here; a lin_ schedule was parsed already
+        if key in checked and not callable(checked[key]):  # bools, lists and strings too: real() refuses them
+            real(key, checked[key], 0.0, 10.0, low_open=True)
+    if checked.get("target_kl") is not None:
+        real("target_kl", checked["target_kl"], 0.0, 10.0, low_open=True)
+
+
+def _check_entropy(algo: str, checked: dict[str, Any]) -> None:
+    """``ent_coef``: a number >= 0, or SAC's learnt coefficient "auto" or "auto_<positive initial value>"."""
+    entropy = checked.get("ent_coef")
+    if isinstance(entropy, str) and algo == "sac":
+        initial = entropy[5:] if entropy.startswith("auto_") else ("1" if entropy == "auto" else "nan")
+        try:
+            number = float(initial)
+        except ValueError:
+            number = float("nan")
+        if not (math.isfinite(number) and number > 0):
+            raise ValueError(f"ent_coef must be a number >= 0, 'auto' or 'auto_<positive number>', got "
+                             f"{entropy!r}")  # fmt: skip
+    elif "ent_coef" in checked:
+        real("ent_coef", entropy, 0.0, 1e3)
 
 
 def check_run_keys(algo: str, run: dict[str, Any], algo_kwargs: dict[str, Any]) -> None:
