@@ -159,35 +159,45 @@ def parse_config_value(text: str, key: str) -> Any:
     return _literal(tree, key, text)
 
 
-def _literal(node: ast.AST, key: str, text: str) -> Any:
-    def refuse(what: ast.AST) -> ValueError:
-        return ValueError(f"{key}: {ast.unparse(what)!r} in {text!r} is not allowed (literals, dict(...) and "
-                          f"torch activations {list(ACTIVATIONS)} only)")  # fmt: skip
+def _refusal(node: ast.AST, key: str, text: str) -> ValueError:
+    return ValueError(f"{key}: {ast.unparse(node)!r} in {text!r} is not allowed (literals, dict(...) and "
+                      f"torch activations {list(ACTIVATIONS)} only)")  # fmt: skip
 
+
+def _literal(node: ast.AST, key: str, text: str) -> Any:
+    """A hyperparameter's parsed text as its value: a constant (a negative number too), a list, tuple or dict of
+    them, ``dict(...)``, or one of torch's activations by name; anything else (a call, a name) refused."""
     if isinstance(node, ast.Constant):
         return node.value
     if (isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub) and isinstance(node.operand, ast.Constant)
             and isinstance(node.operand.value, (int, float)) and not isinstance(node.operand.value, bool)):
         return -node.operand.value
-    if isinstance(node, (ast.List, ast.Tuple)):
-        values = [_literal(e, key, text) for e in node.elts]
-        return values if isinstance(node, ast.List) else tuple(values)
-    if isinstance(node, ast.Dict):
-        if any(k is None for k in node.keys):
-            raise refuse(node)
-        return {_literal(k, key, text): _literal(v, key, text)  # type: ignore[arg-type]  # no None key: checked above
-                for k, v in zip(node.keys, node.values, strict=True)}
-    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "dict" and not node.args:
-        if any(kw.arg is None for kw in node.keywords):
-            raise refuse(node)
-        return {kw.arg: _literal(kw.value, key, text) for kw in node.keywords}
+    if isinstance(node, (ast.List, ast.Tuple, ast.Dict, ast.Call)):
+        return _literal_container(node, key, text)
     dotted = ast.unparse(node) if isinstance(node, (ast.Attribute, ast.Name)) else ""
     name = dotted.rsplit(".", 1)[-1]
     if name in ACTIVATIONS and dotted in (name, f"nn.{name}", f"torch.nn.{name}", f"th.nn.{name}"):
         import torch
 
         return getattr(torch.nn, name)
-    raise refuse(node)
+    raise _refusal(node, key, text)
+
+
+def _literal_container(node: ast.AST, key: str, text: str) -> Any:
+    """A list, tuple, dict display or ``dict(key=value, ...)`` of literals."""
+    if isinstance(node, (ast.List, ast.Tuple)):
+        values = [_literal(e, key, text) for e in node.elts]
+        return values if isinstance(node, ast.List) else tuple(values)
+    if isinstance(node, ast.Dict):
+        if any(k is None for k in node.keys):
+            raise _refusal(node, key, text)
+        return {_literal(k, key, text): _literal(v, key, text)  # type: ignore[arg-type]  # no None key: checked above
+                for k, v in zip(node.keys, node.values, strict=True)}
+    if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id == "dict" and not node.args:
+        if any(kw.arg is None for kw in node.keywords):
+            raise _refusal(node, key, text)
+        return {kw.arg: _literal(kw.value, key, text) for kw in node.keywords}
+    raise _refusal(node, key, text)
 
 
 def split_config(config: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
