@@ -615,11 +615,8 @@ def _relative(path: Path) -> str:
     return str(resolved.relative_to(cwd)) if cwd in resolved.parents else str(path)
 
 
-def resolve(config: TrainConfig) -> dict[str, Any]:
-    """What a run will do, without training: its section, residual options, n_envs, budget, name and folder."""
-    section = load_config(config.config_file, config.env_id)
-    section.update(config.hyperparameters)
-    run, algo_kwargs = split_config(section)
+def _check_train_options(algo: str, run: dict[str, Any]) -> None:
+    """train.py's own flags true or false, and the PPO-only options given to PPO only."""
     for key in ("stagger_episodes", "fused_optimizer"):
         if not isinstance(run.get(key, False), bool):
             raise ValueError(f"{key} must be true or false, got {run[key]!r}")
@@ -627,21 +624,36 @@ def resolve(config: TrainConfig) -> dict[str, Any]:
         warmup = whole("critic_warmup_steps", run.get("critic_warmup_steps", 0), 0)
     except TypeError as exc:
         raise ValueError(str(exc)) from exc
-    if warmup and config.algo != "ppo":
+    if warmup and algo != "ppo":
         raise ValueError("critic_warmup_steps is for PPO (its actor held still while its critic learns)")
     if "log_std_schedule" in run:
-        if config.algo != "ppo":
+        if algo != "ppo":
             raise ValueError("log_std_schedule is for PPO (its state-independent exploration noise)")
         log_std_schedule(run["log_std_schedule"])
-    check_run_keys(config.algo, run, algo_kwargs)
+
+
+def _checked_residual(run: dict[str, Any]) -> dict[str, Any] | None:
+    """The config's ResidualControl options, or None, checked once as the ResidualSpec that the policy, the
+    distillation and the exports read."""
     try:
         residual = residual_options(run)
-        if residual is not None:  # checked once, as the value the policy, the distillation and the exports read
+        if residual is not None:
             from wmr_gym.rl.residual import ResidualSpec
 
             ResidualSpec.from_mapping(residual)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"env_wrapper: the ResidualControl options must be numbers and flags: {exc}") from exc
+    return residual
+
+
+def resolve(config: TrainConfig) -> dict[str, Any]:
+    """What a run will do, without training: its section, residual options, n_envs, budget, name and folder."""
+    section = load_config(config.config_file, config.env_id)
+    section.update(config.hyperparameters)
+    run, algo_kwargs = split_config(section)
+    _check_train_options(config.algo, run)
+    check_run_keys(config.algo, run, algo_kwargs)
+    residual = _checked_residual(run)
     try:  # the config's budget and robots: whole numbers (1e6 from YAML is a whole-valued float)
         n_envs = config.n_envs or whole("n_envs", run.get("n_envs", 16), 1, 65536)
         timesteps = whole("n_timesteps", config.timesteps or run.get("n_timesteps", 1e6), 1, 10**12)
