@@ -300,7 +300,7 @@ class SB3Policy:
         if manifest.normalized and not any(path.exists() for path in statistics):
             raise ValueError(f"{run_dir} was trained with VecNormalize but its vecnormalize.pkl is missing")
         if recorded is None:
-            warnings.warn(f"{run_dir}/manifest.json records no checksums: its files cannot be checked", stacklevel=3)
+            warnings.warn(f"{run_dir}/manifest.json records no checksums: its files cannot be checked", stacklevel=4)
             return
         # a data-only copy (the wheel's agents) leaves the pickled files out: its data files are all there
         data_only = "policy.pt" in recorded and all((run_dir / n).exists() for n in DATA_FILES if n in recorded)
@@ -308,16 +308,22 @@ class SB3Policy:
             if (run_dir / value).exists() or (run_dir / value).is_symlink():  # inside the folder, a regular file
                 run_file(run_dir, value, named)
         for name in (*RUN_FILES, *DATA_FILES):
-            path = run_dir / name
-            if path.exists() or path.is_symlink():
-                run_file(run_dir, name)
-            if name in recorded and not path.exists() and not (data_only and name in RUN_FILES):
-                raise ValueError(f"{path} is missing (the manifest records it)")
-            if path.exists() and name not in recorded:
-                raise ValueError(f"{path} is not part of this run (the manifest records no such file)")
-            if path.exists() and file_sha256(path) != recorded[name]:
-                raise ValueError(f"{path} is not the file this run saved (its checksum differs from the manifest's): "
-                                 "copied from another run, or changed since")  # fmt: skip
+            SB3Policy._check_file(run_dir, name, recorded, optional=data_only and name in RUN_FILES)
+
+    @staticmethod
+    def _check_file(run_dir: Path, name: str, recorded: dict[str, str], optional: bool) -> None:
+        """One of the run's files: inside the folder and regular, present where the manifest records it (unless
+        ``optional``), recorded where present, and the file the run saved (its SHA-256)."""
+        path = run_dir / name
+        if path.exists() or path.is_symlink():
+            run_file(run_dir, name)
+        if name in recorded and not path.exists() and not optional:
+            raise ValueError(f"{path} is missing (the manifest records it)")
+        if path.exists() and name not in recorded:
+            raise ValueError(f"{path} is not part of this run (the manifest records no such file)")
+        if path.exists() and file_sha256(path) != recorded[name]:
+            raise ValueError(f"{path} is not the file this run saved (its checksum differs from the manifest's): "
+                             "copied from another run, or changed since")  # fmt: skip
 
     def bind(self, env: Any) -> SB3Policy:
         """Use ``env``'s command limits for the SMC a residual agent corrects, after checking that ``env`` makes

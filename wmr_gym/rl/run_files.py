@@ -302,6 +302,19 @@ def read_safe_files(run_dir: Path) -> tuple[Any, ObservationNormalizer | None]:
     return policy, normalizer
 
 
+def _check_normalizer_fields(path: Path, fields: dict[str, np.ndarray]) -> None:
+    """normalizer.npz's fields: real and finite numbers, norm_obs a boolean, epsilon and clip_obs one positive
+    number each; ValueError naming the file and the field otherwise."""
+    for key in ("mean", "var", "epsilon", "clip_obs"):
+        if fields[key].dtype.kind not in "fiu" or not np.isfinite(fields[key]).all():
+            raise ValueError(f"{path}: {key} must hold finite real numbers, got {fields[key]!r}")
+    if fields["norm_obs"].dtype != np.bool_ or fields["norm_obs"].shape != ():
+        raise ValueError(f"{path}: norm_obs must be a boolean, got {fields['norm_obs']!r}")
+    for key in ("epsilon", "clip_obs"):
+        if fields[key].shape != () or float(fields[key]) <= 0:
+            raise ValueError(f"{path}: {key} must be one positive number, got {fields[key]!r}")
+
+
 def read_normalizer(path: Path, expected: tuple[int, ...]) -> ObservationNormalizer:
     """normalizer.npz's statistics for observations of shape ``expected``, checked: real and finite, the variance
     positive, epsilon and clip_obs positive; ValueError naming the file and the field otherwise."""
@@ -314,14 +327,7 @@ def read_normalizer(path: Path, expected: tuple[int, ...]) -> ObservationNormali
                 fields[key] = np.asarray(data[key])
     except (OSError, KeyError, ValueError, EOFError, TypeError, AttributeError, zipfile.BadZipFile) as exc:
         raise ValueError(f"cannot read the statistics {path}: {exc or type(exc).__name__}") from None
-    for key in ("mean", "var", "epsilon", "clip_obs"):
-        if fields[key].dtype.kind not in "fiu" or not np.isfinite(fields[key]).all():
-            raise ValueError(f"{path}: {key} must hold finite real numbers, got {fields[key]!r}")
-    if fields["norm_obs"].dtype != np.bool_ or fields["norm_obs"].shape != ():
-        raise ValueError(f"{path}: norm_obs must be a boolean, got {fields['norm_obs']!r}")
-    for key in ("epsilon", "clip_obs"):
-        if fields[key].shape != () or float(fields[key]) <= 0:
-            raise ValueError(f"{path}: {key} must be one positive number, got {fields[key]!r}")
+    _check_normalizer_fields(path, fields)
     mean, var = fields["mean"].astype(np.float64), fields["var"].astype(np.float64)
     if mean.shape != expected or var.shape != expected:
         raise ValueError(f"{path}: statistics of shape {mean.shape}, but the policy takes observations of shape "
