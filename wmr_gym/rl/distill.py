@@ -364,17 +364,9 @@ def distill(config: DistillConfig, on_round: Callable[[], None] | None = None) -
         _save(out, model, train_env, student, len(all_views))
         if config.validate:
             validation = _validate(out, plan, config, env_kwargs, extras, residual)
-        elapsed = time.perf_counter() - started
-        with open(log, "a") as f:
-            if f.tell() == 0:
-                f.write("round,labels,driver,lost_in_rollout,train_loss,held_out_loss,validation_rms_error_m,elapsed_s\n")
-            error = validation if validation is not None else float("nan")
-            f.write(f"{round_index},{len(all_views)},{'expert' if round_index == 0 else 'student'},"
-                    f"{int(stats['lost'])},{loss!r},{held_loss!r},{error!r},{elapsed:.1f}\n")  # fmt: skip
-        if config.verbose:
-            print(f"round {round_index}: {len(all_views):7d} labels | loss {loss:.2e} (held out {held_loss:.2e}) | "
-                  f"validation RMS error {1000 * (validation or float('nan')):6.2f} mm | lost in rollout "
-                  f"{int(stats['lost'])} | {elapsed:5.0f} s", flush=True)  # fmt: skip
+        round_record = (round_index, len(all_views), int(stats["lost"]), loss, held_loss, validation,
+                        time.perf_counter() - started)  # fmt: skip
+        _log_round(log, round_record, config.verbose)
         if on_round is not None:
             on_round()
     env.close()
@@ -401,6 +393,22 @@ def distill(config: DistillConfig, on_round: Callable[[], None] | None = None) -
     if config.verbose:
         print(f"distilled {config.expert} into {plan['name']} in {wall_s:.0f} s -> {out}", flush=True)
     return manifest
+
+
+def _log_round(log: Path, record: tuple, verbose: bool) -> None:
+    """A DAgger round's line in distill.csv (round, labels, who drove, robots lost, losses, validation error,
+    elapsed s) and, ``verbose``, on stdout."""
+    round_index, labels, lost, loss, held_loss, validation, elapsed = record
+    with open(log, "a") as f:
+        if f.tell() == 0:
+            f.write("round,labels,driver,lost_in_rollout,train_loss,held_out_loss,validation_rms_error_m,elapsed_s\n")
+        error = validation if validation is not None else float("nan")
+        f.write(f"{round_index},{labels},{'expert' if round_index == 0 else 'student'},"
+                f"{lost},{loss!r},{held_loss!r},{error!r},{elapsed:.1f}\n")  # fmt: skip
+    if verbose:
+        print(f"round {round_index}: {labels:7d} labels | loss {loss:.2e} (held out {held_loss:.2e}) | "
+              f"validation RMS error {1000 * (validation or float('nan')):6.2f} mm | lost in rollout "
+              f"{lost} | {elapsed:5.0f} s", flush=True)  # fmt: skip
 
 
 def _save(out: Path, model: Any, train_env: Any, student: Student, count: int) -> None:
