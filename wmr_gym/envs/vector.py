@@ -38,6 +38,24 @@ INFO_KEYS = INFO_NAMES  # the single env's info keys (wmr_gym.envs.observation.I
 MASK_KEYS = tuple(f"_{key}" for key in INFO_KEYS)
 
 
+def _autoreset_mode(autoreset_mode: Any) -> AutoresetMode:
+    """The vector env's autoreset mode: NEXT_STEP or SAME_STEP, given as the enum or its name or value."""
+    by_name = {m.name.lower(): m for m in AutoresetMode} | {m.value.lower(): m for m in AutoresetMode}
+    if isinstance(autoreset_mode, str) and autoreset_mode.lower() in by_name:
+        mode = by_name[autoreset_mode.lower()]
+    else:
+        try:
+            mode = AutoresetMode(autoreset_mode)
+        except ValueError as exc:
+            raise ValueError(
+                f"autoreset_mode must be AutoresetMode.NEXT_STEP or SAME_STEP (or 'next_step', 'same_step'), "
+                f"got {autoreset_mode!r}"
+            ) from exc
+    if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
+        raise ValueError(f"autoreset_mode must be NEXT_STEP or SAME_STEP, got {mode}")
+    return mode
+
+
 class WMRTrackVectorEnv(ConfiguredEnv, VectorEnv):
     """N robots of ``WMRTrackEnv`` stepped together: ``gym.make_vec("WMRTrack-v0", num_envs=N)``.
 
@@ -78,19 +96,7 @@ class WMRTrackVectorEnv(ConfiguredEnv, VectorEnv):
         self.time_limited = not (isinstance(max_episode_steps, REAL_TYPES) and max_episode_steps == -1)
         max_episode_steps = whole("max_episode_steps (-1: no limit)", MAX_EPISODE_STEPS if max_episode_steps is None
                                   or not self.time_limited else max_episode_steps, 1, EPISODE_STEPS_LIMIT)  # fmt: skip
-        by_name = {m.name.lower(): m for m in AutoresetMode} | {m.value.lower(): m for m in AutoresetMode}
-        if isinstance(autoreset_mode, str) and autoreset_mode.lower() in by_name:
-            mode = by_name[autoreset_mode.lower()]
-        else:
-            try:
-                mode = AutoresetMode(autoreset_mode)
-            except ValueError as exc:
-                raise ValueError(
-                    f"autoreset_mode must be AutoresetMode.NEXT_STEP or SAME_STEP (or 'next_step', 'same_step'), "
-                    f"got {autoreset_mode!r}"
-                ) from exc
-        if mode not in (AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP):
-            raise ValueError(f"autoreset_mode must be NEXT_STEP or SAME_STEP, got {mode}")
+        mode = _autoreset_mode(autoreset_mode)
         if render_mode is not None:
             raise ValueError(f"render_mode must be None for the vector env (render a single env), got {render_mode!r}")
         n = int(num_envs)
