@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -156,7 +155,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--bounds", type=path_argument, help="an earlier run's oracle.json: no solve")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
-    from wmr_gym.experiments.progress import progress_bar
+    from wmr_gym.experiments.progress import map_in_processes
     from wmr_gym.experiments.report import episodes_file, read_episodes
     from wmr_gym.experiments.testset import BASE_SEED
     from wmr_gym.rl.run_files import read_json
@@ -169,14 +168,8 @@ def main(argv: list[str] | None = None) -> int:
         bounds = read_json(args.bounds, "--bounds")
     else:
         tasks = [(cell, BASE_SEED + k) for cell in bounded_cells() for k in range(args.episodes)]
-        bar = progress_bar(len(tasks), "oracle", enabled=not args.quiet, unit="episode")
-        bounds = []
-        with ProcessPoolExecutor(args.workers) as pool:
-            for row in pool.map(_solve, tasks):
-                bar.update()
-                if row is not None:
-                    bounds.append(row)
-        bar.close()
+        solved = map_in_processes(_solve, tasks, args.workers, "oracle", not args.quiet, unit="episode")
+        bounds = [row for row in solved if row is not None]
     rows: list[dict] = []
     for folder in args.comparison:  # a policy in several comparisons: the first's rows
         have = {r["policy"] for r in rows}

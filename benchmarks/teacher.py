@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -78,7 +77,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rows", type=path_argument, help="an earlier run's teacher.json: score it, run nothing")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
-    from wmr_gym.experiments.progress import progress_bar
+    from wmr_gym.experiments.progress import map_in_processes
     from wmr_gym.experiments.report import episodes_file, read_episodes
     from wmr_gym.experiments.statistics import aggregate
     from wmr_gym.experiments.testset import BASE_SEED, SCORE_REFERENCE, scenario_cells
@@ -92,13 +91,7 @@ def main(argv: list[str] | None = None) -> int:
         rows = read_json(args.rows, "--rows")
     else:
         tasks = [(cell, BASE_SEED + k) for cell in scenario_cells() for k in range(args.episodes)]
-        bar = progress_bar(len(tasks), "teacher", enabled=not args.quiet, unit="episode")
-        rows = []
-        with ProcessPoolExecutor(args.workers) as pool:
-            for row in pool.map(_teach, tasks):
-                bar.update()
-                rows.append(row)
-        bar.close()
+        rows = map_in_processes(_teach, tasks, args.workers, "teacher", not args.quiet, unit="episode")
     seeds = {int(r["seed"]) for r in rows}
     comparison = [r for r in read_episodes(args.comparison) if int(r["seed"]) in seeds]
     reference = [r for r in comparison if r["policy"] == SCORE_REFERENCE]

@@ -30,3 +30,19 @@ def progress_bar(total: int, description: str, enabled: bool = True, unit: str =
 
 
 __all__ = ["NoBar", "progress_bar"]
+
+
+def map_in_processes(function: Any, tasks: list, workers: int, description: str, enabled: bool = True,
+                     unit: str = "task") -> list:  # fmt: skip
+    """``[function(task) for task in tasks]`` on ``workers`` processes, in order, with a progress bar of the tasks
+    (``progress_bar``: on a terminal only, and not when ``enabled`` is False)."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    bar = progress_bar(len(tasks), description, enabled=enabled, unit=unit)
+    results = []
+    with ProcessPoolExecutor(workers) as pool:
+        for result in pool.map(function, tasks):
+            bar.update()
+            results.append(result)
+    bar.close()
+    return results
