@@ -7,7 +7,8 @@ The teacher (``wmr_gym.experiments.optimal.teacher_episode``) is allowed to be s
 teacher-student learning are: for each episode it solves the set-point plan through the PI loops (29) on the
 episode's own robot (its sampled parameters on the randomized and hardware presets) with the whole reference known,
 then the tuned Kanayama law tracks the plan's poses in the env, fed the plan's commanded velocities, so that the
-pushes, the sensors and the model's error are met by feedback. It reads the true pose. Scores are the comparison's
+pushes, the sensors and the model's error are met by feedback. It reads the true pose. ``--nominal-model`` plans
+on the nominal robot instead (the fair row). Scores are the comparison's
 (``docs/comparison``: the paper-gain SMC's mean error over a cell's episodes divided by the teacher's, floored at
 0.1 mm; the RMS score on the transient cells, the steady-state score on the near-start cells), as IQMs over the
 cells with 95 % stratified-bootstrap intervals (rliable; one "seed"), beside the MPC's from the same rows.
@@ -39,11 +40,13 @@ def _teach(task: tuple) -> dict:
     from wmr_gym.experiments.optimal import teacher_episode
     from wmr_gym.experiments.testset import TEST_REFERENCES
 
-    cell, seed = task
+    cell, seed, nominal = task
     env_id, kwargs = TEST_REFERENCES[cell.reference]
-    row = teacher_episode(env_id, seed, {"start": cell.start}, cell.seconds, disturbance=cell.preset, **kwargs)
-    return {"policy": "teacher", "kind": cell.kind, "reference": cell.reference, "disturbance": cell.preset,
-            "start": cell.start, "seed": seed, **row}  # fmt: skip
+    row = teacher_episode(env_id, seed, {"start": cell.start}, cell.seconds, nominal_model=nominal,
+                          disturbance=cell.preset, **kwargs)  # fmt: skip
+    return {"policy": "teacher (nominal model)" if nominal else "teacher", "kind": cell.kind,
+            "reference": cell.reference, "disturbance": cell.preset, "start": cell.start, "seed": seed,
+            **row}  # fmt: skip
 
 
 def _cell(row: dict) -> tuple:
@@ -74,6 +77,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--comparison", type=path_argument, default=ROOT / "docs" / "comparison",
                         help="the comparison whose SMC and MPC rows score it (default docs/comparison)")  # fmt: skip
     parser.add_argument("--out", type=folder_argument, help="where the JSON goes (default out/teacher-<time>)")
+    parser.add_argument("--nominal-model", action="store_true", help="plan on the nominal robot, not the episode's "
+                        "sampled one (the teacher a fair comparison row would be)")
     parser.add_argument("--rows", type=path_argument, help="an earlier run's teacher.json: score it, run nothing")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
     args = parser.parse_args(argv)
@@ -90,13 +95,14 @@ def main(argv: list[str] | None = None) -> int:
 
         rows = read_json(args.rows, "--rows")
     else:
-        tasks = [(cell, BASE_SEED + k) for cell in scenario_cells() for k in range(args.episodes)]
+        tasks = [(cell, BASE_SEED + k, args.nominal_model) for cell in scenario_cells() for k in range(args.episodes)]
         rows = map_in_processes(_teach, tasks, args.workers, "teacher", not args.quiet, unit="episode")
     seeds = {int(r["seed"]) for r in rows}
     comparison = [r for r in read_episodes(args.comparison) if int(r["seed"]) in seeds]
     reference = [r for r in comparison if r["policy"] == SCORE_REFERENCE]
     table = {}
-    for name, policy_rows in (("teacher", rows), ("mpc", [r for r in comparison if r["policy"] == "mpc"])):
+    teacher = rows[0]["policy"] if rows else "teacher"
+    for name, policy_rows in ((teacher, rows), ("mpc", [r for r in comparison if r["policy"] == "mpc"])):
         scores = cell_scores(policy_rows, reference)
         entry = {"lost": sum(str(r["terminated"]) == "True" for r in policy_rows), "episodes": len(policy_rows)}
         for score, values in scores.items():
@@ -104,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
             entry[score] = {"iqm": agg["iqm"], "ci_low": agg["iqm_ci_low"], "ci_high": agg["iqm_ci_high"],
                             "cells": len(values)}  # fmt: skip
         table[name] = entry
-    table["teacher"]["solve_s_median"] = float(np.median([r["solve_s"] for r in rows]))
+    table[rows[0]["policy"]]["solve_s_median"] = float(np.median([r["solve_s"] for r in rows]))
     out.mkdir(parents=True, exist_ok=True)
     if args.rows is None or args.rows.resolve() != (out / "teacher.json").resolve():
         (out / "teacher.json").write_text(json.dumps(rows, indent=1) + "\n")

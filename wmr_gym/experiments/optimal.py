@@ -137,11 +137,13 @@ def has_bound(env: Any) -> bool:
 
 
 def episode_problem(env_id: str = "WMRTrack-v0", seed: int = 0, options: dict | None = None,
-                    require_bound: bool = True, **env_kwargs: Any) -> EpisodeProblem:  # fmt: skip
+                    require_bound: bool = True, nominal_model: bool = False,
+                    **env_kwargs: Any) -> EpisodeProblem:  # fmt: skip
     """The oracle's view of the episode ``env_id`` reset with ``seed`` and ``options``: its reference in full, its
     robot's own wheel map and bounds. A ValueError for a preset whose disturbances cannot be known in advance,
     unless ``require_bound`` is False (a teacher plans on the episode's robot all the same, and its feedback law
-    meets the pushes and the sensors' noise as they come)."""
+    meets the pushes and the sensors' noise as they come). ``nominal_model``: plan on the nominal robot (the env's
+    RobotParams, no sampled deviation), as a controller that is not told the episode's robot must."""
     env = gym.make(env_id, **env_kwargs)
     base: Any = env.unwrapped
     env.reset(seed=seed, options=options)
@@ -156,9 +158,15 @@ def episode_problem(env_id: str = "WMRTrack-v0", seed: int = 0, options: dict | 
     if steps < 1:
         raise ValueError(f"the oracle needs an episode of a known length: {env_id} has no max_episode_steps")
     reference = base.reference_preview(steps + 1)[:, :2].astype(np.float64)
-    a, b = wheel_map(physics.model)
-    b = b * base.disturbances.supply_voltage_scale  # a sagging battery delivers this share of what the PI asks
-    plant = physics.plant
+    if nominal_model:
+        from wmr_gym.physics.robot import Plant, TractionModel
+
+        plant = Plant.build(p)
+        a, b = wheel_map(TractionModel.from_plant(plant))
+    else:
+        plant = physics.plant
+        a, b = wheel_map(physics.model)
+        b = b * base.disturbances.supply_voltage_scale  # a sagging battery delivers this share of what the PI asks
     env.close()
     return EpisodeProblem(
         env_id=env_id,
@@ -170,7 +178,7 @@ def episode_problem(env_id: str = "WMRTrack-v0", seed: int = 0, options: dict | 
         wheels0=tuple(physics.wheel_speeds),
         a=a,
         b=b,
-        radius_m=tuple(plant.wheel_radius_m),
+        radius_m=(float(plant.wheel_radius_m[0]), float(plant.wheel_radius_m[1])),
         separation_m=float(plant.wheel_separation_m),
         supply_v=p.supply_voltage_v,
         setpoint_limit_rad_per_s=p.wheel_setpoint_limit_rad_per_s,
@@ -338,14 +346,15 @@ def replay_tracking(problem: EpisodeProblem, plan: Plan, controller: str = "kana
 
 
 def teacher_episode(env_id: str, seed: int, options: dict | None, max_seconds: float, smoothing: float = 1e-6,
-                    max_iter: int = 500, **env_kwargs: Any) -> dict[str, Any]:  # fmt: skip
-    """The privileged teacher on one episode of any preset: the set-point plan on the episode's robot and full
-    reference (from the tuned Kanayama law's episode), tracked in the env by that law (``replay_tracking``): its
-    RMS, its mean error over the last 5 s, whether it was lost, and the solve's wall time."""
+                    max_iter: int = 500, nominal_model: bool = False, **env_kwargs: Any) -> dict[str, Any]:  # fmt: skip
+    """The privileged teacher on one episode of any preset: the set-point plan on the episode's robot (or, with
+    ``nominal_model``, on the nominal one) and full reference (from the tuned Kanayama law's episode), tracked in
+    the env by that law (``replay_tracking``): its RMS, its mean error over the last 5 s, whether it was lost, and
+    the solve's wall time."""
     from wmr_gym.model.params import RobotParams
 
     env_kwargs["max_episode_steps"] = int(round(max_seconds / RobotParams().control_dt_s))
-    problem = episode_problem(env_id, seed, options, require_bound=False, **env_kwargs)
+    problem = episode_problem(env_id, seed, options, require_bound=False, nominal_model=nominal_model, **env_kwargs)
     n = problem.steps
     guess = warm_start(problem)
     plan = _solve(problem, True, (guess["setpoints"][:n], guess["wheels"][: n + 1], guess["poses"][: n + 1]),
