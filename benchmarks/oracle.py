@@ -59,20 +59,14 @@ def _solve(task: tuple) -> dict | None:
 def gap_table(episode_rows: list[dict], bounds: list[dict]) -> dict[str, dict]:
     """policy -> the IQM of its gaps to both bounds with intervals (``optimality_gaps``, ``aggregate``), and the
     episodes of any policy below the relaxation (none, if the bound is one)."""
-    from wmr_gym.experiments.optimal import episode_gaps, optimality_gaps
+    from wmr_gym.experiments.optimal import matched_gaps, optimality_gaps
     from wmr_gym.experiments.statistics import aggregate
 
-    below = [g for by_seed in episode_gaps(episode_rows, bounds).values() for by_cell in by_seed.values()
-             for cell in by_cell.values() for g in cell]  # fmt: skip
-    by_episode = {(b["reference"], b["start"], int(b["seed"])): b["relaxation_rms_m"] for b in bounds}
-    def bound_of(r: dict) -> float:
-        return by_episode.get((r["reference"], r["start"], int(r["seed"])), 0.0)
-
+    matched = matched_gaps(episode_rows, bounds)
     rows_below = [f"{r['policy']} seed {r['training_seed']}: {r['reference']}/{r['start']} env seed {r['seed']}"
-                  for r in episode_rows if r["disturbance"] == "none" and r["kind"] != "steady"
-                  and float(r["rms_position_error_m"]) < bound_of(r)]  # fmt: skip
-    table: dict[str, dict] = {"_episodes_below_the_relaxation": {"count": sum(g < 0 for g in below),
-                                                                  "of": len(below), "rows": rows_below}}  # fmt: skip
+                  for r, gap in matched if gap < 0]  # fmt: skip
+    table: dict[str, dict] = {"_episodes_below_the_relaxation": {"count": len(rows_below), "of": len(matched),
+                                                                  "rows": rows_below}}  # fmt: skip
     for bound in ("relaxation_rms_m", "setpoint_plan_rms_m"):
         gaps = optimality_gaps(episode_rows, bounds, bound)
         common = set.intersection(*(set(g["cells"]) for g in gaps.values()))

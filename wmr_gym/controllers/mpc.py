@@ -35,12 +35,12 @@ LINE_SEARCH_HALVINGS = 8  # the smallest step tried is 1/256 of Gauss-Newton's
 BOUND_MARGIN = 1e-6  # the planned set-points stay this fraction inside the limit: the float32 action keeps them in
 
 
-def _casadi() -> Any:
-    """CasADi, or an ImportError that names the extra which installs it."""
+def _casadi(needed_by: str = "the MPC") -> Any:
+    """CasADi, or an ImportError that names what needs it and the extra which installs it."""
     try:
         import casadi
     except ModuleNotFoundError as exc:
-        raise ModuleNotFoundError('the MPC needs CasADi: pip install "wmr-gym[mpc]"', name="casadi") from exc
+        raise ModuleNotFoundError(f'{needed_by} needs CasADi: pip install "wmr-gym[mpc]"', name="casadi") from exc
     return casadi
 
 

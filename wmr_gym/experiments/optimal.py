@@ -30,6 +30,7 @@ position does not depend on them. The first solve starts from the tuned Kanayama
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -221,19 +222,12 @@ def _rms(problem: EpisodeProblem, poses: np.ndarray) -> float:
     return float(np.sqrt(np.mean(d**2)))
 
 
-def _casadi() -> Any:
-    try:
-        import casadi
-    except ModuleNotFoundError as exc:  # pragma: no cover - the mpc extra
-        raise ModuleNotFoundError('the oracle needs CasADi: pip install "wmr-gym[mpc]"', name="casadi") from exc
-    return casadi
-
-
-def _solve(problem: EpisodeProblem, setpoints: bool, guess: tuple[np.ndarray, np.ndarray, np.ndarray],
-           smoothing: float, max_iter: int) -> Plan:  # fmt: skip
+def _solve(problem: EpisodeProblem, setpoints: bool, guess: Guess, smoothing: float, max_iter: int) -> Plan:
     """One problem (the set-point plan if ``setpoints``, else the relaxation), from ``guess`` = (decisions (N, 2),
     wheels (N + 1, 2), poses (N + 1, 3))."""
-    ca = _casadi()
+    from wmr_gym.controllers.mpc import _casadi
+
+    ca = _casadi("the oracle")
     n = problem.steps
     opti = ca.Opti()
     decisions, wheels, poses = opti.variable(2, n), opti.variable(2, n + 1), opti.variable(3, n + 1)
@@ -279,36 +273,61 @@ def _solve(problem: EpisodeProblem, setpoints: bool, guess: tuple[np.ndarray, np
     return Plan(plan_decisions, plan_wheels, plan_poses, _rms(problem, plan_poses), status, wall)
 
 
-def warm_start(problem: EpisodeProblem, controller: str = "kanayama_tuned") -> dict[str, np.ndarray]:
-    """The episode run in the env by ``controller``: its set-points, voltages (as the PI loops asked for them),
-    wheel speeds and poses, the first guess of both problems."""
+Guess = tuple[np.ndarray, np.ndarray, np.ndarray]  # a solve's start: decisions (N, 2), wheels (N + 1, 2), poses
+
+
+def warm_start(problem: EpisodeProblem, controller: str = "kanayama_tuned") -> dict[str, Guess]:
+    """The episode run in the env by ``controller``, as the first guess of both problems: {"plan": its
+    set-points, "relaxation": its voltages (as the PI loops asked for them)}, each with its wheel speeds and
+    poses."""
     from wmr_gym.experiments.rollouts import run_episode
     from wmr_gym.rl.policies import load_policy
 
     env = gym.make(problem.env_id, **problem.env_kwargs)
     record = run_episode(env, load_policy(controller, env=env), seed=problem.seed, options=problem.options)
     env.close()
-    return {"setpoints": record.wheel_setpoints[1:], "voltages": record.voltages[1:], "wheels": record.wheel_speeds,
-            "poses": record.pose}  # fmt: skip
+    n = problem.steps
+    wheels, poses = record.wheel_speeds[: n + 1], record.pose[: n + 1]
+    return {"plan": (record.wheel_setpoints[1 : n + 1], wheels, poses),
+            "relaxation": (record.voltages[1 : n + 1], wheels, poses)}  # fmt: skip
+
+
+def _drive(problem: EpisodeProblem, command: Any, action_dtype: type = np.float64) -> list[float]:
+    """The episode run in the env with ``command(k, pose, r, separation) -> (v, w)`` (m/s, rad/s) as its actions
+    (normalised, in ``action_dtype``); the position error after each step, until it ends. ``r`` and ``separation``
+    are the geometry the env's limiter reads (the nominal one)."""
+    env = gym.make(problem.env_id, **problem.env_kwargs)
+    env.reset(seed=problem.seed, options=problem.options)
+    base: Any = env.unwrapped
+    r, separation = base.params.wheel_radius_m, base.params.wheel_separation_m
+    pose = np.array(base.physics.pose())
+    errors = []
+    for k in range(len(problem.reference) - 1):
+        v, w = command(k, pose, r, separation)
+        action = np.array([v / problem.max_linear_m_per_s, w / problem.max_angular_rad_per_s])
+        _, _, terminated, truncated, info = env.step(np.clip(action, -1.0, 1.0).astype(action_dtype))
+        pose = np.asarray(info["pose"], dtype=np.float64)
+        errors.append(info["position_error"])
+        if terminated or truncated:
+            break
+    env.close()
+    return errors
+
+
+def _rms_of(errors: list[float]) -> float:
+    return float(np.sqrt(np.mean(np.square(errors))))
+
+
+def _body_command(setpoints: np.ndarray, r: float, separation: float) -> tuple[float, float]:
+    """(v, w) that the limiter turns into the wheel set-points (right, left) by (8): within its bound, whole."""
+    right, left = setpoints
+    return r * (right + left) / 2.0, r * (right - left) / separation
 
 
 def replay(problem: EpisodeProblem, setpoints: np.ndarray) -> float:
     """The RMS position error (m) of the env run open loop with the actions that give ``setpoints`` (N, 2): the
     limiter keeps every pair within its bound whole, so each is one action."""
-    env = gym.make(problem.env_id, **problem.env_kwargs)
-    env.reset(seed=problem.seed, options=problem.options)
-    base: Any = env.unwrapped  # the env's limiter reads the nominal geometry
-    r, separation = base.params.wheel_radius_m, base.params.wheel_separation_m
-    errors = []
-    for right, left in setpoints:
-        v, omega = r * (right + left) / 2.0, r * (right - left) / separation
-        action = np.array([v / problem.max_linear_m_per_s, omega / problem.max_angular_rad_per_s])
-        _, _, terminated, truncated, info = env.step(np.clip(action, -1.0, 1.0))
-        errors.append(info["position_error"])
-        if terminated or truncated:
-            break
-    env.close()
-    return float(np.sqrt(np.mean(np.square(errors))))
+    return _rms_of(_drive(problem, lambda k, pose, r, separation: _body_command(setpoints[k], r, separation)))
 
 
 def replay_tracking(problem: EpisodeProblem, plan: Plan, controller: str = "kanayama_tuned",
@@ -321,28 +340,24 @@ def replay_tracking(problem: EpisodeProblem, plan: Plan, controller: str = "kana
     from wmr_gym.controllers.registry import controller_entry
     from wmr_gym.model.kinematics import error_state
 
-    env = gym.make(problem.env_id, **problem.env_kwargs)
-    env.reset(seed=problem.seed, options=problem.options)
-    base: Any = env.unwrapped
-    r, separation = base.params.wheel_radius_m, base.params.wheel_separation_m
     law = controller_entry(controller).build().with_limits(problem.max_linear_m_per_s, problem.max_angular_rad_per_s)
-    pose = np.array(base.physics.pose())
-    errors = []
-    for k, (right, left) in enumerate(plan.decisions):
-        v_r, w_r = r * (right + left) / 2.0, r * (right - left) / separation
-        v, w = law.command(error_state(pose, plan.poses[k]), v_r, w_r)
-        action = np.array([v / problem.max_linear_m_per_s, w / problem.max_angular_rad_per_s])
-        _, _, terminated, truncated, info = env.step(np.clip(action, -1.0, 1.0).astype(np.float32))
-        pose = np.asarray(info["pose"], dtype=np.float64)
-        errors.append(info["position_error"])
-        if terminated or truncated:
-            break
-    env.close()
-    rms = float(np.sqrt(np.mean(np.square(errors))))
+
+    def command(k: int, pose: np.ndarray, r: float, separation: float) -> Any:
+        v_r, w_r = _body_command(plan.decisions[k], r, separation)
+        return law.command(error_state(pose, plan.poses[k]), v_r, w_r)
+
+    errors = _drive(problem, command, np.float32)  # the action space's dtype, as a policy gives it
     if last_window_s is None:
-        return rms
+        return _rms_of(errors)
     window = max(1, int(round(last_window_s / problem.dt_s)))
-    return rms, float(np.mean(errors[-window:])), bool(len(errors) < problem.steps)
+    return _rms_of(errors), float(np.mean(errors[-window:])), bool(len(errors) < problem.steps)
+
+
+def _episode_steps(max_seconds: float) -> int:
+    """The control periods of an episode of ``max_seconds``."""
+    from wmr_gym.model.params import RobotParams
+
+    return int(round(max_seconds / RobotParams().control_dt_s))
 
 
 def teacher_episode(env_id: str, seed: int, options: dict | None, max_seconds: float, smoothing: float = 1e-6,
@@ -351,14 +366,9 @@ def teacher_episode(env_id: str, seed: int, options: dict | None, max_seconds: f
     ``nominal_model``, on the nominal one) and full reference (from the tuned Kanayama law's episode), tracked in
     the env by that law (``replay_tracking``): its RMS, its mean error over the last 5 s, whether it was lost, and
     the solve's wall time."""
-    from wmr_gym.model.params import RobotParams
-
-    env_kwargs["max_episode_steps"] = int(round(max_seconds / RobotParams().control_dt_s))
+    env_kwargs["max_episode_steps"] = _episode_steps(max_seconds)
     problem = episode_problem(env_id, seed, options, require_bound=False, nominal_model=nominal_model, **env_kwargs)
-    n = problem.steps
-    guess = warm_start(problem)
-    plan = _solve(problem, True, (guess["setpoints"][:n], guess["wheels"][: n + 1], guess["poses"][: n + 1]),
-                  smoothing, max_iter)  # fmt: skip
+    plan = _solve(problem, True, warm_start(problem)["plan"], smoothing, max_iter)
     rms, last_5s, lost = replay_tracking(problem, plan, last_window_s=5.0)
     return {"rms_position_error_m": rms, "mean_position_error_last_5s_m": last_5s, "terminated": lost,
             "status": plan.status, "solve_s": plan.solve_s}  # fmt: skip
@@ -377,25 +387,20 @@ def solve_episode(env_id: str = "WMRTrack-v0", seed: int = 0, options: dict | No
     which is feasible for it; so the relaxation is never above the plan, nor (to the model's accuracy) above the
     controllers it started from. See the module's docstring."""
     if max_seconds is not None:
-        from wmr_gym.model.params import RobotParams
-
-        env_kwargs["max_episode_steps"] = int(round(max_seconds / RobotParams().control_dt_s))
+        env_kwargs["max_episode_steps"] = _episode_steps(max_seconds)
     problem = episode_problem(env_id, seed, options, **env_kwargs)
-    n = problem.steps
     guesses = [warm_start(problem, controller) for controller in warm_starts]
-    plans = [_solve(problem, True, (g["setpoints"][:n], g["wheels"][: n + 1], g["poses"][: n + 1]), smoothing,
-                    max_iter) for g in guesses]  # fmt: skip
-    plan = min(plans, key=lambda p: p.rms_m if p.status == "solved" else math.inf)
-    starts = [(g["voltages"][:n], g["wheels"][: n + 1], g["poses"][: n + 1]) for g in guesses]
-    plan_voltages = _plan_voltages(problem, plan)
-    starts.append((plan_voltages, plan.wheels, plan.poses))
-    relaxations = [_solve(problem, False, start, smoothing, max_iter) for start in starts]
-    relaxation = min(relaxations, key=lambda p: p.rms_m if p.status == "solved" else math.inf)
-    solve_s = sum(p.solve_s for p in (*plans, *relaxations))
-    relaxation = Plan(relaxation.decisions, relaxation.wheels, relaxation.poses, relaxation.rms_m, relaxation.status,
-                      solve_s - sum(p.solve_s for p in plans))  # fmt: skip
-    plan = Plan(plan.decisions, plan.wheels, plan.poses, plan.rms_m, plan.status, sum(p.solve_s for p in plans))
+    plans = [_solve(problem, True, guess["plan"], smoothing, max_iter) for guess in guesses]
+    plan = _best(plans)
+    starts = [guess["relaxation"] for guess in guesses] + [(_plan_voltages(problem, plan), plan.wheels, plan.poses)]
+    relaxation = _best([_solve(problem, False, start, smoothing, max_iter) for start in starts])
     return EpisodeOptimum(problem, relaxation, plan, replay(problem, plan.decisions), replay_tracking(problem, plan))
+
+
+def _best(solved: list[Plan]) -> Plan:
+    """The solved plan of the lowest RMS, its ``solve_s`` the wall time of all the starts' solves."""
+    best = min(solved, key=lambda p: p.rms_m if p.status == "solved" else math.inf)
+    return dataclasses.replace(best, solve_s=sum(p.solve_s for p in solved))
 
 
 def _plan_voltages(problem: EpisodeProblem, plan: Plan) -> np.ndarray:
@@ -434,18 +439,26 @@ def cell_optimum(cell: Any, seed: int) -> dict[str, Any] | None:
     return bound_row(cell, seed, optimum)
 
 
-def episode_gaps(episode_rows: list[dict], bounds: list[dict], bound: str = "relaxation_rms_m") -> dict:
-    """{policy: {training seed: {cell: [each episode's gap (RMS - bound) / bound]}}} for the comparison's rows
-    (episodes.csv) matched to the bounds (``bound_row``s) by cell and env seed; the steady-state cells are left out
-    (their score is the last 5 s, not the RMS)."""
+def matched_gaps(episode_rows: list[dict], bounds: list[dict], bound: str = "relaxation_rms_m") -> list[tuple]:
+    """(row, its gap (RMS - bound) / bound) for each of the comparison's rows (episodes.csv) that a bound
+    (``bound_row``) matches by cell and env seed; the steady-state cells are left out (their score is the last
+    5 s, not the RMS)."""
     by_episode = {(b["reference"], b["disturbance"], b["start"], int(b["seed"])): float(b[bound]) for b in bounds}
-    gaps: dict[str, dict[str, dict[tuple, list[float]]]] = {}
+    matched = []
     for row in episode_rows:
         key = (row["reference"], row["disturbance"], row["start"], int(row["seed"]))
         if key in by_episode and row["kind"] != "steady":
-            seed = str(row["training_seed"]) if row["training_seed"] not in ("", None) else "-"
-            gap = (float(row["rms_position_error_m"]) - by_episode[key]) / by_episode[key]
-            gaps.setdefault(row["policy"], {}).setdefault(seed, {}).setdefault(key[:3], []).append(gap)
+            matched.append((row, (float(row["rms_position_error_m"]) - by_episode[key]) / by_episode[key]))
+    return matched
+
+
+def episode_gaps(episode_rows: list[dict], bounds: list[dict], bound: str = "relaxation_rms_m") -> dict:
+    """{policy: {training seed: {cell: [each episode's gap]}}} of ``matched_gaps``."""
+    gaps: dict[str, dict[str, dict[tuple, list[float]]]] = {}
+    for row, gap in matched_gaps(episode_rows, bounds, bound):
+        seed = str(row["training_seed"]) if row["training_seed"] not in ("", None) else "-"
+        cell = (row["reference"], row["disturbance"], row["start"])
+        gaps.setdefault(row["policy"], {}).setdefault(seed, {}).setdefault(cell, []).append(gap)
     return gaps
 
 
